@@ -1,0 +1,5 @@
+"""``python -m ballbotnav``."""
+
+from ballbotnav.cli import main
+
+main()

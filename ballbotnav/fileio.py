@@ -1,0 +1,209 @@
+"""Reading and validating input files, finding bundled data, writing outputs atomically.
+
+Every input file goes through :func:`load_document`: YAML parsing (the C loader when
+available), JSON-Schema validation (draft 2020-12, schemas in ``schemas/``) and a check that
+every number is finite. All problems are collected and raised together as one
+:class:`~ballbotnav.errors.InputError`, each naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Iterator, Sequence
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import yaml
+
+from ballbotnav.errors import InputError, Problem
+
+__all__ = [
+    "atomic_write",
+    "data_path",
+    "field_path",
+    "load_document",
+    "load_yaml",
+    "schema",
+    "validate",
+    "write_csv",
+    "write_json",
+]
+
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def data_path(kind: str, name: str = "") -> Path:
+    """Path of bundled data: ``kind`` is ``"schemas"`` or ``"maps"``.
+
+    An installed wheel carries the data inside the package; a source checkout (editable
+    install) has it at the top of the repository, next to the package.
+    """
+    for base in (_PACKAGE_DIR / kind, _PACKAGE_DIR.parent / kind):
+        if base.is_dir():
+            return base / name if name else base
+    raise FileNotFoundError(f"bundled {kind!r} directory not found next to {_PACKAGE_DIR}")
+
+
+@cache
+def schema(name: str) -> dict[str, Any]:
+    """The JSON Schema ``schemas/<name>.schema.json``."""
+    with open(data_path("schemas", f"{name}.schema.json"), encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def field_path(parts: Iterable[str | int]) -> str:
+    """Format a JSON path as the file formats document it: ``obstacles[2].polygon``."""
+    out = ""
+    for part in parts:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def load_yaml(path: str | os.PathLike[str]) -> Any:
+    """Parse a YAML file; unreadable files and syntax errors raise :class:`InputError`."""
+    source = str(path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError as exc:
+        raise InputError.single(source, "", f"cannot read file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise InputError.single(source, "", "not a UTF-8 text file") from None
+    try:
+        return yaml.load(text, Loader=_LOADER)  # noqa: S506 - a safe loader
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError.single(source, "", f"YAML syntax error{where}: {problem}") from None
+
+
+def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
+    """A field path and a one-line message for one schema violation."""
+    path: list[str | int] = list(error.absolute_path)
+    validator, value = error.validator, error.validator_value
+    if validator == "required":
+        missing = [k for k in value if isinstance(error.instance, dict) and k not in error.instance]
+        return path + missing[:1], "missing required field"
+    if validator == "additionalProperties" and isinstance(error.instance, dict):
+        allowed = set(error.schema.get("properties", {}))
+        extra = sorted(str(k) for k in error.instance if k not in allowed)
+        return path + extra[:1], "unknown field"
+    if validator == "type":
+        kinds = value if isinstance(value, list) else [value]
+        return path, f"expected {' or '.join(kinds)}, got {_kind(error.instance)}"
+    if validator in ("minItems", "maxItems"):
+        n = len(error.instance)
+        bound = "at least" if validator == "minItems" else "at most"
+        if value == error.schema.get("maxItems") == error.schema.get("minItems"):
+            return path, f"needs exactly {value} values, got {n}"
+        return path, f"needs {bound} {value} items, got {n}"
+    if validator in ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"):
+        op = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=", "exclusiveMaximum": "<"}
+        return path, f"must be {op[validator]} {value}, got {error.instance!r}"
+    if validator == "enum":
+        return path, f"must be one of {', '.join(map(str, value))}, got {error.instance!r}"
+    if validator == "oneOf" and isinstance(error.instance, dict):
+        keys = error.schema.get("x-oneOfKeys")
+        if keys:
+            return path, f"needs exactly one of {', '.join(keys)}"
+    if validator == "minLength":
+        return path, "must not be empty"
+    return path, error.message
+
+
+def _kind(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, int | float):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, list):
+        return "list"
+    if isinstance(value, dict):
+        return "mapping"
+    return type(value).__name__
+
+
+def _nonfinite(value: Any, path: tuple[str | int, ...] = ()) -> Iterator[tuple[str | int, ...]]:
+    """Paths of NaN or infinite numbers anywhere in a parsed document."""
+    if isinstance(value, float) and not math.isfinite(value):
+        yield path
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            yield from _nonfinite(item, (*path, str(key)))
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            yield from _nonfinite(item, (*path, i))
+
+
+def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
+    """Every violation of ``schemas/<schema_name>.schema.json`` and every non-finite number."""
+    validator = jsonschema.Draft202012Validator(schema(schema_name))
+    problems: dict[tuple[str, str], Problem] = {}
+    for path in _nonfinite(document):
+        field = field_path(path)
+        problems[(field, "nan")] = Problem(source, field, "must be a finite number")
+    for error in validator.iter_errors(document):
+        if error.validator == "type" and isinstance(error.instance, float) and not math.isfinite(
+            error.instance
+        ):
+            continue
+        path, message = _describe(error)
+        field = field_path(path)
+        problems.setdefault((field, message), Problem(source, field, message))
+    return sorted(problems.values(), key=lambda p: (p.field, p.message))
+
+
+def load_document(path: str | os.PathLike[str], schema_name: str) -> Any:
+    """Load a YAML file and validate it; raises :class:`InputError` listing every problem."""
+    document = load_yaml(path)
+    problems = validate(document, schema_name, str(path))
+    if problems:
+        raise InputError(problems)
+    return document
+
+
+def atomic_write(path: str | os.PathLike[str], data: bytes | str) -> None:
+    """Write a file so that readers see either the old content or the whole new one."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    payload = data.encode("utf-8") if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path: str | os.PathLike[str], document: Any) -> None:
+    """Write a JSON document atomically (2-space indent, no NaN, trailing newline)."""
+    atomic_write(path, json.dumps(document, indent=2, allow_nan=False) + "\n")
+
+
+def write_csv(
+    path: str | os.PathLike[str], header: Sequence[str], rows: Iterable[Sequence[Any]]
+) -> None:
+    """Write a CSV file atomically; floats are written with ``repr`` precision."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
+    atomic_write(path, buffer.getvalue())
