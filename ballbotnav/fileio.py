@@ -81,7 +81,7 @@ def load_yaml(path: str | os.PathLike[str]) -> Any:
     except UnicodeDecodeError:
         raise InputError.single(source, "", "not a UTF-8 text file") from None
     try:
-        return yaml.load(text, Loader=_LOADER)  # noqa: S506 - a safe loader
+        return yaml.load(text, Loader=_LOADER)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -159,8 +159,10 @@ def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
         field = field_path(path)
         problems[(field, "nan")] = Problem(source, field, "must be a finite number")
     for error in validator.iter_errors(document):
-        if error.validator == "type" and isinstance(error.instance, float) and not math.isfinite(
-            error.instance
+        if (
+            error.validator == "type"
+            and isinstance(error.instance, float)
+            and not math.isfinite(error.instance)
         ):
             continue
         path, message = _describe(error)

@@ -99,13 +99,23 @@ class RobotParams:
         """The parameters in the robot-file layout (for summaries and round trips)."""
         g = self.gains
         return {
-            "ball": {"radius": self.ball_radius, "mass": self.ball_mass,
-                     "inertia": self.ball_inertia},
-            "body": {"mass": self.body_mass, "inertia": list(self.body_inertia),
-                     "com_height": self.com_height, "radius": self.body_radius},
+            "ball": {
+                "radius": self.ball_radius,
+                "mass": self.ball_mass,
+                "inertia": self.ball_inertia,
+            },
+            "body": {
+                "mass": self.body_mass,
+                "inertia": list(self.body_inertia),
+                "com_height": self.com_height,
+                "radius": self.body_radius,
+            },
             "gravity": self.gravity,
-            "friction": {"enabled": self.friction, "viscous": self.viscous_friction,
-                         "coulomb": self.coulomb_friction},
+            "friction": {
+                "enabled": self.friction,
+                "viscous": self.viscous_friction,
+                "coulomb": self.coulomb_friction,
+            },
             "control": {
                 "rate": self.control_rate,
                 "torque_limit": self.torque_limit,

@@ -41,7 +41,9 @@ class _Group(click.Group):
 def cli(verbose: int) -> None:
     """Plan and simulate ballbot navigation by sequential composition of control policies."""
     level = logging.WARNING - 10 * min(verbose, 2)
-    logging.basicConfig(level=level, format="%(levelname)s: %(name)s: %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=level, format="%(levelname)s: %(name)s: %(message)s", stream=sys.stderr
+    )
 
 
 def _register() -> None:
