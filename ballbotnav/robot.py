@@ -29,16 +29,18 @@ class ControllerGains:
     toward +x is corrected by driving the ball toward +x, and a ball that lags behind its
     reference is corrected by leaning toward it.
 
-    The defaults were tuned on the linearized planar model of the default robot (closed-loop
-    poles at roughly -2.1 +/- 1.5j, -4.4, -9.5 and -34 rad/s, well damped) and checked on
-    the nonlinear 3D model by the closed-loop tests.
+    The defaults come from an LQR design on the linearized planar model of the default robot
+    (state weights 10, 1, 1, 0.1 on ball position, lean, ball velocity and lean rate, torque
+    weight 1e-3), whose full-state feedback maps exactly onto this cascade, plus a small
+    integral gain: closed-loop poles near -17, -3.3 +/- 1.4j, -1.9 and -0.04 rad/s. The
+    closed-loop tests check them on the nonlinear 3D model.
     """
 
-    balance_p: float = 400.0
-    balance_i: float = 40.0
-    balance_d: float = 40.0
-    track_p: float = -0.25
-    track_d: float = -0.35
+    balance_p: float = 500.0
+    balance_i: float = 20.0
+    balance_d: float = 160.0
+    track_p: float = -0.2
+    track_d: float = -0.22
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,7 @@ class RobotParams:
     coulomb_friction: float = 3.82
     control_rate: float = 500.0
     torque_limit: float | None = None
-    lean_limit: float = math.radians(8.0)
+    lean_limit: float = math.radians(5.0)
     gains: ControllerGains = field(default_factory=ControllerGains)
 
     @classmethod

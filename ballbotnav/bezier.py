@@ -1,0 +1,231 @@
+r"""Bezier external trajectories (paper Sec. IV-C, Eqs. 16-17) and the choice of their duration.
+
+A trajectory from a start state to a goal state is the degree-7 Bezier curve
+
+.. math::
+
+    p(t) = \sum_{i=0}^{7} P_i \, b_{i,7}(t/T), \qquad
+    b_{i,n}(s) = \binom{n}{i} s^i (1 - s)^{n-i},
+
+whose eight control points ``P_i`` meet position, velocity, acceleration and jerk at both
+ends (four conditions an end; the curve is a polynomial, so C^4 and smoother). The start may
+be moving and accelerating (the robot's entering state); the goal may have a non-zero
+velocity (flow-through policies) and has zero acceleration and jerk. For a fixed duration
+``T`` the control points follow in closed form from the end-point derivatives of a Bezier
+curve; :func:`plan_trajectories` chooses ``T``.
+
+Everything is batched: boundary states of shape ``(B, 4, 2)`` (rows: position, velocity,
+acceleration, jerk; columns: x, y) give ``B`` trajectories.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+
+from ballbotnav.errors import PlanningError
+
+__all__ = ["DEGREE", "BezierTrajectory", "control_points", "plan_trajectories", "trajectory_cost"]
+
+DEGREE = 7
+_N = DEGREE
+
+# Power-basis matrix: p(s) = sum_k s^k sum_i _TO_POWER[k, i] P_i.
+_TO_POWER = np.array(
+    [
+        [
+            comb(_N, i) * comb(_N - i, k - i) * (-1.0) ** (k - i) if k >= i else 0.0
+            for i in range(_N + 1)
+        ]
+        for k in range(_N + 1)
+    ]
+)
+# Falling factorials n!/(n-k)! of the end-point derivative formula d^k p/ds^k = n!/(n-k)! D^k P.
+_FALLING = np.array([1.0, _N, _N * (_N - 1), _N * (_N - 1) * (_N - 2)])
+
+
+def control_points(start: np.ndarray, goal: np.ndarray, duration: np.ndarray) -> np.ndarray:
+    """Control points ``P_0..P_7`` (Eq. 16) meeting the boundary conditions for duration ``T``.
+
+    Parameters
+    ----------
+    start, goal : array (..., 4, 2)
+        ``[position, velocity, acceleration, jerk]`` at ``t = 0`` and ``t = T``.
+    duration : array (...)
+        ``T`` [s].
+
+    Returns
+    -------
+    array (..., 8, 2)
+
+    Notes
+    -----
+    The k-th derivative in ``s = t/T`` at ``s = 0`` is ``n!/(n-k)!`` times the k-th forward
+    difference of ``P_0..P_k``, and at ``s = 1`` the k-th backward difference of
+    ``P_n..P_{n-k}``; a derivative in ``t`` is ``T^-k`` times the one in ``s``.
+    """
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    T = np.asarray(duration, float)[..., None]
+    scale = T[..., None] ** np.arange(4)[:, None] / _FALLING[:, None]  # (..., 4, 1)
+    ds, dg = start * scale, goal * scale  # k-th differences in s
+    p0 = ds[..., 0, :]
+    p1 = p0 + ds[..., 1, :]
+    p2 = ds[..., 2, :] + 2 * p1 - p0
+    p3 = ds[..., 3, :] + 3 * p2 - 3 * p1 + p0
+    p7 = dg[..., 0, :]
+    p6 = p7 - dg[..., 1, :]
+    p5 = dg[..., 2, :] - p7 + 2 * p6
+    p4 = p7 - 3 * p6 + 3 * p5 - dg[..., 3, :]
+    return np.stack([p0, p1, p2, p3, p4, p5, p6, p7], axis=-2)
+
+
+@dataclass(frozen=True)
+class BezierTrajectory:
+    """A batch of Bezier trajectories: control points (B, 8, 2) and durations (B,) [s].
+
+    Past its duration a trajectory continues at its final velocity (zero acceleration), which
+    is where a flow-through policy's goal state is heading.
+    """
+
+    points: np.ndarray
+    duration: np.ndarray
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """Power-basis coefficients in ``s = t/T``: ``p(s) = sum_k c_k s^k``, shape (B, 8, 2)."""
+        return np.einsum("ki,...id->...kd", _TO_POWER, self.points)
+
+    def evaluate(self, t: np.ndarray, order: int = 3) -> np.ndarray:
+        """Position and time derivatives up to ``order`` (<= 4) at times ``t`` (B, nt) or (nt,).
+
+        Returns an array (B, nt, order + 1, 2).
+        """
+        c = self.coefficients
+        T = self.duration[:, None]
+        t = np.broadcast_to(np.asarray(t, float), (c.shape[0], np.shape(t)[-1]))
+        s = np.clip(t / T, 0.0, 1.0)
+        out = np.zeros((*t.shape, order + 1, 2))
+        powers = np.arange(_N + 1)
+        for k in range(order + 1):
+            # d^k/ds^k of s^j is j!/(j-k)! s^(j-k)
+            fall = np.ones(_N + 1)
+            for m in range(k):
+                fall = fall * (powers - m)
+            expo = np.maximum(powers - k, 0)
+            basis = fall * s[..., None] ** expo  # (B, nt, 8)
+            out[..., k, :] = np.einsum("btj,bjd->btd", basis, c) / T[..., None] ** k
+        beyond = (t > T)[..., None]
+        out[..., 0, :] += np.where(beyond, out[..., 1, :] * (t - T)[..., None], 0.0)
+        out[..., 2:, :] = np.where(beyond[..., None], 0.0, out[..., 2:, :])
+        return out
+
+    def __len__(self) -> int:
+        return int(self.duration.shape[0])
+
+
+def _simpson_weights(n: int) -> np.ndarray:
+    """Composite Simpson weights on ``n`` (odd) equally spaced points of [0, 1]."""
+    w = np.ones(n)
+    w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+    return w / (3.0 * (n - 1))
+
+
+def trajectory_cost(
+    derivs: np.ndarray, goal_position: np.ndarray, duration: np.ndarray
+) -> np.ndarray:
+    r"""The Sec. IV-C duration objective from samples of a trajectory on ``[0, T]``.
+
+    .. math::
+
+        J(T) = \int_0^T \big( \lVert p(t) - p_g \rVert + \lVert \dot p(t) \rVert
+               + \lVert \ddot p(t) \rVert + \lVert \dddot p(t) \rVert \big)\, dt,
+
+    the summed areas under the position-error, velocity, acceleration and jerk curves (SI
+    units summed as numbers, as in the paper), by composite Simpson quadrature.
+
+    ``derivs`` is (..., ns, 4, 2) on ``ns`` (odd) equally spaced times; ``goal_position``
+    (..., 2); returns (...).
+    """
+    err = np.linalg.norm(derivs[..., 0, :] - goal_position[..., None, :], axis=-1)
+    integrand = err + np.linalg.norm(derivs[..., 1:4, :], axis=-1).sum(axis=-1)
+    return duration * (integrand @ _simpson_weights(derivs.shape[-3]))
+
+
+Constraint = Callable[[np.ndarray], np.ndarray]
+
+
+def plan_trajectories(
+    start: np.ndarray,
+    goal: np.ndarray,
+    *,
+    lean_of_acceleration: np.ndarray,
+    lean_limit: float,
+    constraint: Constraint | None = None,
+    duration_range: tuple[float, float] = (0.3, 60.0),
+    samples: int = 65,
+    candidates: int = 64,
+) -> tuple[BezierTrajectory, np.ndarray]:
+    """Bezier trajectories from ``start`` to ``goal`` with the duration of least cost.
+
+    The duration ``T`` minimizes :func:`trajectory_cost` subject to the planned lean
+    ``|L a(t)|`` staying within ``lean_limit`` at every sampled time, where ``L`` maps ball
+    acceleration to lean (the planner's ``K / r``), and to the optional ``constraint``. The
+    search is a geometric grid of ``candidates`` durations over ``duration_range`` refined once
+    around the best feasible one; it is deterministic and vectorized over the batch.
+
+    Parameters
+    ----------
+    start, goal : array (B, 4, 2)
+        Boundary ``[position, velocity, acceleration, jerk]``.
+    lean_of_acceleration : array (2, 2) or (B, 2, 2)
+        ``L``: lean [rad] per ball acceleration [m/s^2].
+    lean_limit : float
+        [rad].
+    constraint : callable, optional
+        ``constraint(derivs)`` with ``derivs`` (B, nT, ns, 4, 2) sampled trajectories returns
+        (B, nT) booleans: whether each candidate is acceptable (e.g. stays in a domain).
+
+    Returns
+    -------
+    (BezierTrajectory, feasible)
+        ``feasible`` (B,) says whether a duration met every constraint; where none did, the
+        candidate with the smallest lean is returned.
+    """
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    if start.ndim != 3 or start.shape[1:] != (4, 2) or goal.shape != start.shape:
+        raise PlanningError(
+            f"start and goal must have shape (B, 4, 2), got {start.shape}, {goal.shape}"
+        )
+    B = start.shape[0]
+    L = np.broadcast_to(np.asarray(lean_of_acceleration, float), (B, 2, 2))
+    s = np.linspace(0.0, 1.0, samples)
+
+    def assess(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        pts = control_points(start[:, None], goal[:, None], T)  # (B, nT, 8, 2)
+        traj = BezierTrajectory(pts.reshape(-1, _N + 1, 2), T.reshape(-1))
+        derivs = traj.evaluate(s[None, :] * T.reshape(-1, 1)).reshape(*T.shape, samples, 4, 2)
+        cost = trajectory_cost(derivs, goal[:, None, 0, :], T)
+        lean = np.linalg.norm(np.einsum("bij,bnsj->bnsi", L, derivs[..., 2, :]), axis=-1).max(-1)
+        ok = lean <= lean_limit
+        if constraint is not None:
+            ok &= constraint(derivs)
+        return cost, lean, ok
+
+    lo, hi = duration_range
+    grid = np.broadcast_to(np.geomspace(lo, hi, candidates), (B, candidates))
+    cost, lean, ok = assess(grid)
+    ratio = (hi / lo) ** (1.0 / (candidates - 1))
+    best = np.argmin(np.where(ok, cost, np.inf), axis=1)
+    centre = grid[np.arange(B), best]
+    fine = centre[:, None] * ratio ** np.linspace(-1.0, 1.0, 17)[None, :]
+    fcost, _, fok = assess(fine)
+    fbest = np.argmin(np.where(fok, fcost, np.inf), axis=1)
+    feasible = fok.any(axis=1)
+    chosen = np.where(
+        feasible, fine[np.arange(B), fbest], grid[np.arange(B), np.argmin(lean, axis=1)]
+    )
+    T = chosen
+    return BezierTrajectory(control_points(start, goal, T), T), feasible
