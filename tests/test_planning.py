@@ -1,0 +1,196 @@
+"""Bezier external trajectories (Eqs. 16-17, Sec. IV-C) and the shape planner (Eqs. 9-13)."""
+
+from __future__ import annotations
+
+from math import comb
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ballbotnav.bezier import BezierTrajectory, control_points, plan_trajectories, trajectory_cost
+from ballbotnav.model import Ballbot, PlanarBallbot, RobotParams
+from ballbotnav.shape_planner import ShapePlanner
+
+PARAMS = RobotParams.default()
+PLANNER = ShapePlanner(Ballbot(PARAMS))
+R = PARAMS.ball_radius
+
+vec = st.tuples(st.floats(-2, 2), st.floats(-2, 2))
+
+
+def _bernstein(points: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Eq. 16-17 evaluated literally."""
+    n = points.shape[0] - 1
+    b = np.stack([comb(n, i) * s**i * (1 - s) ** (n - i) for i in range(n + 1)], axis=-1)
+    return b @ points
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(vec, min_size=8, max_size=8), st.floats(0.5, 20))
+def test_boundary_conditions_hold(rows: list[tuple[float, float]], duration: float) -> None:
+    arr = np.array(rows)
+    start, goal = arr[:4][None], arr[4:][None]
+    goal[0, 2:] = 0.0
+    traj = BezierTrajectory(control_points(start, goal, np.array([duration])), np.array([duration]))
+    d = traj.evaluate(np.array([0.0, duration]), order=3)[0]
+    scale = np.abs(arr).max() + 1
+    np.testing.assert_allclose(d[0], start[0], atol=1e-9 * scale / min(duration, 1) ** 3)
+    np.testing.assert_allclose(d[1], goal[0], atol=1e-9 * scale / min(duration, 1) ** 3)
+
+
+def test_power_basis_matches_bernstein_form_and_derivatives_match_differences() -> None:
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(1, 8, 2))
+    traj = BezierTrajectory(pts, np.array([2.0]))
+    t = np.linspace(0, 2, 41)
+    d = traj.evaluate(t, order=4)[0]
+    np.testing.assert_allclose(d[:, 0], _bernstein(pts[0], t / 2.0), atol=1e-12)
+    h = 1e-4
+    for k in range(1, 5):
+        lo, hi = traj.evaluate(t[1:-1] - h, order=k)[0], traj.evaluate(t[1:-1] + h, order=k)[0]
+        np.testing.assert_allclose(
+            (hi[:, k - 1] - lo[:, k - 1]) / (2 * h), d[1:-1, k], rtol=1e-5, atol=1e-5
+        )
+
+
+def test_beyond_duration_the_trajectory_coasts_at_final_velocity() -> None:
+    start, goal = np.zeros((1, 4, 2)), np.zeros((1, 4, 2))
+    goal[0, 0], goal[0, 1] = [1.0, 2.0], [0.3, 0.0]
+    traj = BezierTrajectory(control_points(start, goal, np.array([4.0])), np.array([4.0]))
+    d = traj.evaluate(np.array([6.0]), order=3)[0, 0]
+    np.testing.assert_allclose(d, [[1.6, 2.0], [0.3, 0.0], [0, 0], [0, 0]], atol=1e-12)
+
+
+def test_cost_is_the_summed_area_objective() -> None:
+    """For a straight rest-to-rest move the velocity area is the distance travelled."""
+    start, goal = np.zeros((1, 4, 2)), np.zeros((1, 4, 2))
+    goal[0, 0] = [3.0, 0.0]
+    T = np.array([5.0])
+    traj = BezierTrajectory(control_points(start, goal, T), T)
+    derivs = traj.evaluate(np.linspace(0, 5, 2001), order=3)
+    dense = trajectory_cost(derivs, goal[:, 0], T)
+    t = np.linspace(0, 5, 2001)
+    vel_area = np.trapezoid(np.abs(derivs[0, :, 1, 0]), t)
+    assert vel_area == pytest.approx(3.0, rel=1e-6)
+    manual = sum(
+        np.trapezoid(np.abs(v), t)
+        for v in (
+            derivs[0, :, 0, 0] - 3.0,
+            derivs[0, :, 1, 0],
+            derivs[0, :, 2, 0],
+            derivs[0, :, 3, 0],
+        )
+    )
+    assert dense[0] == pytest.approx(manual, rel=1e-5)
+
+
+def test_duration_minimizes_cost_subject_to_lean_limit() -> None:
+    start, goal = np.zeros((2, 4, 2)), np.zeros((2, 4, 2))
+    goal[:, 0] = [[3.0, 3.0], [0.5, 0.0]]
+    lean_map = PLANNER.k_hat() / R
+    traj, feasible = plan_trajectories(
+        start, goal, lean_of_acceleration=lean_map, lean_limit=PARAMS.lean_limit
+    )
+    assert feasible.all()
+    s = np.linspace(0, 1, 201)
+    for b in range(2):
+        T = traj.duration[b]
+        d = traj.evaluate(s * T, order=3)[b]
+        lean = np.linalg.norm(d[:, 2] @ lean_map.T, axis=-1).max()
+        assert lean <= PARAMS.lean_limit * 1.01
+        # No feasible duration nearby is cheaper.
+        for factor in (0.97, 1.03, 1.2):
+            Tn = np.array([T * factor])
+            alt = BezierTrajectory(control_points(start[b : b + 1], goal[b : b + 1], Tn), Tn)
+            da = alt.evaluate(s * Tn, order=3)
+            lean_alt = np.linalg.norm(da[0, :, 2] @ lean_map.T, axis=-1).max()
+            if lean_alt <= PARAMS.lean_limit:
+                assert (
+                    trajectory_cost(da, goal[b : b + 1, 0], Tn)[0]
+                    >= trajectory_cost(d[None], goal[b : b + 1, 0], np.array([T]))[0] * 0.999
+                )
+    # The long move is lean-limited: a shorter one would lean too much.
+    assert traj.duration[0] > traj.duration[1]
+
+
+def test_constraint_callback_restricts_the_duration() -> None:
+    start, goal = np.zeros((1, 4, 2)), np.zeros((1, 4, 2))
+    goal[0, 0] = [2.0, 0.0]
+    free, _ = plan_trajectories(
+        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0
+    )
+
+    def slow(derivs: np.ndarray) -> np.ndarray:
+        return np.abs(derivs[..., 1, 0]).max(axis=-1) <= 0.2
+
+    limited, ok = plan_trajectories(
+        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=slow
+    )
+    assert ok.all() and limited.duration[0] > free.duration[0]
+    peak = np.abs(limited.evaluate(np.linspace(0, limited.duration[0], 400), 1)[0, :, 1, 0]).max()
+    assert peak <= 0.2
+
+
+def test_k_hat_matches_the_planar_closed_form() -> None:
+    """Eq. 12-13, planar: a steady lean phi gives thetadd = beta g phi / (r (alpha + beta))."""
+    alpha, beta, _ = PlanarBallbot(PARAMS).constants
+    k_qs = beta * PARAMS.gravity / (PARAMS.ball_radius * (alpha + beta))
+    np.testing.assert_allclose(PLANNER.k_hat(), np.eye(2) / k_qs, rtol=1e-6)
+
+
+def test_gamma_satisfies_the_dynamic_constraint() -> None:
+    """Eq. 9 is the shape rows of Eq. 5 solved for the external acceleration."""
+    rng = np.random.default_rng(4)
+    qs, qds, qdds = rng.normal(size=(3, 10, 2)) * [[0.2], [1.0], [2.0]][0]
+    acc_x = PLANNER.gamma(qs, qds, qdds)
+    q = np.concatenate([np.zeros_like(qs), qs], axis=-1)
+    qd = np.concatenate([np.zeros_like(qs), qds], axis=-1)
+    bot = PLANNER.bot
+    shape_rows = (
+        np.einsum("nij,nj->ni", bot.mass_matrix(q)[:, 2:, :], np.concatenate([acc_x, qdds], -1))
+        + bot.bias(q, qd)[:, 2:]
+    )
+    np.testing.assert_allclose(shape_rows, 0.0, atol=1e-10)
+
+
+def _diagonal_profile() -> tuple[np.ndarray, ...]:
+    start, goal = np.zeros((1, 4, 2)), np.zeros((1, 4, 2))
+    goal[0, 0] = [2.0, 1.0]
+    traj, _ = plan_trajectories(
+        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=PARAMS.lean_limit
+    )
+    d = traj.evaluate(np.linspace(0, traj.duration[0], 101), order=4) / R
+    return d[..., 2, :], d[..., 3, :], d[..., 4, :]
+
+
+def test_optimal_gain_beats_k_hat_on_a_non_constant_acceleration() -> None:
+    acc, jerk, snap = _diagonal_profile()
+    k_hat = PLANNER.k_hat()[None]
+    k_opt = PLANNER.optimal_gain(acc, jerk, snap)
+    err_hat = np.sum(PLANNER.residual(k_hat, acc, jerk, snap) ** 2)
+    err_opt = np.sum(PLANNER.residual(k_opt, acc, jerk, snap) ** 2)
+    assert err_opt < 0.8 * err_hat
+
+
+def test_k_hat_is_optimal_for_a_constant_acceleration() -> None:
+    acc = np.full((1, 50, 2), [0.4, -0.2])
+    zero = np.zeros_like(acc)
+    k_opt = PLANNER.optimal_gain(acc, zero, zero)
+    np.testing.assert_allclose(k_opt, PLANNER.k_hat()[None], rtol=2e-3, atol=1e-6)
+
+
+def test_batched_gain_equals_individual_gains() -> None:
+    acc, jerk, snap = _diagonal_profile()
+    batch = PLANNER.optimal_gain(
+        np.concatenate([acc, 0.5 * acc]),
+        np.concatenate([jerk, 0.5 * jerk]),
+        np.concatenate([snap, 0.5 * snap]),
+    )
+    np.testing.assert_allclose(
+        batch[0], PLANNER.optimal_gain(acc, jerk, snap)[0], rtol=1e-3, atol=5e-6
+    )
+    np.testing.assert_allclose(
+        batch[1], PLANNER.optimal_gain(0.5 * acc, 0.5 * jerk, 0.5 * snap)[0], rtol=1e-3, atol=5e-6
+    )
