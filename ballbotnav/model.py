@@ -37,6 +37,8 @@ from ballbotnav.robot import RobotParams
 
 __all__ = ["Ballbot", "PlanarBallbot", "RobotParams", "ball_position", "ball_velocity"]
 
+_COULOMB_WIDTH = 0.05  # rad/s
+
 
 def ball_position(q: np.ndarray, r: float) -> np.ndarray:
     """Ball-centre position ``r (theta + phi)`` [m], shape (..., 2)."""
@@ -59,76 +61,83 @@ def _mass(p, px, py, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _solve4(A, b, x):  # pragma: no cover - compiled
-    """Solve the symmetric positive definite 4x4 system A x = b by Cholesky (A is overwritten)."""
-    n = 4
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        A[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
-            s = A[i, j]
-            for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / A[j, j]
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= A[i, k] * x[k]
-        x[i] = s / A[i, i]
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for k in range(i + 1, n):
-            s -= A[k, i] * x[k]
-        x[i] = s / A[i, i]
-
-
-@njit(cache=True)
 def _drive_friction(fr, w):  # pragma: no cover - compiled
-    """Viscous plus Coulomb friction torque opposing the relative rate ``w`` (fr = [on, b, c])."""
+    """Viscous plus Coulomb friction torque opposing the relative rate ``w`` (fr = [on, b, c]).
+
+    The Coulomb step is smoothed over 0.05 rad/s: a sharper step is too stiff for RK4 at the
+    control step (its rate, about (c / width) (M^-1)_00, must stay well under 2.8 / dt).
+    """
     if fr[0] == 0.0:
         return 0.0
-    return fr[1] * w + fr[2] * math.tanh(w / 1e-3)
+    return fr[1] * w + fr[2] * math.tanh(w / _COULOMB_WIDTH)
 
 
 @njit(cache=True)
-def accel_into(p, fr, y, tau, force, M, rhs, out):  # pragma: no cover - compiled
-    """Accelerations of one state ``y = [q, qd]`` (8,) under drive torques ``tau`` (2,) and
-    extra generalized forces ``force`` (4,); ``M`` (4, 4) and ``rhs`` (4,) are scratch."""
-    px, py, dpx, dpy = y[2], y[3], y[6], y[7]
-    _mass(p, px, py, M)
+def _accel(p, fr, px, py, dtx, dty, dpx, dpy, t0, t1, f0, f1, f2, f3):  # pragma: no cover
+    """Accelerations ``(ddtheta_x, ddtheta_y, ddphi_x, ddphi_y)`` of one state, as scalars.
+
+    ``M qdd = b`` is solved by 2x2 blocks, ``M = [[A, B], [B^T, C]]`` (theta and phi): ``A^-1``
+    by Cramer's rule, then the Schur complement ``S = C - B^T A^-1 B``. Exact for any
+    symmetric positive definite M, and all in registers.
+    """
+    m00, m01, m02, m03, m11, m12, m13, m22, m23, m33 = gen.mass_upper(p, px, py)
     h0, h1, h2, h3 = gen.bias(p, px, py, dpx, dpy)
-    rhs[0] = tau[0] - _drive_friction(fr, y[4]) + force[0] - h0
-    rhs[1] = tau[1] - _drive_friction(fr, y[5]) + force[1] - h1
-    rhs[2] = force[2] - h2
-    rhs[3] = force[3] - h3
-    _solve4(M, rhs, out)
+    b0 = t0 - _drive_friction(fr, dtx) + f0 - h0
+    b1 = t1 - _drive_friction(fr, dty) + f1 - h1
+    b2 = f2 - h2
+    b3 = f3 - h3
+    det_a = m00 * m11 - m01 * m01
+    i00, i01, i11 = m11 / det_a, -m01 / det_a, m00 / det_a
+    e02, e12 = i00 * m02 + i01 * m12, i01 * m02 + i11 * m12  # A^-1 B
+    e03, e13 = i00 * m03 + i01 * m13, i01 * m03 + i11 * m13
+    g0, g1 = i00 * b0 + i01 * b1, i01 * b0 + i11 * b1  # A^-1 b_theta
+    s22 = m22 - (m02 * e02 + m12 * e12)
+    s23 = m23 - (m02 * e03 + m12 * e13)
+    s33 = m33 - (m03 * e03 + m13 * e13)
+    c2 = b2 - (m02 * g0 + m12 * g1)
+    c3 = b3 - (m03 * g0 + m13 * g1)
+    det_s = s22 * s33 - s23 * s23
+    a2 = (s33 * c2 - s23 * c3) / det_s
+    a3 = (s22 * c3 - s23 * c2) / det_s
+    return g0 - e02 * a2 - e03 * a3, g1 - e12 * a2 - e13 * a3, a2, a3
 
 
 @njit(cache=True)
-def rk4_into(p, fr, y, tau, force, dt, work, out):  # pragma: no cover - compiled
+def accel_into(p, fr, y, tau, force, out):  # pragma: no cover - compiled
+    """Accelerations (4,) of one state ``y = [q, qd]`` (8,) under drive torques ``tau`` (2,)
+    and extra generalized forces ``force`` (4,), written to ``out``."""
+    px, py, dtx, dty, dpx, dpy = y[2], y[3], y[4], y[5], y[6], y[7]
+    out[0], out[1], out[2], out[3] = _accel(
+        p, fr, px, py, dtx, dty, dpx, dpy, tau[0], tau[1], force[0], force[1], force[2], force[3]
+    )
+
+
+@njit(cache=True)
+def rk4_into(p, fr, y, tau, force, dt, out):  # pragma: no cover - compiled
     """One classical Runge-Kutta step of length ``dt`` with ``tau`` and ``force`` held constant
-    (zero-order hold, as a digital controller applies them). ``work`` is (6, 8) scratch."""
-    M = np.empty((4, 4))
-    rhs = np.empty(4)
-    k = work[0:4]
-    ytmp = work[4]
-    acc = work[5, 0:4]
-    for stage in range(4):
-        if stage == 0:
-            for i in range(8):
-                ytmp[i] = y[i]
-        else:
-            c = dt if stage == 3 else 0.5 * dt
-            for i in range(8):
-                ytmp[i] = y[i] + c * k[stage - 1, i]
-        accel_into(p, fr, ytmp, tau, force, M, rhs, acc)
-        for i in range(4):
-            k[stage, i] = ytmp[4 + i]
-            k[stage, 4 + i] = acc[i]
-    for i in range(8):
-        out[i] = y[i] + dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    (zero-order hold, as a digital controller applies them); ``out`` may be ``y``."""
+    t0, t1, f0, f1, f2, f3 = tau[0], tau[1], force[0], force[1], force[2], force[3]
+    q0, q1, q2, q3, v0, v1, v2, v3 = y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]
+    h = 0.5 * dt
+    # k1..k4: the rates at the stage states (positions advance with the previous velocities).
+    a0, a1, a2, a3 = _accel(p, fr, q2, q3, v0, v1, v2, v3, t0, t1, f0, f1, f2, f3)
+    w0, w1, w2, w3 = v0 + h * a0, v1 + h * a1, v2 + h * a2, v3 + h * a3
+    b0, b1, b2, b3 = _accel(p, fr, q2 + h * v2, q3 + h * v3, w0, w1, w2, w3, t0, t1, f0, f1, f2, f3)
+    u0, u1, u2, u3 = v0 + h * b0, v1 + h * b1, v2 + h * b2, v3 + h * b3
+    c0, c1, c2, c3 = _accel(p, fr, q2 + h * w2, q3 + h * w3, u0, u1, u2, u3, t0, t1, f0, f1, f2, f3)
+    z0, z1, z2, z3 = v0 + dt * c0, v1 + dt * c1, v2 + dt * c2, v3 + dt * c3
+    d0, d1, d2, d3 = _accel(
+        p, fr, q2 + dt * u2, q3 + dt * u3, z0, z1, z2, z3, t0, t1, f0, f1, f2, f3
+    )
+    s = dt / 6.0
+    out[0] = q0 + s * (v0 + 2.0 * w0 + 2.0 * u0 + z0)
+    out[1] = q1 + s * (v1 + 2.0 * w1 + 2.0 * u1 + z1)
+    out[2] = q2 + s * (v2 + 2.0 * w2 + 2.0 * u2 + z2)
+    out[3] = q3 + s * (v3 + 2.0 * w3 + 2.0 * u3 + z3)
+    out[4] = v0 + s * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+    out[5] = v1 + s * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+    out[6] = v2 + s * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+    out[7] = v3 + s * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
 
 
 @njit(cache=True)
@@ -147,23 +156,17 @@ def _batch_bias(p, q, qd, out):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _batch_accel(p, fr, y, tau, force, out):  # pragma: no cover - compiled
-    M = np.empty((4, 4))
-    rhs = np.empty(4)
     for n in range(y.shape[0]):
-        accel_into(p, fr, y[n], tau[n], force[n], M, rhs, out[n])
+        accel_into(p, fr, y[n], tau[n], force[n], out[n])
 
 
 @njit(cache=True)
 def _batch_rk4(p, fr, y, tau, force, dt, steps, out):  # pragma: no cover - compiled
-    work = np.empty((6, 8))
-    cur = np.empty(8)
     for n in range(y.shape[0]):
         for i in range(8):
-            cur[i] = y[n, i]
+            out[n, i] = y[n, i]
         for _ in range(steps):
-            rk4_into(p, fr, cur, tau[n], force[n], dt, work, out[n])
-            for i in range(8):
-                cur[i] = out[n, i]
+            rk4_into(p, fr, out[n], tau[n], force[n], dt, out[n])
 
 
 @njit(cache=True)
