@@ -13,8 +13,9 @@ import io
 import json
 import math
 import os
+import re
 import tempfile
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -26,7 +27,9 @@ from ballbotnav.errors import InputError, Problem
 
 __all__ = [
     "atomic_write",
+    "blocked_by",
     "data_path",
+    "duplicate_ids",
     "field_path",
     "load_document",
     "load_yaml",
@@ -71,7 +74,7 @@ def field_path(parts: Iterable[str | int]) -> str:
 
 
 def load_yaml(path: str | os.PathLike[str]) -> Any:
-    """Parse a YAML file; unreadable files and syntax errors raise :class:`InputError`."""
+    """Parse a YAML (or JSON) file; unreadable files and syntax errors raise :class:`InputError`."""
     source = str(path)
     try:
         with open(path, encoding="utf-8") as fh:
@@ -80,6 +83,13 @@ def load_yaml(path: str | os.PathLike[str]) -> Any:
         raise InputError.single(source, "", f"cannot read file: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
         raise InputError.single(source, "", "not a UTF-8 text file") from None
+    if text.lstrip().startswith("{"):
+        # JSON is YAML too, and json parses a generated 10^5-policy file ~100x faster than
+        # the C YAML loader. YAML flow syntax (unquoted keys) is not JSON: then YAML decides.
+        try:
+            return json.loads(text)
+        except ValueError:
+            pass
     try:
         return yaml.load(text, Loader=_LOADER)
     except yaml.YAMLError as exc:
@@ -101,14 +111,17 @@ def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
         extra = sorted(str(k) for k in error.instance if k not in allowed)
         return path + extra[:1], "unknown field"
     if validator == "type":
-        kinds = value if isinstance(value, list) else [value]
+        kinds = [_YAML_NAMES.get(k, k) for k in (value if isinstance(value, list) else [value])]
         return path, f"expected {' or '.join(kinds)}, got {_kind(error.instance)}"
+    if validator == "minItems" and value == 1:
+        return path, "must not be empty"
     if validator in ("minItems", "maxItems"):
         n = len(error.instance)
         bound = "at least" if validator == "minItems" else "at most"
         if value == error.schema.get("maxItems") == error.schema.get("minItems"):
             return path, f"needs exactly {value} values, got {n}"
-        return path, f"needs {bound} {value} items, got {n}"
+        noun = error.schema.get("x-itemNoun", "items")
+        return path, f"needs {bound} {value} {noun}, got {n}"
     if validator in ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"):
         op = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=", "exclusiveMaximum": "<"}
         return path, f"must be {op[validator]} {value}, got {error.instance!r}"
@@ -121,6 +134,10 @@ def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
     if validator == "minLength":
         return path, "must not be empty"
     return path, error.message
+
+
+# JSON-Schema type names as a YAML author knows them (the same words _kind uses).
+_YAML_NAMES = {"object": "mapping", "array": "list"}
 
 
 def _kind(value: Any) -> str:
@@ -151,6 +168,11 @@ def _nonfinite(value: Any, path: tuple[str | int, ...] = ()) -> Iterator[tuple[s
             yield from _nonfinite(item, (*path, i))
 
 
+def _natural(field: str) -> list[str | int]:
+    """Sort key putting ``policies[2]`` before ``policies[10]``."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", field)]
+
+
 def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
     """Every violation of ``schemas/<schema_name>.schema.json`` and every non-finite number."""
     validator = jsonschema.Draft202012Validator(schema(schema_name))
@@ -168,7 +190,39 @@ def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
         path, message = _describe(error)
         field = field_path(path)
         problems.setdefault((field, message), Problem(source, field, message))
-    return sorted(problems.values(), key=lambda p: (p.field, p.message))
+    return sorted(problems.values(), key=lambda p: (_natural(p.field), p.message))
+
+
+def blocked_by(problems: Iterable[Problem]) -> Callable[..., bool]:
+    """A test of whether a field already has a problem, itself or a field around it.
+
+    ``blocked(field)`` also counts problems inside the field (its items and keys);
+    ``blocked(field, inner=False)`` does not (a list is usable even if an item is bad).
+    Semantic checks skip blocked fields, so that a file with schema errors still gets every
+    other check, and no check trips over a value of the wrong type.
+    """
+    fields = {p.field for p in problems}
+
+    def blocked(field: str, *, inner: bool = True) -> bool:
+        if "" in fields or field in fields:
+            return True
+        around = any(field.startswith((f + ".", f + "[")) for f in fields)
+        inside = inner and any(f.startswith((field + ".", field + "[")) for f in fields)
+        return around or inside
+
+    return blocked
+
+
+def duplicate_ids(ids: Iterable[tuple[str, str]], source: str, key: str = "id") -> list[Problem]:
+    """A problem for each repeated id; ``ids`` gives (field of the item, id) pairs."""
+    first: dict[str, str] = {}
+    problems = []
+    for field, item_id in ids:
+        if item_id in first:
+            message = f"duplicate id {item_id!r} (also {first[item_id]})"
+            problems.append(Problem(source, f"{field}.{key}", message))
+        first.setdefault(item_id, field)
+    return problems
 
 
 def load_document(path: str | os.PathLike[str], schema_name: str) -> Any:

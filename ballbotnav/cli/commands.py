@@ -4,4 +4,10 @@ from __future__ import annotations
 
 import click
 
-ALL: list[click.Command] = []
+from ballbotnav.cli.check_domains import check_domains_command
+from ballbotnav.cli.plan import plan_command
+
+ALL: list[click.Command] = [
+    plan_command,
+    check_domains_command,
+]

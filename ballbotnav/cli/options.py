@@ -1,0 +1,49 @@
+"""Arguments and options shared by several subcommands."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+__all__ = ["DEFAULT_OUTPUT", "output_option", "robot_option", "scenario_arguments"]
+
+DEFAULT_OUTPUT = Path("ballbotnav-out")
+
+F = Callable[..., Any]
+
+
+def scenario_arguments(command: F) -> F:
+    """``MAP POLICIES``: the map file and the policy-placement file.
+
+    Plain strings: a missing or unreadable file is reported by the loader as bad input
+    (``error: FILE: cannot read file: ...``, exit 2), like any other problem with a file.
+    """
+    command = click.argument("policies_path", metavar="POLICIES")(command)
+    return click.argument("map_path", metavar="MAP")(command)
+
+
+def robot_option(command: F) -> F:
+    """``--robot FILE``: robot parameters (default: the CMU ballbot)."""
+    return click.option(
+        "--robot",
+        "robot_path",
+        metavar="FILE",
+        default=None,
+        help="Robot parameter file (YAML); default: the CMU ballbot.",
+    )(command)
+
+
+def output_option(command: F) -> F:
+    """``-o/--output DIR``: where output files go."""
+    return click.option(
+        "-o",
+        "--output",
+        "output",
+        type=click.Path(file_okay=False, path_type=Path),
+        default=DEFAULT_OUTPUT,
+        show_default=True,
+        help="Output directory (created if needed).",
+    )(command)

@@ -1,0 +1,70 @@
+"""``ballbotnav plan MAP POLICIES``: the policy sequence, ``plan.json`` and two figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ballbotnav.cli.options import output_option, robot_option, scenario_arguments
+from ballbotnav.errors import BallbotnavError
+from ballbotnav.fileio import write_json
+from ballbotnav.search import Plan, load_scenario, plan_navigation
+
+__all__ = ["describe_plan", "plan_command"]
+
+
+def describe_plan(plan: Plan) -> list[str]:
+    """Lines summarizing a plan for the terminal: the sequence and the removed domains."""
+    lines = []
+    if plan.success:
+        lines.append(
+            f"plan: {' -> '.join(plan.path)} ({len(plan.path)} policies, cost {plan.cost:.2f} m)"
+        )
+    screening = {s.id: s for s in plan.screening}
+    if plan.removed:
+        causes = []
+        for pid in plan.removed:
+            s = screening[pid]
+            why = [*s.collides, *([] if s.in_bounds else ["bounds"])]
+            causes.append(f"{pid} ({', '.join(why)})")
+        lines.append(f"removed {len(plan.removed)} of {len(plan.domains)}: {', '.join(causes)}")
+    return lines
+
+
+@click.command("plan")
+@scenario_arguments
+@output_option
+@robot_option
+@click.option("--no-plots", is_flag=True, help="Skip plan.png and prepares.png.")
+def plan_command(
+    map_path: str, policies_path: str, output: Path, robot_path: str | None, no_plots: bool
+) -> None:
+    """Plan the sequence of control policies from the map's start to its goal.
+
+    Writes DIR/plan.json, DIR/plan.png (workspace, domains, sequence) and DIR/prepares.png
+    (the prepares graph). Exit 0 with a plan, 1 without, 2 on bad input.
+    """
+    scenario = load_scenario(map_path, policies_path, robot_path)
+    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    # Everything is computed before the first file is written.
+    document = plan.to_document(map_path, policies_path)
+    figures = {}
+    if not no_plots:
+        from ballbotnav.figures import plot_plan, plot_prepares, save_figure
+
+        figures = {
+            output / "plan.png": plot_plan(plan),
+            output / "prepares.png": plot_prepares(plan),
+        }
+    try:
+        write_json(output / "plan.json", document)
+        for path, figure in figures.items():
+            save_figure(figure, path)
+    except OSError as exc:
+        raise BallbotnavError(f"cannot write to {output}: {exc.strerror or exc}") from None
+    for line in describe_plan(plan):
+        click.echo(line)
+    click.echo(f"wrote {', '.join(str(p) for p in [output / 'plan.json', *figures])}")
+    if not plan.success:
+        raise plan.no_plan_error()

@@ -1,0 +1,428 @@
+"""Figures: the plan (paper Fig. 4a/5 without the trajectory) and the prepares graph (Fig. 4b).
+
+Every plot function takes ``ax=None`` (a new figure is made, without pyplot, on the Agg
+canvas), draws, and returns the figure; nothing is ever shown. :func:`save_figure` writes a
+PNG atomically and byte-reproducibly. The building blocks (:func:`draw_map`,
+:func:`draw_footprints`) are shared by the plot functions, planned and simulated alike.
+"""
+
+from __future__ import annotations
+
+import io
+import itertools
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ballbotnav.fileio import atomic_write
+
+if TYPE_CHECKING:
+    from collections.abc import Hashable
+
+    import networkx as nx
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ballbotnav.domains import Domain
+    from ballbotnav.maps import Map
+    from ballbotnav.search import Plan
+
+__all__ = [
+    "COLORS",
+    "draw_footprints",
+    "draw_map",
+    "new_axes",
+    "plot_plan",
+    "plot_prepares",
+    "save_figure",
+]
+
+COLORS = {
+    "obstacle": "#4d4d4d",
+    "domain": "#7f9fbf",
+    "path": "#1f77b4",
+    "removed": "#d62728",
+    "start": "#2ca02c",
+    "goal": "#ff7f0e",
+    "edge": "#9a9a9a",
+}
+"""The palette shared by every figure."""
+
+_DPI = 120
+_LABELS_UP_TO = 200
+"""Above this many policies, ids are not written next to them (they would be unreadable)."""
+_ARROWS_UP_TO = 2000
+"""Above this many edges, the prepares graph is drawn with plain lines (arrows are slow)."""
+
+
+def new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.5, 7.5)) -> Axes:
+    """``ax`` itself, or the axes of a new Agg figure that pyplot does not track."""
+    if ax is not None:
+        return ax
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure.add_subplot()
+
+
+def save_figure(figure: Figure, path: str | os.PathLike[str]) -> None:
+    """Write a figure as PNG, atomically and byte-identically for identical figures."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=_DPI, metadata={"Software": None})
+    atomic_write(path, buffer.getvalue())
+
+
+def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:
+    """The workspace bounds, the obstacles (with ids), the start and the goal.
+
+    With ``robot_radius``, the robot's disc is drawn at the start.
+    """
+    from matplotlib.patches import Circle, Polygon, Rectangle
+
+    xmin, ymin, xmax, ymax = world.bounds
+    ax.add_patch(
+        Rectangle(
+            (xmin, ymin),
+            xmax - xmin,
+            ymax - ymin,
+            fill=False,
+            edgecolor="black",
+            linewidth=1.2,
+            zorder=1,
+        )
+    )
+    for obstacle in world.obstacles:
+        xy = np.asarray(obstacle.shape.exterior.coords)
+        ax.add_patch(
+            Polygon(
+                xy,
+                closed=True,
+                facecolor=COLORS["obstacle"],
+                edgecolor="black",
+                linewidth=0.8,
+                zorder=3,
+            )
+        )
+        centre = obstacle.shape.representative_point()
+        ax.text(
+            centre.x,
+            centre.y,
+            obstacle.id,
+            color="white",
+            ha="center",
+            va="center",
+            fontsize=11,
+            fontweight="bold",
+            zorder=4,
+        )
+    sx, sy = world.start_position
+    gx, gy = world.goal_position
+    if robot_radius:
+        ax.add_patch(
+            Circle(
+                (sx, sy),
+                robot_radius,
+                facecolor=COLORS["start"],
+                alpha=0.35,
+                edgecolor="none",
+                zorder=5,
+            )
+        )
+    ax.plot(
+        sx,
+        sy,
+        "o",
+        color=COLORS["start"],
+        markersize=8,
+        markeredgecolor="black",
+        zorder=9,
+        label="start",
+    )
+    ax.add_patch(
+        Circle(
+            (gx, gy),
+            max(world.goal_tolerance, 0.05),
+            fill=False,
+            edgecolor=COLORS["goal"],
+            linewidth=1.0,
+            zorder=5,
+        )
+    )
+    ax.plot(
+        gx,
+        gy,
+        "*",
+        color=COLORS["goal"],
+        markersize=15,
+        markeredgecolor="black",
+        zorder=9,
+        label="goal",
+    )
+    margin = 0.02 * max(xmax - xmin, ymax - ymin)
+    ax.set_xlim(xmin - margin, xmax + margin)
+    ax.set_ylim(ymin - margin, ymax + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def draw_footprints(
+    ax: Axes,
+    domains: Sequence[Domain],
+    *,
+    color: str,
+    inner_alpha: float = 0.25,
+    outer_style: str = "--",
+    linewidth: float = 0.8,
+    zorder: float = 2,
+    label: str | None = None,
+) -> None:
+    """Inner footprints filled and outer footprints outlined, as two collections."""
+    from matplotlib.collections import PolyCollection
+
+    if not domains:
+        return
+    inner = [np.asarray(d.footprint(outer=False).exterior.coords) for d in domains]
+    outer = [np.asarray(d.footprint(outer=True).exterior.coords) for d in domains]
+    ax.add_collection(
+        PolyCollection(
+            outer,
+            facecolors="none",
+            edgecolors=color,
+            linestyles=outer_style,
+            linewidths=linewidth,
+            zorder=zorder,
+        )
+    )
+    ax.add_collection(
+        PolyCollection(
+            inner,
+            facecolors=color,
+            edgecolors=color,
+            alpha=inner_alpha,
+            linewidths=linewidth * 0.6,
+            zorder=zorder,
+            label=label,
+        )
+    )
+
+
+def _tips(ax: Axes, domains: Sequence[Domain], color: str, zorder: float) -> None:
+    """Goal positions: arrows along the exit velocity for flow policies, squares for stops."""
+    flows = [d for d in domains if d.kind == "flow"]
+    stops = [d for d in domains if d.kind == "stop"]
+    if flows:
+        xy = np.array([d.goal_position for d in flows])
+        uv = np.array([[np.cos(d.heading), np.sin(d.heading)] for d in flows])
+        ax.quiver(
+            xy[:, 0],
+            xy[:, 1],
+            uv[:, 0],
+            uv[:, 1],
+            color=color,
+            angles="xy",
+            scale_units="xy",
+            scale=3.0,
+            width=0.004,
+            zorder=zorder,
+        )
+    if stops:
+        xy = np.array([d.goal_position for d in stops])
+        ax.plot(xy[:, 0], xy[:, 1], "s", color=color, markersize=5, zorder=zorder)
+
+
+def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
+    """The workspace with every domain's footprints and the planned sequence (Fig. 4a, 5).
+
+    Kept domains are drawn grey-blue (inner D filled, outer D' dashed), removed ones red and
+    dotted, the sequence blue and numbered in execution order, joined start-to-goal by a line
+    through the goals.
+    """
+    ax = new_axes(ax)
+    draw_map(ax, plan.map, robot_radius=plan.robot_radius)
+    on_path = set(plan.path)
+    removed = set(plan.removed)
+    kept = [d for d in plan.domains if d.id not in removed and d.id not in on_path]
+    dropped = [d for d in plan.domains if d.id in removed]
+    sequence = list(plan.sequence)
+    draw_footprints(ax, kept, color=COLORS["domain"], inner_alpha=0.15, label="kept domain")
+    draw_footprints(
+        ax,
+        dropped,
+        color=COLORS["removed"],
+        inner_alpha=0.12,
+        outer_style=":",
+        label="removed domain",
+    )
+    draw_footprints(
+        ax,
+        sequence,
+        color=COLORS["path"],
+        inner_alpha=0.3,
+        outer_style="-",
+        linewidth=1.0,
+        zorder=2.5,
+        label="planned sequence",
+    )
+    _tips(ax, kept + dropped, COLORS["edge"], zorder=6)
+    _tips(ax, sequence, COLORS["path"], zorder=7)
+    if sequence:
+        route = np.array([plan.map.start_position] + [d.goal_position for d in sequence])
+        ax.plot(
+            route[:, 0], route[:, 1], "-", color=COLORS["path"], linewidth=1.5, alpha=0.8, zorder=8
+        )
+        for k, d in enumerate(sequence, start=1):
+            ax.annotate(
+                str(k),
+                d.goal_position,
+                xytext=(4, 4),
+                textcoords="offset points",
+                fontsize=8,
+                color=COLORS["path"],
+                fontweight="bold",
+                zorder=10,
+            )
+    if len(plan.domains) <= _LABELS_UP_TO:
+        for d in plan.domains:
+            if d.id not in on_path:
+                ax.annotate(
+                    d.id,
+                    d.goal_position,
+                    xytext=(4, -10),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color=COLORS["removed"] if d.id in removed else "#555555",
+                    zorder=10,
+                )
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    if plan.success:
+        summary = (
+            f"{len(plan.path)} policies, cost {plan.cost:.2f} m"
+            f" — {len(removed)} of {len(plan.domains)} domains removed"
+        )
+    else:
+        summary = f"no plan ({plan.reason})"
+    ax.set_title(f"{plan.map.name}: {summary}", fontsize=10)
+    return ax.figure
+
+
+def _spread(graph: nx.DiGraph, radius: float = 0.3) -> dict[Hashable, np.ndarray]:
+    """Node positions at their goals; nodes sharing a goal are spread on a small circle."""
+    groups: dict[tuple[float, float], list[Hashable]] = {}
+    for node, p in graph.nodes(data="position"):
+        groups.setdefault((round(p[0], 6), round(p[1], 6)), []).append(node)
+    position = {}
+    for p, nodes in groups.items():
+        for k, node in enumerate(nodes):
+            angle = 2 * np.pi * k / len(nodes) + np.pi / 4
+            offset = radius * np.array([np.cos(angle), np.sin(angle)]) if len(nodes) > 1 else 0.0
+            position[node] = np.asarray(p) + offset
+    return position
+
+
+def _arrow(
+    ax: Axes, tail: np.ndarray, head: np.ndarray, *, color: str, width: float, zorder: float
+) -> None:
+    """An arrow between two nodes, stopping short of their markers."""
+    from matplotlib.patches import FancyArrowPatch
+
+    ax.add_patch(
+        FancyArrowPatch(
+            tail,
+            head,
+            arrowstyle="-|>",
+            mutation_scale=6 + 4 * width,
+            color=color,
+            linewidth=width,
+            shrinkA=5,
+            shrinkB=5,
+            zorder=zorder,
+        )
+    )
+
+
+def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
+    """The prepares graph of the kept domains, laid out at their goals, path highlighted.
+
+    An arrow i → j means i prepares j (Fig. 4b). Start domains are green, goal domains
+    orange, the planned path's links and nodes blue.
+    """
+    from matplotlib.collections import LineCollection
+
+    ax = new_axes(ax)
+    graph = plan.graph
+    position = _spread(graph)
+    path_edges = list(itertools.pairwise(plan.path))
+    for obstacle in plan.map.obstacles:
+        xy = np.asarray(obstacle.shape.exterior.coords)
+        ax.fill(xy[:, 0], xy[:, 1], color=COLORS["obstacle"], alpha=0.15, zorder=0)
+    on_route = set(path_edges)
+    edges = [(a, b) for a, b in graph.edges if (a, b) not in on_route]
+    if len(edges) <= _ARROWS_UP_TO:
+        for a, b in edges:
+            _arrow(ax, position[a], position[b], color=COLORS["edge"], width=0.7, zorder=1)
+    else:
+        ax.add_collection(
+            LineCollection(
+                [(position[a], position[b]) for a, b in edges],
+                colors=COLORS["edge"],
+                linewidths=0.3,
+                zorder=1,
+            )
+        )
+    for a, b in path_edges:
+        _arrow(ax, position[a], position[b], color=COLORS["path"], width=2.0, zorder=3)
+    nodes = list(graph.nodes)
+    if nodes:
+        xy = np.array([position[n] for n in nodes])
+        starts, goals, on_path = set(plan.start_domains), set(plan.goal_domains), set(plan.path)
+        face = [
+            COLORS["start"]
+            if n in starts
+            else COLORS["goal"]
+            if n in goals
+            else COLORS["path"]
+            if n in on_path
+            else "white"
+            for n in nodes
+        ]
+        ax.scatter(
+            xy[:, 0],
+            xy[:, 1],
+            s=60 if len(nodes) <= _LABELS_UP_TO else 4,
+            c=face,
+            edgecolors="black",
+            linewidths=0.6,
+            zorder=4,
+        )
+        if len(nodes) <= _LABELS_UP_TO:
+            for n in nodes:
+                ax.annotate(
+                    str(n),
+                    position[n],
+                    xytext=(5, 4),
+                    textcoords="offset points",
+                    fontsize=7,
+                    zorder=5,
+                )
+    ax.plot([], [], "o", color=COLORS["start"], markeredgecolor="black", label="start domain")
+    ax.plot([], [], "o", color=COLORS["goal"], markeredgecolor="black", label="goal domain")
+    ax.plot([], [], "-", color=COLORS["path"], linewidth=2, label="planned path")
+    ax.plot([], [], "-", color=COLORS["edge"], label="i prepares j (i → j)")
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    xmin, ymin, xmax, ymax = plan.map.bounds
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_xlabel("goal x [m]")
+    ax.set_ylabel("goal y [m]")
+    ax.set_title(
+        f"prepares graph: {graph.number_of_nodes()} kept domains"
+        f" ({len(plan.removed)} removed, not shown), {graph.number_of_edges()} links",
+        fontsize=10,
+    )
+    return ax.figure

@@ -1,0 +1,186 @@
+"""Map files: the workspace, its static obstacles, the start state and the goal (Sec. V).
+
+A map file (YAML, ``schemas/map.schema.json``) is validated by the schema and then by the
+checks a schema cannot express: ordered bounds, start and goal inside the bounds and outside
+every obstacle, simple polygons, unique obstacle ids. Every problem is reported at once.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from shapely.validation import explain_validity
+
+from ballbotnav.errors import InputError, Problem
+from ballbotnav.fileio import blocked_by, duplicate_ids, load_yaml, validate
+
+__all__ = ["DEFAULT_GOAL_TOLERANCE", "Map", "Obstacle", "load_map", "map_from_document"]
+
+DEFAULT_GOAL_TOLERANCE = 0.05
+"""Default ``goal.tolerance`` [m]."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A static obstacle: a simple polygon, or a circle kept exact as a centre and a radius.
+
+    ``core`` is the polygon itself, or the circle's centre point with ``inflation`` its
+    radius, so that the distance from any geometry to the obstacle is
+    ``distance(geometry, core) - inflation`` (clipped at 0) without approximating circles.
+    """
+
+    id: str
+    kind: str
+    core: shapely.Geometry
+    inflation: float = 0.0
+
+    @property
+    def shape(self) -> shapely.Geometry:
+        """The obstacle as a polygon (circles approximated by 64 edges, for drawing)."""
+        if self.kind == "circle":
+            return self.core.buffer(self.inflation, quad_segs=16)
+        return self.core
+
+
+@dataclass(frozen=True, eq=False)
+class Map:
+    """A navigation problem's workspace (validated; see :func:`load_map`).
+
+    Attributes
+    ----------
+    name : str
+    bounds : tuple of float
+        ``(xmin, ymin, xmax, ymax)`` [m].
+    start_position, start_velocity : ndarray, shape (2,)
+        The start state [m, m/s].
+    goal_position : ndarray, shape (2,)
+        Where the robot must come to rest [m].
+    goal_tolerance : float
+        Stop policies whose goal is this close to ``goal_position`` serve the goal [m].
+    obstacles : tuple of Obstacle
+    robot_radius : float or None
+        The map's robot radius [m]; None means the robot's body radius.
+    """
+
+    name: str
+    bounds: tuple[float, float, float, float]
+    start_position: NDArray[np.float64]
+    start_velocity: NDArray[np.float64]
+    goal_position: NDArray[np.float64]
+    goal_tolerance: float = DEFAULT_GOAL_TOLERANCE
+    obstacles: tuple[Obstacle, ...] = ()
+    robot_radius: float | None = None
+
+    @property
+    def start_state(self) -> NDArray[np.float64]:
+        """The start state ``[x, y, vx, vy]``."""
+        return np.concatenate([self.start_position, self.start_velocity])
+
+    def obstacle(self, obstacle_id: str) -> Obstacle:
+        """The obstacle with this id (KeyError if none)."""
+        for obstacle in self.obstacles:
+            if obstacle.id == obstacle_id:
+                return obstacle
+        raise KeyError(obstacle_id)
+
+
+def _obstacle(doc: dict[str, Any], index: int) -> Obstacle | str:
+    """The obstacle of a schema-valid entry, or what is wrong with its polygon."""
+    oid = doc.get("id", str(index))
+    if "circle" in doc:
+        circle = doc["circle"]
+        return Obstacle(oid, "circle", shapely.Point(circle["center"]), float(circle["radius"]))
+    points = doc["polygon"]
+    if points[0] == points[-1]:
+        points = points[:-1]
+    if len(points) < 3:
+        return "needs at least 3 points (the closing point repeats the first)"
+    polygon = shapely.Polygon(points)
+    if not polygon.is_valid:
+        # explain_validity says e.g. "Self-intersection[5 5]".
+        why = re.sub(r"\[(\S+) (\S+)\]$", r" at (\1, \2)", explain_validity(polygon))
+        return f"not a simple polygon: {why.lower()}"
+    if polygon.area <= 0.0:
+        return "not a simple polygon: it has no area"
+    return Obstacle(oid, "polygon", polygon)
+
+
+def map_from_document(doc: Any, source: str) -> Map:
+    """Validate a parsed map document (schema, then semantics) and build the :class:`Map`.
+
+    The semantic checks run on every part the schema accepted, so one pass reports every
+    problem: bounds order, simple polygons, unique ids, start and goal inside the bounds and
+    outside the obstacles.
+
+    Raises
+    ------
+    InputError
+        Listing every problem, each naming ``source`` and the field.
+    """
+    problems = validate(doc, "map", source)
+    blocked = blocked_by(problems)
+    if blocked(""):
+        raise InputError(problems)
+    bounds = None
+    if not blocked("bounds"):
+        xmin, ymin, xmax, ymax = (float(v) for v in doc["bounds"])
+        if xmin < xmax and ymin < ymax:
+            bounds = (xmin, ymin, xmax, ymax)
+        else:
+            message = "must be [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax"
+            problems.append(Problem(source, "bounds", message))
+    obstacles: list[Obstacle] = []
+    ids: list[tuple[str, str]] = []
+    items = [] if blocked("obstacles", inner=False) else doc.get("obstacles", [])
+    for index, item in enumerate(items):
+        field = f"obstacles[{index}]"
+        if blocked(field):
+            continue
+        obstacle = _obstacle(item, index)
+        if isinstance(obstacle, str):
+            problems.append(Problem(source, f"{field}.polygon", obstacle))
+        else:
+            obstacles.append(obstacle)
+        ids.append((field, item.get("id", str(index))))
+    problems.extend(duplicate_ids(ids, source))
+    for field in ("start.position", "goal.position"):
+        if blocked(field):
+            continue
+        part, key = field.split(".")
+        x, y = (float(v) for v in doc[part][key])
+        if bounds is not None and not (bounds[0] <= x <= bounds[2] and bounds[1] <= y <= bounds[3]):
+            problems.append(Problem(source, field, f"lies outside the bounds {list(bounds)}"))
+        point = shapely.Point(x, y)
+        hit = [o.id for o in obstacles if shapely.distance(o.core, point) <= o.inflation]
+        if hit:
+            problems.append(Problem(source, field, f"lies inside obstacle {', '.join(hit)}"))
+    if problems:
+        raise InputError(problems)
+    return Map(
+        name=doc.get("name", Path(source).stem),
+        bounds=bounds,
+        start_position=np.array(doc["start"]["position"], dtype=float),
+        start_velocity=np.array(doc["start"].get("velocity", [0.0, 0.0]), dtype=float),
+        goal_position=np.array(doc["goal"]["position"], dtype=float),
+        goal_tolerance=float(doc["goal"].get("tolerance", DEFAULT_GOAL_TOLERANCE)),
+        obstacles=tuple(obstacles),
+        robot_radius=doc.get("robot_radius"),
+    )
+
+
+def load_map(path: str | os.PathLike[str]) -> Map:
+    """Load and validate a map file (schema ``map``, then the semantic checks).
+
+    Raises
+    ------
+    InputError
+        Every problem found, each naming the file and the field.
+    """
+    return map_from_document(load_yaml(path), str(path))

@@ -1,0 +1,198 @@
+"""Scale of the discrete planner: generated maps with N = 10^3, 10^4, 10^5 policies.
+
+Times loading the policy file (as YAML and as the same document in JSON), building the
+domains, collision filtering, building the prepares graph and A* (best of three), and prints
+the 10^5 / 10^4 ratio of graph build + A*. Targets
+(issue 3): graph build + A* for 10^5 under 30 s, ratio at most 15, loading not dominant.
+
+Each map keeps the same density (policies and obstacles per square metre), so a linear
+algorithm takes ten times longer for ten times the policies. A straight chain of flow
+policies from the start to a stop policy at the goal guarantees a plan; the rest are placed
+at random (random positions and headings), with random circles and squares as obstacles
+kept off the chain's corridor.
+
+Run: ``python benchmarks/bench_graph.py [N ...]``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from ballbotnav.domains import Domain
+from ballbotnav.maps import load_map
+from ballbotnav.policies import load_policies
+from ballbotnav.prepares import prepares_graph, screen_domains
+from ballbotnav.search import plan_navigation, plan_sequence
+
+DENSITY = 2.0  # policies per square metre
+OBSTACLES_PER_M2 = 0.02
+SPACING = 1.1  # between the tips of the guaranteed chain [m]
+REPEAT = 3  # graph build and A* are timed as the best of this many runs
+
+T = TypeVar("T")
+
+
+def _flow(mapping: dict) -> str:
+    """A mapping in YAML flow style: ``{id: P1, goal: [1.0, 2.0]}``."""
+    return "{" + ", ".join(f"{k}: {v}" for k, v in mapping.items()) + "}"
+
+
+def generate(n: int, folder: Path, seed: int = 0) -> tuple[Path, Path]:
+    """Write a map and a policy file with ``n`` policies; return their paths."""
+    rng = np.random.default_rng(seed)
+    side = math.sqrt(n / DENSITY)
+    margin = 3.0
+    y_chain = side / 2
+    start, goal = (margin, y_chain), (side - margin, y_chain)
+    obstacles = []
+    count = int(OBSTACLES_PER_M2 * side * side)
+    centres = rng.uniform(margin, side - margin, size=(count, 2))
+    centres = centres[np.abs(centres[:, 1] - y_chain) > 3.0]  # keep the chain's corridor free
+    for k, (x, y) in enumerate(centres):
+        if k % 2:
+            obstacles.append(
+                f"  - {{id: C{k}, circle: {{center: [{x:.3f}, {y:.3f}], radius: 0.5}}}}"
+            )
+        else:
+            s = 0.4
+            square = [[x - s, y - s], [x + s, y - s], [x + s, y + s], [x - s, y + s]]
+            points = ", ".join(f"[{px:.3f}, {py:.3f}]" for px, py in square)
+            obstacles.append(f"  - {{id: Q{k}, polygon: [{points}]}}")
+    map_path = folder / f"map-{n}.yaml"
+    map_path.write_text(
+        "\n".join(
+            [
+                f"name: bench-{n}",
+                f"bounds: [0, 0, {side:.3f}, {side:.3f}]",
+                f"start: {{position: [{start[0]:.3f}, {start[1]:.3f}]}}",
+                f"goal: {{position: [{goal[0]:.3f}, {goal[1]:.3f}]}}",
+                "obstacles:",
+                *obstacles,
+                "",
+            ]
+        )
+    )
+    defaults = {
+        "ellipsoid": [0.6, 0.5, 0.6, 0.45],
+        "cone_length": 1.0,
+        "outer_scale": 1.25,
+        "speed": 0.3,
+        "goal_set": [0.05, 0.05],
+    }
+    chain_x = np.arange(start[0] + 1.2, goal[0] - 0.5, SPACING)
+    policies = [
+        {
+            "id": f"L{k}",
+            "type": "flow",
+            "goal": [round(float(x), 3), round(y_chain, 3)],
+            "heading": 0,
+        }
+        for k, x in enumerate(chain_x)
+    ]
+    policies.append(
+        {
+            "id": "GOAL",
+            "type": "stop",
+            "goal": [round(float(goal[0]), 3), round(float(goal[1]), 3)],
+            "heading": 0,
+        }
+    )
+    rest = n - len(policies)
+    xy = np.round(rng.uniform(0, side, size=(rest, 2)), 3).tolist()
+    heading = np.round(rng.uniform(-180, 180, size=rest), 1).tolist()
+    stop = (rng.random(rest) < 0.1).tolist()
+    policies += [
+        {"id": f"R{k}", "type": "stop" if stop[k] else "flow", "goal": xy[k], "heading": heading[k]}
+        for k in range(rest)
+    ]
+    # The same document twice: YAML (one flow mapping a line, as a person would write it) and
+    # JSON (as a program would).
+    lines = [f"defaults: {_flow(defaults)}", "policies:"]
+    lines += [f"  - {_flow(p)}" for p in policies]
+    policies_path = folder / f"policies-{n}.yaml"
+    policies_path.write_text("\n".join(lines) + "\n")
+    (folder / f"policies-{n}.json").write_text(
+        json.dumps({"defaults": defaults, "policies": policies})
+    )
+    return map_path, policies_path
+
+
+def _best_of(repeat: int, function: Callable[..., T], *args: Any, **kwargs: Any) -> tuple[float, T]:
+    """The shortest of ``repeat`` timings of a call (the least disturbed by other load)."""
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        result = function(*args, **kwargs)
+        best = min(best, time.perf_counter() - t)
+    return best, result
+
+
+def bench(n: int, folder: Path) -> dict[str, float]:
+    map_path, policies_path = generate(n, folder)
+    times: dict[str, float] = {}
+    world = load_map(map_path)
+    t = time.perf_counter()
+    load_policies(policies_path)
+    times["load"] = time.perf_counter() - t
+    t = time.perf_counter()
+    specs = load_policies(policies_path.with_suffix(".json"))
+    times["load_json"] = time.perf_counter() - t
+    t = time.perf_counter()
+    domains = [Domain.from_policy(s) for s in specs]
+    times["domains"] = time.perf_counter() - t
+    t = time.perf_counter()
+    screening = screen_domains(domains, world, 0.185)
+    times["filter"] = time.perf_counter() - t
+    kept = [d for d, s in zip(domains, screening, strict=True) if not s.removed]
+    times["graph"], graph = _best_of(REPEAT, prepares_graph, kept)
+    t = time.perf_counter()
+    plan = plan_navigation(world, domains)
+    times["plan"] = time.perf_counter() - t
+    # A* alone, on the graph the planning call built, with its start and goal sets.
+    positions = {d.id: d.goal_position for d in kept}
+    entry = {p: math.dist(world.start_position, positions[p]) for p in plan.start_domains}
+    times["astar"], _ = _best_of(
+        REPEAT,
+        plan_sequence,
+        plan.graph,
+        entry,
+        plan.goal_domains,
+        heuristic=lambda p: max(0.0, math.dist(positions[p], world.goal_position) - 0.05),
+    )
+    print(
+        f"N={n:>6}: load YAML {times['load']:6.2f} s, JSON {times['load_json']:5.2f} s |"
+        f" domains {times['domains']:5.2f} s |"
+        f" filter {times['filter']:5.2f} s | graph {times['graph']:6.2f} s"
+        f" ({graph.number_of_edges()} edges) | A* {times['astar']:5.2f} s"
+        f" | plan_navigation {times['plan']:6.2f} s"
+        f" | kept {len(kept)} | path {len(plan.path)} policies, reason {plan.reason}",
+        flush=True,
+    )
+    return times
+
+
+def main(sizes: list[int]) -> None:
+    results = {}
+    with tempfile.TemporaryDirectory() as folder:
+        for n in sizes:
+            results[n] = bench(n, Path(folder))
+    if 10_000 in results and 100_000 in results:
+        build = {n: results[n]["graph"] + results[n]["astar"] for n in (10_000, 100_000)}
+        ratio = build[100_000] / build[10_000]
+        print(
+            f"graph build + A*: 10^4 {build[10_000]:.2f} s, 10^5 {build[100_000]:.2f} s"
+            f" (target < 30 s); ratio 10^5/10^4 = {ratio:.1f} (target <= 15)"
+        )
+
+
+if __name__ == "__main__":
+    main([int(a) for a in sys.argv[1:]] or [1_000, 10_000, 100_000])
