@@ -134,17 +134,17 @@ def _reference(c, T, tr, out):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _closed_loop(
-    p, fr, gains, tau_limit, dt, y, integ, t, coef, dur, t0, K, force, steps, ly, lu
+    p, fr, gains, tau_limit, dt, y, integ, t, coef, dur, t0, K, force, run, steps, ly, lu
 ):  # pragma: no cover - compiled
     r = p[0]
     bp, bi, bd, gp, gd = gains[0], gains[1], gains[2], gains[3], gains[4]
     record = ly.shape[1] > 0
     ref = np.empty((4, 2))
-    work = np.empty((6, 8))
-    nxt = np.empty(8)
     tau = np.empty(2)
     phi_des = np.empty(2)
     for n in range(y.shape[0]):
+        if not run[n]:
+            continue
         cur = y[n]
         for step in range(steps):
             _reference(coef[n], dur[n], t[n] - t0[n], ref)
@@ -167,9 +167,7 @@ def _closed_loop(
                 lu[n, step, 2], lu[n, step, 3] = phi_des[0], phi_des[1]
                 lu[n, step, 4], lu[n, step, 5] = ref[0, 0], ref[0, 1]
                 lu[n, step, 6], lu[n, step, 7] = ref[1, 0], ref[1, 1]
-            rk4_into(p, fr, cur, tau, force[n], dt, work, nxt)
-            for i in range(8):
-                cur[i] = nxt[i]
+            rk4_into(p, fr, cur, tau, force[n], dt, cur)
             t[n] += dt
 
 
@@ -180,13 +178,15 @@ def run_closed_loop(
     steps: int,
     *,
     force: np.ndarray | None = None,
+    mask: np.ndarray | None = None,
     record: bool = False,
 ) -> StepLog | None:
     """Advance every robot of ``state`` (in place) by ``steps`` control steps, each tracking its
     reference with the PD tracking and PID balancing controllers (Eqs. 14-15).
 
-    ``force`` (B, 4) are extra generalized forces held over the call (e.g. a push). With
-    ``record`` the per-step signals are returned as a :class:`StepLog`.
+    ``force`` (B, 4) are extra generalized forces held over the call (e.g. a push); robots
+    where ``mask`` (B,) is false are left as they are. With ``record`` the per-step signals
+    are returned as a :class:`StepLog` (NaN for masked robots).
     """
     rp = bot.params
     g = rp.gains
@@ -198,7 +198,8 @@ def run_closed_loop(
         else np.ascontiguousarray(np.broadcast_to(force, (B, 4)), float)
     )
     n_log = steps if record else 0
-    ly, lu = np.empty((B, n_log, 8)), np.empty((B, n_log, 8))
+    ly, lu = np.full((B, n_log, 8), np.nan), np.full((B, n_log, 8), np.nan)
+    run = np.ones(B, dtype=bool) if mask is None else np.ascontiguousarray(mask, dtype=bool)
     _closed_loop(
         bot.p,
         bot.friction,
@@ -213,6 +214,7 @@ def run_closed_loop(
         reference.start,
         reference.gain,
         force,
+        run,
         int(steps),
         ly,
         lu,

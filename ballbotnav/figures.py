@@ -1,4 +1,5 @@
-"""Figures: the plan (paper Fig. 4a/5 without the trajectory) and the prepares graph (Fig. 4b).
+"""Figures: the plan (paper Fig. 4a/5 without the trajectory), the prepares graph (Fig. 4b) and
+a simulated run (Fig. 5-7: paths, positions and body angles against time).
 
 Every plot function takes ``ax=None`` (a new figure is made, without pyplot, on the Agg
 canvas), draws, and returns the figure; nothing is ever shown. :func:`save_figure` writes a
@@ -28,13 +29,17 @@ if TYPE_CHECKING:
     from ballbotnav.domains import Domain
     from ballbotnav.maps import Map
     from ballbotnav.search import Plan
+    from ballbotnav.simulation import Simulation
 
 __all__ = [
     "COLORS",
     "draw_footprints",
     "draw_map",
     "new_axes",
+    "plot_body_angles",
+    "plot_paths",
     "plot_plan",
+    "plot_positions",
     "plot_prepares",
     "save_figure",
 ]
@@ -426,3 +431,156 @@ def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
         fontsize=10,
     )
     return ax.figure
+
+
+def _new_figure(rows: int, figsize: tuple[float, float]) -> tuple[Figure, list[Axes]]:
+    """A new Agg figure (untracked by pyplot) with ``rows`` axes sharing the time axis."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(rows, 1, sharex=True)
+    return figure, list(np.atleast_1d(axes))
+
+
+def _run_signals(sim: Simulation) -> dict[str, np.ndarray]:
+    """Per-step signals of the run: time, ball state, angles, references, active policy."""
+    from ballbotnav.executor import external_state
+
+    ex = sim.execution
+    n = int(ex.steps[0])
+    y = ex.log.y[0, :n]
+    return {
+        "t": np.arange(n) * sim.robot.control_dt,
+        "ext": external_state(y, sim.robot.ball_radius),
+        "phi": y[:, 2:4],
+        "phi_des": ex.log.phi_des[0, :n],
+        "x_des": ex.log.x_des[0, :n],
+        "policy": ex.policy[0, :n],
+    }
+
+
+def _policy_colors(count: int) -> list[tuple[float, ...]]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab20"]
+    return [cmap(k % 20) for k in range(count)]
+
+
+def _mark_switches(ax: Axes, sim: Simulation) -> None:
+    for t, _, _ in sim.execution.switches[0][1:]:
+        ax.axvline(t, color="#bbbbbb", linewidth=0.6, zorder=0)
+
+
+def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
+    """The executed ball path among the obstacles (paper Fig. 5).
+
+    The footprints of the planned sequence (inner filled, outer outlined), the ball's path
+    coloured by the active policy, the switch points (dots, labelled with the policy switched
+    to) and the final position.
+    """
+    from matplotlib.collections import LineCollection
+
+    ax = new_axes(ax)
+    draw_map(ax, sim.plan.map, robot_radius=sim.plan.robot_radius)
+    draw_footprints(
+        ax,
+        list(sim.plan.sequence),
+        color=COLORS["domain"],
+        inner_alpha=0.15,
+        outer_style="-",
+        linewidth=0.7,
+        label="planned domains",
+    )
+    sig = _run_signals(sim)
+    xy, pol = sig["ext"][:, :2], sig["policy"]
+    colors = _policy_colors(len(sim.execution.sequence))
+    segments = np.stack([xy[:-1], xy[1:]], axis=1)
+    ax.add_collection(
+        LineCollection(
+            segments,
+            colors=[colors[k] for k in pol[:-1]],
+            linewidths=2.2,
+            zorder=8,
+            label="ball path",
+        )
+    )
+    dt = sim.robot.control_dt
+    for t, _, to in sim.execution.switches[0][1:]:
+        k = min(round(t / dt), len(xy) - 1)
+        ax.plot(*xy[k], "o", color="black", markersize=3.5, zorder=9)
+        ax.annotate(to, xy[k], xytext=(-14, 5), textcoords="offset points", fontsize=7, zorder=10)
+    ax.plot(*xy[-1], "X", color="black", markersize=8, zorder=10, label="end")
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    summary = sim.outcome
+    if sim.outcome == "reached":
+        summary += f" in {sim.execution.end_time[0]:.1f} s"
+    ax.set_title(
+        f"{sim.plan.map.name}: {summary}, {len(sim.execution.executed[0])} policies "
+        "(path coloured by active policy, dots: switches)",
+        fontsize=9,
+    )
+    return ax.figure
+
+
+def plot_positions(sim: Simulation) -> Figure:
+    """Ball position x and y against time, desired and actual (paper Fig. 6); vertical lines
+    mark the policy switches."""
+    figure, axes = _new_figure(2, (8.0, 5.5))
+    sig = _run_signals(sim)
+    for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
+        ax.plot(
+            sig["t"],
+            sig["x_des"][:, k],
+            "--",
+            color=COLORS["goal"],
+            linewidth=1.2,
+            zorder=3,
+            label=f"{name} desired",
+        )
+        ax.plot(
+            sig["t"],
+            sig["ext"][:, k],
+            "-",
+            color=COLORS["path"],
+            linewidth=2.2,
+            label=f"{name} actual",
+        )
+        _mark_switches(ax, sim)
+        ax.set_ylabel(f"{name} [m]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title("Ball position (grey lines: policy switches)", fontsize=10)
+    return figure
+
+
+def plot_body_angles(sim: Simulation) -> Figure:
+    """Body lean angles phi_x and phi_y against time, desired and actual (paper Fig. 7)."""
+    figure, axes = _new_figure(2, (8.0, 5.5))
+    sig = _run_signals(sim)
+    for k, (ax, name) in enumerate(zip(axes, ("phi_x", "phi_y"), strict=True)):
+        ax.plot(
+            sig["t"],
+            np.degrees(sig["phi_des"][:, k]),
+            "--",
+            color=COLORS["goal"],
+            linewidth=1.0,
+            label=f"{name} desired",
+        )
+        ax.plot(
+            sig["t"],
+            np.degrees(sig["phi"][:, k]),
+            "-",
+            color=COLORS["path"],
+            linewidth=1.0,
+            label=f"{name} actual",
+        )
+        _mark_switches(ax, sim)
+        ax.set_ylabel(f"{name} [deg]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title("Body lean angles (grey lines: policy switches)", fontsize=10)
+    return figure

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import jsonschema
+import referencing
 import yaml
 
 from ballbotnav.errors import InputError, Problem
@@ -60,6 +61,17 @@ def schema(name: str) -> dict[str, Any]:
     """The JSON Schema ``schemas/<name>.schema.json``."""
     with open(data_path("schemas", f"{name}.schema.json"), encoding="utf-8") as fh:
         return json.load(fh)
+
+
+@cache
+def _registry() -> referencing.Registry:
+    """Every bundled schema under its ``$id``, so that schemas can ``$ref`` one another."""
+    resources = []
+    for path in sorted(data_path("schemas").glob("*.schema.json")):
+        with open(path, encoding="utf-8") as fh:
+            document = json.load(fh)
+        resources.append((document["$id"], referencing.Resource.from_contents(document)))
+    return referencing.Registry().with_resources(resources)
 
 
 def field_path(parts: Iterable[str | int]) -> str:
@@ -175,7 +187,7 @@ def _natural(field: str) -> list[str | int]:
 
 def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
     """Every violation of ``schemas/<schema_name>.schema.json`` and every non-finite number."""
-    validator = jsonschema.Draft202012Validator(schema(schema_name))
+    validator = jsonschema.Draft202012Validator(schema(schema_name), registry=_registry())
     problems: dict[tuple[str, str], Problem] = {}
     for path in _nonfinite(document):
         field = field_path(path)
@@ -241,6 +253,10 @@ def atomic_write(path: str | os.PathLike[str], data: bytes | str) -> None:
     payload = data.encode("utf-8") if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
+        # mkstemp makes the file private (0600); an output file gets the usual permissions.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
         os.replace(tmp, target)

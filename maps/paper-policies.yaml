@@ -26,8 +26,10 @@ policies:
   - {id: S10, type: flow, goal: [9.00, 6.66], heading: 60}
   - {id: S11, type: flow, goal: [9.49, 7.70], heading: 70}
   - {id: S12, type: flow, goal: [9.78, 8.81], heading: 80}
-  # Stop policies: wider velocity axes, so the approach can slow down inside the cone.
-  - {id: G1, type: stop, goal: [10, 10], heading: 80, ellipsoid: [0.8, 0.6, 0.8, 0.6]}
+  # Stop policies: a short cone with wide velocity axes. Within d of the tip the speed must stay
+  # below (a_du / h) d, and a smooth stop approaches its tip with v ~ d^(3/4): a_du / h of
+  # 2.5 1/s lets the plan slow down inside D' until it is in the goal set.
+  - {id: G1, type: stop, goal: [10, 10], heading: 80, cone_length: 0.6, ellipsoid: [0.8, 0.6, 1.5, 1.0]}
   - {id: N1, type: flow, goal: [0.21, 1.18], heading: 80}
   - {id: N2, type: flow, goal: [0.51, 2.29], heading: 70}
   - {id: N3, type: flow, goal: [0.99, 3.33], heading: 60}
@@ -40,6 +42,6 @@ policies:
   - {id: N10, type: flow, goal: [6.66, 9.00], heading: 30}
   - {id: N11, type: flow, goal: [7.70, 9.49], heading: 20}
   - {id: N12, type: flow, goal: [8.81, 9.78], heading: 10}
-  - {id: G2, type: stop, goal: [10, 10], heading: 10, ellipsoid: [0.8, 0.6, 0.8, 0.6]}
+  - {id: G2, type: stop, goal: [10, 10], heading: 10, cone_length: 0.6, ellipsoid: [0.8, 0.6, 1.5, 1.0]}
   - {id: D1, type: flow, goal: [6.30, 6.30], heading: 45}
   - {id: D2, type: flow, goal: [7.50, 7.50], heading: 45}

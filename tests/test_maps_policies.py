@@ -40,7 +40,8 @@ def test_bundled_paper_policies():
     by_id = {s.id: s for s in specs}
     assert by_id["S1"].ellipsoid == (0.6, 0.5, 0.6, 0.45)
     assert by_id["G1"].kind == "stop" and by_id["G1"].speed == 0.0
-    assert by_id["G1"].ellipsoid == (0.8, 0.6, 0.8, 0.6)
+    assert by_id["G1"].ellipsoid == (0.8, 0.6, 1.5, 1.0) and by_id["G1"].cone_length == 0.6
+    assert by_id["S1"].cone_length == 1.0
     assert all(s.speed == 0.3 for s in specs if s.kind == "flow")
 
 

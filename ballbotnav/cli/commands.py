@@ -6,8 +6,10 @@ import click
 
 from ballbotnav.cli.check_domains import check_domains_command
 from ballbotnav.cli.plan import plan_command
+from ballbotnav.cli.simulate import simulate_command
 
 ALL: list[click.Command] = [
     plan_command,
     check_domains_command,
+    simulate_command,
 ]

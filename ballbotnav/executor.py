@@ -1,0 +1,323 @@
+"""The hybrid switching controller (paper Sec. IV-E): run a sequence of control policies.
+
+A batch of robots starts from given states; each step, every robot's active policy is the
+one furthest along the sequence whose inner domain D contains the robot's external state
+``(x, y, vx, vy)``. On activation a policy plans, online from the entering state, a Bezier
+trajectory to its goal state and the matching optimal shape trajectories
+(:class:`~ballbotnav.control_policy.PolicyPlanner`); the PD tracking and PID balancing
+controllers track them (:func:`~ballbotnav.controllers.run_closed_loop`) until the state enters
+the next domain of the sequence.
+
+A policy is only as convergent as the trajectories it plans: the Bezier duration must keep
+every planned state that is not yet in the goal set G inside D' shrunk by a margin (the
+ellipsoidal cross-sections scaled by ``1 - margin``). Near the tip of a stop policy's cone the
+admissible speed shrinks in proportion to the distance, so this constraint, not the Sec. IV-C
+objective, usually sets the duration there.
+
+Each robot's run ends with an outcome: ``reached`` (the target is met under the final policy),
+``fell`` (lean beyond the limit), ``collision`` (the robot's disc touches an obstacle),
+``lost`` (the state left D' and G of the active policy and no domain of the sequence contains
+it) or ``timeout``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+
+from ballbotnav.control_policy import PolicyPlanner, goal_boundary
+from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
+from ballbotnav.domains import Domain, DomainArrays, inside_local, to_local
+from ballbotnav.model import Ballbot
+
+__all__ = ["OUTCOMES", "Execution", "ExecutionOptions", "MapTarget", "execute", "external_state"]
+
+log = logging.getLogger(__name__)
+
+OUTCOMES = ("reached", "timeout", "fell", "collision", "lost", "no-plan")
+_RUNNING = ""
+_PROGRESS_EVERY = 250  # steps between progress reports
+
+Progress = Callable[[float, str], None]
+"""A progress callback: ``progress(simulated_time, active_policy_id)``."""
+
+
+@dataclass(frozen=True)
+class ExecutionOptions:
+    """Limits of a run.
+
+    Attributes
+    ----------
+    duration : float
+        Longest simulated time [s].
+    fall_lean : float
+        Lean [rad] beyond which the robot has fallen (default 30 deg).
+    reach_speed : float
+        Speed [m/s] below which a robot within the target tolerance has arrived.
+    plan_margin : float
+        Relative margin inside D' that planned trajectories keep until they reach G.
+    """
+
+    duration: float = 300.0
+    fall_lean: float = math.radians(30.0)
+    reach_speed: float = 0.02
+    plan_margin: float = 0.1
+
+
+@dataclass(frozen=True)
+class MapTarget:
+    """The navigation goal: the ball within ``tolerance`` [m] of ``position``."""
+
+    position: np.ndarray
+    tolerance: float
+
+
+def external_state(y: np.ndarray, r: float) -> np.ndarray:
+    """Ball position and velocity ``[x, y, vx, vy]`` (..., 4) of robot states ``y`` (..., 8)."""
+    return r * np.concatenate([y[..., 0:2] + y[..., 2:4], y[..., 4:6] + y[..., 6:8]], axis=-1)
+
+
+@dataclass
+class Execution:
+    """The result of running a batch of robots (B of them) through a policy sequence.
+
+    ``outcome`` (B,) strings from :data:`OUTCOMES`; ``end_time`` (B,) [s]; ``executed`` the
+    policy ids each robot activated, in order; ``switches`` per robot ``(t, from, to)`` with
+    ``from`` None at the start. With recording, ``log`` holds the per-step signals (B, n, ...)
+    and ``policy`` (B, n) the index into ``sequence`` of the policy active at each step (-1 once
+    the robot's run has ended); ``steps`` (B,) counts each robot's recorded steps.
+    """
+
+    sequence: tuple[str, ...]
+    outcome: np.ndarray
+    end_time: np.ndarray
+    final_state: np.ndarray
+    executed: list[list[str]]
+    switches: list[list[tuple[float, str | None, str]]]
+    steps: np.ndarray
+    log: StepLog | None = None
+    policy: np.ndarray | None = None
+    max_lean: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class _Sequence:
+    """The geometry of a policy sequence as arrays, for batched membership tests.
+
+    Per-robot queries take states of shape (B, ..., 4) and the index (B,) of one policy of the
+    sequence per robot.
+    """
+
+    def __init__(self, domains: Sequence[Domain]) -> None:
+        self.domains = tuple(domains)
+        self.ids = tuple(d.id for d in self.domains)
+        self.arrays = a = DomainArrays.from_domains(self.domains)
+        self.outer_axes = a.semi_axes * a.outer_scale[:, None]
+        self.outer_h = a.cone_length * a.outer_scale
+
+    @staticmethod
+    def _rows(values: np.ndarray, idx: np.ndarray, ndim: int) -> np.ndarray:
+        """``values[idx]`` shaped to broadcast against states (B, ..., 4) of ``ndim`` dims."""
+        v = values[idx]
+        return v.reshape(len(idx), *([1] * (ndim - 2)), *v.shape[1:])
+
+    def _local(self, ext: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        a, n = self.arrays, ext.ndim
+        return to_local(
+            ext,
+            self._rows(a.goal_position, idx, n),
+            self._rows(a.goal_velocity, idx, n),
+            self._rows(a.heading, idx, n),
+        )
+
+    def outer(self, ext: np.ndarray, idx: np.ndarray, shrink: float = 0.0) -> np.ndarray:
+        """Whether states are in D' of their robot's policy, cross-sections scaled by
+        ``1 - shrink``."""
+        return self._outer_local(self._local(ext, idx), idx, shrink)
+
+    def in_goal(self, ext: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Whether states are in the goal set G of their robot's policy."""
+        return self._goal_local(self._local(ext, idx), idx)
+
+    def classify(self, ext: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, ...]:
+        """For robot states (B, 4): membership (B, S) in every inner domain D, and whether each
+        robot is in D' and in G of its policy ``idx`` (B,), from one change of frame."""
+        a = self.arrays
+        local = to_local(ext[:, None, :], a.goal_position, a.goal_velocity, a.heading)
+        inside = inside_local(local, a.semi_axes, a.cone_length)
+        own = local[np.arange(len(idx)), idx]
+        return inside, self._outer_local(own, idx, 0.0), self._goal_local(own, idx)
+
+    def _outer_local(self, local: np.ndarray, idx: np.ndarray, shrink: float) -> np.ndarray:
+        axes = self.outer_axes * np.array([1.0, 1 - shrink, 1 - shrink, 1 - shrink])
+        n = local.ndim
+        return inside_local(local, self._rows(axes, idx, n), self._rows(self.outer_h, idx, n))
+
+    def _goal_local(self, local: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        local = np.abs(local)
+        eps = self._rows(self.arrays.goal_set, idx, local.ndim)
+        return (local[..., :2] <= eps[..., :1]).all(-1) & (local[..., 2:] <= eps[..., 1:]).all(-1)
+
+
+def execute(
+    bot: Ballbot,
+    sequence: Sequence[Domain],
+    start: np.ndarray,
+    *,
+    target: MapTarget | None = None,
+    obstacles: Sequence[shapely.Geometry] = (),
+    robot_radius: float | None = None,
+    options: ExecutionOptions | None = None,
+    record: bool = False,
+    planner: PolicyPlanner | None = None,
+    progress: Progress | None = None,
+) -> Execution:
+    """Run robots from ``start`` states (B, 8) through the policy ``sequence``.
+
+    Parameters
+    ----------
+    target : MapTarget, optional
+        The navigation goal; a robot has ``reached`` it under the final policy when within its
+        tolerance and slower than ``options.reach_speed``. Without a target, reaching the goal
+        set G of the final policy counts (the convergence test of Sec. IV-B).
+    obstacles, robot_radius
+        Static obstacles and the robot's disc radius [m] for collision detection.
+    record : bool
+        Keep the per-step signals (for trajectories and figures).
+    progress : callable, optional
+        Called every few hundred steps with the simulated time and the first robot's policy.
+    """
+    options = options or ExecutionOptions()
+    planner = planner or PolicyPlanner(bot)
+    rp = bot.params
+    r, dt = rp.ball_radius, rp.control_dt
+    radius = rp.body_radius if robot_radius is None else robot_radius
+    seq = _Sequence(sequence)
+    last = len(seq.domains) - 1
+    y0 = np.ascontiguousarray(np.atleast_2d(np.asarray(start, float)))
+    B = y0.shape[0]
+    state = ClosedLoopState(y0.copy(), np.zeros((B, 2)), np.zeros(B))
+    obstacle_union = shapely.union_all(list(obstacles)) if len(obstacles) else None
+    if obstacle_union is not None:
+        shapely.prepare(obstacle_union)
+
+    outcome = np.full(B, _RUNNING, dtype=object)
+    end_time = np.full(B, np.nan)
+    active = np.full(B, -1)
+    executed: list[list[str]] = [[] for _ in range(B)]
+    switches: list[list[tuple[float, str | None, str]]] = [[] for _ in range(B)]
+    max_lean = np.zeros(B)
+    reference: Reference | None = None
+
+    def activate(rows: np.ndarray, new: np.ndarray) -> None:
+        nonlocal reference
+        goal = goal_boundary(seq.arrays.goal_position[new], seq.arrays.goal_velocity[new])
+
+        def stays_inside(derivs: np.ndarray) -> np.ndarray:
+            ext = np.concatenate([derivs[..., 0, :], derivs[..., 1, :]], axis=-1)
+            idx = np.broadcast_to(new[:, None], ext.shape[:2]).reshape(-1)
+            flat = ext.reshape(-1, *ext.shape[2:])
+            ok = seq.outer(flat, idx, options.plan_margin) | seq.in_goal(flat, idx)
+            return ok.all(axis=-1).reshape(ext.shape[:2])
+
+        ref, feasible = planner.plan(state.y[rows], goal, state.t[rows], constraint=stays_inside)
+        for b, ok, j in zip(rows, feasible, new, strict=True):
+            if not ok:
+                log.warning("robot %d: no duration keeps the plan of %s inside D'", b, seq.ids[j])
+            prev = seq.ids[active[b]] if active[b] >= 0 else None
+            switches[b].append((float(state.t[b]), prev, seq.ids[j]))
+            executed[b].append(seq.ids[j])
+        reference = ref if reference is None else reference.replace_rows(rows, ref)
+        active[rows] = new
+
+    ext = external_state(state.y, r)
+    first = _furthest(seq.classify(ext, np.zeros(B, dtype=int))[0], active)
+    uncovered = first < 0
+    outcome[uncovered], end_time[uncovered] = "lost", 0.0
+    if (~uncovered).any():
+        rows = np.flatnonzero(~uncovered)
+        if reference is None:
+            # Rows never activated keep a placeholder reference; they do not run.
+            placeholder, _ = planner.plan(state.y, goal_boundary(ext[:, :2], 0.0), 0.0)
+            reference = placeholder
+        activate(rows, first[rows])
+
+    n_max = math.ceil(options.duration / dt)
+    logs: list[StepLog] = []
+    policy_log: list[np.ndarray] = []
+    steps = np.zeros(B, dtype=int)
+    for k in range(n_max):
+        running = outcome == _RUNNING
+        if not running.any():
+            break
+        if progress is not None and k % _PROGRESS_EVERY == 0:
+            progress(float(state.t.max()), seq.ids[max(int(active[0]), 0)])
+        if record:
+            policy_log.append(np.where(running, active, -1))
+        step = run_closed_loop(bot, state, reference, 1, record=record, mask=running)
+        if record:
+            logs.append(step)
+        steps[running] += 1
+        ext = external_state(state.y, r)
+        lean = np.hypot(state.y[:, 2], state.y[:, 3])
+        max_lean = np.where(running, np.maximum(max_lean, lean), max_lean)
+
+        inside, in_outer, in_goal = seq.classify(ext, np.maximum(active, 0))
+        nxt = _furthest(inside, active)
+        moving_on = running & (nxt > active)
+        if moving_on.any():
+            rows = np.flatnonzero(moving_on)
+            activate(rows, nxt[rows])
+            inside, in_outer, in_goal = seq.classify(ext, np.maximum(active, 0))
+
+        ended = np.full(B, _RUNNING, dtype=object)
+        if target is not None:
+            near = np.linalg.norm(ext[:, :2] - target.position, axis=1) <= target.tolerance
+            slow = np.linalg.norm(ext[:, 2:], axis=1) < options.reach_speed
+            arrived = (active == last) & near & slow
+        else:
+            arrived = (active == last) & in_goal
+        ended[arrived] = "reached"
+        astray = ~(in_outer | in_goal) & ~inside.any(axis=1)
+        ended[astray & ~arrived] = "lost"
+        if obstacle_union is not None:
+            hit = shapely.distance(obstacle_union, shapely.points(ext[:, :2])) < radius
+            ended[hit] = "collision"
+        ended[lean > options.fall_lean] = "fell"
+        finished = running & (ended != _RUNNING)
+        outcome[finished] = ended[finished]
+        end_time[finished] = state.t[finished]
+    still = outcome == _RUNNING
+    outcome[still], end_time[still] = "timeout", state.t[still]
+
+    result = Execution(
+        sequence=seq.ids,
+        outcome=outcome.astype(str),
+        end_time=end_time,
+        final_state=state.y.copy(),
+        executed=executed,
+        switches=switches,
+        steps=steps,
+        max_lean=max_lean,
+    )
+    if record and logs:
+        result.log = StepLog(
+            *(
+                np.concatenate([getattr(s, f) for s in logs], axis=1)
+                for f in ("y", "tau", "phi_des", "x_des", "v_des")
+            )
+        )
+        result.policy = np.stack(policy_log, axis=1)
+    return result
+
+
+def _furthest(inside: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """Index of the furthest domain along the sequence containing each state, if it lies
+    beyond the active one; else the active index."""
+    S = inside.shape[1]
+    ranks = np.where(inside, np.arange(S)[None, :], -1).max(axis=1)
+    return np.where(ranks > active, ranks, active)

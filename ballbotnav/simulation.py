@@ -1,0 +1,207 @@
+"""The main job: plan a policy sequence for a scenario and execute it on the 3D ballbot.
+
+:func:`simulate` runs the planner (:func:`~ballbotnav.search.plan_navigation`) and the hybrid
+executor (:func:`~ballbotnav.executor.execute`) for one robot; :func:`trajectory_table` and
+:func:`summary_document` turn the result into the ``trajectory.csv`` and ``summary.json``
+outputs (``schemas/summary.schema.json``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+
+from ballbotnav.executor import (
+    Execution,
+    ExecutionOptions,
+    MapTarget,
+    Progress,
+    execute,
+    external_state,
+)
+from ballbotnav.model import Ballbot
+from ballbotnav.robot import RobotParams
+from ballbotnav.search import Plan, Scenario, plan_navigation
+
+__all__ = [
+    "TRAJECTORY_COLUMNS",
+    "Simulation",
+    "simulate",
+    "start_configuration",
+    "summary_document",
+    "trajectory_table",
+]
+
+TRAJECTORY_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "theta_x",
+    "theta_y",
+    "phi_x",
+    "phi_y",
+    "dtheta_x",
+    "dtheta_y",
+    "dphi_x",
+    "dphi_y",
+    "tau_x",
+    "tau_y",
+    "phi_x_des",
+    "phi_y_des",
+    "policy",
+    "x_des",
+    "y_des",
+    "vx_des",
+    "vy_des",
+)
+
+
+def start_configuration(position: np.ndarray, velocity: np.ndarray, r: float) -> np.ndarray:
+    """Robot state ``[q, qd]`` (8,) upright at a ball position and velocity."""
+    y = np.zeros(8)
+    y[0:2] = np.asarray(position, float) / r
+    y[4:6] = np.asarray(velocity, float) / r
+    return y
+
+
+@dataclass(frozen=True, eq=False)
+class Simulation:
+    """A planned and executed scenario: the plan, the execution (None without a plan)."""
+
+    scenario: Scenario
+    plan: Plan
+    execution: Execution | None
+
+    @property
+    def outcome(self) -> str:
+        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost`` or ``no-plan``."""
+        return "no-plan" if self.execution is None else str(self.execution.outcome[0])
+
+    @property
+    def robot(self) -> RobotParams:
+        return self.scenario.robot
+
+
+def simulate(
+    scenario: Scenario,
+    options: ExecutionOptions | None = None,
+    *,
+    progress: Progress | None = None,
+) -> Simulation:
+    """Plan the scenario's policy sequence and execute it from its start state, recording.
+
+    ``progress(t, policy_id)`` is called now and then with the simulated time.
+    """
+    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    if not plan.success:
+        return Simulation(scenario, plan, None)
+    world, robot = scenario.map, scenario.robot
+    bot = Ballbot(robot)
+    y0 = start_configuration(world.start_position, world.start_velocity, robot.ball_radius)
+    execution = execute(
+        bot,
+        plan.sequence,
+        y0[None],
+        target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
+        obstacles=[o.shape for o in world.obstacles],
+        robot_radius=plan.robot_radius,
+        options=options,
+        record=True,
+        progress=progress,
+    )
+    return Simulation(scenario, plan, execution)
+
+
+def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:
+    """Header and rows of ``trajectory.csv``: one row per control step (every ``every``-th).
+
+    ``x, y, vx, vy`` are the ball centre's; ``tau_*`` the torque applied over the step that
+    starts at ``t``; ``policy`` the id of the active policy.
+    """
+    ex = sim.execution
+    if ex is None or ex.log is None:
+        return TRAJECTORY_COLUMNS, []
+    n = int(ex.steps[0])
+    dt = sim.robot.control_dt
+    keep = np.arange(0, n, every)
+    y = ex.log.y[0, keep]
+    ext = external_state(y, sim.robot.ball_radius)
+    t = keep * dt
+    numbers = np.concatenate(
+        [t[:, None], ext, y, ex.log.tau[0, keep], ex.log.phi_des[0, keep]], axis=1
+    ).tolist()
+    extra = np.concatenate([ex.log.x_des[0, keep], ex.log.v_des[0, keep]], axis=1).tolist()
+    ids = [ex.sequence[i] for i in ex.policy[0, keep]]
+    return TRAJECTORY_COLUMNS, [
+        [*a, pid, *b] for a, pid, b in zip(numbers, ids, extra, strict=True)
+    ]
+
+
+def min_clearance(sim: Simulation) -> float | None:
+    """Smallest distance [m] between the robot's disc and an obstacle over the run."""
+    ex = sim.execution
+    if ex is None or ex.log is None or not sim.scenario.map.obstacles:
+        return None
+    xy = external_state(ex.log.y[0, : int(ex.steps[0])], sim.robot.ball_radius)[:, :2]
+    union = shapely.union_all([o.shape for o in sim.scenario.map.obstacles])
+    return float(shapely.distance(union, shapely.points(xy)).min() - sim.plan.robot_radius)
+
+
+def summary_document(
+    sim: Simulation, *, map_path: str, policies_path: str, seed: int, wall_time: float
+) -> dict[str, Any]:
+    """The ``summary.json`` document (``schemas/summary.schema.json``)."""
+    world, robot, ex = sim.scenario.map, sim.robot, sim.execution
+    base: dict[str, Any] = {
+        "map": map_path,
+        "policies": policies_path,
+        "outcome": sim.outcome,
+        "reached_goal": sim.outcome == "reached",
+        "planned_path": list(sim.plan.path),
+    }
+    if ex is None:
+        state = np.concatenate([world.start_position, world.start_velocity])
+        rest: dict[str, Any] = {
+            "time_to_goal": None,
+            "executed": [],
+            "switches": [],
+            "duration": 0.0,
+            "steps": 0,
+            "max_lean_deg": 0.0,
+            "reason": sim.plan.reason,
+        }
+    else:
+        state = external_state(ex.final_state[0], robot.ball_radius)
+        rest = {
+            "time_to_goal": float(ex.end_time[0]) if sim.outcome == "reached" else None,
+            "executed": ex.executed[0],
+            "switches": [{"t": t, "from": a, "to": b} for t, a, b in ex.switches[0]],
+            "duration": float(ex.end_time[0]),
+            "steps": int(ex.steps[0]),
+            "max_lean_deg": math.degrees(float(ex.max_lean[0])),
+            "reason": None,
+        }
+    return {
+        **base,
+        "time_to_goal": rest["time_to_goal"],
+        "goal_error": float(np.linalg.norm(state[:2] - world.goal_position)),
+        "final_state": dict(zip(("x", "y", "vx", "vy"), map(float, state), strict=True)),
+        "executed": rest["executed"],
+        "switches": rest["switches"],
+        "replans": 0,
+        "min_clearance": min_clearance(sim),
+        "max_lean_deg": rest["max_lean_deg"],
+        "duration": rest["duration"],
+        "steps": rest["steps"],
+        "control_dt": robot.control_dt,
+        "wall_time": wall_time,
+        "seed": seed,
+        "no_plan_reason": rest["reason"],
+        "robot": robot.to_document(),
+    }
