@@ -35,7 +35,15 @@ from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_clos
 from ballbotnav.domains import Domain, DomainArrays, inside_local, to_local
 from ballbotnav.model import Ballbot
 
-__all__ = ["OUTCOMES", "Execution", "ExecutionOptions", "MapTarget", "execute", "external_state"]
+__all__ = [
+    "OUTCOMES",
+    "Execution",
+    "ExecutionOptions",
+    "MapTarget",
+    "execute",
+    "external_state",
+    "upright_states",
+]
 
 log = logging.getLogger(__name__)
 
@@ -80,6 +88,16 @@ class MapTarget:
 def external_state(y: np.ndarray, r: float) -> np.ndarray:
     """Ball position and velocity ``[x, y, vx, vy]`` (..., 4) of robot states ``y`` (..., 8)."""
     return r * np.concatenate([y[..., 0:2] + y[..., 2:4], y[..., 4:6] + y[..., 6:8]], axis=-1)
+
+
+def upright_states(external: np.ndarray, r: float) -> np.ndarray:
+    """Robot states (N, 8), upright and not rotating, at ball states ``[x, y, vx, vy]`` (N, 4):
+    the inverse of :func:`external_state` for an upright body."""
+    external = np.atleast_2d(np.asarray(external, float))
+    y = np.zeros((external.shape[0], 8))
+    y[:, 0:2] = external[:, 0:2] / r
+    y[:, 4:6] = external[:, 2:4] / r
+    return y
 
 
 @dataclass

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.sparse import block_diag
 
 from ballbotnav.model import Ballbot
 
@@ -99,38 +98,31 @@ class ShapePlanner:
 
         Notes
         -----
-        The B problems are solved as one ``scipy.optimize.least_squares`` problem with a
-        block-diagonal Jacobian sparsity, so a batch costs little more than one trajectory.
-        Parameters are scaled by ``K_hat`` for conditioning. Where the trajectory leaves part of
-        ``K`` undetermined (a straight line excites one direction only), a vanishing penalty
-        (weight 1e-3 of the acceleration's norm) picks the minimizer nearest ``initial``.
+        Each trajectory is its own small ``scipy.optimize.least_squares`` problem (four
+        unknowns; a few milliseconds): stacking them into one problem would share one trust
+        region among all and converge far more slowly. Parameters are scaled by ``K_hat``.
+        Where the trajectory leaves part of ``K`` undetermined (a straight line excites one
+        direction only), a vanishing penalty (weight 1e-3 of the acceleration's norm) picks
+        the minimizer nearest ``initial``.
         """
         acc, jerk, snap = (np.asarray(a, float) for a in (acc, jerk, snap))
-        B, nt = acc.shape[:2]
+        B = acc.shape[0]
         k0 = self.k_hat() if initial is None else np.asarray(initial, float)
         k0 = np.broadcast_to(k0, (B, 2, 2))
         scale = float(np.abs(self.k_hat()).max())
+        out = np.empty((B, 2, 2))
+        for b in range(B):
+            data = (acc[b : b + 1], jerk[b : b + 1], snap[b : b + 1])
+            x0 = k0[b].ravel() / scale
+            weight = 1e-3 * np.linalg.norm(acc[b])
 
-        x0 = (k0 / scale).reshape(B, 4)
-        weight = 1e-3 * np.linalg.norm(acc.reshape(B, -1), axis=1)[:, None]
+            def fun(x: np.ndarray, data: tuple = data, x0: np.ndarray = x0, w: float = weight):
+                fit = self.residual(x.reshape(1, 2, 2) * scale, *data).ravel()
+                return np.concatenate([fit, w * (x - x0)])
 
-        def fun(x: np.ndarray) -> np.ndarray:
-            data = self.residual(x.reshape(B, 2, 2) * scale, acc, jerk, snap).reshape(B, -1)
-            penalty = weight * (x.reshape(B, 4) - x0)
-            return np.concatenate([data, penalty], axis=1).ravel()
-
-        sparsity = block_diag([np.ones((2 * nt + 4, 4))] * B, format="csr")
-        sol = least_squares(
-            fun,
-            x0.ravel(),
-            jac_sparsity=sparsity if B > 1 else None,
-            method="trf",
-            x_scale=1.0,
-            xtol=1e-10,
-            ftol=1e-10,
-            gtol=1e-12,
-        )
-        return sol.x.reshape(B, 2, 2) * scale
+            sol = least_squares(fun, x0, method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-12)
+            out[b] = sol.x.reshape(2, 2) * scale
+        return out
 
     @staticmethod
     def plan(

@@ -22,6 +22,7 @@ from ballbotnav.executor import (
     Progress,
     execute,
     external_state,
+    upright_states,
 )
 from ballbotnav.model import Ballbot
 from ballbotnav.robot import RobotParams
@@ -31,7 +32,6 @@ __all__ = [
     "TRAJECTORY_COLUMNS",
     "Simulation",
     "simulate",
-    "start_configuration",
     "summary_document",
     "trajectory_table",
 ]
@@ -60,14 +60,6 @@ TRAJECTORY_COLUMNS = (
     "vx_des",
     "vy_des",
 )
-
-
-def start_configuration(position: np.ndarray, velocity: np.ndarray, r: float) -> np.ndarray:
-    """Robot state ``[q, qd]`` (8,) upright at a ball position and velocity."""
-    y = np.zeros(8)
-    y[0:2] = np.asarray(position, float) / r
-    y[4:6] = np.asarray(velocity, float) / r
-    return y
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,11 +95,11 @@ def simulate(
         return Simulation(scenario, plan, None)
     world, robot = scenario.map, scenario.robot
     bot = Ballbot(robot)
-    y0 = start_configuration(world.start_position, world.start_velocity, robot.ball_radius)
+    y0 = upright_states(world.start_state, robot.ball_radius)
     execution = execute(
         bot,
         plan.sequence,
-        y0[None],
+        y0,
         target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
         obstacles=[o.shape for o in world.obstacles],
         robot_radius=plan.robot_radius,

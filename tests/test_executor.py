@@ -8,9 +8,14 @@ import numpy as np
 import shapely
 
 from ballbotnav.domains import Domain
-from ballbotnav.executor import ExecutionOptions, MapTarget, execute, external_state
+from ballbotnav.executor import (
+    ExecutionOptions,
+    MapTarget,
+    execute,
+    external_state,
+    upright_states,
+)
 from ballbotnav.model import Ballbot, RobotParams
-from ballbotnav.simulation import start_configuration
 
 PARAMS = RobotParams.default()
 BOT = Ballbot(PARAMS)
@@ -42,7 +47,7 @@ def _chain(heading_deg: float = 0.0) -> list[Domain]:
 
 
 def _start(xy: tuple[float, float]) -> np.ndarray:
-    return start_configuration(np.array(xy), np.zeros(2), R)[None]
+    return upright_states([*xy, 0.0, 0.0], R)
 
 
 def test_flow_chain_runs_through_without_stopping_and_stops_at_the_end() -> None:

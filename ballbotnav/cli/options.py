@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
-__all__ = ["DEFAULT_OUTPUT", "output_option", "robot_option", "scenario_arguments"]
+__all__ = [
+    "DEFAULT_OUTPUT",
+    "ProgressLine",
+    "output_option",
+    "robot_option",
+    "scenario_arguments",
+]
 
 DEFAULT_OUTPUT = Path("ballbotnav-out")
 
@@ -47,3 +54,25 @@ def output_option(command: F) -> F:
         show_default=True,
         help="Output directory (created if needed).",
     )(command)
+
+
+class ProgressLine:
+    """A one-line progress report on a terminal's stderr, shown once a run passes a second."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.started = time.monotonic()
+        self.shown = False
+
+    def __call__(self, t: float, policy: str) -> None:
+        self.show(f"simulating: t = {t:6.1f} s, policy {policy:<12}")
+
+    def show(self, text: str) -> None:
+        """Overwrite the line with ``text`` (once the run has lasted a second)."""
+        if self.enabled and time.monotonic() - self.started > 1.0:
+            click.echo(f"\r{text}", err=True, nl=False)
+            self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            click.echo(err=True)

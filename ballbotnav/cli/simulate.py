@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from ballbotnav.cli.options import output_option, robot_option
+from ballbotnav.cli.options import ProgressLine, output_option, robot_option
 from ballbotnav.errors import BallbotnavError, InputError
 from ballbotnav.executor import ExecutionOptions
 from ballbotnav.fileio import data_path, write_csv, write_json
@@ -16,24 +16,6 @@ from ballbotnav.search import load_scenario
 from ballbotnav.simulation import simulate, summary_document, trajectory_table
 
 __all__ = ["simulate_command"]
-
-
-class _ProgressLine:
-    """A one-line progress report on a terminal's stderr, shown once a run passes a second."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.started = time.monotonic()
-        self.shown = False
-
-    def __call__(self, t: float, policy: str) -> None:
-        if self.enabled and time.monotonic() - self.started > 1.0:
-            click.echo(f"\rsimulating: t = {t:6.1f} s, policy {policy:<12}", err=True, nl=False)
-            self.shown = True
-
-    def close(self) -> None:
-        if self.shown:
-            click.echo(err=True)
 
 
 @click.command("simulate")
@@ -88,7 +70,7 @@ def simulate_command(
         policies_path = str(data_path("maps", "paper-policies.yaml"))
     scenario = load_scenario(map_path, policies_path, robot_path)
     started = time.perf_counter()
-    progress = _ProgressLine(enabled=not quiet and sys.stderr.isatty())
+    progress = ProgressLine(enabled=not quiet and sys.stderr.isatty())
     try:
         sim = simulate(scenario, ExecutionOptions(duration=duration), progress=progress)
     finally:
