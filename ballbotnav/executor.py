@@ -243,9 +243,15 @@ def execute(
             return ok.all(axis=-1).reshape(ext.shape[:2])
 
         ref, feasible = planner.plan(state.y[rows], goal, state.t[rows], constraint=stays_inside)
-        for b, ok, j in zip(rows, feasible, new, strict=True):
-            if not ok:
-                log.warning("robot %d: no duration keeps the plan of %s inside D'", b, seq.ids[j])
+        if not feasible.all():
+            log.warning(
+                "%d of %d activations: no duration keeps the plan inside D' (%s); "
+                "tracking the least-leaning plan",
+                (~feasible).sum(),
+                len(rows),
+                ", ".join(sorted({seq.ids[j] for j in new[~feasible]})),
+            )
+        for b, j in zip(rows, new, strict=True):
             prev = seq.ids[active[b]] if active[b] >= 0 else None
             switches[b].append((float(state.t[b]), prev, seq.ids[j]))
             executed[b].append(seq.ids[j])
