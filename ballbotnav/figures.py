@@ -524,63 +524,54 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     return ax.figure
 
 
-def plot_positions(sim: Simulation) -> Figure:
-    """Ball position x and y against time, desired and actual (paper Fig. 6); vertical lines
-    mark the policy switches."""
+def _desired_and_actual(
+    sim: Simulation,
+    desired: np.ndarray,
+    actual: np.ndarray,
+    names: tuple[str, str],
+    unit: str,
+    title: str,
+) -> Figure:
+    """Two stacked time plots (x and y components), desired dashed over actual, with the
+    policy switches as vertical lines."""
     figure, axes = _new_figure(2, (8.0, 5.5))
-    sig = _run_signals(sim)
-    for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
+    t = _run_signals(sim)["t"]
+    for k, (ax, name) in enumerate(zip(axes, names, strict=True)):
+        ax.plot(t, actual[:, k], "-", color=COLORS["path"], linewidth=2.2, label=f"{name} actual")
         ax.plot(
-            sig["t"],
-            sig["x_des"][:, k],
+            t,
+            desired[:, k],
             "--",
             color=COLORS["goal"],
             linewidth=1.2,
             zorder=3,
             label=f"{name} desired",
         )
-        ax.plot(
-            sig["t"],
-            sig["ext"][:, k],
-            "-",
-            color=COLORS["path"],
-            linewidth=2.2,
-            label=f"{name} actual",
-        )
         _mark_switches(ax, sim)
-        ax.set_ylabel(f"{name} [m]")
+        ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", fontsize=8)
     axes[-1].set_xlabel("t [s]")
-    axes[0].set_title("Ball position (grey lines: policy switches)", fontsize=10)
+    axes[0].set_title(f"{title} (grey lines: policy switches)", fontsize=10)
     return figure
+
+
+def plot_positions(sim: Simulation) -> Figure:
+    """Ball position x and y against time, desired and actual (paper Fig. 6)."""
+    sig = _run_signals(sim)
+    return _desired_and_actual(
+        sim, sig["x_des"], sig["ext"][:, :2], ("x", "y"), "m", "Ball position"
+    )
 
 
 def plot_body_angles(sim: Simulation) -> Figure:
     """Body lean angles phi_x and phi_y against time, desired and actual (paper Fig. 7)."""
-    figure, axes = _new_figure(2, (8.0, 5.5))
     sig = _run_signals(sim)
-    for k, (ax, name) in enumerate(zip(axes, ("phi_x", "phi_y"), strict=True)):
-        ax.plot(
-            sig["t"],
-            np.degrees(sig["phi_des"][:, k]),
-            "--",
-            color=COLORS["goal"],
-            linewidth=1.0,
-            label=f"{name} desired",
-        )
-        ax.plot(
-            sig["t"],
-            np.degrees(sig["phi"][:, k]),
-            "-",
-            color=COLORS["path"],
-            linewidth=1.0,
-            label=f"{name} actual",
-        )
-        _mark_switches(ax, sim)
-        ax.set_ylabel(f"{name} [deg]")
-        ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    axes[0].set_title("Body lean angles (grey lines: policy switches)", fontsize=10)
-    return figure
+    return _desired_and_actual(
+        sim,
+        np.degrees(sig["phi_des"]),
+        np.degrees(sig["phi"]),
+        ("phi_x", "phi_y"),
+        "deg",
+        "Body lean angles",
+    )

@@ -9,7 +9,7 @@ import sys
 import click
 import numpy as np
 
-from ballbotnav.cli.options import ProgressLine, robot_option, scenario_arguments
+from ballbotnav.cli.options import ProgressLine, robot_option, scenario_arguments, seed_option
 from ballbotnav.control_policy import PolicyPlanner
 from ballbotnav.convergence import ConvergenceCheck, check_convergence
 from ballbotnav.errors import BallbotnavError
@@ -159,7 +159,7 @@ def _failures(
     show_default=True,
     help="Monte Carlo samples per kept policy (0: static check only).",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the samples.")
+@seed_option("Seed of the samples.")
 @click.option(
     "--min-rate",
     type=click.FloatRange(0.0, 1.0),

@@ -15,6 +15,7 @@ __all__ = [
     "output_option",
     "robot_option",
     "scenario_arguments",
+    "seed_option",
 ]
 
 DEFAULT_OUTPUT = Path("ballbotnav-out")
@@ -54,6 +55,11 @@ def output_option(command: F) -> F:
         show_default=True,
         help="Output directory (created if needed).",
     )(command)
+
+
+def seed_option(help_text: str) -> Callable[[F], F]:
+    """``--seed N`` (default 0) with a command's own help text."""
+    return click.option("--seed", type=int, default=0, show_default=True, help=help_text)
 
 
 class ProgressLine:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from ballbotnav.cli.options import ProgressLine, output_option, robot_option
+from ballbotnav.cli.options import ProgressLine, output_option, robot_option, seed_option
 from ballbotnav.errors import BallbotnavError, InputError
 from ballbotnav.executor import ExecutionOptions
 from ballbotnav.fileio import data_path, write_csv, write_json
@@ -37,13 +37,7 @@ __all__ = ["simulate_command"]
     show_default=True,
     help="Keep every N-th control step in trajectory.csv.",
 )
-@click.option(
-    "--seed",
-    type=int,
-    default=0,
-    show_default=True,
-    help="Seed of every random choice (recorded in summary.json).",
-)
+@seed_option("Seed of every random choice (recorded in summary.json).")
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 def simulate_command(
