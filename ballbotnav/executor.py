@@ -32,6 +32,7 @@ import shapely
 
 from ballbotnav.control_policy import PolicyPlanner, goal_boundary
 from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
+from ballbotnav.disturbances import Push, push_forces
 from ballbotnav.domains import Domain, DomainArrays, inside_local, to_local
 from ballbotnav.model import Ballbot
 
@@ -193,6 +194,7 @@ def execute(
     record: bool = False,
     planner: PolicyPlanner | None = None,
     progress: Progress | None = None,
+    pushes: Sequence[Sequence[Push]] | None = None,
 ) -> Execution:
     """Run robots from ``start`` states (B, 8) through the policy ``sequence``.
 
@@ -208,6 +210,9 @@ def execute(
         Keep the per-step signals (for trajectories and figures).
     progress : callable, optional
         Called every few hundred steps with the simulated time and the first robot's policy.
+    pushes : sequence of sequences of Push, optional
+        ``pushes[b]``: the horizontal pushes on robot b's body, applied as generalized forces
+        held over each control step.
     """
     options = options or ExecutionOptions()
     planner = planner or PolicyPlanner(bot)
@@ -218,6 +223,8 @@ def execute(
     last = len(seq.domains) - 1
     y0 = np.ascontiguousarray(np.atleast_2d(np.asarray(start, float)))
     B = y0.shape[0]
+    if pushes is not None and len(pushes) != B:
+        raise ValueError(f"pushes must list the pushes of each of the {B} robots")
     state = ClosedLoopState(y0.copy(), np.zeros((B, 2)), np.zeros(B))
     obstacle_union = shapely.union_all(list(obstacles)) if len(obstacles) else None
     if obstacle_union is not None:
@@ -282,7 +289,10 @@ def execute(
             progress(float(state.t.max()), seq.ids[max(int(active[0]), 0)])
         if record:
             policy_log.append(np.where(running, active, -1))
-        step = run_closed_loop(bot, state, reference, 1, record=record, mask=running)
+        force = None
+        if pushes is not None:
+            force = bot.push_force(state.y[:, :4], push_forces(pushes, state.t))
+        step = run_closed_loop(bot, state, reference, 1, force=force, record=record, mask=running)
         if record:
             logs.append(step)
         steps[running] += 1

@@ -478,7 +478,8 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
 
     The footprints of the planned sequence (inner filled, outer outlined), the ball's path
     coloured by the active policy, the switch points (dots, labelled with the policy switched
-    to) and the final position.
+    to), the pushes (red arrows, 1 cm per 0.5 N, ending where the push began) and the final
+    position.
     """
     from matplotlib.collections import LineCollection
 
@@ -512,6 +513,16 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
         ax.plot(*xy[k], "o", color="black", markersize=3.5, zorder=9)
         ax.annotate(to, xy[k], xytext=(-14, 5), textcoords="offset points", fontsize=7, zorder=10)
     ax.plot(*xy[-1], "X", color="black", markersize=8, zorder=10, label="end")
+    for n, push in enumerate(sim.pushes):
+        k = min(round(push.t / dt), len(xy) - 1)
+        ax.annotate(
+            "",
+            xy[k],
+            xytext=xy[k] - 0.02 * np.array([push.fx, push.fy]),
+            arrowprops={"arrowstyle": "-|>", "color": COLORS["removed"], "lw": 1.5},
+            zorder=11,
+        )
+        ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
     ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
     summary = sim.outcome
     if sim.outcome == "reached":

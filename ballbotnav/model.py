@@ -280,6 +280,29 @@ class Ballbot:
         _batch_energy(self.p, _flat(qf, 4, "q"), _flat(qdf, 4, "qd"), out)
         return out.reshape(shape)
 
+    def com_velocity(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Horizontal velocity (..., 2) [m/s] of the body's centre of mass, ``J(q) qd``."""
+        return np.einsum("...ij,...j->...i", self._com_jacobian(q), np.asarray(qd, float))
+
+    def push_force(self, q: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """Generalized force (..., 4) of a horizontal force ``force`` (..., 2) [N] on the body's
+        centre of mass: ``J(q)^T F``, with J the Jacobian of its horizontal position."""
+        return np.einsum("...ij,...i->...j", self._com_jacobian(q), np.asarray(force, float))
+
+    def _com_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Jacobian (..., 2, 4) of the centre of mass's horizontal position
+        ``r (theta + phi) + l (sin phi_x cos phi_y, sin phi_y)`` (the body frame of
+        ``tools/derive_dynamics.py``)."""
+        q = np.asarray(q, float)
+        r, l = self.params.ball_radius, self.params.com_height
+        cx, sx, cy, sy = np.cos(q[..., 2]), np.sin(q[..., 2]), np.cos(q[..., 3]), np.sin(q[..., 3])
+        jac = np.zeros((*q.shape[:-1], 2, 4))
+        jac[..., 0, 0] = jac[..., 1, 1] = r
+        jac[..., 0, 2] = r + l * cx * cy
+        jac[..., 0, 3] = -l * sx * sy
+        jac[..., 1, 3] = r + l * cy
+        return jac
+
     def _broadcast(self, q, qd, tau, force):
         q, qd = np.asarray(q, float), np.asarray(qd, float)
         tau = np.asarray(tau, float)

@@ -9,12 +9,14 @@ outputs (``schemas/summary.schema.json``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import shapely
 
+from ballbotnav.disturbances import Push
 from ballbotnav.executor import (
     Execution,
     ExecutionOptions,
@@ -64,11 +66,13 @@ TRAJECTORY_COLUMNS = (
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
-    """A planned and executed scenario: the plan, the execution (None without a plan)."""
+    """A planned and executed scenario: the plan, the execution (None without a plan) and the
+    pushes it was run with."""
 
     scenario: Scenario
     plan: Plan
     execution: Execution | None
+    pushes: tuple[Push, ...] = ()
 
     @property
     def outcome(self) -> str:
@@ -84,15 +88,17 @@ def simulate(
     scenario: Scenario,
     options: ExecutionOptions | None = None,
     *,
+    pushes: Sequence[Push] = (),
     progress: Progress | None = None,
 ) -> Simulation:
     """Plan the scenario's policy sequence and execute it from its start state, recording.
 
-    ``progress(t, policy_id)`` is called now and then with the simulated time.
+    ``pushes`` disturb the robot on the way; ``progress(t, policy_id)`` is called now and then
+    with the simulated time.
     """
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     if not plan.success:
-        return Simulation(scenario, plan, None)
+        return Simulation(scenario, plan, None, tuple(pushes))
     world, robot = scenario.map, scenario.robot
     bot = Ballbot(robot)
     y0 = upright_states(world.start_state, robot.ball_radius)
@@ -106,8 +112,9 @@ def simulate(
         options=options,
         record=True,
         progress=progress,
+        pushes=[list(pushes)] if pushes else None,
     )
-    return Simulation(scenario, plan, execution)
+    return Simulation(scenario, plan, execution, tuple(pushes))
 
 
 def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:
@@ -187,6 +194,18 @@ def summary_document(
         "executed": rest["executed"],
         "switches": rest["switches"],
         "replans": 0,
+        "pushes": [p.to_document() for p in sim.pushes],
+        "events": sorted(
+            [
+                {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
+                for p in sim.pushes
+            ]
+            + [
+                {"t": sw["t"], "kind": "switch", "from": sw["from"], "to": sw["to"]}
+                for sw in rest["switches"]
+            ],
+            key=lambda e: (e["t"], e["kind"]),
+        ),
         "min_clearance": min_clearance(sim),
         "max_lean_deg": rest["max_lean_deg"],
         "duration": rest["duration"],

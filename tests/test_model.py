@@ -191,3 +191,32 @@ def test_ball_position_convention() -> None:
     # A lean toward +x with no drive makes the body fall toward +x.
     q1, _ = BOT.step(np.array([0, 0, 0.05, 0]), np.zeros(4), np.zeros(2), steps=50)
     assert q1[2] > 0.05 and math.isclose(q1[3], 0.0, abs_tol=1e-15)
+
+
+def test_push_force_does_the_work_of_the_push() -> None:
+    """A horizontal force F on the centre of mass changes the energy by the integral of
+    F . v_com, and in free motion it accelerates the system's momentum by F."""
+    push = np.array([20.0, -10.0])
+    q, qd = np.array([0.0, 0.0, 0.03, 0.02]), np.array([0.5, 0.0, 0.0, -0.1])
+    dt, work = 2e-4, 0.0
+    e0 = BOT.energy(q, qd)
+    for _ in range(1500):
+        force = BOT.push_force(q, push)
+        v0 = BOT.com_velocity(q, qd)
+        q1, qd1 = BOT.step(q, qd, np.zeros(2), dt, force=force)
+        work += dt * push @ (0.5 * (v0 + BOT.com_velocity(q1, qd1)))
+        q, qd = q1, qd1
+    assert BOT.energy(q, qd) - e0 == pytest.approx(work, rel=1e-4)
+
+
+def test_com_jacobian_matches_finite_differences() -> None:
+    rng = np.random.default_rng(5)
+    q, qd = rng.normal(size=4) * 0.3, rng.normal(size=4)
+    r, l = PARAMS.ball_radius, PARAMS.com_height
+
+    def com(q: np.ndarray) -> np.ndarray:
+        return r * (q[:2] + q[2:]) + l * np.array([np.sin(q[2]) * np.cos(q[3]), np.sin(q[3])])
+
+    h = 1e-6
+    numeric = (com(q + h * qd) - com(q - h * qd)) / (2 * h)
+    np.testing.assert_allclose(BOT.com_velocity(q, qd), numeric, rtol=1e-7)

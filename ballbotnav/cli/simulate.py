@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import click
+import numpy as np
 
 from ballbotnav.cli.options import ProgressLine, output_option, robot_option, seed_option
+from ballbotnav.disturbances import Push, random_pushes
 from ballbotnav.errors import BallbotnavError, InputError
 from ballbotnav.executor import ExecutionOptions
 from ballbotnav.fileio import data_path, write_csv, write_json
@@ -16,6 +21,51 @@ from ballbotnav.search import load_scenario
 from ballbotnav.simulation import simulate, summary_document, trajectory_table
 
 __all__ = ["simulate_command"]
+
+
+class _Numbers(click.ParamType):
+    """A comma-separated list of ``count`` finite numbers, converted by ``build``."""
+
+    def __init__(self, name: str, count: int, build: Callable[..., Any]) -> None:
+        self.name, self.count, self.build = name, count, build
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if not isinstance(value, str):
+            return value
+        try:
+            numbers = [float(v) for v in value.split(",")]
+        except ValueError:
+            numbers = []
+        if len(numbers) != self.count or not all(math.isfinite(v) for v in numbers):
+            self.fail(f"expected {self.count} comma-separated numbers ({self.name}), got {value!r}")
+        try:
+            return self.build(*numbers)
+        except ValueError as exc:
+            self.fail(f"{value!r}: {exc}")
+
+
+def _push(t: float, fx: float, fy: float, duration: float) -> Push:
+    if t < 0 or duration <= 0:
+        raise ValueError("needs T >= 0 and DUR > 0")
+    return Push(t, fx, fy, duration)
+
+
+def _force_range(lo: float, hi: float) -> tuple[float, float]:
+    if not 0 <= lo <= hi:
+        raise ValueError("needs 0 <= LO <= HI")
+    return lo, hi
+
+
+PUSH = _Numbers("T,FX,FY,DUR", 4, _push)
+FORCE_RANGE = _Numbers("LO,HI", 2, _force_range)
+
+
+def _random(count: int, force: tuple[float, float], duration: float, seed: int) -> list[Push]:
+    """Random pushes over the run's first half (or its first 60 s), seeded."""
+    if not count:
+        return []
+    window = (1.0, max(1.0, min(duration / 2, 60.0)))
+    return random_pushes(count, force, window, np.random.default_rng(seed))
 
 
 @click.command("simulate")
@@ -38,6 +88,28 @@ __all__ = ["simulate_command"]
     help="Keep every N-th control step in trajectory.csv.",
 )
 @seed_option("Seed of every random choice (recorded in summary.json).")
+@click.option(
+    "--push",
+    "push_specs",
+    type=PUSH,
+    multiple=True,
+    metavar="T,FX,FY,DUR",
+    help="Push the body: FX, FY [N] on its centre of mass from T for DUR [s]. Repeatable.",
+)
+@click.option(
+    "--random-pushes",
+    type=click.IntRange(min=0),
+    default=0,
+    help="Add N pushes of random direction, magnitude (--push-force) and time (seeded).",
+)
+@click.option(
+    "--push-force",
+    type=FORCE_RANGE,
+    default="10,40",
+    show_default=True,
+    metavar="LO,HI",
+    help="Magnitude range [N] of the random pushes (0.5 s each).",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 def simulate_command(
@@ -48,6 +120,9 @@ def simulate_command(
     duration: float,
     every: int,
     seed: int,
+    push_specs: tuple[Push, ...],
+    random_pushes: int,
+    push_force: tuple[float, float],
     no_plots: bool,
     quiet: bool,
 ) -> None:
@@ -63,10 +138,15 @@ def simulate_command(
         map_path = str(data_path("maps", "paper.yaml"))
         policies_path = str(data_path("maps", "paper-policies.yaml"))
     scenario = load_scenario(map_path, policies_path, robot_path)
+    pushes = sorted(
+        [*push_specs, *_random(random_pushes, push_force, duration, seed)], key=lambda p: p.t
+    )
     started = time.perf_counter()
     progress = ProgressLine(enabled=not quiet and sys.stderr.isatty())
     try:
-        sim = simulate(scenario, ExecutionOptions(duration=duration), progress=progress)
+        sim = simulate(
+            scenario, ExecutionOptions(duration=duration), pushes=pushes, progress=progress
+        )
     finally:
         progress.close()
     wall_time = time.perf_counter() - started
