@@ -111,17 +111,24 @@ def load_yaml(path: str | os.PathLike[str]) -> Any:
         raise InputError.single(source, "", f"YAML syntax error{where}: {problem}") from None
 
 
+def _describe_all(error: jsonschema.ValidationError) -> list[tuple[list[str | int], str]]:
+    """Every problem one schema violation stands for: each missing field and each unknown
+    field on its own line, anything else as :func:`_describe` puts it."""
+    path: list[str | int] = list(error.absolute_path)
+    if isinstance(error.instance, dict) and error.validator == "required":
+        missing = [k for k in error.validator_value if k not in error.instance]
+        return [([*path, k], "missing required field") for k in missing]
+    if isinstance(error.instance, dict) and error.validator == "additionalProperties":
+        allowed = set(error.schema.get("properties", {}))
+        extra = sorted(str(k) for k in error.instance if k not in allowed)
+        return [([*path, k], "unknown field") for k in extra]
+    return [_describe(error)]
+
+
 def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
     """A field path and a one-line message for one schema violation."""
     path: list[str | int] = list(error.absolute_path)
     validator, value = error.validator, error.validator_value
-    if validator == "required":
-        missing = [k for k in value if isinstance(error.instance, dict) and k not in error.instance]
-        return path + missing[:1], "missing required field"
-    if validator == "additionalProperties" and isinstance(error.instance, dict):
-        allowed = set(error.schema.get("properties", {}))
-        extra = sorted(str(k) for k in error.instance if k not in allowed)
-        return path + extra[:1], "unknown field"
     if validator == "type":
         kinds = [_YAML_NAMES.get(k, k) for k in (value if isinstance(value, list) else [value])]
         return path, f"expected {' or '.join(kinds)}, got {_kind(error.instance)}"
@@ -199,9 +206,9 @@ def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
             and not math.isfinite(error.instance)
         ):
             continue
-        path, message = _describe(error)
-        field = field_path(path)
-        problems.setdefault((field, message), Problem(source, field, message))
+        for path, message in _describe_all(error):
+            field = field_path(path)
+            problems.setdefault((field, message), Problem(source, field, message))
     return sorted(problems.values(), key=lambda p: (_natural(p.field), p.message))
 
 

@@ -1,0 +1,37 @@
+"""File I/O: every problem reported, atomic writes with ordinary permissions."""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+import pytest
+
+from ballbotnav.errors import InputError
+from ballbotnav.fileio import atomic_write, load_document
+
+
+def test_every_unknown_and_missing_field_is_reported(tmp_path: Path) -> None:
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        "bounds: [0, 0, 1, 1]\nfoo: 1\nbar: 2\nstart: {position: [0.5, 0.5], spin: 3}\n"
+    )
+    with pytest.raises(InputError) as err:
+        load_document(path, "map")
+    lines = {(p.field, p.message) for p in err.value.problems}
+    assert ("foo", "unknown field") in lines and ("bar", "unknown field") in lines
+    assert ("start.spin", "unknown field") in lines
+    assert ("goal", "missing required field") in lines
+    assert all(str(p).startswith(f"{path}: ") for p in err.value.problems)
+
+
+def test_atomic_write_replaces_whole_files_with_umask_permissions(tmp_path: Path) -> None:
+    target = tmp_path / "sub" / "out.txt"
+    atomic_write(target, "first")
+    atomic_write(target, "second")
+    assert target.read_text() == "second"
+    assert [p.name for p in target.parent.iterdir()] == ["out.txt"]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~umask
