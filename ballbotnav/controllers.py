@@ -134,7 +134,7 @@ def _reference(c, T, tr, out):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _closed_loop(
-    p, fr, gains, tau_limit, dt, y, integ, t, coef, dur, t0, K, force, run, steps, ly, lu
+    p, fr, gains, tau_limit, dt, y, integ, t, coef, dur, t0, K, force, noise, run, steps, ly, lu
 ):  # pragma: no cover - compiled
     r = p[0]
     bp, bi, bd, gp, gd = gains[0], gains[1], gains[2], gains[3], gains[4]
@@ -151,12 +151,15 @@ def _closed_loop(
             for d in range(2):
                 phi_p = (K[n, d, 0] * ref[2, 0] + K[n, d, 1] * ref[2, 1]) / r
                 dphi_p = (K[n, d, 0] * ref[3, 0] + K[n, d, 1] * ref[3, 1]) / r
-                xb = r * (cur[d] + cur[2 + d])
-                vb = r * (cur[4 + d] + cur[6 + d])
+                # The controller sees the measured state: the true one plus sensor noise.
+                th, ph = cur[d] + noise[n, d], cur[2 + d] + noise[n, 2 + d]
+                dth, dph = cur[4 + d] + noise[n, 4 + d], cur[6 + d] + noise[n, 6 + d]
+                xb = r * (th + ph)
+                vb = r * (dth + dph)
                 phi_des[d] = phi_p + gp * (xb - ref[0, d]) + gd * (vb - ref[1, d])
-                err = cur[2 + d] - phi_des[d]
+                err = ph - phi_des[d]
                 integ[n, d] += err * dt
-                u = bp * err + bi * integ[n, d] + bd * (cur[6 + d] - dphi_p)
+                u = bp * err + bi * integ[n, d] + bd * (dph - dphi_p)
                 if tau_limit > 0.0:
                     u = min(max(u, -tau_limit), tau_limit)
                 tau[d] = u
@@ -178,17 +181,22 @@ def run_closed_loop(
     steps: int,
     *,
     force: np.ndarray | None = None,
+    noise: np.ndarray | None = None,
     mask: np.ndarray | None = None,
     record: bool = False,
+    gains_of: Ballbot | None = None,
 ) -> StepLog | None:
     """Advance every robot of ``state`` (in place) by ``steps`` control steps, each tracking its
     reference with the PD tracking and PID balancing controllers (Eqs. 14-15).
 
-    ``force`` (B, 4) are extra generalized forces held over the call (e.g. a push); robots
-    where ``mask`` (B,) is false are left as they are. With ``record`` the per-step signals
-    are returned as a :class:`StepLog` (NaN for masked robots).
+    ``force`` (B, 4) are extra generalized forces held over the call (e.g. a push); ``noise``
+    (B, 8) is added to the state the controllers measure (held over the call); robots where
+    ``mask`` (B,) is false are left as they are. ``bot`` is the simulated robot; the
+    controller's gains and limits are those of ``gains_of`` (default ``bot``), so a
+    controller tuned for a nominal model can drive a perturbed one. With ``record`` the
+    per-step signals are returned as a :class:`StepLog` (NaN for masked robots).
     """
-    rp = bot.params
+    rp = (gains_of or bot).params
     g = rp.gains
     B = state.y.shape[0]
     gains = np.array([g.balance_p, g.balance_i, g.balance_d, g.track_p, g.track_d])
@@ -200,6 +208,7 @@ def run_closed_loop(
     n_log = steps if record else 0
     ly, lu = np.full((B, n_log, 8), np.nan), np.full((B, n_log, 8), np.nan)
     run = np.ones(B, dtype=bool) if mask is None else np.ascontiguousarray(mask, dtype=bool)
+    noise = np.zeros((B, 8)) if noise is None else np.ascontiguousarray(noise, dtype=float)
     _closed_loop(
         bot.p,
         bot.friction,
@@ -214,6 +223,7 @@ def run_closed_loop(
         reference.start,
         reference.gain,
         force,
+        noise,
         run,
         int(steps),
         ly,

@@ -1,21 +1,25 @@
-"""Disturbances of a run: horizontal pushes on the body's centre of mass.
+"""Disturbances of a run: pushes on the body, sensor noise and model error.
 
-A push is a constant horizontal force ``(fx, fy)`` [N] applied from time ``t`` for
-``duration`` seconds (the IJRR 2014 experiments pushed the ballbot with 20 N for 0.5 s).
-The executor turns the pushes acting at each control step into generalized forces with
-:meth:`ballbotnav.model.Ballbot.push_force`.
+A push is a constant horizontal force ``(fx, fy)`` [N] applied to the body's centre of mass
+from time ``t`` for ``duration`` seconds (the IJRR 2014 experiments pushed the ballbot with
+20 N for 0.5 s); the executor turns the pushes acting at each control step into generalized
+forces with :meth:`ballbotnav.model.Ballbot.push_force`. Sensor noise is added to the state
+the controllers and the switching see; model error makes the simulated robot differ from the
+nominal one the planners and controllers use.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-__all__ = ["Push", "push_forces", "random_pushes"]
+from ballbotnav.robot import RobotParams
+
+__all__ = ["Push", "SensorNoise", "perturb_robot", "push_forces", "random_pushes"]
 
 
 @dataclass(frozen=True)
@@ -62,3 +66,35 @@ def random_pushes(
         Push(float(t), float(m * math.cos(a)), float(m * math.sin(a)), duration)
         for t, m, a in zip(times, magnitudes, angles, strict=True)
     ]
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Gaussian noise on the measured state: standard deviations of the angles ``theta,
+    phi`` [rad] and of their rates [rad/s], drawn afresh every control step."""
+
+    sigma_angle: float
+    sigma_rate: float
+
+    def sample(self, rng: np.random.Generator, batch: int) -> np.ndarray:
+        """Noise (batch, 8) to add to robot states ``[q, qd]``."""
+        scale = np.repeat([self.sigma_angle, self.sigma_rate], 4)
+        return rng.normal(size=(batch, 8)) * scale
+
+    def to_document(self) -> dict[str, Any]:
+        return {"sigma_angle": self.sigma_angle, "sigma_rate": self.sigma_rate}
+
+
+def perturb_robot(params: RobotParams, fraction: float, rng: np.random.Generator) -> RobotParams:
+    """The robot with its masses, inertias and centre-of-mass height each scaled by an
+    independent factor drawn uniformly from ``[1 - fraction, 1 + fraction]``: the real robot
+    the nominal model (used by planners and controllers) gets wrong."""
+    factor = 1.0 + fraction * rng.uniform(-1.0, 1.0, size=7)
+    return replace(
+        params,
+        ball_mass=params.ball_mass * factor[0],
+        ball_inertia=params.ball_inertia * factor[1],
+        body_mass=params.body_mass * factor[2],
+        body_inertia=tuple(float(v) for v in np.asarray(params.body_inertia) * factor[3:6]),
+        com_height=params.com_height * factor[6],
+    )

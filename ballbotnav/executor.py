@@ -26,13 +26,14 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import shapely
 
 from ballbotnav.control_policy import PolicyPlanner, goal_boundary
-from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
-from ballbotnav.disturbances import Push, push_forces
+from ballbotnav.controllers import ClosedLoopState, StepLog, run_closed_loop
+from ballbotnav.disturbances import Push, SensorNoise, push_forces
 from ballbotnav.domains import Domain, DomainArrays, inside_local, to_local
 from ballbotnav.model import Ballbot
 
@@ -41,6 +42,7 @@ __all__ = [
     "Execution",
     "ExecutionOptions",
     "MapTarget",
+    "Replanner",
     "execute",
     "external_state",
     "upright_states",
@@ -107,9 +109,12 @@ class Execution:
 
     ``outcome`` (B,) strings from :data:`OUTCOMES`; ``end_time`` (B,) [s]; ``executed`` the
     policy ids each robot activated, in order; ``switches`` per robot ``(t, from, to)`` with
-    ``from`` None at the start. With recording, ``log`` holds the per-step signals (B, n, ...)
-    and ``policy`` (B, n) the index into ``sequence`` of the policy active at each step (-1 once
-    the robot's run has ended); ``steps`` (B,) counts each robot's recorded steps.
+    ``from`` None at the start (or after station keeping). With recording, ``log`` holds the
+    per-step signals (B, n, ...) and ``policy`` (B, n) the index into ``sequence`` (the domains
+    the robots could use) of the policy active at each step (-1 while station keeping or once
+    the run has ended); ``steps`` (B,) counts each robot's recorded steps. ``replans`` (B,)
+    counts new paths; ``events`` per robot ``(t, kind, detail)`` with kind ``replan`` (detail:
+    the new path) or ``recover`` (station keeping began).
     """
 
     sequence: tuple[str, ...]
@@ -122,6 +127,8 @@ class Execution:
     log: StepLog | None = None
     policy: np.ndarray | None = None
     max_lean: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    replans: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    events: list[list[tuple[float, str, str]]] = field(default_factory=list)
 
 
 class _Sequence:
@@ -182,6 +189,15 @@ class _Sequence:
         return (local[..., :2] <= eps[..., :1]).all(-1) & (local[..., 2:] <= eps[..., 1:]).all(-1)
 
 
+class Replanner(Protocol):
+    """What the executor needs to replan: the domains it may switch to (kept domains), and a
+    new path through them (indices into ``domains``) from an external state, or None."""
+
+    domains: Sequence[Domain]
+
+    def replan(self, external: np.ndarray) -> list[int] | None: ...
+
+
 def execute(
     bot: Ballbot,
     sequence: Sequence[Domain],
@@ -195,6 +211,10 @@ def execute(
     planner: PolicyPlanner | None = None,
     progress: Progress | None = None,
     pushes: Sequence[Sequence[Push]] | None = None,
+    replanner: Replanner | None = None,
+    plant: Ballbot | None = None,
+    sensor_noise: SensorNoise | None = None,
+    rng: np.random.Generator | None = None,
 ) -> Execution:
     """Run robots from ``start`` states (B, 8) through the policy ``sequence``.
 
@@ -213,14 +233,28 @@ def execute(
     pushes : sequence of sequences of Push, optional
         ``pushes[b]``: the horizontal pushes on robot b's body, applied as generalized forces
         held over each control step.
+    replanner : Replanner, optional
+        When a robot leaves D' and G of its active policy and no domain of its path contains
+        it, ask for a new path from its state (Sec. IV-D); if there is none, balance to a stop
+        where it is (station keeping) and ask again from there, and only then end ``lost``.
+        ``sequence`` must then be made of ``replanner.domains``.
+    plant : Ballbot, optional
+        The simulated robot when it differs from ``bot``, the nominal model that the planners
+        and controllers use (model error).
+    sensor_noise, rng : SensorNoise, numpy.random.Generator, optional
+        Noise on the state that the controllers and the switching see, drawn from ``rng``.
     """
     options = options or ExecutionOptions()
     planner = planner or PolicyPlanner(bot)
+    plant = plant or bot
+    if sensor_noise is not None and rng is None:
+        raise ValueError("sensor noise needs a random generator")
     rp = bot.params
     r, dt = rp.ball_radius, rp.control_dt
     radius = rp.body_radius if robot_radius is None else robot_radius
-    seq = _Sequence(sequence)
-    last = len(seq.domains) - 1
+    universe = tuple(replanner.domains) if replanner is not None else tuple(sequence)
+    seq = _Sequence(universe)
+    position = {d.id: i for i, d in enumerate(universe)}
     y0 = np.ascontiguousarray(np.atleast_2d(np.asarray(start, float)))
     B = y0.shape[0]
     if pushes is not None and len(pushes) != B:
@@ -230,16 +264,28 @@ def execute(
     if obstacle_union is not None:
         shapely.prepare(obstacle_union)
 
+    # Each robot follows its own path: indices into the domains, -1 past its end.
+    paths = np.full((B, len(universe)), -1)
+    paths[:, : len(sequence)] = [position[d.id] for d in sequence]
     outcome = np.full(B, _RUNNING, dtype=object)
     end_time = np.full(B, np.nan)
-    active = np.full(B, -1)
+    active = np.full(B, -1)  # position along the robot's path
+    dom = np.zeros(B, dtype=int)  # the domain of the active policy (0 while none is)
+    last = np.full(B, len(sequence) - 1)  # position of the final policy of each path
+    recovering = np.zeros(B, dtype=bool)
     executed: list[list[str]] = [[] for _ in range(B)]
     switches: list[list[tuple[float, str | None, str]]] = [[] for _ in range(B)]
+    events: list[list[tuple[float, str, str]]] = [[] for _ in range(B)]
+    replans = np.zeros(B, dtype=int)
     max_lean = np.zeros(B)
-    reference: Reference | None = None
+    measured = state.y
+    ext = external_state(measured, r)
+    # Until a robot's first activation its reference holds it where it is.
+    reference, _ = planner.plan(state.y, goal_boundary(ext[:, :2], 0.0), 0.0)
 
-    def activate(rows: np.ndarray, new: np.ndarray) -> None:
+    def activate(rows: np.ndarray, steps_along: np.ndarray) -> None:
         nonlocal reference
+        new = paths[rows, steps_along]
         goal = goal_boundary(seq.arrays.goal_position[new], seq.arrays.goal_velocity[new])
 
         def stays_inside(derivs: np.ndarray) -> np.ndarray:
@@ -249,7 +295,7 @@ def execute(
             ok = seq.outer(flat, idx, options.plan_margin) | seq.in_goal(flat, idx)
             return ok.all(axis=-1).reshape(ext.shape[:2])
 
-        ref, feasible = planner.plan(state.y[rows], goal, state.t[rows], constraint=stays_inside)
+        ref, feasible = planner.plan(measured[rows], goal, state.t[rows], constraint=stays_inside)
         if not feasible.all():
             log.warning(
                 "%d of %d activations: no duration keeps the plan inside D' (%s); "
@@ -259,23 +305,47 @@ def execute(
                 ", ".join(sorted({seq.ids[j] for j in new[~feasible]})),
             )
         for b, j in zip(rows, new, strict=True):
-            prev = seq.ids[active[b]] if active[b] >= 0 else None
+            prev = seq.ids[dom[b]] if active[b] >= 0 and not recovering[b] else None
             switches[b].append((float(state.t[b]), prev, seq.ids[j]))
             executed[b].append(seq.ids[j])
-        reference = ref if reference is None else reference.replace_rows(rows, ref)
-        active[rows] = new
+        reference = reference.replace_rows(rows, ref)
+        active[rows], dom[rows] = steps_along, new
+        recovering[rows] = False
 
-    ext = external_state(state.y, r)
-    first = _furthest(seq.classify(ext, np.zeros(B, dtype=int))[0], active)
-    uncovered = first < 0
-    outcome[uncovered], end_time[uncovered] = "lost", 0.0
-    if (~uncovered).any():
-        rows = np.flatnonzero(~uncovered)
-        if reference is None:
-            # Rows never activated keep a placeholder reference; they do not run.
-            placeholder, _ = planner.plan(state.y, goal_boundary(ext[:, :2], 0.0), 0.0)
-            reference = placeholder
-        activate(rows, first[rows])
+    def hold(rows: np.ndarray) -> None:
+        """Station keeping: balance to a stop where the robot is (no policy is active)."""
+        nonlocal reference
+        here = external_state(state.y[rows], r)[:, :2]
+        ref, _ = planner.plan(state.y[rows], goal_boundary(here, 0.0), state.t[rows])
+        reference = reference.replace_rows(rows, ref)
+        recovering[rows] = True
+        for b in rows:
+            events[b].append((float(state.t[b]), "recover", ""))
+
+    def replan(rows: np.ndarray, ext: np.ndarray, *, when_none: str) -> None:
+        """New paths for ``rows`` from their states; ``when_none``: "hold" or "lost"."""
+        for b in rows:
+            path = replanner.replan(ext[b]) if replanner is not None else None
+            if path:
+                paths[b] = -1
+                paths[b, : len(path)] = path
+                active[b], last[b] = -1, len(path) - 1
+                replans[b] += 1
+                events[b].append(
+                    (float(state.t[b]), "replan", " -> ".join(seq.ids[i] for i in path))
+                )
+                activate(np.array([b]), np.array([0]))
+            elif when_none == "hold" and not recovering[b]:
+                hold(np.array([b]))
+            else:
+                outcome[b], end_time[b] = "lost", float(state.t[b])
+
+    first = _furthest(_along(seq.classify(ext, dom)[0], paths), active)
+    covered = first >= 0
+    if covered.any():
+        activate(np.flatnonzero(covered), first[covered])
+    if (~covered).any():
+        replan(np.flatnonzero(~covered), ext, when_none="lost")
 
     n_max = math.ceil(options.duration / dt)
     logs: list[StepLog] = []
@@ -286,45 +356,84 @@ def execute(
         if not running.any():
             break
         if progress is not None and k % _PROGRESS_EVERY == 0:
-            progress(float(state.t.max()), seq.ids[max(int(active[0]), 0)])
+            progress(float(state.t.max()), seq.ids[dom[0]])
         if record:
-            policy_log.append(np.where(running, active, -1))
+            policy_log.append(np.where(running & ~recovering, dom, -1))
         force = None
         if pushes is not None:
             force = bot.push_force(state.y[:, :4], push_forces(pushes, state.t))
-        step = run_closed_loop(bot, state, reference, 1, force=force, record=record, mask=running)
+        noise = None if sensor_noise is None else sensor_noise.sample(rng, B)
+        step = run_closed_loop(
+            plant,
+            state,
+            reference,
+            1,
+            force=force,
+            noise=noise,
+            mask=running,
+            record=record,
+            gains_of=bot,
+        )
         if record:
             logs.append(step)
         steps[running] += 1
-        ext = external_state(state.y, r)
+        true_ext = external_state(state.y, r)
+        # Switching and replanning go by what the robot measures; outcomes by the truth.
+        measured = state.y if noise is None else state.y + noise
+        ext = external_state(measured, r)
         lean = np.hypot(state.y[:, 2], state.y[:, 3])
         max_lean = np.where(running, np.maximum(max_lean, lean), max_lean)
 
-        inside, in_outer, in_goal = seq.classify(ext, np.maximum(active, 0))
-        nxt = _furthest(inside, active)
-        moving_on = running & (nxt > active)
+        inside, in_outer, in_goal = seq.classify(ext, dom)
+        on_path = _along(inside, paths)
+        nxt = _furthest(on_path, np.where(recovering, -1, active))
+        moving_on = running & ~recovering & (nxt > active)
         if moving_on.any():
             rows = np.flatnonzero(moving_on)
             activate(rows, nxt[rows])
-            inside, in_outer, in_goal = seq.classify(ext, np.maximum(active, 0))
+            inside, in_outer, in_goal = seq.classify(ext, dom)
+            on_path = _along(inside, paths)
 
         ended = np.full(B, _RUNNING, dtype=object)
+        final = (active == last) & ~recovering
         if target is not None:
-            near = np.linalg.norm(ext[:, :2] - target.position, axis=1) <= target.tolerance
-            slow = np.linalg.norm(ext[:, 2:], axis=1) < options.reach_speed
-            arrived = (active == last) & near & slow
+            near = np.linalg.norm(true_ext[:, :2] - target.position, axis=1) <= target.tolerance
+            slow = np.linalg.norm(true_ext[:, 2:], axis=1) < options.reach_speed
+            # Station keeping that ends at rest within the tolerance has arrived too: near the
+            # tip of the final cone no domain may contain a robot that stopped slightly aside.
+            arrived = (final | recovering) & near & slow
         else:
-            arrived = (active == last) & in_goal
+            arrived = final & (in_goal if noise is None else seq.in_goal(true_ext, dom))
         ended[arrived] = "reached"
-        astray = ~(in_outer | in_goal) & ~inside.any(axis=1)
-        ended[astray & ~arrived] = "lost"
         if obstacle_union is not None:
-            hit = shapely.distance(obstacle_union, shapely.points(ext[:, :2])) < radius
+            hit = shapely.distance(obstacle_union, shapely.points(true_ext[:, :2])) < radius
             ended[hit] = "collision"
         ended[lean > options.fall_lean] = "fell"
         finished = running & (ended != _RUNNING)
         outcome[finished] = ended[finished]
         end_time[finished] = state.t[finished]
+
+        astray = running & ~finished & ~recovering & ~(in_outer | in_goal) & ~on_path.any(axis=1)
+        if astray.any():
+            replan(np.flatnonzero(astray), ext, when_none="hold")
+        settled = (
+            running
+            & ~finished
+            & recovering
+            & (np.linalg.norm(ext[:, 2:], axis=1) < options.reach_speed)
+        )
+        if target is not None:
+            # Station keeping within the goal tolerance goes on until the robot is at rest.
+            settled &= ~near
+        if settled.any():
+            rows = np.flatnonzero(settled)
+            if replanner is None:
+                # Without a replanner the robot can only take up its own path again.
+                back = on_path[rows].any(axis=1)
+                if back.any():
+                    activate(rows[back], nxt[rows[back]])
+                rows = rows[~back]
+            replan(rows, ext, when_none="lost")
     still = outcome == _RUNNING
     outcome[still], end_time[still] = "timeout", state.t[still]
 
@@ -337,6 +446,8 @@ def execute(
         switches=switches,
         steps=steps,
         max_lean=max_lean,
+        replans=replans,
+        events=events,
     )
     if record and logs:
         result.log = StepLog(
@@ -349,9 +460,14 @@ def execute(
     return result
 
 
+def _along(inside: np.ndarray, paths: np.ndarray) -> np.ndarray:
+    """(B, L): whether each robot's state lies in the domains of its path, in path order."""
+    return inside[np.arange(len(paths))[:, None], np.maximum(paths, 0)] & (paths >= 0)
+
+
 def _furthest(inside: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """Index of the furthest domain along the sequence containing each state, if it lies
-    beyond the active one; else the active index."""
+    """Position of the furthest domain along each path containing the state, if it lies
+    beyond the active one; else the active position."""
     S = inside.shape[1]
     ranks = np.where(inside, np.arange(S)[None, :], -1).max(axis=1)
     return np.where(ranks > active, ranks, active)

@@ -478,16 +478,17 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
 
     The footprints of the planned sequence (inner filled, outer outlined), the ball's path
     coloured by the active policy, the switch points (dots, labelled with the policy switched
-    to), the pushes (red arrows, 1 cm per 0.5 N, ending where the push began) and the final
-    position.
+    to), the pushes (red arrows, 1 cm per 0.5 N, ending where the push began), the replans
+    and recoveries (red diamonds) and the final position.
     """
     from matplotlib.collections import LineCollection
 
     ax = new_axes(ax)
     draw_map(ax, sim.plan.map, robot_radius=sim.plan.robot_radius)
+    used = dict.fromkeys([*sim.plan.path, *sim.execution.executed[0]])
     draw_footprints(
         ax,
-        list(sim.plan.sequence),
+        [sim.plan.domain(pid) for pid in used],
         color=COLORS["domain"],
         inner_alpha=0.15,
         outer_style="-",
@@ -523,6 +524,18 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
             zorder=11,
         )
         ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
+    replans = [t for t, kind, _ in sim.execution.events[0] if kind in ("replan", "recover")]
+    for n, t in enumerate(replans):
+        k = min(round(t / dt), len(xy) - 1)
+        ax.plot(
+            *xy[k],
+            "D",
+            color=COLORS["removed"],
+            markersize=7,
+            markeredgecolor="black",
+            zorder=11,
+            label="replan / recover" if n == 0 else None,
+        )
     ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
     summary = sim.outcome
     if sim.outcome == "reached":

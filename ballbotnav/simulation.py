@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from ballbotnav.disturbances import Push
+from ballbotnav.disturbances import Push, SensorNoise, perturb_robot
 from ballbotnav.executor import (
     Execution,
     ExecutionOptions,
@@ -27,6 +27,7 @@ from ballbotnav.executor import (
     upright_states,
 )
 from ballbotnav.model import Ballbot
+from ballbotnav.replanning import GraphReplanner
 from ballbotnav.robot import RobotParams
 from ballbotnav.search import Plan, Scenario, plan_navigation
 
@@ -66,13 +67,16 @@ TRAJECTORY_COLUMNS = (
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
-    """A planned and executed scenario: the plan, the execution (None without a plan) and the
-    pushes it was run with."""
+    """A planned and executed scenario: the plan, the execution (None without a plan), and the
+    disturbances it was run with (``plant``: the simulated robot's parameters)."""
 
     scenario: Scenario
     plan: Plan
     execution: Execution | None
     pushes: tuple[Push, ...] = ()
+    sensor_noise: SensorNoise | None = None
+    plant: RobotParams | None = None
+    model_error: float = 0.0
 
     @property
     def outcome(self) -> str:
@@ -89,17 +93,33 @@ def simulate(
     options: ExecutionOptions | None = None,
     *,
     pushes: Sequence[Push] = (),
+    sensor_noise: SensorNoise | None = None,
+    model_error: float = 0.0,
+    seed: int = 0,
     progress: Progress | None = None,
 ) -> Simulation:
     """Plan the scenario's policy sequence and execute it from its start state, recording.
 
-    ``pushes`` disturb the robot on the way; ``progress(t, policy_id)`` is called now and then
-    with the simulated time.
+    ``pushes`` disturb the robot on the way; with ``sensor_noise`` the controllers see a noisy
+    state; with ``model_error`` the simulated robot's masses, inertias and centre-of-mass
+    height differ from the nominal ones by up to that fraction. Both are drawn from ``seed``.
+    ``progress(t, policy_id)`` is called now and then with the simulated time.
     """
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
-    if not plan.success:
-        return Simulation(scenario, plan, None, tuple(pushes))
     world, robot = scenario.map, scenario.robot
+    plant = (
+        perturb_robot(robot, model_error, np.random.default_rng([seed, 0]))
+        if model_error
+        else robot
+    )
+    disturbed = {
+        "pushes": tuple(pushes),
+        "sensor_noise": sensor_noise,
+        "plant": plant,
+        "model_error": model_error,
+    }
+    if not plan.success:
+        return Simulation(scenario, plan, None, **disturbed)
     bot = Ballbot(robot)
     y0 = upright_states(world.start_state, robot.ball_radius)
     execution = execute(
@@ -113,8 +133,12 @@ def simulate(
         record=True,
         progress=progress,
         pushes=[list(pushes)] if pushes else None,
+        replanner=GraphReplanner(plan),
+        plant=Ballbot(plant) if model_error else None,
+        sensor_noise=sensor_noise,
+        rng=np.random.default_rng([seed, 1]),
     )
-    return Simulation(scenario, plan, execution, tuple(pushes))
+    return Simulation(scenario, plan, execution, **disturbed)
 
 
 def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:
@@ -150,6 +174,23 @@ def min_clearance(sim: Simulation) -> float | None:
     xy = external_state(ex.log.y[0, : int(ex.steps[0])], sim.robot.ball_radius)[:, :2]
     union = shapely.union_all([o.shape for o in sim.scenario.map.obstacles])
     return float(shapely.distance(union, shapely.points(xy)).min() - sim.plan.robot_radius)
+
+
+def _events(sim: Simulation) -> list[dict[str, Any]]:
+    """Pushes, policy switches, replans and recoveries of the run, in time order."""
+    events: list[dict[str, Any]] = [
+        {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
+        for p in sim.pushes
+    ]
+    ex = sim.execution
+    if ex is not None:
+        events += [{"t": t, "kind": "switch", "from": a, "to": b} for t, a, b in ex.switches[0]]
+        for t, kind, detail in ex.events[0]:
+            events.append(
+                {"t": t, "kind": kind, **({"path": detail.split(" -> ")} if detail else {})}
+            )
+    order = {"push": 0, "recover": 1, "replan": 2, "switch": 3}
+    return sorted(events, key=lambda e: (e["t"], order[e["kind"]]))
 
 
 def summary_document(
@@ -193,19 +234,13 @@ def summary_document(
         "final_state": dict(zip(("x", "y", "vx", "vy"), map(float, state), strict=True)),
         "executed": rest["executed"],
         "switches": rest["switches"],
-        "replans": 0,
+        "replans": int(ex.replans[0]) if ex is not None else 0,
         "pushes": [p.to_document() for p in sim.pushes],
-        "events": sorted(
-            [
-                {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
-                for p in sim.pushes
-            ]
-            + [
-                {"t": sw["t"], "kind": "switch", "from": sw["from"], "to": sw["to"]}
-                for sw in rest["switches"]
-            ],
-            key=lambda e: (e["t"], e["kind"]),
-        ),
+        "sensor_noise": None if sim.sensor_noise is None else sim.sensor_noise.to_document(),
+        "model_error": None
+        if not sim.model_error
+        else {"fraction": sim.model_error, "robot": sim.plant.to_document()},
+        "events": _events(sim),
         "min_clearance": min_clearance(sim),
         "max_lean_deg": rest["max_lean_deg"],
         "duration": rest["duration"],

@@ -103,3 +103,55 @@ def test_bad_push_options_exit_2_without_output(tmp_path: Path, option: list[str
     assert result.exit_code == 2 and "Traceback" not in result.stderr
     assert "--push" in result.stderr
     assert not out.exists()
+
+
+def test_perturbed_robot_differs_within_the_fraction() -> None:
+    from ballbotnav.disturbances import perturb_robot
+    from ballbotnav.robot import RobotParams
+
+    nominal = RobotParams.default()
+    plant = perturb_robot(nominal, 0.2, np.random.default_rng(0))
+    pairs = [
+        (plant.ball_mass, nominal.ball_mass),
+        (plant.ball_inertia, nominal.ball_inertia),
+        (plant.body_mass, nominal.body_mass),
+        *zip(plant.body_inertia, nominal.body_inertia, strict=True),
+        (plant.com_height, nominal.com_height),
+    ]
+    ratios = np.array([a / b for a, b in pairs])
+    assert np.all(np.abs(ratios - 1) <= 0.2) and np.all(ratios != 1)
+    assert plant.ball_radius == nominal.ball_radius and plant.gains == nominal.gains
+    assert perturb_robot(nominal, 0.2, np.random.default_rng(0)) == plant
+
+
+def test_noise_and_model_error_are_seeded_and_survived(tmp_path: Path) -> None:
+    def run(seed: int, out: str) -> tuple[dict, bytes]:
+        args = [
+            "simulate",
+            "-o",
+            str(tmp_path / out),
+            "-q",
+            "--no-plots",
+            "--every",
+            "50",
+            "--sensor-noise",
+            "0.002,0.02",
+            "--model-error",
+            "0.15",
+            "--seed",
+            str(seed),
+        ]
+        assert CliRunner().invoke(cli, args).exit_code == 0
+        summary = json.loads((tmp_path / out / "summary.json").read_text())
+        return summary, (tmp_path / out / "trajectory.csv").read_bytes()
+
+    a, csv_a = run(1, "a")
+    b, csv_b = run(1, "b")
+    c, csv_c = run(2, "c")
+    assert csv_a == csv_b and csv_a != csv_c
+    assert a["model_error"] == b["model_error"] != c["model_error"]
+    assert a["sensor_noise"] == {"sigma_angle": 0.002, "sigma_rate": 0.02}
+    for summary in (a, c):
+        assert validate(summary, "summary", "summary.json") == []
+        assert summary["outcome"] == "reached" and summary["goal_error"] <= 0.05
+        assert summary["model_error"]["robot"]["body"]["mass"] != 51.66

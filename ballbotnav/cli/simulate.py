@@ -13,7 +13,7 @@ import click
 import numpy as np
 
 from ballbotnav.cli.options import ProgressLine, output_option, robot_option, seed_option
-from ballbotnav.disturbances import Push, random_pushes
+from ballbotnav.disturbances import Push, SensorNoise, random_pushes
 from ballbotnav.errors import BallbotnavError, InputError
 from ballbotnav.executor import ExecutionOptions
 from ballbotnav.fileio import data_path, write_csv, write_json
@@ -56,7 +56,14 @@ def _force_range(lo: float, hi: float) -> tuple[float, float]:
     return lo, hi
 
 
+def _noise(angle: float, rate: float) -> SensorNoise:
+    if angle < 0 or rate < 0:
+        raise ValueError("needs non-negative standard deviations")
+    return SensorNoise(angle, rate)
+
+
 PUSH = _Numbers("T,FX,FY,DUR", 4, _push)
+NOISE = _Numbers("SIGMA_ANGLE,SIGMA_RATE", 2, _noise)
 FORCE_RANGE = _Numbers("LO,HI", 2, _force_range)
 
 
@@ -110,6 +117,20 @@ def _random(count: int, force: tuple[float, float], duration: float, seed: int) 
     metavar="LO,HI",
     help="Magnitude range [N] of the random pushes (0.5 s each).",
 )
+@click.option(
+    "--sensor-noise",
+    type=NOISE,
+    default=None,
+    metavar="SIGMA_ANGLE,SIGMA_RATE",
+    help="Gaussian noise [rad, rad/s] on the measured angles and rates (seeded).",
+)
+@click.option(
+    "--model-error",
+    type=click.FloatRange(0.0, 0.9),
+    default=0.0,
+    metavar="FRACTION",
+    help="Perturb the simulated robot's masses, inertias and COM height by up to FRACTION.",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 def simulate_command(
@@ -123,6 +144,8 @@ def simulate_command(
     push_specs: tuple[Push, ...],
     random_pushes: int,
     push_force: tuple[float, float],
+    sensor_noise: SensorNoise | None,
+    model_error: float,
     no_plots: bool,
     quiet: bool,
 ) -> None:
@@ -145,7 +168,13 @@ def simulate_command(
     progress = ProgressLine(enabled=not quiet and sys.stderr.isatty())
     try:
         sim = simulate(
-            scenario, ExecutionOptions(duration=duration), pushes=pushes, progress=progress
+            scenario,
+            ExecutionOptions(duration=duration),
+            pushes=pushes,
+            sensor_noise=sensor_noise,
+            model_error=model_error,
+            seed=seed,
+            progress=progress,
         )
     finally:
         progress.close()

@@ -1,0 +1,121 @@
+"""Replanning with D* Lite from wherever a disturbance leaves the robot (Sec. IV-D)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from ballbotnav.disturbances import Push
+from ballbotnav.domains import Domain
+from ballbotnav.executor import MapTarget, execute, external_state, upright_states
+from ballbotnav.fileio import data_path
+from ballbotnav.model import Ballbot
+from ballbotnav.replanning import GraphReplanner
+from ballbotnav.search import load_scenario, plan_navigation
+from ballbotnav.simulation import simulate
+
+SCENARIO = load_scenario(data_path("maps", "paper.yaml"), data_path("maps", "paper-policies.yaml"))
+PLAN = plan_navigation(SCENARIO.map, SCENARIO.policies, SCENARIO.robot)
+R = SCENARIO.robot.ball_radius
+
+
+def _cost(path: list[str], state: np.ndarray) -> float:
+    first = PLAN.domain(path[0])
+    entry = math.dist(state[:2], first.goal_position)
+    return entry + sum(PLAN.graph[a][b]["weight"] for a, b in itertools.pairwise(path))
+
+
+def test_replanning_from_the_start_finds_the_a_star_plan() -> None:
+    replanner = GraphReplanner(PLAN)
+    path = [replanner.domains[i].id for i in replanner.replan(SCENARIO.map.start_state)]
+    assert _cost(path, SCENARIO.map.start_state) == pytest.approx(PLAN.cost)
+    assert path[-1] in PLAN.goal_domains
+
+
+def test_replanned_paths_are_cheapest_prepares_chains_from_the_state() -> None:
+    replanner = GraphReplanner(PLAN)
+    rng = np.random.default_rng(0)
+    for pid in ("S4", "S9", "N10"):
+        state = PLAN.domain(pid).sample(1, rng)[0]
+        path = [replanner.domains[i].id for i in replanner.replan(state)]
+        assert PLAN.domain(path[0]).contains(state)
+        assert all(PLAN.graph.has_edge(a, b) for a, b in itertools.pairwise(path))
+        assert path[-1] in PLAN.goal_domains
+        # Cheapest over every start domain containing the state.
+        best = min(
+            math.dist(state[:2], d.goal_position)
+            + nx.shortest_path_length(PLAN.graph, d.id, goal, weight="weight")
+            for d in replanner.domains
+            if d.contains(state)
+            for goal in PLAN.goal_domains
+            if nx.has_path(PLAN.graph, d.id, goal)
+        )
+        assert _cost(path, state) == pytest.approx(best)
+
+
+def test_no_domain_or_a_broken_chain_gives_no_path() -> None:
+    replanner = GraphReplanner(PLAN)
+    assert replanner.replan(np.array([-1.5, 11.0, 0.0, 0.0])) is None
+    # The north-west chain is broken where N6 was removed: from N3, no path.
+    state = PLAN.domain("N3").goal_state - np.array([0.6, 0.6, 0.0, 0.0]) / math.sqrt(2) * 0.5
+    covering = {d.id for d in replanner.domains if d.contains(state)}
+    assert "N3" in covering and covering <= {"N1", "N2", "N3", "N4", "N5"}
+    assert replanner.replan(state) is None
+
+
+def test_a_push_that_throws_the_robot_off_its_path_is_recovered() -> None:
+    """40 N for 0.5 s pushes the robot out of its domains: it balances to a stop, finds a
+    domain again and still reaches the goal."""
+    bot = Ballbot(SCENARIO.robot)
+    start = upright_states(SCENARIO.map.start_state, R)
+    run = execute(
+        bot,
+        PLAN.sequence,
+        start,
+        target=MapTarget(SCENARIO.map.goal_position, SCENARIO.map.goal_tolerance),
+        obstacles=[o.shape for o in SCENARIO.map.obstacles],
+        robot_radius=PLAN.robot_radius,
+        pushes=[[Push(20.0, 40.0, 0.0, 0.5)]],
+        replanner=GraphReplanner(PLAN),
+    )
+    assert run.outcome[0] == "reached"
+    kinds = [kind for _, kind, _ in run.events[0]]
+    assert "recover" in kinds
+    final = external_state(run.final_state[0], R)
+    assert math.dist(final[:2], SCENARIO.map.goal_position) <= SCENARIO.map.goal_tolerance
+
+
+def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
+    """Pushed out of its only (small) domain, the robot balances to a stop; no domain contains
+    it there, so the run ends lost (after the recovery, not at the push)."""
+    bot = Ballbot(SCENARIO.robot)
+    small = Domain(
+        id="small",
+        kind="stop",
+        goal_position=np.array([0.5, 0.0]),
+        heading=0.0,
+        speed=0.0,
+        semi_axes=np.array([0.3, 0.2, 0.6, 0.4]),
+        cone_length=0.3,
+        outer_scale=1.25,
+        goal_set=(0.05, 0.05),
+    )
+    start = upright_states([0.0, 0.0, 0.0, 0.0], R)
+    assert small.contains(external_state(start, R))[0]
+    run = execute(bot, [small], start, pushes=[[Push(0.5, 0.0, 40.0, 1.0)]])
+    assert run.outcome[0] == "lost"
+    assert [kind for _, kind, _ in run.events[0]] == ["recover"]
+    assert run.end_time[0] > run.events[0][0][0] + 0.5
+    final = external_state(run.final_state[0], R)
+    assert np.linalg.norm(final[2:]) < 0.02 and not small.contains(final)
+
+
+def test_simulate_replans_and_records_it() -> None:
+    sim = simulate(SCENARIO, pushes=[Push(20.0, 40.0, 0.0, 0.5), Push(30.0, 0.0, 50.0, 0.5)])
+    assert sim.outcome == "reached"
+    events = [kind for _, kind, _ in sim.execution.events[0]]
+    assert "recover" in events or "replan" in events
