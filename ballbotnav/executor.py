@@ -190,12 +190,15 @@ class _Sequence:
 
 
 class Replanner(Protocol):
-    """What the executor needs to replan: the domains it may switch to (kept domains), and a
-    new path through them (indices into ``domains``) from an external state, or None."""
+    """What the executor needs to replan: the domains it may switch to (kept domains), a new
+    path through them (indices into ``domains``) from an external state or None, and a place
+    to stop at from which one can start (``rest_point``), or None."""
 
     domains: Sequence[Domain]
 
     def replan(self, external: np.ndarray) -> list[int] | None: ...
+
+    def rest_point(self, external: np.ndarray) -> np.ndarray | None: ...
 
 
 def execute(
@@ -236,7 +239,8 @@ def execute(
     replanner : Replanner, optional
         When a robot leaves D' and G of its active policy and no domain of its path contains
         it, ask for a new path from its state (Sec. IV-D); if there is none, balance to a stop
-        where it is (station keeping) and ask again from there, and only then end ``lost``.
+        where it is (station keeping) and ask again from there; if still none, move to the
+        replanner's nearest rest point and ask once more, and only then end ``lost``.
         ``sequence`` must then be made of ``replanner.domains``.
     plant : Ballbot, optional
         The simulated robot when it differs from ``bot``, the nominal model that the planners
@@ -273,6 +277,8 @@ def execute(
     dom = np.zeros(B, dtype=int)  # the domain of the active policy (0 while none is)
     last = np.full(B, len(sequence) - 1)  # position of the final policy of each path
     recovering = np.zeros(B, dtype=bool)
+    returned = np.zeros(B, dtype=bool)  # sent to a domain's rest point since the last plan
+    hold_until = np.zeros(B)  # end of the station-keeping trajectory
     executed: list[list[str]] = [[] for _ in range(B)]
     switches: list[list[tuple[float, str | None, str]]] = [[] for _ in range(B)]
     events: list[list[tuple[float, str, str]]] = [[] for _ in range(B)]
@@ -312,18 +318,20 @@ def execute(
         active[rows], dom[rows] = steps_along, new
         recovering[rows] = False
 
-    def hold(rows: np.ndarray) -> None:
-        """Station keeping: balance to a stop where the robot is (no policy is active)."""
+    def hold(rows: np.ndarray, where: np.ndarray | None = None) -> None:
+        """Station keeping: balance to a stop where the robot is, or at ``where`` (rows, 2)."""
         nonlocal reference
-        here = external_state(state.y[rows], r)[:, :2]
+        here = external_state(state.y[rows], r)[:, :2] if where is None else where
         ref, _ = planner.plan(state.y[rows], goal_boundary(here, 0.0), state.t[rows])
         reference = reference.replace_rows(rows, ref)
         recovering[rows] = True
+        hold_until[rows] = state.t[rows] + ref.duration
         for b in rows:
             events[b].append((float(state.t[b]), "recover", ""))
 
     def replan(rows: np.ndarray, ext: np.ndarray, *, when_none: str) -> None:
-        """New paths for ``rows`` from their states; ``when_none``: "hold" or "lost"."""
+        """New paths for ``rows`` from their states; ``when_none``: "hold" (station keeping)
+        or "settled" (the robot has stopped: go to a domain's rest point once, else lost)."""
         for b in rows:
             path = replanner.replan(ext[b]) if replanner is not None else None
             if path:
@@ -331,12 +339,21 @@ def execute(
                 paths[b, : len(path)] = path
                 active[b], last[b] = -1, len(path) - 1
                 replans[b] += 1
+                returned[b] = False
                 events[b].append(
                     (float(state.t[b]), "replan", " -> ".join(seq.ids[i] for i in path))
                 )
                 activate(np.array([b]), np.array([0]))
-            elif when_none == "hold" and not recovering[b]:
+                continue
+            if when_none == "hold" and not recovering[b]:
                 hold(np.array([b]))
+                continue
+            rest = None
+            if when_none == "settled" and not returned[b] and replanner is not None:
+                rest = replanner.rest_point(ext[b])
+            if rest is not None:
+                returned[b] = True
+                hold(np.array([b]), np.asarray(rest, float)[None])
             else:
                 outcome[b], end_time[b] = "lost", float(state.t[b])
 
@@ -421,6 +438,7 @@ def execute(
             & ~finished
             & recovering
             & (np.linalg.norm(ext[:, 2:], axis=1) < options.reach_speed)
+            & (state.t >= hold_until)
         )
         if target is not None:
             # Station keeping within the goal tolerance goes on until the robot is at rest.
@@ -433,7 +451,7 @@ def execute(
                 if back.any():
                     activate(rows[back], nxt[rows[back]])
                 rows = rows[~back]
-            replan(rows, ext, when_none="lost")
+            replan(rows, ext, when_none="settled")
     still = outcome == _RUNNING
     outcome[still], end_time[still] = "timeout", state.t[still]
 

@@ -3,7 +3,10 @@
 When a disturbance throws the robot out of its active policy's outer domain, the kept domains
 whose inner domain D contains its state become the new starts, each entered at the distance
 from the robot to its goal, and D* Lite repairs the cheapest path through the prepares graph
-to the goal domains: only the start moved, so most of the previous search is reused.
+to the goal domains: only the start moved, so most of the previous search is reused. A robot
+that came to rest outside every domain is sent to the nearest *rest point*: a position where
+some domain that leads to the goal contains the robot at rest, reachable along a straight
+line that keeps the robot's disc clear of the obstacles.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 
 from ballbotnav.domains import Domain, DomainArrays
 from ballbotnav.dstar_lite import DStarLite
@@ -31,6 +35,14 @@ class GraphReplanner:
         self._index = {d.id: i for i, d in enumerate(self.domains)}
         self._arrays = DomainArrays.from_domains(self.domains)
         self._search = DStarLite(plan.graph, {}, plan.goal_domains)
+        self._obstacles = shapely.union_all([o.shape for o in plan.map.obstacles])
+        self._radius = plan.robot_radius
+        xmin, ymin, xmax, ymax = plan.map.bounds
+        self._bounds = shapely.box(xmin, ymin, xmax, ymax)
+        points = [_rest_point(d) for d in self.domains]
+        self._rest = np.array(
+            [p for p in points if p is not None and self.replan(np.r_[p, 0.0, 0.0]) is not None]
+        ).reshape(-1, 2)
 
     def replan(self, external: np.ndarray) -> list[int] | None:
         """The cheapest path (indices into ``domains``) from the ball state ``[x, y, vx, vy]``
@@ -50,3 +62,30 @@ class GraphReplanner:
         except NoPlanError:
             return None
         return [self._index[node] for node in path]
+
+    def rest_point(self, external: np.ndarray) -> np.ndarray | None:
+        """The nearest rest point (2,) reachable in a straight line from the ball state
+        ``[x, y, vx, vy]`` with the robot's disc clear of obstacles and bounds, or None."""
+        here = np.asarray(external, float)[:2]
+        for k in np.argsort(np.linalg.norm(self._rest - here, axis=1), kind="stable"):
+            track = shapely.LineString([here, self._rest[k]]).buffer(self._radius)
+            if self._bounds.contains(track) and not track.intersects(self._obstacles):
+                return self._rest[k].copy()
+        return None
+
+
+def _rest_point(domain: Domain) -> np.ndarray | None:
+    """A position on the domain's axis where its D contains the robot at rest, or None.
+
+    At rest the velocity deviation is the goal velocity: along the axis ``-speed``, using
+    ``(speed / a_du)^2`` of the cross-section; the point is half-way into the cap depth that
+    leaves, or at the cone's base for a stop policy.
+    """
+    a_u, _, a_du, _ = domain.semi_axes
+    used = (domain.speed / a_du) ** 2
+    if used >= 1.0:
+        return None
+    depth = domain.cone_length + 0.5 * a_u * math.sqrt(1.0 - used)
+    heading = np.array([math.cos(domain.heading), math.sin(domain.heading)])
+    point = domain.goal_position - depth * heading
+    return point if domain.contains(np.r_[point, 0.0, 0.0]) else None

@@ -108,8 +108,9 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
     assert small.contains(external_state(start, R))[0]
     run = execute(bot, [small], start, pushes=[[Push(0.5, 0.0, 40.0, 1.0)]])
     assert run.outcome[0] == "lost"
-    assert [kind for _, kind, _ in run.events[0]] == ["recover"]
-    assert run.end_time[0] > run.events[0][0][0] + 0.5
+    kinds = [kind for _, kind, _ in run.events[0]]
+    assert kinds and set(kinds) == {"recover"}
+    assert run.end_time[0] > run.events[0][-1][0] + 0.5
     final = external_state(run.final_state[0], R)
     assert np.linalg.norm(final[2:]) < 0.02 and not small.contains(final)
 
@@ -119,3 +120,34 @@ def test_simulate_replans_and_records_it() -> None:
     assert sim.outcome == "reached"
     events = [kind for _, kind, _ in sim.execution.events[0]]
     assert "recover" in events or "replan" in events
+
+
+def test_rest_points_are_reachable_rest_states_of_useful_domains() -> None:
+    replanner = GraphReplanner(PLAN)
+    here = np.array([1.83, 0.34, 0.0, 0.0])  # where a 30 N push at 5.85 s leaves the robot
+    assert replanner.replan(here) is None
+    rest = replanner.rest_point(here)
+    assert rest is not None
+    path = replanner.replan(np.r_[rest, 0.0, 0.0])
+    assert path and replanner.domains[path[-1]].id in PLAN.goal_domains
+
+
+def test_ten_random_pushes_all_recovered() -> None:
+    """Ten seeded random pushes (10-40 N, 0.5 s, random time and direction), one per run, as a
+    batch: none collides, none falls, all reach the goal (the benchmark runs 100)."""
+    from ballbotnav.disturbances import random_pushes
+
+    rng = np.random.default_rng(0)
+    pushes = [random_pushes(1, (10.0, 40.0), (1.0, 40.0), rng) for _ in range(10)]
+    start = np.repeat(upright_states(SCENARIO.map.start_state, R), 10, 0)
+    run = execute(
+        Ballbot(SCENARIO.robot),
+        PLAN.sequence,
+        start,
+        target=MapTarget(SCENARIO.map.goal_position, SCENARIO.map.goal_tolerance),
+        obstacles=[o.shape for o in SCENARIO.map.obstacles],
+        robot_radius=PLAN.robot_radius,
+        pushes=pushes,
+        replanner=GraphReplanner(PLAN),
+    )
+    assert list(run.outcome) == ["reached"] * 10
