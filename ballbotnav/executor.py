@@ -237,8 +237,9 @@ def execute(
         ``pushes[b]``: the horizontal pushes on robot b's body, applied as generalized forces
         held over each control step.
     replanner : Replanner, optional
-        When a robot leaves D' and G of its active policy and no domain of its path contains
-        it, ask for a new path from its state (Sec. IV-D); if there is none, balance to a stop
+        Without one, a robot that leaves D' and G of its active policy while no domain of its
+        path contains it is ``lost``. With one, it asks for a new path from its state
+        (Sec. IV-D); if there is none, balance to a stop
         where it is (station keeping) and ask again from there; if still none, move to the
         replanner's nearest rest point and ask once more, and only then end ``lost``.
         ``sequence`` must then be made of ``replanner.domains``.
@@ -333,7 +334,12 @@ def execute(
         """New paths for ``rows`` from their states; ``when_none``: "hold" (station keeping)
         or "settled" (the robot has stopped: go to a domain's rest point once, else lost)."""
         for b in rows:
-            path = replanner.replan(ext[b]) if replanner is not None else None
+            if replanner is None:
+                # Without a replanner a run is the convergence test of one sequence: leaving
+                # it ends the run (Sec. IV-B: reach G without leaving D').
+                outcome[b], end_time[b] = "lost", float(state.t[b])
+                continue
+            path = replanner.replan(ext[b])
             if path:
                 paths[b] = -1
                 paths[b, : len(path)] = path
@@ -349,7 +355,7 @@ def execute(
                 hold(np.array([b]))
                 continue
             rest = None
-            if when_none == "settled" and not returned[b] and replanner is not None:
+            if when_none == "settled" and not returned[b]:
                 rest = replanner.rest_point(ext[b])
             if rest is not None:
                 returned[b] = True
@@ -444,14 +450,7 @@ def execute(
             # Station keeping within the goal tolerance goes on until the robot is at rest.
             settled &= ~near
         if settled.any():
-            rows = np.flatnonzero(settled)
-            if replanner is None:
-                # Without a replanner the robot can only take up its own path again.
-                back = on_path[rows].any(axis=1)
-                if back.any():
-                    activate(rows[back], nxt[rows[back]])
-                rows = rows[~back]
-            replan(rows, ext, when_none="settled")
+            replan(np.flatnonzero(settled), ext, when_none="settled")
     still = outcome == _RUNNING
     outcome[still], end_time[still] = "timeout", state.t[still]
 

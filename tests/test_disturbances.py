@@ -15,6 +15,7 @@ from ballbotnav.disturbances import Push, push_forces, random_pushes
 from ballbotnav.executor import MapTarget, execute, external_state, upright_states
 from ballbotnav.fileio import data_path, validate
 from ballbotnav.model import Ballbot
+from ballbotnav.replanning import GraphReplanner
 from ballbotnav.search import load_scenario, plan_navigation
 
 
@@ -36,6 +37,7 @@ def test_paper_scenario_survives_a_20_newton_push_in_each_of_8_directions() -> N
         obstacles=[o.shape for o in scenario.map.obstacles],
         robot_radius=plan.robot_radius,
         pushes=pushes,
+        replanner=GraphReplanner(plan),
         record=True,
     )
     assert list(run.outcome) == ["reached"] * 9

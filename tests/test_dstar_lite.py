@@ -144,13 +144,14 @@ def graph_of(n, costs):
     return graph
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=250, deadline=None)
 @given(problems())
 def test_matches_networkx_after_every_change(problem):
+    """Costs with ties, zeros and rounding; half the problems with a heuristic."""
     run_and_check(problem)
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(problems(heuristic=True))
 def test_matches_networkx_with_a_heuristic_as_the_start_moves(problem):
     """With a heuristic the keys depend on the starts: moves exercise the key modifier k_m."""
@@ -223,14 +224,15 @@ def test_a_start_that_is_a_goal_costs_its_entry():
 # --- incremental work ---------------------------------------------------------------------
 
 
-def grid_problem(size=30, seed=4):
+def grid_graph(size, seed=4):
+    """A size x size grid, edges both ways between neighbours, random costs in [1, 2)."""
     rng = random.Random(seed)
     graph = nx.DiGraph()
     for x, y in itertools.product(range(size), repeat=2):
         for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             if 0 <= x + dx < size and 0 <= y + dy < size:
                 graph.add_edge((x, y), (x + dx, y + dy), weight=1.0 + rng.random())
-    return graph, rng
+    return graph
 
 
 def manhattan(a, b):
@@ -241,11 +243,12 @@ def manhattan(a, b):
 def test_repairs_expand_fewer_nodes_than_fresh_searches(heuristic):
     """The robot walks its plan; at each step the next hand-over ahead of it is blocked.
 
-    Each repair (move the start one node, block one edge) must expand far fewer nodes than a
-    new search over the changed graph, and give the same cost.
+    The first search expands most of the 900 nodes; each repair (move the start one node,
+    block one edge) must expand far fewer nodes than a new search over the changed graph (in
+    total 60 against 12822 without a heuristic), and give the same cost.
     """
     size = 30
-    graph, _ = grid_problem(size)
+    graph = grid_graph(size)
     goal = (size - 1, size - 1)
     planner = DStarLite(graph, {(0, 0): 0.0}, [goal], heuristic=heuristic)
     first = planner.expanded

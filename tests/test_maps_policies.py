@@ -38,11 +38,14 @@ def test_bundled_paper_policies():
     specs = load_policies(data_path("maps", "paper-policies.yaml"))
     assert 15 <= len(specs) <= 30
     by_id = {s.id: s for s in specs}
-    assert by_id["S1"].ellipsoid == (0.6, 0.5, 0.6, 0.45)
+    assert by_id["S2"].ellipsoid == (1.75, 0.36, 0.3, 0.3) and by_id["S2"].cone_length == 0.08
+    assert by_id["S2"].outer_scale == 1.5
+    # The start policies hold the start at rest: a wider a_du and a longer cone.
+    assert by_id["S1"].ellipsoid == (1.7, 0.36, 0.7, 0.3) and by_id["S1"].cone_length == 0.4
+    assert by_id["S1"].outer_scale == 1.25
     assert by_id["G1"].kind == "stop" and by_id["G1"].speed == 0.0
-    assert by_id["G1"].ellipsoid == (0.8, 0.6, 1.5, 1.0) and by_id["G1"].cone_length == 0.6
-    assert by_id["S1"].cone_length == 1.0
-    assert all(s.speed == 0.3 for s in specs if s.kind == "flow")
+    assert by_id["G1"].ellipsoid == (1.9, 0.35, 0.65, 0.3) and by_id["G1"].cone_length == 0.06
+    assert all(s.speed == 0.35 for s in specs if s.kind == "flow")
 
 
 def test_map_defaults(tmp_path):

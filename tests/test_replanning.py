@@ -91,7 +91,8 @@ def test_a_push_that_throws_the_robot_off_its_path_is_recovered() -> None:
 
 def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
     """Pushed out of its only (small) domain, the robot balances to a stop; no domain contains
-    it there, so the run ends lost (after the recovery, not at the push)."""
+    it there, so the run ends lost (after the recovery, not at the push). Without a replanner
+    the run ends at the push."""
     bot = Ballbot(SCENARIO.robot)
     small = Domain(
         id="small",
@@ -106,13 +107,29 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
     )
     start = upright_states([0.0, 0.0, 0.0, 0.0], R)
     assert small.contains(external_state(start, R))[0]
-    run = execute(bot, [small], start, pushes=[[Push(0.5, 0.0, 40.0, 1.0)]])
+
+    class OnlyThisDomain:
+        """A replanner that knows one domain and no rest point."""
+
+        domains = (small,)
+
+        def replan(self, external: np.ndarray) -> list[int] | None:
+            return [0] if small.contains(external) else None
+
+        def rest_point(self, external: np.ndarray) -> np.ndarray | None:
+            return None
+
+    push = [[Push(0.5, 0.0, 40.0, 1.0)]]
+    run = execute(bot, [small], start, pushes=push, replanner=OnlyThisDomain())
     assert run.outcome[0] == "lost"
     kinds = [kind for _, kind, _ in run.events[0]]
-    assert kinds and set(kinds) == {"recover"}
+    assert "recover" in kinds and kinds[-1] == "recover"
     assert run.end_time[0] > run.events[0][-1][0] + 0.5
     final = external_state(run.final_state[0], R)
     assert np.linalg.norm(final[2:]) < 0.02 and not small.contains(final)
+    plain = execute(bot, [small], start, pushes=push)
+    assert plain.outcome[0] == "lost" and plain.end_time[0] < run.events[0][0][0] + 0.1
+    assert plain.events[0] == []
 
 
 def test_simulate_replans_and_records_it() -> None:
