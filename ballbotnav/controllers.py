@@ -61,6 +61,20 @@ class Reference:
             np.ascontiguousarray(np.broadcast_to(np.asarray(gain, float), (B, 2, 2))),
         )
 
+    @classmethod
+    def hold(cls, positions: np.ndarray, gain: np.ndarray) -> Reference:
+        """References that stay at ``positions`` (B, 2) at rest."""
+        positions = np.atleast_2d(np.asarray(positions, float))
+        B = positions.shape[0]
+        coefficients = np.zeros((B, 8, 2))
+        coefficients[:, 0] = positions
+        return cls(
+            coefficients,
+            np.ones(B),
+            np.zeros(B),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(gain, float), (B, 2, 2))),
+        )
+
     def replace_rows(self, rows: np.ndarray, other: Reference) -> Reference:
         """A copy with the references of ``rows`` taken from ``other`` (same length as rows)."""
         fields = [a.copy() for a in (self.coefficients, self.duration, self.start, self.gain)]

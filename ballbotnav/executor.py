@@ -32,7 +32,7 @@ import numpy as np
 import shapely
 
 from ballbotnav.control_policy import PolicyPlanner, goal_boundary
-from ballbotnav.controllers import ClosedLoopState, StepLog, run_closed_loop
+from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
 from ballbotnav.disturbances import Push, SensorNoise, push_forces
 from ballbotnav.domains import Domain, DomainArrays, inside_local, to_local
 from ballbotnav.model import Ballbot
@@ -288,7 +288,7 @@ def execute(
     measured = state.y
     ext = external_state(measured, r)
     # Until a robot's first activation its reference holds it where it is.
-    reference, _ = planner.plan(state.y, goal_boundary(ext[:, :2], 0.0), 0.0)
+    reference = Reference.hold(ext[:, :2], planner.k_hat)
 
     def activate(rows: np.ndarray, steps_along: np.ndarray) -> None:
         nonlocal reference
