@@ -280,6 +280,7 @@ def execute(
     recovering = np.zeros(B, dtype=bool)
     returned = np.zeros(B, dtype=bool)  # sent to a domain's rest point since the last plan
     hold_until = np.zeros(B)  # end of the station-keeping trajectory
+    seen_goal = np.zeros(B, dtype=bool)  # the active policy's goal set has been reached
     executed: list[list[str]] = [[] for _ in range(B)]
     switches: list[list[tuple[float, str | None, str]]] = [[] for _ in range(B)]
     events: list[list[tuple[float, str, str]]] = [[] for _ in range(B)]
@@ -318,6 +319,7 @@ def execute(
         reference = reference.replace_rows(rows, ref)
         active[rows], dom[rows] = steps_along, new
         recovering[rows] = False
+        seen_goal[rows] = False
 
     def hold(rows: np.ndarray, where: np.ndarray | None = None) -> None:
         """Station keeping: balance to a stop where the robot is, or at ``where`` (rows, 2)."""
@@ -436,7 +438,17 @@ def execute(
         outcome[finished] = ended[finished]
         end_time[finished] = state.t[finished]
 
-        astray = running & ~finished & ~recovering & ~(in_outer | in_goal) & ~on_path.any(axis=1)
+        seen_goal |= in_goal
+        # A final policy whose goal set was reached is finishing: drifting out of its narrow
+        # tip is not leaving it (the run ends lost only before G is reached).
+        astray = (
+            running
+            & ~finished
+            & ~recovering
+            & ~(in_outer | in_goal)
+            & ~on_path.any(axis=1)
+            & ~(seen_goal & (active == last))
+        )
         if astray.any():
             replan(np.flatnonzero(astray), ext, when_none="hold")
         settled = (

@@ -126,3 +126,22 @@ def test_without_a_target_reaching_the_goal_set_ends_the_run() -> None:
 def test_timeout_when_time_runs_out() -> None:
     result = execute(BOT, _chain(), _start((-0.2, 0.0)), options=ExecutionOptions(duration=2.0))
     assert result.outcome[0] == "timeout" and result.end_time[0] >= 2.0 - 1e-9
+
+
+def test_a_final_policy_that_reached_its_goal_set_is_not_lost_when_nudged_out() -> None:
+    """Lost means leaving D' and G *before* reaching G: a robot nudged out of the narrow tip
+    of its final cone after reaching G is brought back, not abandoned."""
+    from ballbotnav.disturbances import Push
+
+    stop = _chain()[-1]
+    start = _start((4.4, 0.1))
+    target = MapTarget(stop.goal_position, 0.05)
+    calm = execute(BOT, [stop], start, target=target, record=True)
+    ext = external_state(calm.log.y[0, : calm.steps[0]], R)
+    first_in_goal = np.flatnonzero(stop.in_goal_set(ext))[0] * PARAMS.control_dt
+    push = [[Push(first_in_goal + 0.02, 0.0, 25.0, 0.3)]]
+    nudged = execute(BOT, [stop], start, target=target, pushes=push, record=True)
+    after = external_state(nudged.log.y[0, : nudged.steps[0]], R)
+    left = ~stop.contains(after, outer=True) & ~stop.in_goal_set(after)
+    assert left[round(first_in_goal / PARAMS.control_dt) :].any(), "the push should leave D'"
+    assert nudged.outcome[0] == "reached"
