@@ -71,6 +71,8 @@ both halves and the pair's hop component need not be repeated."""
 
 _INF: _Cost = (math.inf, 0)
 _ZERO: _Cost = (0.0, 0)
+_MARGIN = 1e-9
+"""Relative margin of the stopping test, far above the rounding of a sum of weights."""
 
 
 def _plus(weight: float, hops: int, cost: _Cost) -> _Cost:
@@ -171,7 +173,11 @@ class DStarLite:
 
     and are expanded in key order until :math:`s^*` is consistent and no key is below its
     own. The path then follows, from :math:`s^*`, the successor minimizing
-    :math:`c(s, s') + g(s')` until it reaches a goal.
+    :math:`c(s, s') + g(s')` until it reaches a goal. The stopping test allows for
+    rounding: float sums are not associative, and with a heuristic a node on the cheapest
+    path can have a first key an ulp above that of :math:`s^*` (it would be left out, and a
+    blocked edge under it missed), so the search goes on while the top key is within a
+    relative :math:`10^{-9}` of :math:`g(s^*) + k_m`.
 
     When the robot moves, :math:`H` changes with the start set. Keys already in the heap
     must stay lower bounds of the keys recomputed with the new :math:`H`, which D* Lite
@@ -494,8 +500,12 @@ class DStarLite:
             if top is None:
                 return
             k_old, u = top
-            if k_old >= self._key(source) and rhs.get(source, _INF) == g.get(source, _INF):
-                return
+            if rhs.get(source, _INF) == g.get(source, _INF):
+                # The paper stops at TopKey >= key(s*); rounding can put a node of the
+                # cheapest path an ulp above it (see the class notes), hence the margin.
+                bound = self._key(source)[0]
+                if k_old[0] > bound + _MARGIN * bound:
+                    return
             k_new = self._key(u)
             if k_old != k_new:
                 # Stale key (the start moved since it was computed): reinsert and go on.

@@ -34,6 +34,7 @@ from ballbotnav.search import Plan, Scenario, plan_navigation
 __all__ = [
     "TRAJECTORY_COLUMNS",
     "Simulation",
+    "execute_plan",
     "simulate",
     "summary_document",
     "trajectory_table",
@@ -88,6 +89,23 @@ class Simulation:
         return self.scenario.robot
 
 
+def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: Any) -> Execution:
+    """Run robots from ``starts`` (B, 8) through a plan's sequence in the scenario's world:
+    its goal as the target, its obstacles, the plan's robot radius, replanning over the plan's
+    prepares graph. ``options`` go to :func:`~ballbotnav.executor.execute`."""
+    world = scenario.map
+    return execute(
+        Ballbot(scenario.robot),
+        plan.sequence,
+        starts,
+        target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
+        obstacles=[o.shape for o in world.obstacles],
+        robot_radius=plan.robot_radius,
+        replanner=GraphReplanner(plan),
+        **options,
+    )
+
+
 def simulate(
     scenario: Scenario,
     options: ExecutionOptions | None = None,
@@ -120,20 +138,15 @@ def simulate(
     }
     if not plan.success:
         return Simulation(scenario, plan, None, **disturbed)
-    bot = Ballbot(robot)
     y0 = upright_states(world.start_state, robot.ball_radius)
-    execution = execute(
-        bot,
-        plan.sequence,
+    execution = execute_plan(
+        scenario,
+        plan,
         y0,
-        target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
-        obstacles=[o.shape for o in world.obstacles],
-        robot_radius=plan.robot_radius,
         options=options,
         record=True,
         progress=progress,
         pushes=[list(pushes)] if pushes else None,
-        replanner=GraphReplanner(plan),
         plant=Ballbot(plant) if model_error else None,
         sensor_noise=sensor_noise,
         rng=np.random.default_rng([seed, 1]),

@@ -15,11 +15,10 @@ import time
 import numpy as np
 
 from ballbotnav.disturbances import random_pushes
-from ballbotnav.executor import MapTarget, execute, upright_states
+from ballbotnav.executor import upright_states
 from ballbotnav.fileio import data_path
-from ballbotnav.model import Ballbot
-from ballbotnav.replanning import GraphReplanner
 from ballbotnav.search import load_scenario, plan_navigation
+from ballbotnav.simulation import execute_plan
 
 
 def run_batch(runs: int, seed: int, *, pushed: bool = True) -> tuple[np.ndarray, float]:
@@ -34,16 +33,7 @@ def run_batch(runs: int, seed: int, *, pushed: bool = True) -> tuple[np.ndarray,
     ]
     start = np.repeat(upright_states(scenario.map.start_state, scenario.robot.ball_radius), runs, 0)
     began = time.perf_counter()
-    result = execute(
-        Ballbot(scenario.robot),
-        plan.sequence,
-        start,
-        target=MapTarget(scenario.map.goal_position, scenario.map.goal_tolerance),
-        obstacles=[o.shape for o in scenario.map.obstacles],
-        robot_radius=plan.robot_radius,
-        pushes=pushes,
-        replanner=GraphReplanner(plan),
-    )
+    result = execute_plan(scenario, plan, start, pushes=pushes)
     return result.outcome, time.perf_counter() - began
 
 

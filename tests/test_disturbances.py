@@ -12,11 +12,10 @@ from click.testing import CliRunner
 
 from ballbotnav.cli import cli
 from ballbotnav.disturbances import Push, push_forces, random_pushes
-from ballbotnav.executor import MapTarget, execute, external_state, upright_states
+from ballbotnav.executor import external_state, upright_states
 from ballbotnav.fileio import data_path, validate
-from ballbotnav.model import Ballbot
-from ballbotnav.replanning import GraphReplanner
 from ballbotnav.search import load_scenario, plan_navigation
+from ballbotnav.simulation import execute_plan
 
 
 def test_paper_scenario_survives_a_20_newton_push_in_each_of_8_directions() -> None:
@@ -24,22 +23,11 @@ def test_paper_scenario_survives_a_20_newton_push_in_each_of_8_directions() -> N
         data_path("maps", "paper.yaml"), data_path("maps", "paper-policies.yaml")
     )
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
-    bot = Ballbot(scenario.robot)
     starts = np.repeat(upright_states(scenario.map.start_state, scenario.robot.ball_radius), 9, 0)
     mid = 20.0  # s, about half-way along the route
     angles = np.arange(8) * math.pi / 4
     pushes = [[Push(mid, 20 * math.cos(a), 20 * math.sin(a), 0.5)] for a in angles] + [[]]
-    run = execute(
-        bot,
-        plan.sequence,
-        starts,
-        target=MapTarget(scenario.map.goal_position, scenario.map.goal_tolerance),
-        obstacles=[o.shape for o in scenario.map.obstacles],
-        robot_radius=plan.robot_radius,
-        pushes=pushes,
-        replanner=GraphReplanner(plan),
-        record=True,
-    )
+    run = execute_plan(scenario, plan, starts, pushes=pushes, record=True)
     assert list(run.outcome) == ["reached"] * 9
     # The pushes really moved the robots: half a second later each is displaced along its
     # push relative to the unpushed robot (the last one).

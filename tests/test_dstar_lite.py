@@ -18,7 +18,7 @@ from ballbotnav.errors import NoPlanError
 
 INF = math.inf
 
-# --- the reference: Dijkstra from a virtual source over the current costs -------------------
+# --- the reference: Dijkstra from a virtual source over the current costs -----------------
 
 
 def reference_cost(costs, starts, goals):
@@ -70,7 +70,7 @@ def check(planner, costs, starts, goals):
     return path
 
 
-# --- random problems -------------------------------------------------------------------------
+# --- random problems ----------------------------------------------------------------------
 
 # Zero and small integers give zero-cost edges and many ties; values that are not dyadic give
 # rounding; 5e-324 and 1e-17 are too small to change a sum (zero-cost edges and these break
@@ -194,7 +194,7 @@ def run_and_check(problem):
     assert nx.to_dict_of_dicts(graph) == before  # the planner works on its own copy
 
 
-# --- zero-cost cycles ---------------------------------------------------------------------
+# --- hand-made cases ----------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("tiny", [0.0, 1e-17])
@@ -211,6 +211,26 @@ def test_blocking_below_a_zero_cost_cycle_is_noticed(tiny):
     assert planner.cost() == 5.0
     planner.update_edge_cost("a", "goal", INF)
     with pytest.raises(NoPlanError, match="no path from a start node to a goal node"):
+        planner.cost()
+
+
+def test_rounding_of_the_heuristic_does_not_stop_the_search_early():
+    """Found by the property test: g + H of node 1 (on the path) is an ulp above g(s*).
+
+    Keys sum H (from the start) and g (to the goal) in another order than g(s*) sums the
+    same path, so the paper's stopping test TopKey >= key(s*) skipped the blocked node.
+    """
+    positions = {1: (1.0, 1.0), 9: (0.0, 0.0), 0: (0.0, 0.0)}
+
+    def distance(a, b):
+        return math.dist(positions[a], positions[b])
+
+    graph = nx.DiGraph()
+    graph.add_weighted_edges_from([(9, 1, math.sqrt(2)), (1, 0, math.sqrt(2))])
+    planner = DStarLite(graph, {1: 2.0, 9: 0.3}, [0], heuristic=distance)
+    assert planner.path() == (9, 1, 0)
+    planner.update_edge_cost(1, 0, INF)
+    with pytest.raises(NoPlanError, match="no path"):
         planner.cost()
 
 
@@ -277,7 +297,7 @@ def test_repairs_expand_fewer_nodes_than_fresh_searches(heuristic):
     assert incremental < fresh / 5, (incremental, fresh)
 
 
-# --- errors a caller can see ------------------------------------------------------------------
+# --- errors a caller can see --------------------------------------------------------------
 
 
 def small_graph():

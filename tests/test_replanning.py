@@ -11,12 +11,12 @@ import pytest
 
 from ballbotnav.disturbances import Push
 from ballbotnav.domains import Domain
-from ballbotnav.executor import MapTarget, execute, external_state, upright_states
+from ballbotnav.executor import execute, external_state, upright_states
 from ballbotnav.fileio import data_path
 from ballbotnav.model import Ballbot
 from ballbotnav.replanning import GraphReplanner
 from ballbotnav.search import load_scenario, plan_navigation
-from ballbotnav.simulation import simulate
+from ballbotnav.simulation import execute_plan, simulate
 
 SCENARIO = load_scenario(data_path("maps", "paper.yaml"), data_path("maps", "paper-policies.yaml"))
 PLAN = plan_navigation(SCENARIO.map, SCENARIO.policies, SCENARIO.robot)
@@ -70,18 +70,8 @@ def test_no_domain_or_a_broken_chain_gives_no_path() -> None:
 def test_a_push_that_throws_the_robot_off_its_path_is_recovered() -> None:
     """40 N for 0.5 s pushes the robot out of its domains: it balances to a stop, finds a
     domain again and still reaches the goal."""
-    bot = Ballbot(SCENARIO.robot)
     start = upright_states(SCENARIO.map.start_state, R)
-    run = execute(
-        bot,
-        PLAN.sequence,
-        start,
-        target=MapTarget(SCENARIO.map.goal_position, SCENARIO.map.goal_tolerance),
-        obstacles=[o.shape for o in SCENARIO.map.obstacles],
-        robot_radius=PLAN.robot_radius,
-        pushes=[[Push(20.0, 40.0, 0.0, 0.5)]],
-        replanner=GraphReplanner(PLAN),
-    )
+    run = execute_plan(SCENARIO, PLAN, start, pushes=[[Push(20.0, 40.0, 0.0, 0.5)]])
     assert run.outcome[0] == "reached"
     kinds = [kind for _, kind, _ in run.events[0]]
     assert "recover" in kinds
@@ -157,14 +147,5 @@ def test_ten_random_pushes_all_recovered() -> None:
     rng = np.random.default_rng(0)
     pushes = [random_pushes(1, (10.0, 40.0), (1.0, 40.0), rng) for _ in range(10)]
     start = np.repeat(upright_states(SCENARIO.map.start_state, R), 10, 0)
-    run = execute(
-        Ballbot(SCENARIO.robot),
-        PLAN.sequence,
-        start,
-        target=MapTarget(SCENARIO.map.goal_position, SCENARIO.map.goal_tolerance),
-        obstacles=[o.shape for o in SCENARIO.map.obstacles],
-        robot_radius=PLAN.robot_radius,
-        pushes=pushes,
-        replanner=GraphReplanner(PLAN),
-    )
+    run = execute_plan(SCENARIO, PLAN, start, pushes=pushes)
     assert list(run.outcome) == ["reached"] * 10
