@@ -131,7 +131,8 @@ class DStarLite:
         ``heuristic(a, b)``: a lower bound on the cost of any path from node ``a`` to node
         ``b`` that satisfies the triangle inequality, as for ``networkx.astar_path`` (e.g.
         the distance between the policies' goal positions, since the prepares weights are
-        such distances); finite, ≥ 0, and 0 when ``a == b``. The search then uses
+        such distances; rounding is allowed for, see Notes); finite, ≥ 0, and 0 when
+        ``a == b``. The search then uses
         :math:`H(s) = \min_{a \in S} (e_a + h(a, s))`, a consistent estimate of the cost from
         the virtual start. None (the default) searches with :math:`H = 0`.
     weight : str
