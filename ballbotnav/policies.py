@@ -96,10 +96,11 @@ def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
     ids: list[tuple[str, str]] = []
     for index, item in enumerate(doc["policies"]):
         field = f"policies[{index}]"
-        if blocked(field):
+        if blocked(field, inner=False):
             continue
-        pid = item["id"]
-        ids.append((field, pid))
+        # Each check runs on the fields it needs, so a bad goal does not hide a bad speed.
+        if not blocked(f"{field}.id"):
+            ids.append((field, item["id"]))
         merged = {**defaults, **item}
         # A default that is itself wrong has been reported; its absence is no news.
         missing = [k for k in _REQUIRED if k not in merged and not blocked(f"defaults.{k}")]
@@ -107,14 +108,16 @@ def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
             problems.append(
                 Problem(source, f"{field}.{key}", "missing (give it here or in defaults)")
             )
+        if blocked(f"{field}.type") or blocked(f"{field}.speed"):
+            continue
         speed = _speed(item["type"], item, merged)
         if isinstance(speed, str) and not ("speed" not in item and blocked("defaults.speed")):
             problems.append(Problem(source, f"{field}.speed", speed))
-        if problems:
+        if problems or blocked(field):
             continue  # the file is rejected: only the checks matter from here on
         specs.append(
             PolicySpec(
-                id=pid,
+                id=item["id"],
                 kind=item["type"],
                 goal=(float(item["goal"][0]), float(item["goal"][1])),
                 heading=float(item["heading"]),

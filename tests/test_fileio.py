@@ -35,3 +35,20 @@ def test_atomic_write_replaces_whole_files_with_umask_permissions(tmp_path: Path
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~umask
+
+
+def test_a_policy_with_a_schema_error_still_gets_its_other_checks(tmp_path: Path) -> None:
+    from ballbotnav.policies import load_policies
+
+    path = tmp_path / "p.yaml"
+    path.write_text(
+        "defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0}\n"
+        "policies:\n"
+        "  - {id: A, type: stop, goal: [1], heading: 0, speed: 0.3}\n"
+        "  - {id: A, type: flow, goal: [.nan, 1], heading: 0, speed: 0}\n"
+    )
+    with pytest.raises(InputError) as err:
+        load_policies(path)
+    fields = {p.field for p in err.value.problems}
+    assert {"policies[0].goal", "policies[1].goal[0]"} <= fields
+    assert {"policies[0].speed", "policies[1].speed", "policies[1].id"} <= fields
