@@ -35,7 +35,7 @@ from ballbotnav.control_policy import PolicyPlanner, goal_boundary
 from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
 from ballbotnav.disturbances import Push, SensorNoise, push_forces
 from ballbotnav.domains import Domain, DomainArrays, inside_local, to_local
-from ballbotnav.model import Ballbot
+from ballbotnav.model import Ballbot, ball_position, ball_velocity
 
 __all__ = [
     "OUTCOMES",
@@ -90,7 +90,7 @@ class MapTarget:
 
 def external_state(y: np.ndarray, r: float) -> np.ndarray:
     """Ball position and velocity ``[x, y, vx, vy]`` (..., 4) of robot states ``y`` (..., 8)."""
-    return r * np.concatenate([y[..., 0:2] + y[..., 2:4], y[..., 4:6] + y[..., 6:8]], axis=-1)
+    return np.concatenate([ball_position(y[..., :4], r), ball_velocity(y[..., 4:], r)], axis=-1)
 
 
 def upright_states(external: np.ndarray, r: float) -> np.ndarray:
