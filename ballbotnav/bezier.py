@@ -28,7 +28,14 @@ import numpy as np
 
 from ballbotnav.errors import PlanningError
 
-__all__ = ["DEGREE", "BezierTrajectory", "control_points", "plan_trajectories", "trajectory_cost"]
+__all__ = [
+    "DEGREE",
+    "BezierTrajectory",
+    "control_points",
+    "plan_trajectories",
+    "sampled_derivatives",
+    "trajectory_cost",
+]
 
 DEGREE = 7
 _N = DEGREE
@@ -106,17 +113,9 @@ class BezierTrajectory:
         c = self.coefficients
         T = self.duration[:, None]
         t = np.broadcast_to(np.asarray(t, float), (c.shape[0], np.shape(t)[-1]))
-        s = np.clip(t / T, 0.0, 1.0)
-        out = np.zeros((*t.shape, order + 1, 2))
-        powers = np.arange(_N + 1)
-        for k in range(order + 1):
-            # d^k/ds^k of s^j is j!/(j-k)! s^(j-k)
-            fall = np.ones(_N + 1)
-            for m in range(k):
-                fall = fall * (powers - m)
-            expo = np.maximum(powers - k, 0)
-            basis = fall * s[..., None] ** expo  # (B, nt, 8)
-            out[..., k, :] = np.einsum("btj,bjd->btd", basis, c) / T[..., None] ** k
+        basis = _power_basis(np.clip(t / T, 0.0, 1.0), order)  # (B, nt, K, 8)
+        scale = T[..., None] ** -np.arange(order + 1)  # (B, 1, K)
+        out = np.einsum("btkj,bjd->btkd", basis, c) * scale[..., None]
         beyond = (t > T)[..., None]
         out[..., 0, :] += np.where(beyond, out[..., 1, :] * (t - T)[..., None], 0.0)
         out[..., 2:, :] = np.where(beyond[..., None], 0.0, out[..., 2:, :])
@@ -124,6 +123,40 @@ class BezierTrajectory:
 
     def __len__(self) -> int:
         return int(self.duration.shape[0])
+
+
+def _power_basis(s: np.ndarray, order: int) -> np.ndarray:
+    """``d^k/ds^k s^j`` for ``k <= order``, ``j <= 7`` at ``s`` (...): shape (..., order + 1, 8)."""
+    powers = np.arange(_N + 1)
+    rows = []
+    fall = np.ones(_N + 1)
+    for k in range(order + 1):
+        # d^k/ds^k of s^j is j!/(j-k)! s^(j-k).
+        rows.append(fall * np.asarray(s)[..., None] ** np.maximum(powers - k, 0))
+        fall = fall * (powers - k)
+    return np.stack(rows, axis=-2)
+
+
+def sampled_derivatives(
+    points: np.ndarray, duration: np.ndarray, s: np.ndarray, order: int = 3
+) -> np.ndarray:
+    """Derivatives up to ``order`` of Bezier curves at the same fractions ``s`` (ns,) of
+    their durations: control points (..., 8, 2) and durations (...) give (..., ns, order+1, 2).
+
+    One matrix product with a basis shared by the whole batch, which is what makes the
+    duration search and the Eq. 11 fit cheap; :meth:`BezierTrajectory.evaluate` does the
+    same for arbitrary times.
+    """
+    basis = _power_basis(np.asarray(s, float), order) @ _TO_POWER  # (ns, K, 8)
+    ns, K = basis.shape[:2]
+    points = np.asarray(points, float)
+    batch = points.shape[:-2]
+    # One large product (ns K, 8) x (8, batch * 2) instead of many small ones.
+    flat = np.moveaxis(points, -2, 0).reshape(_N + 1, -1)
+    out = (basis.reshape(ns * K, _N + 1) @ flat).reshape(ns, K, *batch, 2)
+    out = np.moveaxis(out, (0, 1), (len(batch), len(batch) + 1))
+    scale = np.asarray(duration, float)[..., None] ** -np.arange(K)  # (..., K)
+    return out * scale[..., None, :, None]
 
 
 def _simpson_weights(n: int) -> np.ndarray:
@@ -155,6 +188,8 @@ def trajectory_cost(
 
 
 Constraint = Callable[[np.ndarray], np.ndarray]
+"""``constraint(derivs)``: sampled trajectories (B, nT, ns, 4, 2) to violations (B, nT),
+``0`` where a candidate is acceptable and growing with how far it strays otherwise."""
 
 
 def plan_trajectories(
@@ -172,9 +207,12 @@ def plan_trajectories(
 
     The duration ``T`` minimizes :func:`trajectory_cost` subject to the planned lean
     ``|L a(t)|`` staying within ``lean_limit`` at every sampled time, where ``L`` maps ball
-    acceleration to lean (the planner's ``K / r``), and to the optional ``constraint``. The
-    search is a geometric grid of ``candidates`` durations over ``duration_range`` refined once
-    around the best feasible one; it is deterministic and vectorized over the batch.
+    acceleration to lean (the planner's ``K / r``), and to the optional ``constraint`` having
+    no violation. The search is a geometric grid of ``candidates`` durations over
+    ``duration_range`` refined once around the best one; it is deterministic and vectorized
+    over the batch. Where no duration meets both, the one of least violation within the lean
+    limit is taken (the plan strays least), or, if none is within the lean limit, the one of
+    least lean.
 
     Parameters
     ----------
@@ -184,15 +222,14 @@ def plan_trajectories(
         ``L``: lean [rad] per ball acceleration [m/s^2].
     lean_limit : float
         [rad].
-    constraint : callable, optional
+    constraint : Constraint, optional
         ``constraint(derivs)`` with ``derivs`` (B, nT, ns, 4, 2) sampled trajectories returns
-        (B, nT) booleans: whether each candidate is acceptable (e.g. stays in a domain).
+        (B, nT) violations, 0 where a candidate is acceptable (e.g. stays in a domain).
 
     Returns
     -------
     (BezierTrajectory, feasible)
-        ``feasible`` (B,) says whether a duration met every constraint; where none did, the
-        candidate with the smallest lean is returned.
+        ``feasible`` (B,) says whether a duration met every constraint.
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     if start.ndim != 3 or start.shape[1:] != (4, 2) or goal.shape != start.shape:
@@ -203,29 +240,33 @@ def plan_trajectories(
     L = np.broadcast_to(np.asarray(lean_of_acceleration, float), (B, 2, 2))
     s = np.linspace(0.0, 1.0, samples)
 
-    def assess(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def assess(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cost and a lexicographic badness (lean excess, then violation) of durations."""
         pts = control_points(start[:, None], goal[:, None], T)  # (B, nT, 8, 2)
-        traj = BezierTrajectory(pts.reshape(-1, _N + 1, 2), T.reshape(-1))
-        derivs = traj.evaluate(s[None, :] * T.reshape(-1, 1)).reshape(*T.shape, samples, 4, 2)
+        derivs = sampled_derivatives(pts, T, s)  # (B, nT, ns, 4, 2)
         cost = trajectory_cost(derivs, goal[:, None, 0, :], T)
         lean = np.linalg.norm(np.einsum("bij,bnsj->bnsi", L, derivs[..., 2, :]), axis=-1).max(-1)
-        ok = lean <= lean_limit
-        if constraint is not None:
-            ok &= constraint(derivs)
-        return cost, lean, ok
+        violation = np.zeros_like(lean) if constraint is None else constraint(derivs)
+        # Within the lean limit the badness is the violation (< 1 by construction below);
+        # beyond it, 1 + the lean, so any lean-feasible candidate beats every other one.
+        badness = np.where(lean <= lean_limit, np.tanh(violation), 1.0 + lean)
+        return cost, badness
+
+    def pick(cost: np.ndarray, badness: np.ndarray) -> np.ndarray:
+        ok = badness == 0.0
+        return np.where(
+            ok.any(axis=1),
+            np.argmin(np.where(ok, cost, np.inf), axis=1),
+            np.argmin(badness, axis=1),
+        )
 
     lo, hi = duration_range
+    rows = np.arange(B)
     grid = np.broadcast_to(np.geomspace(lo, hi, candidates), (B, candidates))
-    cost, lean, ok = assess(grid)
     ratio = (hi / lo) ** (1.0 / (candidates - 1))
-    best = np.argmin(np.where(ok, cost, np.inf), axis=1)
-    centre = grid[np.arange(B), best]
+    centre = grid[rows, pick(*assess(grid))]
     fine = centre[:, None] * ratio ** np.linspace(-1.0, 1.0, 17)[None, :]
-    fcost, _, fok = assess(fine)
-    fbest = np.argmin(np.where(fok, fcost, np.inf), axis=1)
-    feasible = fok.any(axis=1)
-    chosen = np.where(
-        feasible, fine[np.arange(B), fbest], grid[np.arange(B), np.argmin(lean, axis=1)]
-    )
-    T = chosen
-    return BezierTrajectory(control_points(start, goal, T), T), feasible
+    fcost, fbad = assess(fine)
+    best = pick(fcost, fbad)
+    T = fine[rows, best]
+    return BezierTrajectory(control_points(start, goal, T), T), fbad[rows, best] == 0.0

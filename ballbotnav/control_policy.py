@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ballbotnav.bezier import Constraint, plan_trajectories
+from ballbotnav.bezier import Constraint, plan_trajectories, sampled_derivatives
 from ballbotnav.controllers import Reference
 from ballbotnav.model import Ballbot
 from ballbotnav.shape_planner import ShapePlanner
@@ -87,6 +87,6 @@ class PolicyPlanner:
             constraint=constraint,
         )
         s = np.linspace(0.0, 1.0, _FIT_SAMPLES)
-        d = traj.evaluate(s[None, :] * traj.duration[:, None], order=4) / r
+        d = sampled_derivatives(traj.points, traj.duration, s, order=4) / r
         gain = self.shape.optimal_gain(d[..., 2, :], d[..., 3, :], d[..., 4, :], self.k_hat)
         return Reference.from_trajectory(traj, start_time, gain), feasible

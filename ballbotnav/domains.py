@@ -11,8 +11,12 @@ has coordinates
 with ``d = -d_u`` the distance behind the tip along the axis and
 ``c = (d_w/a_v)^2 + (d_{vu}/a_{du})^2 + (d_{vw}/a_{dv})^2``. The inner domain D is the
 hypercone ``0 <= d <= h, c <= (d/h)^2`` fused with the semi-hyperellipsoid cap
-``d > h, ((d - h)/a_u)^2 + c <= 1``; the outer domain D' is the same shape with all five
-lengths multiplied by ``outer_scale`` about the tip. The goal set G is the box
+``d > h, ((d - h)/a_u)^2 + c <= 1``. The outer domain D' is D scaled by ``outer_scale`` = s
+about its reference point, the axis point ``d = h`` at the goal velocity: D' is the set where
+D's gauge (:func:`gauge_local`) is at most s. D' therefore surrounds D everywhere, the cone
+included: its own tip lies ``(s - 1) h`` ahead of D's, and at D's tip it still admits
+cross-sections ``c <= (s - 1)^2``. That margin is what lets a policy converge from near its
+tip (a tracking error there does not leave D'). The goal set G is the box
 ``|d_u|, |d_w| <= eps_p``, ``|d_vu|, |d_vw| <= eps_v``.
 
 Every function here is vectorized: states have shape ``(..., 4)`` and results shape
@@ -42,6 +46,7 @@ __all__ = [
     "gauge_local",
     "goal_set_corners",
     "inside_local",
+    "scale_about_reference",
     "to_local",
 ]
 
@@ -144,6 +149,20 @@ def gauge_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> ND
     return np.where(e >= 0.0, cap, cone)
 
 
+def scale_about_reference(
+    local: ArrayLike, cone_length: ArrayLike, scale: ArrayLike
+) -> NDArray[np.float64]:
+    """Local states ``(..., 4)`` scaled by ``scale`` about the reference point ``d = h``.
+
+    Maps D onto D' (``scale`` = outer_scale) and, with ``1 / scale``, D' back onto D.
+    """
+    local = np.asarray(local, dtype=float)
+    h = np.asarray(cone_length, dtype=float)[..., None]
+    scale = np.asarray(scale, dtype=float)[..., None]
+    reference = np.concatenate([-h, np.zeros_like(h).repeat(3, axis=-1)], axis=-1)
+    return reference + scale * (local - reference)
+
+
 def footprint_coords(
     goal_position: ArrayLike,
     heading: ArrayLike,
@@ -158,21 +177,23 @@ def footprint_coords(
     ``(a_u, a_v)`` behind it. The half-ellipse is replaced by the polygon whose edges are
     tangent to it (vertices pushed out by ``1/cos(delta)``), so the polygon contains the
     exact projection and exceeds it by less than 0.5 % of the semi-axes: collision checks
-    stay conservative.
+    stay conservative. With ``scale`` = s the polygon is scaled by s about the axis point
+    ``d = h``: the footprint of D' (see the module docstring).
     """
     axes = np.asarray(axes, dtype=float)
     scale = np.asarray(scale, dtype=float)[..., None]
-    h = np.asarray(cone_length, dtype=float)[..., None] * scale
-    a_u = axes[..., 0:1] * scale
-    a_v = axes[..., 1:2] * scale
+    h = np.asarray(cone_length, dtype=float)[..., None]
+    a_u = axes[..., 0:1]
+    a_v = axes[..., 1:2]
     delta = math.pi / (2 * FOOTPRINT_SEGMENTS)
     # Mid-angles of the tangent segments, from the +w side (phi = pi/2) round to -w.
     phi = math.pi / 2 - delta * (1 + 2 * np.arange(FOOTPRINT_SEGMENTS))
     grow = 1.0 / math.cos(delta)
-    d = np.concatenate([np.zeros_like(h), h, h + a_u * grow * np.cos(phi), h], axis=-1)
+    e = np.concatenate([-h, np.zeros_like(h), a_u * grow * np.cos(phi), np.zeros_like(h)], axis=-1)
     w = np.concatenate([np.zeros_like(h), a_v, a_v * grow * np.sin(phi), -a_v], axis=-1)
-    # Local (d_u, d_w) = (-d, w): tip, +w side, round the back, -w side is counter-clockwise.
-    du, dw = -d, w
+    # Local (d_u, d_w) = (-(h + s e), s w): tip, +w side, round the back, -w side is
+    # counter-clockwise.
+    du, dw = -(h + scale * e), scale * w
     heading = np.asarray(heading, dtype=float)[..., None]
     cos, sin = np.cos(heading), np.sin(heading)
     goal = np.asarray(goal_position, dtype=float)
@@ -203,7 +224,7 @@ class Domain:
     cone_length : float
         Hypercone height ``h`` [m].
     outer_scale : float
-        Factor (>= 1) from D to D' about the tip.
+        Factor s (>= 1) from D to D' about D's reference point (the axis point ``d = h``).
     goal_set : tuple of float
         ``(eps_p, eps_v)``: half-widths of the goal-set box [m, m/s].
     """
@@ -258,17 +279,20 @@ class Domain:
 
     def contains(self, states: ArrayLike, *, outer: bool = False) -> NDArray[np.bool_]:
         """Whether states ``(..., 4)`` lie in D (or in D' with ``outer=True``)."""
-        s = self._scale(outer)
-        return inside_local(self.local(states), self.semi_axes * s, self.cone_length * s)
+        local = self.local(states)
+        if outer:
+            return gauge_local(local, self.semi_axes, self.cone_length) <= self.outer_scale
+        return inside_local(local, self.semi_axes, self.cone_length)
 
     def gauge(self, states: ArrayLike, *, outer: bool = False) -> NDArray[np.float64]:
         """Minkowski gauge of D (or D') about the axis point ``d = h`` at the goal velocity.
 
         ``<= 1`` exactly inside, 1 on the boundary, growing linearly along rays outward; a
         trajectory with ``gauge <= 1 - margin`` keeps a relative margin to the boundary.
+        D' is D scaled about the same point, so its gauge is D's divided by ``outer_scale``.
         """
-        s = self._scale(outer)
-        return gauge_local(self.local(states), self.semi_axes * s, self.cone_length * s)
+        g = gauge_local(self.local(states), self.semi_axes, self.cone_length)
+        return g / self._scale(outer)
 
     def in_goal_set(self, states: ArrayLike) -> NDArray[np.bool_]:
         """Whether states ``(..., 4)`` lie in the goal set G, the box about the tip state."""
@@ -305,12 +329,11 @@ class Domain:
     ) -> NDArray[np.float64]:
         """``n`` states drawn uniformly from D (or D'), shape (n, 4).
 
-        Rejection sampling in the domain's bounding box in its own frame (acceptance about
-        20 % for the default proportions), then rotated and shifted into the world: a rigid
-        motion keeps uniformity.
+        Rejection sampling in D's bounding box in its own frame (acceptance about 20 % for
+        the default proportions), scaled about the reference point for D', then rotated and
+        shifted into the world: affine maps keep uniformity.
         """
-        s = self._scale(outer)
-        axes, h = self.semi_axes * s, self.cone_length * s
+        axes, h = self.semi_axes, self.cone_length
         low = np.array([-(h + axes[0]), -axes[1], -axes[2], -axes[3]])
         high = np.array([0.0, axes[1], axes[2], axes[3]])
         kept: list[NDArray[np.float64]] = []
@@ -320,7 +343,7 @@ class Domain:
             batch = batch[inside_local(batch, axes, h)]
             kept.append(batch)
             count += len(batch)
-        local = np.concatenate(kept)[:n]
+        local = scale_about_reference(np.concatenate(kept)[:n], h, self._scale(outer))
         return from_local(local, self.goal_position, self.goal_velocity, self.heading)
 
 

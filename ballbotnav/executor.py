@@ -34,7 +34,7 @@ import shapely
 from ballbotnav.control_policy import PolicyPlanner, goal_boundary
 from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
 from ballbotnav.disturbances import Push, SensorNoise, push_forces
-from ballbotnav.domains import Domain, DomainArrays, inside_local, to_local
+from ballbotnav.domains import Domain, DomainArrays, gauge_local, inside_local, to_local
 from ballbotnav.model import Ballbot, ball_position, ball_velocity
 
 __all__ = [
@@ -71,7 +71,8 @@ class ExecutionOptions:
     reach_speed : float
         Speed [m/s] below which a robot within the target tolerance has arrived.
     plan_margin : float
-        Relative margin inside D' that planned trajectories keep until they reach G.
+        Fraction of the gap between D and D' that planned trajectories keep clear until they
+        reach G (0: anywhere in D'; 1: inside D).
     """
 
     duration: float = 300.0
@@ -141,9 +142,7 @@ class _Sequence:
     def __init__(self, domains: Sequence[Domain]) -> None:
         self.domains = tuple(domains)
         self.ids = tuple(d.id for d in self.domains)
-        self.arrays = a = DomainArrays.from_domains(self.domains)
-        self.outer_axes = a.semi_axes * a.outer_scale[:, None]
-        self.outer_h = a.cone_length * a.outer_scale
+        self.arrays = DomainArrays.from_domains(self.domains)
 
     @staticmethod
     def _rows(values: np.ndarray, idx: np.ndarray, ndim: int) -> np.ndarray:
@@ -160,10 +159,11 @@ class _Sequence:
             self._rows(a.heading, idx, n),
         )
 
-    def outer(self, ext: np.ndarray, idx: np.ndarray, shrink: float = 0.0) -> np.ndarray:
-        """Whether states are in D' of their robot's policy, cross-sections scaled by
-        ``1 - shrink``."""
-        return self._outer_local(self._local(ext, idx), idx, shrink)
+    def excess(self, ext: np.ndarray, idx: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """How far states lie outside D' of their robot's policy, less the fraction ``margin``
+        of the gap between D and D' (``margin`` 1 is D itself), in units of D's gauge:
+        ``<= 0`` inside."""
+        return self._excess_local(self._local(ext, idx), idx, margin)
 
     def in_goal(self, ext: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Whether states are in the goal set G of their robot's policy."""
@@ -176,12 +176,16 @@ class _Sequence:
         local = to_local(ext[:, None, :], a.goal_position, a.goal_velocity, a.heading)
         inside = inside_local(local, a.semi_axes, a.cone_length)
         own = local[np.arange(len(idx)), idx]
-        return inside, self._outer_local(own, idx, 0.0), self._goal_local(own, idx)
+        return inside, self._excess_local(own, idx, 0.0) <= 0.0, self._goal_local(own, idx)
 
-    def _outer_local(self, local: np.ndarray, idx: np.ndarray, shrink: float) -> np.ndarray:
-        axes = self.outer_axes * np.array([1.0, 1 - shrink, 1 - shrink, 1 - shrink])
-        n = local.ndim
-        return inside_local(local, self._rows(axes, idx, n), self._rows(self.outer_h, idx, n))
+    def _excess_local(self, local: np.ndarray, idx: np.ndarray, margin: float) -> np.ndarray:
+        a, n = self.arrays, local.ndim
+        # D' is {gauge of D <= outer_scale} (see ballbotnav.domains).
+        limit = 1.0 + (1.0 - margin) * (a.outer_scale - 1.0)
+        gauge = gauge_local(
+            local, self._rows(a.semi_axes, idx, n), self._rows(a.cone_length, idx, n)
+        )
+        return gauge - self._rows(limit, idx, n)
 
     def _goal_local(self, local: np.ndarray, idx: np.ndarray) -> np.ndarray:
         local = np.abs(local)
@@ -296,18 +300,22 @@ def execute(
         new = paths[rows, steps_along]
         goal = goal_boundary(seq.arrays.goal_position[new], seq.arrays.goal_velocity[new])
 
-        def stays_inside(derivs: np.ndarray) -> np.ndarray:
+        def strays(derivs: np.ndarray) -> np.ndarray:
             ext = np.concatenate([derivs[..., 0, :], derivs[..., 1, :]], axis=-1)
             idx = np.broadcast_to(new[:, None], ext.shape[:2]).reshape(-1)
             flat = ext.reshape(-1, *ext.shape[2:])
-            ok = seq.outer(flat, idx, options.plan_margin) | seq.in_goal(flat, idx)
-            return ok.all(axis=-1).reshape(ext.shape[:2])
+            out = np.where(
+                seq.in_goal(flat, idx),
+                0.0,
+                np.maximum(seq.excess(flat, idx, options.plan_margin), 0.0),
+            )
+            return out.max(axis=-1).reshape(ext.shape[:2])
 
-        ref, feasible = planner.plan(measured[rows], goal, state.t[rows], constraint=stays_inside)
+        ref, feasible = planner.plan(measured[rows], goal, state.t[rows], constraint=strays)
         if not feasible.all():
             log.warning(
                 "%d of %d activations: no duration keeps the plan inside D' (%s); "
-                "tracking the least-leaning plan",
+                "tracking the plan that strays least",
                 (~feasible).sum(),
                 len(rows),
                 ", ".join(sorted({seq.ids[j] for j in new[~feasible]})),

@@ -18,7 +18,7 @@ from ballbotnav.fileio import blocked_by, duplicate_ids, load_yaml, validate
 
 __all__ = ["BUILTIN_DEFAULTS", "PolicySpec", "load_policies", "policies_from_document"]
 
-BUILTIN_DEFAULTS: dict[str, Any] = {"outer_scale": 1.25, "goal_set": (0.05, 0.05)}
+BUILTIN_DEFAULTS: dict[str, Any] = {"outer_scale": 1.75, "goal_set": (0.08, 0.08)}
 """Defaults that apply when neither the policy nor the file's ``defaults`` give the field."""
 
 _REQUIRED = ("ellipsoid", "cone_length")

@@ -29,11 +29,13 @@ steady lean both coincide, so Eq. 12-13 and ``K_hat`` are the same in either var
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ballbotnav.model import Ballbot
 
 __all__ = ["ShapePlanner"]
+
+# Levenberg-Marquardt iterations of the Eq. 11 fit; it converges in 5 to 15.
+_LM_ITERATIONS = 60
 
 
 class ShapePlanner:
@@ -72,7 +74,8 @@ class ShapePlanner:
         ``K`` (B, 2, 2); ``acc, jerk, snap`` (B, nt, 2) of the rolling angle psi; returns
         (B, nt, 2).
         """
-        qs, qds, qdds = (np.einsum("bij,btj->bti", K, d) for d in (acc, jerk, snap))
+        Kt = np.swapaxes(K, -1, -2)
+        qs, qds, qdds = (d @ Kt for d in (acc, jerk, snap))
         return self.rolling_acceleration(qs, qds, qdds) - acc
 
     def optimal_gain(
@@ -98,31 +101,49 @@ class ShapePlanner:
 
         Notes
         -----
-        Each trajectory is its own small ``scipy.optimize.least_squares`` problem (four
-        unknowns; a few milliseconds): stacking them into one problem would share one trust
-        region among all and converge far more slowly. Parameters are scaled by ``K_hat``.
-        Where the trajectory leaves part of ``K`` undetermined (a straight line excites one
-        direction only), a vanishing penalty (weight 1e-3 of the acceleration's norm) picks
-        the minimizer nearest ``initial``.
+        Each trajectory is its own small problem (four unknowns), solved by Levenberg-Marquardt
+        with a damping per trajectory, all trajectories at once: one trust region shared by
+        the batch (a single stacked ``least_squares`` problem) converges far more slowly.
+        Parameters are scaled by ``K_hat``; the Jacobian is by forward differences. Where the
+        trajectory leaves part of ``K`` undetermined (a straight line excites one direction
+        only), a vanishing penalty (weight 1e-3 of the acceleration's norm) picks the
+        minimizer nearest ``initial``.
         """
         acc, jerk, snap = (np.asarray(a, float) for a in (acc, jerk, snap))
         B = acc.shape[0]
         k0 = self.k_hat() if initial is None else np.asarray(initial, float)
-        k0 = np.broadcast_to(k0, (B, 2, 2))
         scale = float(np.abs(self.k_hat()).max())
-        out = np.empty((B, 2, 2))
-        for b in range(B):
-            data = (acc[b : b + 1], jerk[b : b + 1], snap[b : b + 1])
-            x0 = k0[b].ravel() / scale
-            weight = 1e-3 * np.linalg.norm(acc[b])
+        x0 = np.broadcast_to(k0, (B, 2, 2)).reshape(B, 4) / scale
+        weight = 1e-3 * np.linalg.norm(acc.reshape(B, -1), axis=1)[:, None]
 
-            def fun(x: np.ndarray, data: tuple = data, x0: np.ndarray = x0, w: float = weight):
-                fit = self.residual(x.reshape(1, 2, 2) * scale, *data).ravel()
-                return np.concatenate([fit, w * (x - x0)])
+        def fun(x: np.ndarray) -> np.ndarray:
+            fit = self.residual(x.reshape(B, 2, 2) * scale, acc, jerk, snap).reshape(B, -1)
+            return np.concatenate([fit, weight * (x - x0)], axis=1)
 
-            sol = least_squares(fun, x0, method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-12)
-            out[b] = sol.x.reshape(2, 2) * scale
-        return out
+        x, res = x0.copy(), fun(x0)
+        cost = np.einsum("bm,bm->b", res, res)
+        damping = np.full(B, 1e-3)
+        step = 1e-7
+        for _ in range(_LM_ITERATIONS):
+            jac = np.stack([(fun(x + step * e) - res) / step for e in np.eye(4)], axis=-1)
+            normal = np.einsum("bmi,bmj->bij", jac, jac)
+            grad = np.einsum("bmi,bm->bi", jac, res)
+            diag = np.einsum("bii->bi", normal)
+            damped = normal + (damping[:, None] * diag + 1e-15)[..., None] * np.eye(4)
+            delta = -np.linalg.solve(damped, grad[..., None])[..., 0]
+            trial = x + delta
+            trial_res = fun(trial)
+            trial_cost = np.einsum("bm,bm->b", trial_res, trial_res)
+            better = trial_cost < cost
+            x = np.where(better[:, None], trial, x)
+            res = np.where(better[:, None], trial_res, res)
+            converged = better & (cost - trial_cost <= 1e-10 * cost)
+            cost = np.where(better, trial_cost, cost)
+            damping = np.where(better, damping / 3.0, damping * 4.0)
+            small = np.abs(delta).max(axis=1) <= 1e-8 * (1.0 + np.abs(x).max(axis=1))
+            if (converged | small).all():
+                break
+        return x.reshape(B, 2, 2) * scale
 
     @staticmethod
     def plan(

@@ -13,7 +13,7 @@ from ballbotnav.cli import cli
 from ballbotnav.convergence import check_convergence
 from ballbotnav.domains import Domain
 from ballbotnav.executor import execute, external_state, upright_states
-from ballbotnav.fileio import validate
+from ballbotnav.fileio import data_path, validate
 from ballbotnav.model import Ballbot, RobotParams
 
 PARAMS = RobotParams.default()
@@ -107,3 +107,18 @@ def test_cli_reports_mc_per_kept_policy_and_fails_below_min_rate(tmp_path: Path)
     assert table.exit_code == 1
     row = next(line for line in table.stdout.splitlines() if line.startswith("BIG"))
     assert f"{mc['BIG']['rate']:.3f}" in row
+
+
+def test_every_kept_paper_policy_converges_from_200_samples() -> None:
+    """Issue 4's acceptance: the Monte Carlo check of Sec. IV-B passes on the paper scenario,
+    and every policy's own counts add up."""
+    paper = [str(data_path("maps", "paper.yaml")), str(data_path("maps", "paper-policies.yaml"))]
+    result = CliRunner().invoke(cli, ["check-domains", *paper, "--samples", "200", "--json"])
+    document = json.loads(result.stdout)
+    kept = [d for d in document["domains"] if not d["removed"]]
+    assert len(kept) >= 20
+    for d in kept:
+        mc = d["mc"]
+        assert mc["rate"] >= 0.95, d["id"]
+        assert mc["converged"] + mc["left_outer"] + mc["fell"] <= mc["samples"] == 200
+    assert result.exit_code == 0 and document["ok"]

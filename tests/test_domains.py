@@ -96,13 +96,29 @@ def test_cap_boundary(angle):
     assert d.gauge(world(d, [-depth, 0, 0, dvw])) == pytest.approx(1.0)
 
 
-def test_outer_domain_is_the_inner_scaled_about_the_tip():
+def test_outer_domain_is_the_inner_scaled_about_its_reference_point():
     d = make(scale=1.5)
     rng = np.random.default_rng(0)
-    local = rng.uniform([-4, -1, -1, -1], [0.5, 1, 1, 1], size=(4000, 4))
+    local = rng.uniform([-4, -1, -1, -1], [1.0, 1, 1, 1], size=(4000, 4))
     outer = d.contains(world(d, local), outer=True)
-    assert np.array_equal(outer, d.contains(world(d, local / 1.5)))
-    assert outer.sum() > d.contains(world(d, local)).sum()
+    reference = np.array([-H, 0.0, 0.0, 0.0])
+    assert np.array_equal(outer, d.contains(world(d, reference + (local - reference) / 1.5)))
+    inner = d.contains(world(d, local))
+    assert (outer >= inner).all() and outer.sum() > inner.sum()
+
+
+def test_outer_domain_keeps_a_margin_round_the_tip():
+    d = make(scale=1.5)
+    # Lateral and velocity room at D's tip is (s - 1) of D's cross-section at d = h ...
+    for k, axis in ((1, AXES[1]), (2, AXES[2]), (3, AXES[3])):
+        for factor, inside in ((0.499, True), (0.501, False)):
+            local = np.zeros(4)
+            local[k] = factor * axis
+            assert bool(d.contains(world(d, local), outer=True)) is inside
+    # ... and D' ends (s - 1) h ahead of D's tip.
+    for ahead, inside in ((0.499 * H, True), (0.501 * H, False)):
+        assert bool(d.contains(world(d, [ahead, 0, 0, 0]), outer=True)) is inside
+    assert not d.contains(world(d, [0.01, 0, 0, 0]))
 
 
 def test_vectorized_shapes_and_scalar_path():

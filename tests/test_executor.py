@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -130,10 +131,11 @@ def test_timeout_when_time_runs_out() -> None:
 
 def test_a_final_policy_that_reached_its_goal_set_is_not_lost_when_nudged_out() -> None:
     """Lost means leaving D' and G *before* reaching G: a robot nudged out of the narrow tip
-    of its final cone after reaching G is brought back, not abandoned."""
+    of its final cone after reaching G is brought back, not abandoned. (D' = D here, so that
+    a small nudge leaves it.)"""
     from ballbotnav.disturbances import Push
 
-    stop = _chain()[-1]
+    stop = dataclasses.replace(_chain()[-1], outer_scale=1.0)
     start = _start((4.4, 0.1))
     target = MapTarget(stop.goal_position, 0.05)
     calm = execute(BOT, [stop], start, target=target, record=True)

@@ -38,13 +38,12 @@ def test_bundled_paper_policies():
     specs = load_policies(data_path("maps", "paper-policies.yaml"))
     assert 15 <= len(specs) <= 30
     by_id = {s.id: s for s in specs}
-    assert by_id["S2"].ellipsoid == (1.75, 0.36, 0.3, 0.3) and by_id["S2"].cone_length == 0.08
-    assert by_id["S2"].outer_scale == 1.5
-    # The start policies hold the start at rest: a wider a_du and a longer cone.
-    assert by_id["S1"].ellipsoid == (1.7, 0.36, 0.7, 0.3) and by_id["S1"].cone_length == 0.4
-    assert by_id["S1"].outer_scale == 1.25
+    assert by_id["S2"].ellipsoid == (0.6, 0.4, 0.4, 0.45) and by_id["S2"].cone_length == 1.0
+    assert by_id["S2"].outer_scale == 1.75 and by_id["S2"].goal_set == (0.08, 0.08)
+    # The start policies hold the start at rest, and stop policies stop: a wider a_du.
+    for pid in ("S1", "N1", "G1", "G2"):
+        assert by_id[pid].ellipsoid == (0.6, 0.4, 0.6, 0.45)
     assert by_id["G1"].kind == "stop" and by_id["G1"].speed == 0.0
-    assert by_id["G1"].ellipsoid == (1.9, 0.35, 0.65, 0.3) and by_id["G1"].cone_length == 0.06
     assert all(s.speed == 0.35 for s in specs if s.kind == "flow")
 
 
@@ -88,7 +87,7 @@ def test_policy_defaults_merge_and_override(tmp_path):
         """,
     )
     a, b, c = load_policies(path)
-    assert (a.speed, a.outer_scale, a.goal_set, a.cone_length) == (0.4, 1.25, (0.05, 0.05), 1.0)
+    assert (a.speed, a.outer_scale, a.goal_set, a.cone_length) == (0.4, 1.75, (0.08, 0.08), 1.0)
     assert (b.speed, b.outer_scale, b.goal_set, b.cone_length) == (0.2, 1.5, (0.1, 0.02), 0.7)
     assert c.speed == 0.0
     assert a.goal == (1.0, 2.0) and a.heading == 90.0

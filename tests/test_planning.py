@@ -9,7 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ballbotnav.bezier import BezierTrajectory, control_points, plan_trajectories, trajectory_cost
+from ballbotnav.bezier import (
+    BezierTrajectory,
+    control_points,
+    plan_trajectories,
+    sampled_derivatives,
+    trajectory_cost,
+)
 from ballbotnav.model import Ballbot, PlanarBallbot, RobotParams
 from ballbotnav.shape_planner import ShapePlanner
 
@@ -123,7 +129,7 @@ def test_constraint_callback_restricts_the_duration() -> None:
     )
 
     def slow(derivs: np.ndarray) -> np.ndarray:
-        return np.abs(derivs[..., 1, 0]).max(axis=-1) <= 0.2
+        return np.maximum(np.abs(derivs[..., 1, 0]).max(axis=-1) - 0.2, 0.0)
 
     limited, ok = plan_trajectories(
         start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=slow
@@ -131,6 +137,40 @@ def test_constraint_callback_restricts_the_duration() -> None:
     assert ok.all() and limited.duration[0] > free.duration[0]
     peak = np.abs(limited.evaluate(np.linspace(0, limited.duration[0], 400), 1)[0, :, 1, 0]).max()
     assert peak <= 0.2
+
+
+def test_without_a_feasible_duration_the_plan_strays_least() -> None:
+    """A constraint no candidate meets: the duration of least violation is taken, and the
+    plan is reported infeasible."""
+    start, goal = np.zeros((2, 4, 2)), np.zeros((2, 4, 2))
+    goal[:, 0] = [[2.0, 0.0], [0.0, 1.0]]
+    wanted = np.array([7.3, 12.0])
+
+    def stray(derivs: np.ndarray) -> np.ndarray:
+        # A rest-to-rest curve of this degree peaks at 35/16 distance / T: ask for the peak of
+        # T = wanted, plus a violation that never vanishes.
+        peak = np.linalg.norm(derivs[..., 1, :], axis=-1).max(axis=-1)
+        target = np.array([2.0, 1.0])[:, None] * 35 / 16 / wanted[:, None]
+        return np.abs(peak - target) + 1e-3
+
+    traj, feasible = plan_trajectories(
+        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=stray
+    )
+    assert not feasible.any()
+    np.testing.assert_allclose(traj.duration, wanted, rtol=0.01)
+
+
+def test_sampled_derivatives_agree_with_evaluate() -> None:
+    rng = np.random.default_rng(4)
+    points, T = rng.normal(size=(3, 5, 8, 2)), rng.uniform(0.5, 4.0, size=(3, 5))
+    s = np.linspace(0.0, 1.0, 9)
+    fast = sampled_derivatives(points, T, s, order=4)
+    assert fast.shape == (3, 5, 9, 5, 2)
+    traj = BezierTrajectory(points.reshape(15, 8, 2), T.reshape(15))
+    slow = traj.evaluate(s[None, :] * T.reshape(15, 1), order=4).reshape(3, 5, 9, 5, 2)
+    np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-9)
+    # Position is Eq. 16 itself.
+    np.testing.assert_allclose(fast[1, 2, :, 0], _bernstein(points[1, 2], s), atol=1e-12)
 
 
 def test_k_hat_matches_the_planar_closed_form() -> None:
@@ -179,6 +219,26 @@ def test_k_hat_is_optimal_for_a_constant_acceleration() -> None:
     zero = np.zeros_like(acc)
     k_opt = PLANNER.optimal_gain(acc, zero, zero)
     np.testing.assert_allclose(k_opt, PLANNER.k_hat()[None], rtol=2e-3, atol=1e-6)
+
+
+def test_optimal_gain_is_the_least_squares_minimizer_scipy_finds() -> None:
+    """The batched Levenberg-Marquardt fit against an independent solver on Eq. 11."""
+    from scipy.optimize import least_squares
+
+    acc, jerk, snap = _diagonal_profile()
+    k_opt = PLANNER.optimal_gain(acc, jerk, snap)
+    scale = float(np.abs(PLANNER.k_hat()).max())
+    x0 = PLANNER.k_hat().ravel() / scale
+    weight = 1e-3 * np.linalg.norm(acc)
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        fit = PLANNER.residual(x.reshape(1, 2, 2) * scale, acc, jerk, snap).ravel()
+        return np.concatenate([fit, weight * (x - x0)])
+
+    ref = least_squares(fun, x0, xtol=1e-12, ftol=1e-12, gtol=1e-12).x
+    ours = k_opt[0].ravel() / scale
+    assert np.sum(fun(ours) ** 2) <= np.sum(fun(ref) ** 2) * (1 + 1e-6)
+    np.testing.assert_allclose(ours, ref, atol=1e-4 * np.abs(ref).max())
 
 
 def test_batched_gain_equals_individual_gains() -> None:

@@ -116,11 +116,12 @@ def test_polygon_collision_and_clearance():
     )
     assert away.collides == () and not away.removed
     assert away.clearance == pytest.approx(dom("a", 0, 0, 0).footprint().distance(box) - 0.2)
-    # 2.0 m of outer footprint plus 0.2 m of robot stop 0.3 m short of the box.
-    assert not facing.removed and facing.clearance == pytest.approx(0.3, abs=0.01)
+    # 1.75 m of outer footprint behind the tip (h + s a_u) plus 0.2 m of robot stop 0.55 m
+    # short of the box.
+    assert not facing.removed and facing.clearance == pytest.approx(0.55, abs=0.01)
     assert covering.collides == ("box",) and covering.removed
     assert covering.clearance == pytest.approx(-0.2)
-    (touching,) = screen_domains([dom("f", 0.31, 0, 180)], world, robot_radius=0.2)
+    (touching,) = screen_domains([dom("f", 0.56, 0, 180)], world, robot_radius=0.2)
     assert touching.removed
 
 

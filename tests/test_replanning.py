@@ -68,10 +68,10 @@ def test_no_domain_or_a_broken_chain_gives_no_path() -> None:
 
 
 def test_a_push_that_throws_the_robot_off_its_path_is_recovered() -> None:
-    """40 N for 0.5 s pushes the robot out of its domains: it balances to a stop, finds a
+    """60 N for 0.5 s pushes the robot out of its domains: it balances to a stop, finds a
     domain again and still reaches the goal."""
     start = upright_states(SCENARIO.map.start_state, R)
-    run = execute_plan(SCENARIO, PLAN, start, pushes=[[Push(20.0, 40.0, 0.0, 0.5)]])
+    run = execute_plan(SCENARIO, PLAN, start, pushes=[[Push(20.0, 60.0, 0.0, 0.5)]])
     assert run.outcome[0] == "reached"
     kinds = [kind for _, kind, _ in run.events[0]]
     assert "recover" in kinds
@@ -109,7 +109,9 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
         def rest_point(self, external: np.ndarray) -> np.ndarray | None:
             return None
 
-    push = [[Push(0.5, 0.0, 40.0, 1.0)]]
+    # A long sideways push: the robot leaves D' across its side and is held (leaning into the
+    # push) where no domain contains it at rest.
+    push = [[Push(0.5, 0.0, 30.0, 3.0)]]
     run = execute(bot, [small], start, pushes=push, replanner=OnlyThisDomain())
     assert run.outcome[0] == "lost"
     kinds = [kind for _, kind, _ in run.events[0]]

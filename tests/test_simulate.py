@@ -109,7 +109,8 @@ def _straight_scenario(tmp_path: Path) -> tuple[Path, Path]:
     )
     policies = tmp_path / "line-policies.yaml"
     policies.write_text(
-        "defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0, speed: 0.3}\n"
+        "defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0, speed: 0.3,"
+        " goal_set: [0.05, 0.05]}\n"
         "policies:\n"
         "  - {id: F1, type: flow, goal: [1.2, 0], heading: 0}\n"
         "  - {id: F2, type: flow, goal: [2.7, 0], heading: 0}\n"
