@@ -13,9 +13,10 @@ import shapely
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
-from ballbotnav.fileio import validate
+from ballbotnav.fileio import data_path, validate
 from ballbotnav.maps import load_map
 from ballbotnav.model import PlanarBallbot, RobotParams
+from ballbotnav.policies import load_policies
 from ballbotnav.simulation import TRAJECTORY_COLUMNS
 
 PARAMS = RobotParams.default()
@@ -78,6 +79,24 @@ def test_paper_trajectory_is_clear_of_obstacles_and_consistent(
     policies = [row[17] for row in rows]
     order = [p for i, p in enumerate(policies) if i == 0 or p != policies[i - 1]]
     assert order == summary["executed"]
+
+
+def test_paper_flow_chain_switches_near_the_exit_speed(paper_run: tuple[Path, int, str]) -> None:
+    """Sec. IV-E: the flow-through chain runs through without stopping; at each switch from a
+    flow policy the speed is within 20 % of its exit speed."""
+    out, _, _ = paper_run
+    header, rows = _read_csv(out / "trajectory.csv")
+    col = {name: i for i, name in enumerate(header)}
+    t = np.array([float(row[col["t"]]) for row in rows])
+    speed = np.hypot(*(np.array([float(row[col[c]]) for row in rows]) for c in ("vx", "vy")))
+    summary = json.loads((out / "summary.json").read_text())
+    specs = {p.id: p for p in load_policies(data_path("maps", "paper-policies.yaml"))}
+    flows = [s for s in summary["switches"] if s["from"] and specs[s["from"]].kind == "flow"]
+    assert len(flows) >= 10
+    for switch in flows:
+        at = speed[np.searchsorted(t, switch["t"])]
+        exit_speed = specs[switch["from"]].speed
+        assert abs(at - exit_speed) <= 0.2 * exit_speed, (switch, at)
 
 
 def test_paper_figures_are_written(paper_run: tuple[Path, int, str]) -> None:
