@@ -8,9 +8,9 @@
 # N1..N12, G2: the mirror route north-west of them; N6 hugs obstacle A, is removed, and the
 #   chain is broken there.
 # D1, D2: the naive straight line to the goal, through obstacle B: both removed.
-# The start (0, 0, at rest) lies in the caps of S1 and N1, 1.2 m behind their tips; they have
-#   a_du 0.6 so that it lies deep inside (gauge 0.67, against 0.94 with 0.4), a velocity
-#   0.35 m/s below their goal velocity.
+# The start (0, 0, at rest) lies in the caps of S1 and N1, 1.2 m behind their tips, a velocity
+#   0.35 m/s below their goal velocity; they have a_du 0.5 so that it lies well inside (gauge
+#   0.77, against 0.94 with 0.4). With 0.6 (gauge 0.67) they converge less (0.955-0.965).
 #
 # Shapes, measured with `check-domains --samples 200` (each policy run alone from states drawn
 # uniformly in D; a run converges when it reaches G without leaving D'). Every kept policy
@@ -33,7 +33,7 @@ defaults:
   speed: 0.35                           # exit speed of flow policies [m/s]
   goal_set: [0.08, 0.08]                # eps_p [m], eps_v [m/s]
 policies:
-  - {id: S1, type: flow, goal: [1.18, 0.21], heading: 10, ellipsoid: [0.6, 0.4, 0.6, 0.45]}
+  - {id: S1, type: flow, goal: [1.18, 0.21], heading: 10, ellipsoid: [0.6, 0.4, 0.5, 0.45]}
   - {id: S2, type: flow, goal: [2.29, 0.51], heading: 20}
   - {id: S3, type: flow, goal: [3.33, 0.99], heading: 30}
   - {id: S4, type: flow, goal: [4.28, 1.65], heading: 40}
@@ -46,7 +46,7 @@ policies:
   - {id: S11, type: flow, goal: [9.49, 7.70], heading: 70}
   - {id: S12, type: flow, goal: [9.78, 8.81], heading: 80}
   - {id: G1, type: stop, goal: [10, 10], heading: 80, ellipsoid: [0.6, 0.4, 0.6, 0.45]}
-  - {id: N1, type: flow, goal: [0.21, 1.18], heading: 80, ellipsoid: [0.6, 0.4, 0.6, 0.45]}
+  - {id: N1, type: flow, goal: [0.21, 1.18], heading: 80, ellipsoid: [0.6, 0.4, 0.5, 0.45]}
   - {id: N2, type: flow, goal: [0.51, 2.29], heading: 70}
   - {id: N3, type: flow, goal: [0.99, 3.33], heading: 60}
   - {id: N4, type: flow, goal: [1.65, 4.28], heading: 50}

@@ -41,7 +41,9 @@ def test_bundled_paper_policies():
     assert by_id["S2"].ellipsoid == (0.6, 0.4, 0.4, 0.45) and by_id["S2"].cone_length == 1.0
     assert by_id["S2"].outer_scale == 1.75 and by_id["S2"].goal_set == (0.08, 0.08)
     # The start policies hold the start at rest, and stop policies stop: a wider a_du.
-    for pid in ("S1", "N1", "G1", "G2"):
+    for pid in ("S1", "N1"):
+        assert by_id[pid].ellipsoid == (0.6, 0.4, 0.5, 0.45)
+    for pid in ("G1", "G2"):
         assert by_id[pid].ellipsoid == (0.6, 0.4, 0.6, 0.45)
     assert by_id["G1"].kind == "stop" and by_id["G1"].speed == 0.0
     assert all(s.speed == 0.35 for s in specs if s.kind == "flow")

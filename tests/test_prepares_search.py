@@ -259,7 +259,7 @@ def test_paper_plan(paper):
     # The start lies deep in the first domain's cap, and the route keeps clear of obstacles.
     first = seq[0]
     assert -first.local(world.start_state)[0] > first.cone_length
-    assert first.gauge(world.start_state) < 0.7
+    assert first.gauge(world.start_state) < 0.8
     clearance = {s.id: s.clearance for s in plan.screening}
     assert min(clearance[p] for p in plan.path) > 0.3
 
