@@ -33,6 +33,7 @@ __all__ = [
     "BezierTrajectory",
     "control_points",
     "plan_trajectories",
+    "power_basis",
     "sampled_derivatives",
     "trajectory_cost",
 ]
@@ -113,7 +114,7 @@ class BezierTrajectory:
         c = self.coefficients
         T = self.duration[:, None]
         t = np.broadcast_to(np.asarray(t, float), (c.shape[0], np.shape(t)[-1]))
-        basis = _power_basis(np.clip(t / T, 0.0, 1.0), order)  # (B, nt, K, 8)
+        basis = power_basis(np.clip(t / T, 0.0, 1.0), order)  # (B, nt, K, 8)
         scale = T[..., None] ** -np.arange(order + 1)  # (B, 1, K)
         out = np.einsum("btkj,bjd->btkd", basis, c) * scale[..., None]
         beyond = (t > T)[..., None]
@@ -125,7 +126,7 @@ class BezierTrajectory:
         return int(self.duration.shape[0])
 
 
-def _power_basis(s: np.ndarray, order: int) -> np.ndarray:
+def power_basis(s: np.ndarray, order: int) -> np.ndarray:
     """``d^k/ds^k s^j`` for ``k <= order``, ``j <= 7`` at ``s`` (...): shape (..., order + 1, 8)."""
     powers = np.arange(_N + 1)
     rows = []
@@ -147,7 +148,7 @@ def sampled_derivatives(
     duration search and the Eq. 11 fit cheap; :meth:`BezierTrajectory.evaluate` does the
     same for arbitrary times.
     """
-    basis = _power_basis(np.asarray(s, float), order) @ _TO_POWER  # (ns, K, 8)
+    basis = power_basis(np.asarray(s, float), order) @ _TO_POWER  # (ns, K, 8)
     ns, K = basis.shape[:2]
     points = np.asarray(points, float)
     batch = points.shape[:-2]

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ballbotnav.bezier import BezierTrajectory
+from ballbotnav.bezier import BezierTrajectory, power_basis
 from ballbotnav.model import Ballbot, rk4_into
 
 __all__ = ["ClosedLoopState", "Reference", "StepLog", "run_closed_loop"]
@@ -73,6 +73,12 @@ class Reference:
             np.ones(B),
             np.zeros(B),
             np.ascontiguousarray(np.broadcast_to(np.asarray(gain, float), (B, 2, 2))),
+        )
+
+    def positions(self, s: np.ndarray) -> np.ndarray:
+        """Desired ball positions (B, ns, 2) at the fractions ``s`` (ns,) of each duration."""
+        return np.einsum(
+            "sj,bjd->bsd", power_basis(np.asarray(s, float), 0)[:, 0], self.coefficients
         )
 
     def replace_rows(self, rows: np.ndarray, other: Reference) -> Reference:

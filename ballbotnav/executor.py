@@ -15,9 +15,18 @@ admissible speed shrinks in proportion to the distance, so this constraint, not 
 objective, usually sets the duration there.
 
 Each robot's run ends with an outcome: ``reached`` (the target is met under the final policy),
-``fell`` (lean beyond the limit), ``collision`` (the robot's disc touches an obstacle),
-``lost`` (the state left D' and G of the active policy and no domain of the sequence contains
-it) or ``timeout``.
+``fell`` (lean beyond the limit), ``collision`` (the robot's disc touches an obstacle, a moving
+one where it is at the robot's time), ``lost`` (the state left D' and G of the active policy
+and no domain of the sequence contains it) or ``timeout``.
+
+With moving obstacles and a replanner, every ``options.look_period`` of simulated time the
+replanner blocks the domains the obstacles will sweep within ``options.look_ahead``
+(:meth:`Replanner.block`). A robot whose remaining path (its active domain onwards) holds a
+blocked domain replans; when no unblocked path exists it *waits*: it balances to a stop
+where it is (station keeping) and asks again every period for as long as some domain is
+blocked. It does not stop where a moving obstacle will pass (its planned stop within reach
+of the obstacle's track from now on): there it carries on along its path, which may clear
+the track in time, and looks again next period.
 """
 
 from __future__ import annotations
@@ -35,6 +44,7 @@ from ballbotnav.control_policy import PolicyPlanner, goal_boundary
 from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
 from ballbotnav.disturbances import Push, SensorNoise, push_forces
 from ballbotnav.domains import Domain, DomainArrays, gauge_local, inside_local, to_local
+from ballbotnav.maps import Obstacle
 from ballbotnav.model import Ballbot, ball_position, ball_velocity
 
 __all__ = [
@@ -53,6 +63,10 @@ log = logging.getLogger(__name__)
 OUTCOMES = ("reached", "timeout", "fell", "collision", "lost", "no-plan")
 _RUNNING = ""
 _PROGRESS_EVERY = 250  # steps between progress reports
+_TRACK_SAMPLES = 16  # points of a planned stop checked against moving obstacles
+_WAIT_MARGIN = 0.1
+"""Gap [m] a waiting robot's disc keeps from a moving obstacle's track: the robot follows a
+planned stop within a few centimetres (measured on ``maps/moving.yaml``)."""
 
 Progress = Callable[[float, str], None]
 """A progress callback: ``progress(simulated_time, active_policy_id)``."""
@@ -73,12 +87,26 @@ class ExecutionOptions:
     plan_margin : float
         Fraction of the gap between D and D' that planned trajectories keep clear until they
         reach G (0: anywhere in D'; 1: inside D).
+    look_ahead : float or None
+        Horizon [s] of the blocking by moving obstacles: a domain is blocked when an obstacle
+        will touch it within this time. None: the robot does not look (moving obstacles are
+        unknown to it, though it still collides with them). The default, 5 s, is the time a
+        robot needs to come to rest plus a margin, so that a robot that stops when a domain
+        of its path is blocked is at rest before the obstacle reaches that domain: at the
+        0.35 m/s of the bundled placements it settles in 3-4 s (it must lean back first, and
+        rolls on about 0.35 m). A longer horizon only makes it wait longer.
+    look_period : float
+        Simulated time [s] between updates of the blocking (and retries of a waiting robot),
+        rounded to whole control steps: 0.1 s lets an obstacle at 0.5 m/s move 5 cm between
+        looks, at a fiftieth of the cost of looking every step at 500 Hz.
     """
 
     duration: float = 300.0
     fall_lean: float = math.radians(30.0)
     reach_speed: float = 0.02
     plan_margin: float = 0.1
+    look_ahead: float | None = 5.0
+    look_period: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -115,7 +143,9 @@ class Execution:
     the robots could use) of the policy active at each step (-1 while station keeping or once
     the run has ended); ``steps`` (B,) counts each robot's recorded steps. ``replans`` (B,)
     counts new paths; ``events`` per robot ``(t, kind, detail)`` with kind ``replan`` (detail:
-    the new path) or ``recover`` (station keeping began).
+    the new path, ids joined by `` -> ``), ``recover`` (station keeping began) or ``wait``
+    (no unblocked path: station keeping until one opens; detail: the blocked domains, ids
+    joined by ``, ``).
     """
 
     sequence: tuple[str, ...]
@@ -196,13 +226,23 @@ class _Sequence:
 class Replanner(Protocol):
     """What the executor needs to replan: the domains it may switch to (kept domains), a new
     path through them (indices into ``domains``) from an external state or None, and a place
-    to stop at from which one can start (``rest_point``), or None."""
+    to stop at from which one can start (``rest_point``), or None.
+
+    With moving obstacles, also: ``block(t, horizon)`` blocks the domains they will touch
+    within ``[t, t + horizon]`` and says whether that changed anything, ``blocked`` (S,) says
+    which domains are, and ``replan`` avoids them. Only called when there are moving
+    obstacles."""
 
     domains: Sequence[Domain]
 
     def replan(self, external: np.ndarray) -> list[int] | None: ...
 
     def rest_point(self, external: np.ndarray) -> np.ndarray | None: ...
+
+    def block(self, t: float, horizon: float) -> bool: ...
+
+    @property
+    def blocked(self) -> np.ndarray: ...
 
 
 def execute(
@@ -212,6 +252,7 @@ def execute(
     *,
     target: MapTarget | None = None,
     obstacles: Sequence[shapely.Geometry] = (),
+    moving_obstacles: Sequence[Obstacle] = (),
     robot_radius: float | None = None,
     options: ExecutionOptions | None = None,
     record: bool = False,
@@ -233,6 +274,10 @@ def execute(
         set G of the final policy counts (the convergence test of Sec. IV-B).
     obstacles, robot_radius
         Static obstacles and the robot's disc radius [m] for collision detection.
+    moving_obstacles : sequence of Obstacle
+        Obstacles moving at their velocity, for collision detection at each step's time and,
+        with a replanner and ``options.look_ahead``, for blocking domains (see the module
+        notes).
     record : bool
         Keep the per-step signals (for trajectories and figures).
     progress : callable, optional
@@ -245,7 +290,8 @@ def execute(
         path contains it is ``lost``. With one, it asks for a new path from its state
         (Sec. IV-D); if there is none, balance to a stop
         where it is (station keeping) and ask again from there; if still none, move to the
-        replanner's nearest rest point and ask once more, and only then end ``lost``.
+        replanner's nearest rest point and ask once more, and only then end ``lost``. While
+        a moving obstacle blocks some domain, no path means waiting instead.
         ``sequence`` must then be made of ``replanner.domains``.
     plant : Ballbot, optional
         The simulated robot when it differs from ``bot``, the nominal model that the planners
@@ -272,6 +318,9 @@ def execute(
     obstacle_union = shapely.union_all(list(obstacles)) if len(obstacles) else None
     if obstacle_union is not None:
         shapely.prepare(obstacle_union)
+    moving = tuple(moving_obstacles)
+    horizon = options.look_ahead if moving else None
+    look_every = max(1, round(options.look_period / dt))
 
     # Each robot follows its own path: indices into the domains, -1 past its end.
     paths = np.full((B, len(universe)), -1)
@@ -282,6 +331,8 @@ def execute(
     dom = np.zeros(B, dtype=int)  # the domain of the active policy (0 while none is)
     last = np.full(B, len(sequence) - 1)  # position of the final policy of each path
     recovering = np.zeros(B, dtype=bool)
+    waiting = np.zeros(B, dtype=bool)  # station keeping until an unblocked path opens
+    blocked = np.zeros(len(universe), dtype=bool)  # domains blocked by moving obstacles
     returned = np.zeros(B, dtype=bool)  # sent to a domain's rest point since the last plan
     hold_until = np.zeros(B)  # end of the station-keeping trajectory
     seen_goal = np.zeros(B, dtype=bool)  # the active policy's goal set has been reached
@@ -329,20 +380,38 @@ def execute(
         recovering[rows] = False
         seen_goal[rows] = False
 
-    def hold(rows: np.ndarray, where: np.ndarray | None = None) -> None:
-        """Station keeping: balance to a stop where the robot is, or at ``where`` (rows, 2)."""
-        nonlocal reference
+    def stop_reference(rows: np.ndarray, where: np.ndarray | None = None) -> Reference:
+        """Station-keeping references: balance to a stop where the robot is, or at ``where``
+        (rows, 2)."""
         here = external_state(state.y[rows], r)[:, :2] if where is None else where
-        ref, _ = planner.plan(state.y[rows], goal_boundary(here, 0.0), state.t[rows])
+        return planner.plan(state.y[rows], goal_boundary(here, 0.0), state.t[rows])[0]
+
+    def hold(rows: np.ndarray, ref: Reference, *, kind: str = "recover", detail: str = "") -> None:
+        """Follow the station-keeping references ``ref`` (see :func:`stop_reference`) from now
+        on; recorded as an event of ``kind``."""
+        nonlocal reference
         reference = reference.replace_rows(rows, ref)
         recovering[rows] = True
         hold_until[rows] = state.t[rows] + ref.duration
         for b in rows:
-            events[b].append((float(state.t[b]), "recover", ""))
+            events[b].append((float(state.t[b]), kind, detail))
+
+    def in_the_way(rows: np.ndarray, ref: Reference) -> np.ndarray:
+        """Whether a moving obstacle will ever touch the robot's disc anywhere along the
+        planned stops ``ref`` of ``rows`` (a waiting robot stays until the path is clear)."""
+        t = float(state.t[rows].max())
+        track = ref.positions(np.linspace(0.0, 1.0, _TRACK_SAMPLES))
+        out = np.zeros(len(rows), dtype=bool)
+        for obstacle in moving:
+            out |= obstacle.comes_within(track, t, radius + _WAIT_MARGIN).any(axis=-1)
+        return out
 
     def replan(rows: np.ndarray, ext: np.ndarray, *, when_none: str) -> None:
-        """New paths for ``rows`` from their states; ``when_none``: "hold" (station keeping)
-        or "settled" (the robot has stopped: go to a domain's rest point once, else lost)."""
+        """New paths for ``rows`` from their states. Without one: while some domain is
+        blocked, wait; otherwise as ``when_none`` says: "hold" (the robot strayed: station
+        keeping), "settled" (it has stopped: go to a domain's rest point once, else lost),
+        "follow" (a look found its path blocked; it does not wait where a moving obstacle
+        will pass) or "lost"."""
         for b in rows:
             if replanner is None:
                 # Without a replanner a run is the convergence test of one sequence: leaving
@@ -355,23 +424,59 @@ def execute(
                 paths[b, : len(path)] = path
                 active[b], last[b] = -1, len(path) - 1
                 replans[b] += 1
-                returned[b] = False
+                returned[b] = waiting[b] = False
                 events[b].append(
                     (float(state.t[b]), "replan", " -> ".join(seq.ids[i] for i in path))
                 )
                 activate(np.array([b]), np.array([0]))
                 continue
+            if blocked.any():
+                # A path may open once the obstacle has passed: wait for it, station keeping
+                # where the robot is (or on the station-keeping reference it already has).
+                if waiting[b]:
+                    continue
+                one = np.array([b])
+                detail = ", ".join(seq.ids[i] for i in np.flatnonzero(blocked))
+                if recovering[b]:
+                    waiting[b] = True
+                    events[b].append((float(state.t[b]), "wait", detail))
+                    continue
+                ref = stop_reference(one)
+                if when_none == "follow" and in_the_way(one, ref)[0]:
+                    # Stopped there, it would be hit: carrying on along its path may clear
+                    # the obstacle's track in time. It looks again next period.
+                    continue
+                waiting[b] = True
+                hold(one, ref, kind="wait", detail=detail)
+                continue
+            if waiting[b]:
+                # Nothing is blocked any more, yet no domain leads on from here: the robot is
+                # stopping, and once settled the recovery below takes over.
+                waiting[b] = False
+                continue
             if when_none == "hold" and not recovering[b]:
-                hold(np.array([b]))
+                hold(np.array([b]), stop_reference(np.array([b])))
                 continue
             rest = None
             if when_none == "settled" and not returned[b]:
                 rest = replanner.rest_point(ext[b])
             if rest is not None:
                 returned[b] = True
-                hold(np.array([b]), np.asarray(rest, float)[None])
+                hold(np.array([b]), stop_reference(np.array([b]), np.asarray(rest, float)[None]))
             else:
                 outcome[b], end_time[b] = "lost", float(state.t[b])
+
+    def look(running: np.ndarray, replanner: Replanner, horizon: float) -> None:
+        """Update the blocking; replan robots whose remaining path holds a blocked domain,
+        and retry for the waiting ones."""
+        nonlocal blocked
+        if replanner.block(float(state.t[running].max()), horizon):
+            blocked = np.asarray(replanner.blocked, dtype=bool)
+        ahead = (np.arange(paths.shape[1]) >= active[:, None]) & (paths >= 0)
+        on_path = (blocked[np.maximum(paths, 0)] & ahead).any(axis=1)
+        rows = np.flatnonzero(running & ((~recovering & on_path) | waiting))
+        if rows.size:
+            replan(rows, ext, when_none="follow")
 
     first = _furthest(_along(seq.classify(ext, dom)[0], paths), active)
     covered = first >= 0
@@ -390,6 +495,8 @@ def execute(
             break
         if progress is not None and k % _PROGRESS_EVERY == 0:
             progress(float(state.t.max()), seq.ids[dom[0]])
+        if replanner is not None and horizon is not None and k % look_every == 0:
+            look(running, replanner, horizon)
         if record:
             policy_log.append(np.where(running & ~recovering, dom, -1))
         force = None
@@ -438,9 +545,12 @@ def execute(
         else:
             arrived = final & (in_goal if noise is None else seq.in_goal(true_ext, dom))
         ended[arrived] = "reached"
+        hit = np.zeros(B, dtype=bool)
         if obstacle_union is not None:
-            hit = shapely.distance(obstacle_union, shapely.points(true_ext[:, :2])) < radius
-            ended[hit] = "collision"
+            hit |= shapely.distance(obstacle_union, shapely.points(true_ext[:, :2])) < radius
+        for obstacle in moving:
+            hit |= obstacle.distance(true_ext[:, :2], state.t) < radius
+        ended[hit] = "collision"
         ended[lean > options.fall_lean] = "fell"
         finished = running & (ended != _RUNNING)
         outcome[finished] = ended[finished]
@@ -469,6 +579,8 @@ def execute(
         if target is not None:
             # Station keeping within the goal tolerance goes on until the robot is at rest.
             settled &= ~near
+        # A waiting robot retries when it looks; it has not settled anywhere.
+        settled &= ~waiting
         if settled.any():
             replan(np.flatnonzero(settled), ext, when_none="settled")
     still = outcome == _RUNNING

@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from ballbotnav.domains import Domain
-    from ballbotnav.maps import Map
+    from ballbotnav.maps import Map, Obstacle
     from ballbotnav.search import Plan
     from ballbotnav.simulation import Simulation
 
@@ -52,6 +52,7 @@ COLORS = {
     "start": "#2ca02c",
     "goal": "#ff7f0e",
     "edge": "#9a9a9a",
+    "moving": "#9467bd",
 }
 """The palette shared by every figure."""
 
@@ -60,6 +61,13 @@ _LABELS_UP_TO = 200
 """Above this many policies, ids are not written next to them (they would be unreadable)."""
 _ARROWS_UP_TO = 2000
 """Above this many edges, the prepares graph is drawn with plain lines (arrows are slow)."""
+_MOVING_ARROW = 4.0
+"""A moving obstacle's arrow shows how far it goes in this many seconds."""
+_MOVING_SNAPSHOTS = 4
+"""Positions of a moving obstacle drawn over a run without replans (besides t = 0 and the
+closest one)."""
+_HOLDING = "#808080"
+"""Colour of the ball path while no policy is active (station keeping)."""
 
 
 def new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.5, 7.5)) -> Axes:
@@ -84,7 +92,9 @@ def save_figure(figure: Figure, path: str | os.PathLike[str]) -> None:
 def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:
     """The workspace bounds, the obstacles (with ids), the start and the goal.
 
-    With ``robot_radius``, the robot's disc is drawn at the start.
+    A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
+    way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
+    robot's disc is drawn at the start.
     """
     from matplotlib.patches import Circle, Polygon, Rectangle
 
@@ -102,17 +112,43 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
     )
     for obstacle in world.obstacles:
         xy = np.asarray(obstacle.shape.exterior.coords)
+        moving = obstacle.moving
         ax.add_patch(
             Polygon(
                 xy,
                 closed=True,
-                facecolor=COLORS["obstacle"],
+                facecolor=COLORS["moving" if moving else "obstacle"],
                 edgecolor="black",
+                linestyle="--" if moving else "-",
+                alpha=0.45 if moving else 1.0,
                 linewidth=0.8,
                 zorder=3,
+                label=f"{obstacle.id} at t = 0 (arrow: {_MOVING_ARROW:g} s of motion)"
+                if moving
+                else None,
             )
         )
         centre = obstacle.shape.representative_point()
+        if moving:
+            base = np.array([centre.x, centre.y])
+            tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
+            ax.annotate(
+                "",
+                tip,
+                xytext=base,
+                arrowprops={"arrowstyle": "-|>", "color": COLORS["moving"], "lw": 1.5},
+                zorder=4,
+            )
+            ax.annotate(
+                f"{np.hypot(*obstacle.velocity):.2g} m/s",
+                (base + tip) / 2,
+                xytext=(6, 0),
+                textcoords="offset points",
+                color=COLORS["moving"],
+                fontsize=8,
+                va="center",
+                zorder=4,
+            )
         ax.text(
             centre.x,
             centre.y,
@@ -477,9 +513,12 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     """The executed ball path among the obstacles (paper Fig. 5).
 
     The footprints of the planned sequence (inner filled, outer outlined), the ball's path
-    coloured by the active policy, the switch points (dots, labelled with the policy switched
-    to), the pushes (red arrows, 1 cm per 0.5 N, ending where the push began), the replans
-    and recoveries (red diamonds) and the final position.
+    coloured by the active policy (grey while station keeping), the switch points (dots,
+    labelled with the policy switched to), the pushes (red arrows, 1 cm per 0.5 N, ending
+    where the push began), the replans, recoveries and waits (red diamonds) and the final
+    position. Each moving obstacle is drawn where it was at t = 0 (see :func:`draw_map`),
+    along its track at a few times (outlines labelled with the time) and where it came
+    closest to the robot (with the robot's disc at that time).
     """
     from matplotlib.collections import LineCollection
 
@@ -502,12 +541,18 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     ax.add_collection(
         LineCollection(
             segments,
-            colors=[colors[k] for k in pol[:-1]],
+            colors=[colors[k] if k >= 0 else _HOLDING for k in pol[:-1]],
             linewidths=2.2,
             zorder=8,
             label="ball path",
         )
     )
+    replans = [t for t, kind, _ in sim.execution.events[0] if kind in ("replan", "recover", "wait")]
+    # A moving obstacle is drawn where it was when the robot replanned or waited, so that the
+    # two can be matched by their time labels; evenly over the run if it never did.
+    snapshots = replans or list(np.linspace(0.0, sig["t"][-1], _MOVING_SNAPSHOTS + 1)[1:])
+    for obstacle in sim.plan.map.moving_obstacles:
+        _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots)
     dt = sim.robot.control_dt
     for t, _, to in sim.execution.switches[0][1:]:
         k = min(round(t / dt), len(xy) - 1)
@@ -524,7 +569,6 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
             zorder=11,
         )
         ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
-    replans = [t for t, kind, _ in sim.execution.events[0] if kind in ("replan", "recover")]
     for n, t in enumerate(replans):
         k = min(round(t / dt), len(xy) - 1)
         ax.plot(
@@ -534,18 +578,88 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
             markersize=7,
             markeredgecolor="black",
             zorder=11,
-            label="replan / recover" if n == 0 else None,
+            label="replan / recover / wait" if n == 0 else None,
+        )
+        ax.annotate(
+            f"{t:.1f} s",
+            xy[k],
+            xytext=(0, -8 - 8 * (n % 2)),
+            textcoords="offset points",
+            ha="center",
+            va="top",
+            fontsize=7,
+            color=COLORS["removed"],
+            zorder=11,
         )
     ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
     summary = sim.outcome
     if sim.outcome == "reached":
         summary += f" in {sim.execution.end_time[0]:.1f} s"
+    holding = ", grey: station keeping" if (pol < 0).any() else ""
     ax.set_title(
         f"{sim.plan.map.name}: {summary}, {len(sim.execution.executed[0])} policies "
-        "(path coloured by active policy, dots: switches)",
+        f"(path coloured by active policy{holding}, dots: switches)",
         fontsize=9,
     )
     return ax.figure
+
+
+def _draw_moving(
+    ax: Axes,
+    obstacle: Obstacle,
+    t: np.ndarray,
+    xy: np.ndarray,
+    robot_radius: float,
+    snapshots: Sequence[float],
+) -> None:
+    """A moving obstacle over a run whose ball positions ``xy`` (n, 2) were at times ``t``
+    (n,): its track, outlines at the times ``snapshots`` [s] and where it came closest to
+    the robot."""
+    import shapely
+    from matplotlib.patches import Circle, Polygon
+
+    color = COLORS["moving"]
+    start = np.asarray(obstacle.shape.centroid.coords[0])
+    track = start + obstacle.offset(np.array([0.0, t[-1]]))
+    ax.plot(track[:, 0], track[:, 1], ":", color=color, linewidth=1.0, zorder=3)
+    for when in snapshots:
+        outline = np.asarray(obstacle.shape_at(when).exterior.coords)
+        ax.add_patch(
+            Polygon(outline, closed=True, fill=False, edgecolor=color, linewidth=0.7, zorder=3)
+        )
+        ax.annotate(
+            f"{when:.1f} s",
+            (outline[:, 0].max(), start[1] + obstacle.offset(when)[1]),
+            xytext=(3, 0),
+            textcoords="offset points",
+            ha="left",
+            va="center",
+            fontsize=7,
+            color=color,
+            zorder=4,
+        )
+    gap = obstacle.distance(xy, t) - robot_radius
+    k = int(np.argmin(gap))
+    outline = np.asarray(obstacle.shape_at(t[k]).exterior.coords)
+    ax.add_patch(
+        Polygon(
+            outline,
+            closed=True,
+            facecolor=color,
+            alpha=0.8,
+            edgecolor="black",
+            linewidth=0.8,
+            zorder=4,
+            label=f"{obstacle.id} closest: {gap[k]:.2f} m at {t[k]:.1f} s",
+        )
+    )
+    ax.add_patch(
+        Circle(xy[k], robot_radius, fill=False, edgecolor="black", linestyle="--", zorder=9)
+    )
+    # The gap itself, from the robot's centre to the obstacle's nearest point.
+    gap_line = shapely.shortest_line(shapely.Point(xy[k]), obstacle.shape_at(t[k]))
+    line = np.asarray(gap_line.coords)
+    ax.plot(line[:, 0], line[:, 1], "--", color="black", linewidth=0.7, zorder=9)
 
 
 def _desired_and_actual(

@@ -1,12 +1,16 @@
-"""Map files: the workspace, its static obstacles, the start state and the goal (Sec. V).
+"""Map files: the workspace, its obstacles, the start state and the goal (Sec. V).
 
-A map file (YAML, ``schemas/map.schema.json``) is validated by the schema and then by the
-checks a schema cannot express: ordered bounds, start and goal inside the bounds and outside
-every obstacle, simple polygons, unique obstacle ids. Every problem is reported at once.
+An obstacle is static, or moving at a constant velocity (a translation: its shape at time t
+is its shape at t = 0 moved by ``velocity * t``). A map file (YAML,
+``schemas/map.schema.json``) is validated by the schema and then by the checks a schema
+cannot express: ordered bounds, start and goal inside the bounds and outside every obstacle
+(moving ones where they are at t = 0), simple polygons, unique obstacle ids. Every problem is
+reported at once.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -15,7 +19,7 @@ from typing import Any
 
 import numpy as np
 import shapely
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from shapely.validation import explain_validity
 
 from ballbotnav.errors import InputError, Problem
@@ -29,24 +33,84 @@ DEFAULT_GOAL_TOLERANCE = 0.05
 
 @dataclass(frozen=True)
 class Obstacle:
-    """A static obstacle: a simple polygon, or a circle kept exact as a centre and a radius.
+    """An obstacle: a simple polygon, or a circle kept exact as a centre and a radius.
 
     ``core`` is the polygon itself, or the circle's centre point with ``inflation`` its
     radius, so that the distance from any geometry to the obstacle is
     ``distance(geometry, core) - inflation`` (clipped at 0) without approximating circles.
+    ``core`` and :attr:`shape` are where the obstacle is at t = 0; a moving obstacle
+    (``velocity`` not zero) translates at ``velocity`` [m/s] from there.
     """
 
     id: str
     kind: str
     core: shapely.Geometry
     inflation: float = 0.0
+    velocity: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def moving(self) -> bool:
+        """Whether the obstacle moves (its velocity is not zero)."""
+        return self.velocity != (0.0, 0.0)
 
     @property
     def shape(self) -> shapely.Geometry:
-        """The obstacle as a polygon (circles approximated by 64 edges, for drawing)."""
+        """The obstacle at t = 0 as a polygon (circles approximated by 64 edges, for
+        drawing)."""
         if self.kind == "circle":
             return self.core.buffer(self.inflation, quad_segs=16)
         return self.core
+
+    def offset(self, t: ArrayLike) -> NDArray[np.float64]:
+        """How far the obstacle has moved at times ``t`` (...): ``velocity * t``, (..., 2) [m]."""
+        return np.asarray(t, dtype=float)[..., None] * np.asarray(self.velocity)
+
+    def core_at(self, t: float) -> shapely.Geometry:
+        """``core`` where the obstacle is at time ``t`` [s] (with ``inflation``, the
+        obstacle itself)."""
+        return self._moved(self.core, t)
+
+    def shape_at(self, t: float) -> shapely.Geometry:
+        """:attr:`shape` where the obstacle is at time ``t`` [s] (for drawing)."""
+        return self._moved(self.shape, t)
+
+    def _moved(self, geometry: shapely.Geometry, t: float) -> shapely.Geometry:
+        return shapely.transform(geometry, lambda xy: xy + self.offset(t))
+
+    def swept_core(self, t0: float, t1: float) -> shapely.Geometry:
+        """A core that holds ``core_at(t)`` for every t in [t0, t1]: the convex hull of the
+        cores at both ends (for a translation it holds every position in between; exact for
+        circles and convex polygons, conservative otherwise). Grown by ``inflation``, it is
+        the region the obstacle sweeps."""
+        return shapely.convex_hull(shapely.union(self.core_at(t0), self.core_at(t1)))
+
+    def comes_within(self, points: ArrayLike, t: float, reach: float) -> NDArray[np.bool_]:
+        """Whether the obstacle, at any time from ``t`` [s] on, comes within ``reach`` [m] of
+        each of the points (..., 2)."""
+        points = np.asarray(points, dtype=float)
+        speed = math.hypot(*self.velocity)
+        if speed == 0.0:
+            return self.distance(points, t) < reach
+        core = self.core_at(t)
+        xmin, ymin, xmax, ymax = shapely.bounds(core).tolist()
+        corners = np.array([[xmin, ymin], [xmin, ymax], [xmax, ymin], [xmax, ymax]])
+        # Once the obstacle has moved further than this from where it is at t, every point
+        # of it is further than ``reach`` from the point.
+        far = np.linalg.norm(points[..., None, :] - corners, axis=-1).max(axis=-1)
+        far += reach + self.inflation
+        # The points moving back along the obstacle's track is the obstacle moving forward.
+        back = points - np.asarray(self.velocity) / speed * far[..., None]
+        rays = shapely.linestrings(np.stack([points, back], axis=-2))
+        return shapely.distance(core, rays) - self.inflation < reach
+
+    def distance(self, points: ArrayLike, t: ArrayLike = 0.0) -> NDArray[np.float64]:
+        """Distance [m] from points (..., 2) to the obstacle where it is at times ``t``
+        (broadcast against ``points[..., 0]``); 0 inside it. Exact for circles."""
+        points = np.asarray(points, dtype=float)
+        # Moving the points back by the obstacle's offset is moving the obstacle forward.
+        here = points - self.offset(np.broadcast_to(t, points.shape[:-1]))
+        gap = shapely.distance(self.core, shapely.points(here)) - self.inflation
+        return np.maximum(gap, 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,6 +129,7 @@ class Map:
     goal_tolerance : float
         Stop policies whose goal is this close to ``goal_position`` serve the goal [m].
     obstacles : tuple of Obstacle
+        Static and moving, in file order.
     robot_radius : float or None
         The map's robot radius [m]; None means the robot's body radius.
     """
@@ -83,6 +148,16 @@ class Map:
         """The start state ``[x, y, vx, vy]``."""
         return np.concatenate([self.start_position, self.start_velocity])
 
+    @property
+    def static_obstacles(self) -> tuple[Obstacle, ...]:
+        """The obstacles that do not move, in file order."""
+        return tuple(o for o in self.obstacles if not o.moving)
+
+    @property
+    def moving_obstacles(self) -> tuple[Obstacle, ...]:
+        """The obstacles that move, in file order."""
+        return tuple(o for o in self.obstacles if o.moving)
+
     def obstacle(self, obstacle_id: str) -> Obstacle:
         """The obstacle with this id (KeyError if none)."""
         for obstacle in self.obstacles:
@@ -94,9 +169,13 @@ class Map:
 def _obstacle(doc: dict[str, Any], index: int) -> Obstacle | str:
     """The obstacle of a schema-valid entry, or what is wrong with its polygon."""
     oid = doc.get("id", str(index))
+    vx, vy = (float(v) for v in doc.get("velocity", (0.0, 0.0)))
+    velocity = (vx, vy)
     if "circle" in doc:
         circle = doc["circle"]
-        return Obstacle(oid, "circle", shapely.Point(circle["center"]), float(circle["radius"]))
+        return Obstacle(
+            oid, "circle", shapely.Point(circle["center"]), float(circle["radius"]), velocity
+        )
     points = doc["polygon"]
     if points[0] == points[-1]:
         points = points[:-1]
@@ -109,7 +188,7 @@ def _obstacle(doc: dict[str, Any], index: int) -> Obstacle | str:
         return f"not a simple polygon: {why.lower()}"
     if polygon.area <= 0.0:
         return "not a simple polygon: it has no area"
-    return Obstacle(oid, "polygon", polygon)
+    return Obstacle(oid, "polygon", polygon, velocity=velocity)
 
 
 def map_from_document(doc: Any, source: str) -> Map:
@@ -117,7 +196,7 @@ def map_from_document(doc: Any, source: str) -> Map:
 
     The semantic checks run on every part the schema accepted, so one pass reports every
     problem: bounds order, simple polygons, unique ids, start and goal inside the bounds and
-    outside the obstacles.
+    outside the obstacles (moving ones at t = 0).
 
     Raises
     ------
@@ -157,8 +236,7 @@ def map_from_document(doc: Any, source: str) -> Map:
         x, y = (float(v) for v in doc[part][key])
         if bounds is not None and not (bounds[0] <= x <= bounds[2] and bounds[1] <= y <= bounds[3]):
             problems.append(Problem(source, field, f"lies outside the bounds {list(bounds)}"))
-        point = shapely.Point(x, y)
-        hit = [o.id for o in obstacles if shapely.distance(o.core, point) <= o.inflation]
+        hit = [o.id for o in obstacles if o.distance([x, y]) == 0.0]
         if hit:
             problems.append(Problem(source, field, f"lies inside obstacle {', '.join(hit)}"))
     if problems:

@@ -1,11 +1,13 @@
 """Collision filtering of policy domains and the prepares graph (paper Sec. IV-A, IV-D, V).
 
 A domain is removed when its outer footprint (the projection of D'), grown by the robot's
-radius, touches an obstacle or leaves the workspace bounds. On the kept domains, policy i
-*prepares* policy j (``Φi ⪰ Φj``) when its goal set lies in j's inner domain,
-``G(Φi) ⊂ D(Φj)``; since D is convex and G a box, that holds exactly when the 16 corners of
-G lie in D. Both steps use spatial indexes (an STRtree over the obstacles, a KD-tree over the
-goal positions), so their cost grows about linearly with the number of policies.
+radius, touches a static obstacle or leaves the workspace bounds (a moving obstacle passes:
+it blocks domains for a while during execution, see :mod:`ballbotnav.replanning`). On the
+kept domains, policy i *prepares* policy j (``Φi ⪰ Φj``) when its goal set lies in j's inner
+domain, ``G(Φi) ⊂ D(Φj)``; since D is convex and G a box, that holds exactly when the 16
+corners of G lie in D. Both steps use spatial indexes (an STRtree over the obstacles, a
+KD-tree over the goal positions), so their cost grows about linearly with the number of
+policies.
 """
 
 from __future__ import annotations
@@ -42,13 +44,13 @@ class Screening:
     id : str
         The policy's id.
     collides : tuple of str
-        Ids of the obstacles the grown outer footprint touches, in map order.
+        Ids of the static obstacles the grown outer footprint touches, in map order.
     in_bounds : bool
         Whether the grown outer footprint lies inside the workspace bounds.
     clearance : float or None
-        Distance from the outer footprint to the nearest obstacle minus the robot radius [m]:
-        the gap the robot's disc keeps anywhere in D'. Negative (at most by the radius) when
-        it collides; None when the map has no obstacles.
+        Distance from the outer footprint to the nearest static obstacle minus the robot
+        radius [m]: the gap the robot's disc keeps anywhere in D'. Negative (at most by the
+        radius) when it collides; None when the map has no static obstacles.
     """
 
     id: str
@@ -63,7 +65,8 @@ class Screening:
 
 
 def screen_domains(domains: Sequence[Domain], world: Map, robot_radius: float) -> list[Screening]:
-    """Check every domain's outer footprint, grown by ``robot_radius``, against ``world``.
+    """Check every domain's outer footprint, grown by ``robot_radius``, against ``world``:
+    its bounds and its static obstacles (moving ones never remove a domain).
 
     Circles are tested exactly (distance to the centre against radius plus robot radius);
     footprints are polygons that contain the exact projection of D' (see
@@ -87,15 +90,16 @@ def screen_domains(domains: Sequence[Domain], world: Map, robot_radius: float) -
     )
     collides: list[list[str]] = [[] for _ in range(n)]
     clearance: NDArray[np.float64] | None = None
-    if world.obstacles:
-        cores = np.array([o.core for o in world.obstacles], dtype=object)
-        inflation = np.array([o.inflation for o in world.obstacles])
+    static = world.static_obstacles
+    if static:
+        cores = np.array([o.core for o in static], dtype=object)
+        inflation = np.array([o.inflation for o in static])
         tree = shapely.STRtree(cores)
         hit_domain, hit_obstacle = _surface_within(
             tree, footprints, cores, inflation, np.full(n, robot_radius)
         )
         for k, o in sorted(zip(hit_domain.tolist(), hit_obstacle.tolist(), strict=True)):
-            collides[k].append(world.obstacles[o].id)
+            collides[k].append(static[o].id)
         clearance = _nearest_surface(tree, footprints, cores, inflation) - robot_radius
     screened = [
         Screening(

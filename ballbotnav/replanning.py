@@ -6,15 +6,26 @@ from the robot to its goal, and D* Lite repairs the cheapest path through the pr
 to the goal domains: only the start moved, so most of the previous search is reused. A robot
 that came to rest outside every domain is sent to the nearest *rest point*: a position where
 some domain that leads to the goal contains the robot at rest, reachable along a straight
-line that keeps the robot's disc clear of the obstacles.
+line that keeps the robot's disc clear of the static obstacles.
+
+Moving obstacles (Sec. VII: dynamic obstacles) block domains for a while. At time t, a kept
+domain is *blocked* when its outer footprint, grown by the robot's radius, touches the
+region a moving obstacle sweeps over the look-ahead window ``[t, t + horizon]`` (the convex
+hull of the obstacle at both ends: the whole sweep of a translation, conservatively for a
+non-convex polygon). A blocked domain costs ``inf`` to enter and to leave in D* Lite and is
+no start, so the next path avoids it; once the sweep no longer touches it, the prepares
+graph's weights are restored. Either way only the edges of the domains whose state changed
+are updated, and D* Lite repairs its previous search.
 """
 
 from __future__ import annotations
 
 import math
 
+import networkx as nx
 import numpy as np
 import shapely
+from numpy.typing import NDArray
 
 from ballbotnav.domains import Domain, DomainArrays
 from ballbotnav.dstar_lite import DStarLite
@@ -28,14 +39,20 @@ class GraphReplanner:
     """A :class:`~ballbotnav.executor.Replanner` over a plan's prepares graph, by D* Lite.
 
     ``domains`` are the kept domains of the plan (the nodes of its graph), in file order.
+    The map's moving obstacles block them as :meth:`block` finds; no domain is blocked until
+    it is first called.
     """
 
     def __init__(self, plan: Plan) -> None:
         self.domains: tuple[Domain, ...] = tuple(d for d in plan.domains if d.id in plan.graph)
         self._index = {d.id: i for i, d in enumerate(self.domains)}
         self._arrays = DomainArrays.from_domains(self.domains)
+        self._graph: nx.DiGraph = plan.graph
         self._search = DStarLite(plan.graph, {}, plan.goal_domains)
-        self._obstacles = shapely.union_all([o.shape for o in plan.map.obstacles])
+        self._obstacles = shapely.union_all([o.shape for o in plan.map.static_obstacles])
+        self._moving = plan.map.moving_obstacles
+        self._footprints = shapely.STRtree(self._arrays.footprints(outer=True))
+        self._blocked = np.zeros(len(self.domains), dtype=bool)
         self._radius = plan.robot_radius
         xmin, ymin, xmax, ymax = plan.map.bounds
         self._bounds = shapely.box(xmin, ymin, xmax, ymax)
@@ -44,11 +61,45 @@ class GraphReplanner:
             [p for p in points if p is not None and self.replan(np.r_[p, 0.0, 0.0]) is not None]
         ).reshape(-1, 2)
 
+    @property
+    def blocked(self) -> NDArray[np.bool_]:
+        """Which of ``domains`` are blocked (S,), as of the last :meth:`block` (a copy)."""
+        return self._blocked.copy()
+
+    def block(self, t: float, horizon: float) -> bool:
+        """Block the domains that a moving obstacle will touch over ``[t, t + horizon]`` [s]
+        and unblock the others; whether any domain changed.
+
+        A domain is blocked when its outer footprint, grown by the robot radius, touches the
+        region an obstacle sweeps in that window; its in- and out-edges then cost ``inf`` in
+        the search, and regain their prepares-graph weights when it is unblocked (an edge
+        stays ``inf`` while either end is blocked).
+        """
+        blocked = np.zeros(len(self.domains), dtype=bool)
+        if self._moving:
+            swept = [o.swept_core(t, t + horizon) for o in self._moving]
+            reach = [self._radius + o.inflation for o in self._moving]
+            _, hit = self._footprints.query(swept, predicate="dwithin", distance=reach)
+            blocked[hit] = True
+        changed = np.flatnonzero(blocked != self._blocked)
+        self._blocked = blocked
+        graph, index = self._graph, self._index
+        for k in changed.tolist():
+            node = self.domains[k].id
+            for u, v, weight in [
+                *graph.in_edges(node, data="weight"),
+                *graph.out_edges(node, data="weight"),
+            ]:
+                cut = blocked[index[u]] or blocked[index[v]]
+                self._search.update_edge_cost(u, v, math.inf if cut else weight)
+        return bool(changed.size)
+
     def replan(self, external: np.ndarray) -> list[int] | None:
         """The cheapest path (indices into ``domains``) from the ball state ``[x, y, vx, vy]``
-        to a goal domain, or None when no domain contains the state or none leads on."""
+        to a goal domain through unblocked domains, or None when no unblocked domain contains
+        the state or none leads on."""
         external = np.asarray(external, float)
-        inside = self._arrays.contains(external)
+        inside = self._arrays.contains(external) & ~self._blocked
         starts = {
             d.id: math.dist(external[:2], d.goal_position)
             for d, covered in zip(self.domains, inside, strict=True)
@@ -65,7 +116,8 @@ class GraphReplanner:
 
     def rest_point(self, external: np.ndarray) -> np.ndarray | None:
         """The nearest rest point (2,) reachable in a straight line from the ball state
-        ``[x, y, vx, vy]`` with the robot's disc clear of obstacles and bounds, or None."""
+        ``[x, y, vx, vy]`` with the robot's disc clear of the static obstacles and the bounds,
+        or None."""
         here = np.asarray(external, float)[:2]
         for k in np.argsort(np.linalg.norm(self._rest - here, axis=1), kind="stable"):
             track = shapely.LineString([here, self._rest[k]]).buffer(self._radius)

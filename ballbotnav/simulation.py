@@ -91,15 +91,17 @@ class Simulation:
 
 def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: Any) -> Execution:
     """Run robots from ``starts`` (B, 8) through a plan's sequence in the scenario's world:
-    its goal as the target, its obstacles, the plan's robot radius, replanning over the plan's
-    prepares graph. ``options`` go to :func:`~ballbotnav.executor.execute`."""
+    its goal as the target, its static and moving obstacles, the plan's robot radius,
+    replanning over the plan's prepares graph. ``options`` go to
+    :func:`~ballbotnav.executor.execute`."""
     world = scenario.map
     return execute(
         Ballbot(scenario.robot),
         plan.sequence,
         starts,
         target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
-        obstacles=[o.shape for o in world.obstacles],
+        obstacles=[o.shape for o in world.static_obstacles],
+        moving_obstacles=world.moving_obstacles,
         robot_radius=plan.robot_radius,
         replanner=GraphReplanner(plan),
         **options,
@@ -158,7 +160,7 @@ def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], 
     """Header and rows of ``trajectory.csv``: one row per control step (every ``every``-th).
 
     ``x, y, vx, vy`` are the ball centre's; ``tau_*`` the torque applied over the step that
-    starts at ``t``; ``policy`` the id of the active policy.
+    starts at ``t``; ``policy`` the id of the active policy, empty while station keeping.
     """
     ex = sim.execution
     if ex is None or ex.log is None:
@@ -173,36 +175,45 @@ def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], 
         [t[:, None], ext, y, ex.log.tau[0, keep], ex.log.phi_des[0, keep]], axis=1
     ).tolist()
     extra = np.concatenate([ex.log.x_des[0, keep], ex.log.v_des[0, keep]], axis=1).tolist()
-    ids = [ex.sequence[i] for i in ex.policy[0, keep]]
+    ids = [ex.sequence[i] if i >= 0 else "" for i in ex.policy[0, keep]]
     return TRAJECTORY_COLUMNS, [
         [*a, pid, *b] for a, pid, b in zip(numbers, ids, extra, strict=True)
     ]
 
 
-def min_clearance(sim: Simulation) -> float | None:
-    """Smallest distance [m] between the robot's disc and an obstacle over the run."""
-    ex = sim.execution
-    if ex is None or ex.log is None or not sim.scenario.map.obstacles:
+def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None:
+    """Smallest distance [m] between the robot's disc and an obstacle over the recorded steps,
+    each moving obstacle where it was at the step's time; with ``moving_only``, to the moving
+    obstacles alone. None without a run or without such obstacles."""
+    ex, world = sim.execution, sim.scenario.map
+    static = () if moving_only else world.static_obstacles
+    moving = world.moving_obstacles
+    if ex is None or ex.log is None or not (static or moving):
         return None
-    xy = external_state(ex.log.y[0, : int(ex.steps[0])], sim.robot.ball_radius)[:, :2]
-    union = shapely.union_all([o.shape for o in sim.scenario.map.obstacles])
-    return float(shapely.distance(union, shapely.points(xy)).min() - sim.plan.robot_radius)
+    n = int(ex.steps[0])
+    xy = external_state(ex.log.y[0, :n], sim.robot.ball_radius)[:, :2]
+    gaps = [obstacle.distance(xy, np.arange(n) * sim.robot.control_dt).min() for obstacle in moving]
+    if static:
+        union = shapely.union_all([o.shape for o in static])
+        gaps.append(shapely.distance(union, shapely.points(xy)).min())
+    return float(min(gaps) - sim.plan.robot_radius)
 
 
 def _events(sim: Simulation) -> list[dict[str, Any]]:
-    """Pushes, policy switches, replans and recoveries of the run, in time order."""
+    """Pushes, policy switches, replans, recoveries and waits of the run, in time order."""
     events: list[dict[str, Any]] = [
         {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
         for p in sim.pushes
     ]
     ex = sim.execution
+    # The executor's event details: a replan's new path, a wait's blocked domains.
+    details = {"replan": ("path", " -> "), "wait": ("blocked", ", ")}
     if ex is not None:
         events += [{"t": t, "kind": "switch", "from": a, "to": b} for t, a, b in ex.switches[0]]
         for t, kind, detail in ex.events[0]:
-            events.append(
-                {"t": t, "kind": kind, **({"path": detail.split(" -> ")} if detail else {})}
-            )
-    order = {"push": 0, "recover": 1, "replan": 2, "switch": 3}
+            key, separator = details.get(kind, ("", ""))
+            events.append({"t": t, "kind": kind, **({key: detail.split(separator)} if key else {})})
+    order = {"push": 0, "recover": 1, "wait": 2, "replan": 3, "switch": 4}
     return sorted(events, key=lambda e: (e["t"], order[e["kind"]]))
 
 
@@ -255,6 +266,7 @@ def summary_document(
         else {"fraction": sim.model_error, "robot": sim.plant.to_document()},
         "events": _events(sim),
         "min_clearance": min_clearance(sim),
+        "min_clearance_moving": min_clearance(sim, moving_only=True),
         "max_lean_deg": rest["max_lean_deg"],
         "duration": rest["duration"],
         "steps": rest["steps"],

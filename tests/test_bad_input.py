@@ -112,6 +112,33 @@ CASES = [
         GOOD_MAP.replace("position: [9, 9]", "position: [5.8, 4.5]"),
         [("goal.position", "lies inside obstacle A")],
     ),
+    (
+        "velocity-nan",
+        "map",
+        GOOD_MAP.replace("[6, 6]]}", "[6, 6]], velocity: [.nan, 0]}"),
+        [("obstacles[0].velocity[0]", "must be a finite number")],
+    ),
+    (
+        "velocity-three-numbers",
+        "map",
+        GOOD_MAP.replace("[6, 6]]}", "[6, 6]], velocity: [0.1, 0, 0]}"),
+        [("obstacles[0].velocity", "needs exactly 2 values, got 3")],
+    ),
+    (
+        "velocity-string",
+        "map",
+        GOOD_MAP.replace("[6, 6]]}", "[6, 6]], velocity: fast}"),
+        [("obstacles[0].velocity", "expected list, got string")],
+    ),
+    (
+        "start-inside-moving-obstacle",
+        "map",
+        GOOD_MAP.replace(
+            "{id: A, polygon: [[4, 4], [6, 4], [6, 6]]}",
+            "{id: A, circle: {center: [1.2, 1], radius: 0.5}, velocity: [0.3, 0]}",
+        ),
+        [("start.position", "lies inside obstacle A")],
+    ),
     ("unknown-map-key", "map", GOOD_MAP + "colour: red\n", [("colour", "unknown field")]),
     (
         "polygon-and-circle",
