@@ -19,7 +19,14 @@ import numpy as np
 
 from ballbotnav.robot import RobotParams
 
-__all__ = ["Push", "SensorNoise", "perturb_robot", "push_forces", "random_pushes"]
+__all__ = [
+    "Disturbances",
+    "Push",
+    "SensorNoise",
+    "perturb_robot",
+    "push_forces",
+    "random_pushes",
+]
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,35 @@ class SensorNoise:
 
     def to_document(self) -> dict[str, Any]:
         return {"sigma_angle": self.sigma_angle, "sigma_rate": self.sigma_rate}
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """What a run is disturbed by, as a map file's ``scenario`` section or the options of
+    ``ballbotnav simulate`` give it.
+
+    ``pushes`` are given pushes; ``random_pushes`` more pushes of random direction, magnitude
+    in ``push_force`` [N] and time (see :meth:`all_pushes`); ``sensor_noise`` or None;
+    ``model_error`` the fraction by which the simulated robot differs (see
+    :func:`perturb_robot`).
+    """
+
+    pushes: tuple[Push, ...] = ()
+    random_pushes: int = 0
+    push_force: tuple[float, float] = (10.0, 40.0)
+    sensor_noise: SensorNoise | None = None
+    model_error: float = 0.0
+
+    def all_pushes(self, duration: float, seed: int) -> list[Push]:
+        """The given pushes and the random ones, sorted by time. Random pushes (0.5 s each)
+        start in the run's first half, at most its first 60 s and from 1 s on, drawn from
+        ``seed``."""
+        extra: list[Push] = []
+        if self.random_pushes:
+            window = (1.0, max(1.0, min(duration / 2, 60.0)))
+            rng = np.random.default_rng(seed)
+            extra = random_pushes(self.random_pushes, self.push_force, window, rng)
+        return sorted([*self.pushes, *extra], key=lambda p: p.t)
 
 
 def perturb_robot(params: RobotParams, fraction: float, rng: np.random.Generator) -> RobotParams:

@@ -10,6 +10,7 @@ reported at once.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -22,6 +23,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.validation import explain_validity
 
+from ballbotnav.disturbances import Disturbances, Push, SensorNoise
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.fileio import blocked_by, duplicate_ids, load_yaml, validate
 
@@ -132,6 +134,8 @@ class Map:
         Static and moving, in file order.
     robot_radius : float or None
         The map's robot radius [m]; None means the robot's body radius.
+    disturbances : Disturbances
+        The file's ``scenario`` section: what ``ballbotnav simulate`` disturbs runs with.
     """
 
     name: str
@@ -142,6 +146,7 @@ class Map:
     goal_tolerance: float = DEFAULT_GOAL_TOLERANCE
     obstacles: tuple[Obstacle, ...] = ()
     robot_radius: float | None = None
+    disturbances: Disturbances = dataclasses.field(default_factory=Disturbances)
 
     @property
     def start_state(self) -> NDArray[np.float64]:
@@ -191,6 +196,24 @@ def _obstacle(doc: dict[str, Any], index: int) -> Obstacle | str:
     return Obstacle(oid, "polygon", polygon, velocity=velocity)
 
 
+def _disturbances(doc: dict[str, Any]) -> Disturbances:
+    """The disturbances of a schema-valid ``scenario`` section."""
+    pushes = tuple(
+        Push(float(p["t"]), float(p["force"][0]), float(p["force"][1]), float(p["duration"]))
+        for p in doc.get("pushes", [])
+    )
+    random = doc.get("random_pushes", {})
+    lo, hi = (float(v) for v in random.get("force", Disturbances.push_force))
+    noise = doc.get("sensor_noise")
+    return Disturbances(
+        pushes=pushes,
+        random_pushes=int(random.get("count", 0)),
+        push_force=(lo, hi),
+        sensor_noise=None if noise is None else SensorNoise(noise["angle"], noise["rate"]),
+        model_error=float(doc.get("model_error", 0.0)),
+    )
+
+
 def map_from_document(doc: Any, source: str) -> Map:
     """Validate a parsed map document (schema, then semantics) and build the :class:`Map`.
 
@@ -229,6 +252,12 @@ def map_from_document(doc: Any, source: str) -> Map:
             obstacles.append(obstacle)
         ids.append((field, item.get("id", str(index))))
     problems.extend(duplicate_ids(ids, source))
+    scenario = doc.get("scenario", {})
+    if not blocked("scenario.random_pushes.force"):
+        lo, hi = scenario.get("random_pushes", {}).get("force", Disturbances.push_force)
+        if lo > hi:
+            message = f"needs lo <= hi, got [{lo:g}, {hi:g}]"
+            problems.append(Problem(source, "scenario.random_pushes.force", message))
     for field in ("start.position", "goal.position"):
         if blocked(field):
             continue
@@ -250,6 +279,7 @@ def map_from_document(doc: Any, source: str) -> Map:
         goal_tolerance=float(doc["goal"].get("tolerance", DEFAULT_GOAL_TOLERANCE)),
         obstacles=tuple(obstacles),
         robot_radius=doc.get("robot_radius"),
+        disturbances=_disturbances(scenario),
     )
 
 

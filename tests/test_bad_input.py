@@ -141,6 +141,25 @@ CASES = [
     ),
     ("unknown-map-key", "map", GOOD_MAP + "colour: red\n", [("colour", "unknown field")]),
     (
+        "scenario-problems",
+        "map",
+        GOOD_MAP
+        + "scenario:\n"
+        + "  pushes: [{t: -1, force: [20, 0], duration: 0.5}, {t: 3, force: [1, 2]}]\n"
+        + "  random_pushes: {count: 2, force: [40, 10]}\n"
+        + "  sensor_noise: {angle: 0.001}\n"
+        + "  model_error: 1.5\n"
+        + "  wind: 3\n",
+        [
+            ("scenario.model_error", "must be <= 0.9, got 1.5"),
+            ("scenario.pushes[0].t", "must be >= 0, got -1"),
+            ("scenario.pushes[1].duration", "missing required field"),
+            ("scenario.sensor_noise.rate", "missing required field"),
+            ("scenario.wind", "unknown field"),
+            ("scenario.random_pushes.force", "needs lo <= hi, got [40, 10]"),
+        ],
+    ),
+    (
         "polygon-and-circle",
         "map",
         GOOD_MAP.replace(

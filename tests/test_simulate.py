@@ -259,3 +259,42 @@ def test_bad_simulate_input_exits_2_without_output(
     assert code == 2 and message in stderr and "Traceback" not in stderr
     assert stderr.startswith("error: ")
     assert not out.exists()
+
+
+def test_the_map_scenario_section_disturbs_the_run_and_options_replace_its_entries(
+    tmp_path: Path,
+) -> None:
+    """Issue 5: disturbances are settable in the map file; each command-line option replaces
+    its entry, and summary.json records what was used."""
+    world, policies = _straight_scenario(tmp_path)
+    world.write_text(
+        world.read_text()
+        + "scenario:\n"
+        + "  pushes: [{t: 4, force: [0, 15], duration: 0.5}]\n"
+        + "  random_pushes: {count: 1, force: [12, 14]}\n"
+        + "  sensor_noise: {angle: 0.0001, rate: 0.001}\n"
+    )
+
+    def summary(*options: str) -> dict:
+        out = tmp_path / "-".join(options or ("file",))
+        args = ["simulate", str(world), str(policies), "-o", str(out), "--quiet", "--no-plots"]
+        code, _, _ = _run([*args, "--seed", "3", *options])
+        assert code == 0
+        return json.loads((out / "summary.json").read_text())
+
+    from_file = summary()
+    pushes = from_file["pushes"]
+    assert len(pushes) == 2 and {"t": 4.0, "fx": 0.0, "fy": 15.0, "duration": 0.5} in pushes
+    (drawn,) = [p for p in pushes if p["t"] != 4.0]
+    assert 12.0 <= math.hypot(drawn["fx"], drawn["fy"]) <= 14.0
+    assert from_file["sensor_noise"] == {"sigma_angle": 0.0001, "sigma_rate": 0.001}
+    assert [e["t"] for e in from_file["events"] if e["kind"] == "push"] == [p["t"] for p in pushes]
+
+    replaced = summary("--push", "2,10,0,0.5", "--random-pushes", "0")
+    assert replaced["pushes"] == [{"t": 2.0, "fx": 10.0, "fy": 0.0, "duration": 0.5}]
+    assert replaced["sensor_noise"] == from_file["sensor_noise"]
+    quiet = summary("--sensor-noise", "0,0")
+    assert quiet["pushes"] == pushes and quiet["sensor_noise"] == {
+        "sigma_angle": 0.0,
+        "sigma_rate": 0.0,
+    }

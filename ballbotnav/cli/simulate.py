@@ -10,10 +10,9 @@ from pathlib import Path
 from typing import Any
 
 import click
-import numpy as np
 
 from ballbotnav.cli.options import ProgressLine, output_option, robot_option, seed_option
-from ballbotnav.disturbances import Push, SensorNoise, random_pushes
+from ballbotnav.disturbances import Disturbances, Push, SensorNoise
 from ballbotnav.errors import BallbotnavError, InputError
 from ballbotnav.executor import ExecutionOptions
 from ballbotnav.fileio import data_path, write_csv, write_json
@@ -67,12 +66,9 @@ NOISE = _Numbers("SIGMA_ANGLE,SIGMA_RATE", 2, _noise)
 FORCE_RANGE = _Numbers("LO,HI", 2, _force_range)
 
 
-def _random(count: int, force: tuple[float, float], duration: float, seed: int) -> list[Push]:
-    """Random pushes over the run's first half (or its first 60 s), seeded."""
-    if not count:
-        return []
-    window = (1.0, max(1.0, min(duration / 2, 60.0)))
-    return random_pushes(count, force, window, np.random.default_rng(seed))
+def _given(ctx: click.Context, name: str) -> bool:
+    """Whether the option ``name`` was given on the command line (not left at its default)."""
+    return ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT
 
 
 @click.command("simulate")
@@ -133,7 +129,9 @@ def _random(count: int, force: tuple[float, float], duration: float, seed: int) 
 )
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@click.pass_context
 def simulate_command(
+    ctx: click.Context,
     map_path: str | None,
     policies_path: str | None,
     output: Path,
@@ -151,9 +149,11 @@ def simulate_command(
 ) -> None:
     """Plan the policy sequence and simulate the 3D ballbot executing it.
 
-    With no MAP and POLICIES, runs the bundled paper scenario. Writes DIR/trajectory.csv,
-    DIR/summary.json and the figures paths.png, positions.png, body_angles.png and
-    prepares.png. Exit 0 when the goal is reached, 1 for any other outcome, 2 on bad input.
+    With no MAP and POLICIES, runs the bundled paper scenario. The disturbances are the map's
+    `scenario` section, each entry replaced by its option when one is given. Writes
+    DIR/trajectory.csv, DIR/summary.json and the figures paths.png, positions.png,
+    body_angles.png and prepares.png. Exit 0 when the goal is reached, 1 for any other
+    outcome, 2 on bad input.
     """
     if (map_path is None) != (policies_path is None):
         raise InputError.single("simulate", "POLICIES", "give both MAP and POLICIES, or neither")
@@ -161,8 +161,13 @@ def simulate_command(
         map_path = str(data_path("maps", "paper.yaml"))
         policies_path = str(data_path("maps", "paper-policies.yaml"))
     scenario = load_scenario(map_path, policies_path, robot_path)
-    pushes = sorted(
-        [*push_specs, *_random(random_pushes, push_force, duration, seed)], key=lambda p: p.t
+    given = scenario.map.disturbances
+    disturbances = Disturbances(
+        pushes=push_specs if push_specs else given.pushes,
+        random_pushes=random_pushes if _given(ctx, "random_pushes") else given.random_pushes,
+        push_force=push_force if _given(ctx, "push_force") else given.push_force,
+        sensor_noise=sensor_noise if _given(ctx, "sensor_noise") else given.sensor_noise,
+        model_error=model_error if _given(ctx, "model_error") else given.model_error,
     )
     started = time.perf_counter()
     progress = ProgressLine(enabled=not quiet and sys.stderr.isatty())
@@ -170,9 +175,9 @@ def simulate_command(
         sim = simulate(
             scenario,
             ExecutionOptions(duration=duration),
-            pushes=pushes,
-            sensor_noise=sensor_noise,
-            model_error=model_error,
+            pushes=disturbances.all_pushes(duration, seed),
+            sensor_noise=disturbances.sensor_noise,
+            model_error=disturbances.model_error,
             seed=seed,
             progress=progress,
         )
