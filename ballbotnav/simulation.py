@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -68,12 +68,14 @@ TRAJECTORY_COLUMNS = (
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
-    """A planned and executed scenario: the plan, the execution (None without a plan), and the
-    disturbances it was run with (``plant``: the simulated robot's parameters)."""
+    """A planned and executed scenario: the plan, the execution (None without a plan), the
+    limits and look-ahead it ran with, and the disturbances (``plant``: the simulated robot's
+    parameters)."""
 
     scenario: Scenario
     plan: Plan
     execution: Execution | None
+    options: ExecutionOptions = field(default_factory=ExecutionOptions)
     pushes: tuple[Push, ...] = ()
     sensor_noise: SensorNoise | None = None
     plant: RobotParams | None = None
@@ -132,7 +134,9 @@ def simulate(
         if model_error
         else robot
     )
+    options = options or ExecutionOptions()
     disturbed = {
+        "options": options,
         "pushes": tuple(pushes),
         "sensor_noise": sensor_noise,
         "plant": plant,
@@ -267,6 +271,7 @@ def summary_document(
         "events": _events(sim),
         "min_clearance": min_clearance(sim),
         "min_clearance_moving": min_clearance(sim, moving_only=True),
+        "look_ahead": sim.options.look_ahead,
         "max_lean_deg": rest["max_lean_deg"],
         "duration": rest["duration"],
         "steps": rest["steps"],

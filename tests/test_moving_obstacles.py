@@ -320,3 +320,18 @@ def test_a_robot_does_not_wait_in_the_obstacle_s_track() -> None:
     k = round(wait / PARAMS.control_dt)
     x = external_state(ex.log.y[0, k], R)[0]
     assert x > 5.0 + 0.4 + PARAMS.body_radius
+
+
+def test_a_shorter_look_ahead_is_recorded_and_waits_nearer_the_crossing(
+    moving_run: tuple[Path, dict], tmp_path: Path
+) -> None:
+    _, default = moving_run
+    out = tmp_path / "short"
+    args = ["simulate", str(MOVING_MAP), str(MOVING_POLICIES), "-o", str(out), "--quiet"]
+    result = CliRunner().invoke(cli, [*args, "--no-plots", "--look-ahead", "2"])
+    assert result.exit_code == 0, result.output
+    short = json.loads((out / "summary.json").read_text())
+    assert validate(short, "summary", "summary.json") == []
+    assert (default["look_ahead"], short["look_ahead"]) == (5.0, 2.0)
+    assert 0.0 < short["min_clearance_moving"] < default["min_clearance_moving"]
+    assert short["time_to_goal"] < default["time_to_goal"]

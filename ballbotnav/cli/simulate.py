@@ -127,6 +127,14 @@ def _given(ctx: click.Context, name: str) -> bool:
     metavar="FRACTION",
     help="Perturb the simulated robot's masses, inertias and COM height by up to FRACTION.",
 )
+@click.option(
+    "--look-ahead",
+    type=click.FloatRange(min=0.0),
+    default=ExecutionOptions.look_ahead,
+    show_default=True,
+    metavar="S",
+    help="Horizon [s] over which moving obstacles block the domains they will sweep.",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.pass_context
@@ -144,6 +152,7 @@ def simulate_command(
     push_force: tuple[float, float],
     sensor_noise: SensorNoise | None,
     model_error: float,
+    look_ahead: float,
     no_plots: bool,
     quiet: bool,
 ) -> None:
@@ -174,7 +183,7 @@ def simulate_command(
     try:
         sim = simulate(
             scenario,
-            ExecutionOptions(duration=duration),
+            ExecutionOptions(duration=duration, look_ahead=look_ahead),
             pushes=disturbances.all_pushes(duration, seed),
             sensor_noise=disturbances.sensor_noise,
             model_error=disturbances.model_error,
