@@ -210,10 +210,15 @@ def plan_trajectories(
     ``|L a(t)|`` staying within ``lean_limit`` at every sampled time, where ``L`` maps ball
     acceleration to lean (the planner's ``K / r``), and to the optional ``constraint`` having
     no violation. The search is a geometric grid of ``candidates`` durations over
-    ``duration_range`` refined once around the best one; it is deterministic and vectorized
-    over the batch. Where no duration meets both, the one of least violation within the lean
-    limit is taken (the plan strays least), or, if none is within the lean limit, the one of
-    least lean.
+    ``duration_range``, refined once on 17 durations spanning one grid step either side of the
+    best one, clipped to ``duration_range`` (every returned duration lies in it); it is
+    deterministic and vectorized over the batch.
+
+    Candidates are ranked lexicographically: those meeting both constraints (lean within the
+    limit and zero violation) by cost; if there are none, those within the lean limit by
+    violation (the plan strays least); if there are none of those either, all by peak lean. A
+    NaN cost, lean or violation counts as ``+inf``, so it is never preferred to a number; ties
+    go to the shorter duration.
 
     Parameters
     ----------
@@ -230,7 +235,7 @@ def plan_trajectories(
     Returns
     -------
     (BezierTrajectory, feasible)
-        ``feasible`` (B,) says whether a duration met every constraint.
+        ``feasible`` (B,) says whether the returned duration meets every constraint.
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     if start.ndim != 3 or start.shape[1:] != (4, 2) or goal.shape != start.shape:
@@ -241,33 +246,45 @@ def plan_trajectories(
     L = np.broadcast_to(np.asarray(lean_of_acceleration, float), (B, 2, 2))
     s = np.linspace(0.0, 1.0, samples)
 
-    def assess(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Cost and a lexicographic badness (lean excess, then violation) of durations."""
+    def assess(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cost, peak lean and violation (B, nT) of durations ``T``, NaN read as +inf."""
         pts = control_points(start[:, None], goal[:, None], T)  # (B, nT, 8, 2)
         derivs = sampled_derivatives(pts, T, s)  # (B, nT, ns, 4, 2)
         cost = trajectory_cost(derivs, goal[:, None, 0, :], T)
         lean = np.linalg.norm(np.einsum("bij,bnsj->bnsi", L, derivs[..., 2, :]), axis=-1).max(-1)
-        violation = np.zeros_like(lean) if constraint is None else constraint(derivs)
-        # Within the lean limit the badness is the violation (< 1 by construction below);
-        # beyond it, 1 + the lean, so any lean-feasible candidate beats every other one.
-        badness = np.where(lean <= lean_limit, np.tanh(violation), 1.0 + lean)
-        return cost, badness
-
-    def pick(cost: np.ndarray, badness: np.ndarray) -> np.ndarray:
-        ok = badness == 0.0
-        return np.where(
-            ok.any(axis=1),
-            np.argmin(np.where(ok, cost, np.inf), axis=1),
-            np.argmin(badness, axis=1),
+        violation = (
+            np.zeros_like(lean)
+            if constraint is None
+            else np.broadcast_to(np.asarray(constraint(derivs), float), lean.shape)
         )
+        # A NaN must never look better than a number, so it is taken as the worst value.
+        return (
+            np.where(np.isnan(cost), np.inf, cost),
+            np.where(np.isnan(lean), np.inf, lean),
+            np.where(np.isnan(violation), np.inf, violation),
+        )
+
+    def pick(
+        cost: np.ndarray, lean: np.ndarray, violation: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Index (B,) of the best candidate of each row, and whether it is feasible.
+
+        Tiers: feasible (by cost), then within the lean limit (by violation), then the rest
+        (by lean); a stable sort leaves ties to the shortest duration.
+        """
+        within = lean <= lean_limit
+        feasible = within & (violation == 0.0)
+        tier = np.where(feasible, 0, np.where(within, 1, 2))
+        key = np.where(feasible, cost, np.where(within, violation, lean))
+        best = np.lexsort((key, tier), axis=-1)[:, 0]
+        return best, feasible[np.arange(B), best]
 
     lo, hi = duration_range
     rows = np.arange(B)
     grid = np.broadcast_to(np.geomspace(lo, hi, candidates), (B, candidates))
     ratio = (hi / lo) ** (1.0 / (candidates - 1))
-    centre = grid[rows, pick(*assess(grid))]
-    fine = centre[:, None] * ratio ** np.linspace(-1.0, 1.0, 17)[None, :]
-    fcost, fbad = assess(fine)
-    best = pick(fcost, fbad)
+    centre = grid[rows, pick(*assess(grid))[0]]
+    fine = np.clip(centre[:, None] * ratio ** np.linspace(-1.0, 1.0, 17)[None, :], lo, hi)
+    best, feasible = pick(*assess(fine))
     T = fine[rows, best]
-    return BezierTrajectory(control_points(start, goal, T), T), fbad[rows, best] == 0.0
+    return BezierTrajectory(control_points(start, goal, T), T), feasible

@@ -81,6 +81,12 @@ class Reference:
             "sj,bjd->bsd", power_basis(np.asarray(s, float), 0)[:, 0], self.coefficients
         )
 
+    def take(self, rows: np.ndarray) -> Reference:
+        """The references of ``rows``, in that order."""
+        return Reference(
+            self.coefficients[rows], self.duration[rows], self.start[rows], self.gain[rows]
+        )
+
     def replace_rows(self, rows: np.ndarray, other: Reference) -> Reference:
         """A copy with the references of ``rows`` taken from ``other`` (same length as rows)."""
         fields = [a.copy() for a in (self.coefficients, self.duration, self.start, self.gain)]

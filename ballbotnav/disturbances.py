@@ -20,6 +20,9 @@ import numpy as np
 from ballbotnav.robot import RobotParams
 
 __all__ = [
+    "MAX_PUSH_FORCE",
+    "MAX_RANDOM_PUSHES",
+    "MAX_SENSOR_NOISE",
     "Disturbances",
     "Push",
     "SensorNoise",
@@ -27,6 +30,13 @@ __all__ = [
     "push_forces",
     "random_pushes",
 ]
+
+MAX_PUSH_FORCE = 1.0e4
+"""Largest push force component or magnitude accepted [N] (the robot weighs about 530 N)."""
+MAX_RANDOM_PUSHES = 1000
+"""Most random pushes accepted in one run."""
+MAX_SENSOR_NOISE = (1.0, 10.0)
+"""Largest sensor-noise standard deviations accepted [rad, rad/s]."""
 
 
 @dataclass(frozen=True)

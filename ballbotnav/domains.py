@@ -106,9 +106,9 @@ def inside_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> N
     local : array_like, shape (..., 4)
         ``[d_u, d_w, d_vu, d_vw]`` from :func:`to_local`.
     axes : array_like, shape (..., 4)
-        Semi-axes ``[a_u, a_v, a_du, a_dv]`` (already scaled for the outer domain).
+        Semi-axes ``[a_u, a_v, a_du, a_dv]``.
     cone_length : array_like, shape (...)
-        Hypercone height ``h`` (already scaled).
+        Hypercone height ``h``.
 
     Returns
     -------

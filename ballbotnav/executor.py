@@ -9,24 +9,25 @@ controllers track them (:func:`~ballbotnav.controllers.run_closed_loop`) until t
 the next domain of the sequence.
 
 A policy is only as convergent as the trajectories it plans: the Bezier duration must keep
-every planned state that is not yet in the goal set G inside D' shrunk by a margin (the
-ellipsoidal cross-sections scaled by ``1 - margin``). Near the tip of a stop policy's cone the
-admissible speed shrinks in proportion to the distance, so this constraint, not the Sec. IV-C
-objective, usually sets the duration there.
+every planned state that is not yet in the goal set G inside D' less a margin (a fraction
+``options.plan_margin`` of the gap between D and D', measured by D's gauge). Near the tip of a
+stop policy's cone the admissible speed shrinks in proportion to the distance, so this
+constraint, not the Sec. IV-C objective, usually sets the duration there.
 
 Each robot's run ends with an outcome: ``reached`` (the target is met under the final policy),
 ``fell`` (lean beyond the limit), ``collision`` (the robot's disc touches an obstacle, a moving
 one where it is at the robot's time), ``lost`` (the state left D' and G of the active policy
 and no domain of the sequence contains it) or ``timeout``.
 
-With moving obstacles and a replanner, every ``options.look_period`` of simulated time the
-replanner blocks the domains the obstacles will sweep within ``options.look_ahead``
-(:meth:`Replanner.block`). A robot whose remaining path (its active domain onwards) holds a
-blocked domain replans; when no unblocked path exists it *waits*: it balances to a stop
-where it is (station keeping) and asks again every period for as long as some domain is
-blocked. It does not stop where a moving obstacle will pass (its planned stop within reach
-of the obstacle's track from now on): there it carries on along its path, which may clear
-the track in time, and looks again next period.
+With moving obstacles and a :class:`BlockingReplanner`, every ``options.look_period`` of
+simulated time the replanner blocks the domains the obstacles will sweep within
+``options.look_ahead``. A robot whose remaining path (its active domain onwards) holds a
+blocked domain replans; when no unblocked path exists but one would without the blocking, it
+*waits*: it balances to a stop (station keeping) and asks again every period. It does not
+wait where a moving obstacle will pass (its stop within reach of the obstacle's track from
+now on): a robot on its way carries on along its path, which may clear the track in time; a
+robot already stopping waits at the nearest rest point clear of the track instead, if there
+is one; else it looks again next period.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import shapely
@@ -226,23 +227,31 @@ class _Sequence:
 class Replanner(Protocol):
     """What the executor needs to replan: the domains it may switch to (kept domains), a new
     path through them (indices into ``domains``) from an external state or None, and a place
-    to stop at from which one can start (``rest_point``), or None.
-
-    With moving obstacles, also: ``block(t, horizon)`` blocks the domains they will touch
-    within ``[t, t + horizon]`` and says whether that changed anything, ``blocked`` (S,) says
-    which domains are, and ``replan`` avoids them. Only called when there are moving
-    obstacles."""
+    to stop at from which one can start (``rest_point``, its straight track from the robot
+    also passing ``clear`` if given), or None."""
 
     domains: Sequence[Domain]
 
     def replan(self, external: np.ndarray) -> list[int] | None: ...
 
-    def rest_point(self, external: np.ndarray) -> np.ndarray | None: ...
+    def rest_point(
+        self, external: np.ndarray, clear: Callable[[np.ndarray], bool] | None = None
+    ) -> np.ndarray | None: ...
+
+
+@runtime_checkable
+class BlockingReplanner(Replanner, Protocol):
+    """A replanner that moving obstacles can block: ``block(t, horizon)`` blocks the domains
+    they will touch within ``[t, t + horizon]`` and says whether that changed anything,
+    ``blocked`` (S,) says which domains are (``replan`` avoids them), and
+    ``blocked_only(external)`` whether a path would exist from the state without them."""
 
     def block(self, t: float, horizon: float) -> bool: ...
 
     @property
     def blocked(self) -> np.ndarray: ...
+
+    def blocked_only(self, external: np.ndarray) -> bool: ...
 
 
 def execute(
@@ -290,8 +299,9 @@ def execute(
         path contains it is ``lost``. With one, it asks for a new path from its state
         (Sec. IV-D); if there is none, balance to a stop
         where it is (station keeping) and ask again from there; if still none, move to the
-        replanner's nearest rest point and ask once more, and only then end ``lost``. While
-        a moving obstacle blocks some domain, no path means waiting instead.
+        replanner's nearest rest point and ask once more, and only then end ``lost``. With
+        moving obstacles and a :class:`BlockingReplanner`, no path because of the blocking
+        means waiting instead (see the module notes).
         ``sequence`` must then be made of ``replanner.domains``.
     plant : Ballbot, optional
         The simulated robot when it differs from ``bot``, the nominal model that the planners
@@ -319,7 +329,8 @@ def execute(
     if obstacle_union is not None:
         shapely.prepare(obstacle_union)
     moving = tuple(moving_obstacles)
-    horizon = options.look_ahead if moving else None
+    blocker = replanner if moving and isinstance(replanner, BlockingReplanner) else None
+    horizon = options.look_ahead
     look_every = max(1, round(options.look_period / dt))
 
     # Each robot follows its own path: indices into the domains, -1 past its end.
@@ -396,22 +407,57 @@ def execute(
         for b in rows:
             events[b].append((float(state.t[b]), kind, detail))
 
+    def in_track(points: np.ndarray, b: int) -> bool:
+        """Whether a moving obstacle will ever, from robot b's time on, come within reach of
+        the robot's disc at any of the positions (n, 2)."""
+        reach = radius + _WAIT_MARGIN
+        return any(o.comes_within(points, float(state.t[b]), reach).any() for o in moving)
+
     def in_the_way(rows: np.ndarray, ref: Reference) -> np.ndarray:
         """Whether a moving obstacle will ever touch the robot's disc anywhere along the
         planned stops ``ref`` of ``rows`` (a waiting robot stays until the path is clear)."""
-        t = float(state.t[rows].max())
         track = ref.positions(np.linspace(0.0, 1.0, _TRACK_SAMPLES))
-        out = np.zeros(len(rows), dtype=bool)
-        for obstacle in moving:
-            out |= obstacle.comes_within(track, t, radius + _WAIT_MARGIN).any(axis=-1)
-        return out
+        return np.array([in_track(track[k], int(b)) for k, b in enumerate(rows)])
+
+    def clear_of(b: int) -> Callable[[np.ndarray], bool] | None:
+        """A test that the end of a track (n, 2) lies off every moving obstacle's track from
+        robot b's time on, or None without moving obstacles. Only the end counts: a robot
+        already in an obstacle's track must be able to leave it."""
+        return (lambda track: not in_track(track[-1:], b)) if moving else None
+
+    def safe_stop(one: np.ndarray) -> Reference | None:
+        """Station keeping for robot ``one`` that no moving obstacle will touch: where it
+        stops, else at the nearest rest point off every track; None if neither is."""
+        ref = stop_reference(one)
+        if not moving or not in_the_way(one, ref)[0]:
+            return ref
+        b = int(one[0])
+        rest = None if replanner is None else replanner.rest_point(ext[b], clear=clear_of(b))
+        return None if rest is None else stop_reference(one, np.asarray(rest, float)[None])
+
+    def wait(one: np.ndarray, *, may_follow: bool) -> None:
+        """Start waiting for a path to open, station keeping where the robot stops. If a
+        moving obstacle will pass there, a robot on its way (``may_follow``) carries on along
+        its path, which may clear the track in time; one already stopping waits at the
+        nearest rest point clear of the track; with neither, it looks again next period."""
+        b = int(one[0])
+        if recovering[b] and not in_the_way(one, reference.take(one))[0]:
+            ref: Reference | None = reference.take(one)
+        elif may_follow and not recovering[b] and in_the_way(one, stop_reference(one))[0]:
+            return
+        else:
+            ref = safe_stop(one)
+        if ref is not None:
+            waiting[b] = True
+            detail = ", ".join(seq.ids[i] for i in np.flatnonzero(blocked))
+            hold(one, ref, kind="wait", detail=detail)
 
     def replan(rows: np.ndarray, ext: np.ndarray, *, when_none: str) -> None:
-        """New paths for ``rows`` from their states. Without one: while some domain is
-        blocked, wait; otherwise as ``when_none`` says: "hold" (the robot strayed: station
-        keeping), "settled" (it has stopped: go to a domain's rest point once, else lost),
-        "follow" (a look found its path blocked; it does not wait where a moving obstacle
-        will pass) or "lost"."""
+        """New paths for ``rows`` from their states. Without one: when the blocking by moving
+        obstacles is why, wait; otherwise as ``when_none`` says: "hold" (the robot strayed:
+        station keeping), "settled" (it has stopped: go to a domain's rest point once, else
+        lost), "follow" (a look found its path blocked; it does not wait where a moving
+        obstacle will pass) or "lost"."""
         for b in rows:
             if replanner is None:
                 # Without a replanner a run is the convergence test of one sequence: leaving
@@ -430,48 +476,36 @@ def execute(
                 )
                 activate(np.array([b]), np.array([0]))
                 continue
-            if blocked.any():
-                # A path may open once the obstacle has passed: wait for it, station keeping
-                # where the robot is (or on the station-keeping reference it already has).
-                if waiting[b]:
-                    continue
-                one = np.array([b])
-                detail = ", ".join(seq.ids[i] for i in np.flatnonzero(blocked))
-                if recovering[b]:
-                    waiting[b] = True
-                    events[b].append((float(state.t[b]), "wait", detail))
-                    continue
-                ref = stop_reference(one)
-                if when_none == "follow" and in_the_way(one, ref)[0]:
-                    # Stopped there, it would be hit: carrying on along its path may clear
-                    # the obstacle's track in time. It looks again next period.
-                    continue
-                waiting[b] = True
-                hold(one, ref, kind="wait", detail=detail)
+            if blocker is not None and blocked.any() and blocker.blocked_only(ext[b]):
+                # A path opens once the obstacle has passed: wait for it.
+                if not waiting[b]:
+                    wait(np.array([b]), may_follow=when_none == "follow")
                 continue
             if waiting[b]:
-                # Nothing is blocked any more, yet no domain leads on from here: the robot is
-                # stopping, and once settled the recovery below takes over.
+                # The blocking no longer explains why no domain leads on from here: the robot
+                # is stopping, and once settled the recovery below takes over.
                 waiting[b] = False
                 continue
             if when_none == "hold" and not recovering[b]:
-                hold(np.array([b]), stop_reference(np.array([b])))
+                one = np.array([b])
+                # Pushed into a moving obstacle's track, it stops beside it if it can.
+                hold(one, safe_stop(one) or stop_reference(one))
                 continue
             rest = None
             if when_none == "settled" and not returned[b]:
-                rest = replanner.rest_point(ext[b])
+                rest = replanner.rest_point(ext[b], clear=clear_of(b))
             if rest is not None:
                 returned[b] = True
                 hold(np.array([b]), stop_reference(np.array([b]), np.asarray(rest, float)[None]))
             else:
                 outcome[b], end_time[b] = "lost", float(state.t[b])
 
-    def look(running: np.ndarray, replanner: Replanner, horizon: float) -> None:
+    def look(running: np.ndarray, blocker: BlockingReplanner, horizon: float) -> None:
         """Update the blocking; replan robots whose remaining path holds a blocked domain,
         and retry for the waiting ones."""
         nonlocal blocked
-        if replanner.block(float(state.t[running].max()), horizon):
-            blocked = np.asarray(replanner.blocked, dtype=bool)
+        if blocker.block(float(state.t[running].max()), horizon):
+            blocked = np.asarray(blocker.blocked, dtype=bool)
         ahead = (np.arange(paths.shape[1]) >= active[:, None]) & (paths >= 0)
         on_path = (blocked[np.maximum(paths, 0)] & ahead).any(axis=1)
         rows = np.flatnonzero(running & ((~recovering & on_path) | waiting))
@@ -495,8 +529,8 @@ def execute(
             break
         if progress is not None and k % _PROGRESS_EVERY == 0:
             progress(float(state.t.max()), seq.ids[dom[0]])
-        if replanner is not None and horizon is not None and k % look_every == 0:
-            look(running, replanner, horizon)
+        if blocker is not None and horizon is not None and k % look_every == 0:
+            look(running, blocker, horizon)
         if record:
             policy_log.append(np.where(running & ~recovering, dom, -1))
         force = None
@@ -551,7 +585,8 @@ def execute(
         for obstacle in moving:
             hit |= obstacle.distance(true_ext[:, :2], state.t) < radius
         ended[hit] = "collision"
-        ended[lean > options.fall_lean] = "fell"
+        # A state that is no longer finite has diverged: the robot is down.
+        ended[(lean > options.fall_lean) | ~np.isfinite(state.y).all(axis=1)] = "fell"
         finished = running & (ended != _RUNNING)
         outcome[finished] = ended[finished]
         end_time[finished] = state.t[finished]

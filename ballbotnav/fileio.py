@@ -32,6 +32,7 @@ __all__ = [
     "data_path",
     "duplicate_ids",
     "field_path",
+    "json_text",
     "load_document",
     "load_yaml",
     "schema",
@@ -272,9 +273,20 @@ def atomic_write(path: str | os.PathLike[str], data: bytes | str) -> None:
         raise
 
 
+def json_text(document: Any) -> str:
+    """A document as the JSON text the outputs use (2-space indent, trailing newline).
+
+    Raises
+    ------
+    ValueError
+        When a number is NaN or infinite (JSON has none).
+    """
+    return json.dumps(document, indent=2, allow_nan=False) + "\n"
+
+
 def write_json(path: str | os.PathLike[str], document: Any) -> None:
-    """Write a JSON document atomically (2-space indent, no NaN, trailing newline)."""
-    atomic_write(path, json.dumps(document, indent=2, allow_nan=False) + "\n")
+    """Write a JSON document atomically (see :func:`json_text`)."""
+    atomic_write(path, json_text(document))
 
 
 def write_csv(

@@ -21,6 +21,7 @@ are updated, and D* Lite repairs its previous search.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import networkx as nx
 import numpy as np
@@ -33,6 +34,8 @@ from ballbotnav.errors import NoPlanError
 from ballbotnav.search import Plan
 
 __all__ = ["GraphReplanner"]
+
+_LINE_SAMPLES = 16  # points of a straight track to a rest point handed to ``clear``
 
 
 class GraphReplanner:
@@ -49,6 +52,8 @@ class GraphReplanner:
         self._arrays = DomainArrays.from_domains(self.domains)
         self._graph: nx.DiGraph = plan.graph
         self._search = DStarLite(plan.graph, {}, plan.goal_domains)
+        # The same graph never blocked: whether a path exists but for the blocking.
+        self._free = DStarLite(plan.graph, {}, plan.goal_domains)
         self._obstacles = shapely.union_all([o.shape for o in plan.map.static_obstacles])
         self._moving = plan.map.moving_obstacles
         self._footprints = shapely.STRtree(self._arrays.footprints(outer=True))
@@ -98,8 +103,18 @@ class GraphReplanner:
         """The cheapest path (indices into ``domains``) from the ball state ``[x, y, vx, vy]``
         to a goal domain through unblocked domains, or None when no unblocked domain contains
         the state or none leads on."""
+        return self._path(self._search, external, self._blocked)
+
+    def blocked_only(self, external: np.ndarray) -> bool:
+        """Whether a path from the ball state would exist if no domain were blocked (so that
+        the blocking is why :meth:`replan` finds none)."""
+        return self._path(self._free, external, np.zeros_like(self._blocked)) is not None
+
+    def _path(
+        self, search: DStarLite, external: np.ndarray, blocked: NDArray[np.bool_]
+    ) -> list[int] | None:
         external = np.asarray(external, float)
-        inside = self._arrays.contains(external) & ~self._blocked
+        inside = self._arrays.contains(external) & ~blocked
         starts = {
             d.id: math.dist(external[:2], d.goal_position)
             for d, covered in zip(self.domains, inside, strict=True)
@@ -107,21 +122,25 @@ class GraphReplanner:
         }
         if not starts:
             return None
-        self._search.move_start(starts)
+        search.move_start(starts)
         try:
-            path = self._search.path()
+            path = search.path()
         except NoPlanError:
             return None
         return [self._index[node] for node in path]
 
-    def rest_point(self, external: np.ndarray) -> np.ndarray | None:
+    def rest_point(
+        self, external: np.ndarray, clear: Callable[[np.ndarray], bool] | None = None
+    ) -> np.ndarray | None:
         """The nearest rest point (2,) reachable in a straight line from the ball state
         ``[x, y, vx, vy]`` with the robot's disc clear of the static obstacles and the bounds,
-        or None."""
+        and, with ``clear``, whose line (as points (n, 2)) passes ``clear``; or None."""
         here = np.asarray(external, float)[:2]
         for k in np.argsort(np.linalg.norm(self._rest - here, axis=1), kind="stable"):
             track = shapely.LineString([here, self._rest[k]]).buffer(self._radius)
-            if self._bounds.contains(track) and not track.intersects(self._obstacles):
+            if not self._bounds.contains(track) or track.intersects(self._obstacles):
+                continue
+            if clear is None or clear(np.linspace(here, self._rest[k], _LINE_SAMPLES)):
                 return self._rest[k].copy()
         return None
 

@@ -28,11 +28,15 @@ steady lean both coincide, so Eq. 12-13 and ``K_hat`` are the same in either var
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from ballbotnav.model import Ballbot
 
 __all__ = ["ShapePlanner"]
+
+logger = logging.getLogger(__name__)
 
 # Levenberg-Marquardt iterations of the Eq. 11 fit; it converges in 5 to 15.
 _LM_ITERATIONS = 60
@@ -104,9 +108,14 @@ class ShapePlanner:
         Each trajectory is its own small problem (four unknowns), solved by Levenberg-Marquardt
         with a damping per trajectory, all trajectories at once: one trust region shared by
         the batch (a single stacked ``least_squares`` problem) converges far more slowly.
-        Parameters are scaled by ``K_hat``; the Jacobian is by forward differences. Where the
-        trajectory leaves part of ``K`` undetermined (a straight line excites one direction
-        only), a vanishing penalty (weight 1e-3 of the acceleration's norm) picks the
+        Parameters are scaled by ``K_hat``; the Jacobian is by forward differences. A
+        trajectory is finished once an accepted step lowers its cost by at most a relative
+        1e-10, or once a step ``dx`` in the scaled parameters ``x`` has
+        ``max |dx| <= 1e-8 (1 + max |x|)``; from then on its ``x`` is left unchanged, so its
+        ``K`` does not depend on the rest of the batch. Trajectories not finished within
+        ``_LM_ITERATIONS`` iterations return their last accepted ``K`` and a warning is logged.
+        Where the trajectory leaves part of ``K`` undetermined (a straight line excites one
+        direction only), a vanishing penalty (weight 1e-3 of the acceleration's norm) picks the
         minimizer nearest ``initial``.
         """
         acc, jerk, snap = (np.asarray(a, float) for a in (acc, jerk, snap))
@@ -124,6 +133,8 @@ class ShapePlanner:
         cost = np.einsum("bm,bm->b", res, res)
         damping = np.full(B, 1e-3)
         step = 1e-7
+        # Finished rows are frozen, so each trajectory's K is what it would be fitted alone.
+        done = np.zeros(B, dtype=bool)
         for _ in range(_LM_ITERATIONS):
             jac = np.stack([(fun(x + step * e) - res) / step for e in np.eye(4)], axis=-1)
             normal = np.einsum("bmi,bmj->bij", jac, jac)
@@ -134,15 +145,26 @@ class ShapePlanner:
             trial = x + delta
             trial_res = fun(trial)
             trial_cost = np.einsum("bm,bm->b", trial_res, trial_res)
-            better = trial_cost < cost
+            active = ~done
+            better = active & (trial_cost < cost)
             x = np.where(better[:, None], trial, x)
             res = np.where(better[:, None], trial_res, res)
             converged = better & (cost - trial_cost <= 1e-10 * cost)
             cost = np.where(better, trial_cost, cost)
-            damping = np.where(better, damping / 3.0, damping * 4.0)
+            damping = np.where(better, damping / 3.0, np.where(active, damping * 4.0, damping))
             small = np.abs(delta).max(axis=1) <= 1e-8 * (1.0 + np.abs(x).max(axis=1))
-            if (converged | small).all():
+            done |= converged | small
+            if done.all():
                 break
+        unfinished = int(np.count_nonzero(~done))
+        if unfinished:
+            logger.warning(
+                "Eq. 11 fit: %d of %d trajectories not converged after %d Levenberg-Marquardt "
+                "iterations",
+                unfinished,
+                B,
+                _LM_ITERATIONS,
+            )
         return x.reshape(B, 2, 2) * scale
 
     @staticmethod

@@ -9,14 +9,13 @@ outputs (``schemas/summary.schema.json``).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import shapely
 
-from ballbotnav.disturbances import Push, SensorNoise, perturb_robot
+from ballbotnav.disturbances import Disturbances, Push, SensorNoise, perturb_robot
 from ballbotnav.executor import (
     Execution,
     ExecutionOptions,
@@ -114,19 +113,22 @@ def simulate(
     scenario: Scenario,
     options: ExecutionOptions | None = None,
     *,
-    pushes: Sequence[Push] = (),
-    sensor_noise: SensorNoise | None = None,
-    model_error: float = 0.0,
+    disturbances: Disturbances | None = None,
     seed: int = 0,
     progress: Progress | None = None,
 ) -> Simulation:
     """Plan the scenario's policy sequence and execute it from its start state, recording.
 
-    ``pushes`` disturb the robot on the way; with ``sensor_noise`` the controllers see a noisy
-    state; with ``model_error`` the simulated robot's masses, inertias and centre-of-mass
-    height differ from the nominal ones by up to that fraction. Both are drawn from ``seed``.
-    ``progress(t, policy_id)`` is called now and then with the simulated time.
+    ``disturbances`` (by default the map's ``scenario`` section) push the robot on the way,
+    give the controllers a noisy state and make the simulated robot's masses, inertias and
+    centre-of-mass height differ from the nominal ones; random pushes, noise and model error
+    are drawn from ``seed``. ``progress(t, policy_id)`` is called now and then with the
+    simulated time.
     """
+    options = options or ExecutionOptions()
+    disturbances = scenario.map.disturbances if disturbances is None else disturbances
+    pushes = disturbances.all_pushes(options.duration, seed)
+    sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     world, robot = scenario.map, scenario.robot
     plant = (
@@ -134,7 +136,6 @@ def simulate(
         if model_error
         else robot
     )
-    options = options or ExecutionOptions()
     disturbed = {
         "options": options,
         "pushes": tuple(pushes),
@@ -186,17 +187,21 @@ def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], 
 
 
 def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None:
-    """Smallest distance [m] between the robot's disc and an obstacle over the recorded steps,
-    each moving obstacle where it was at the step's time; with ``moving_only``, to the moving
-    obstacles alone. None without a run or without such obstacles."""
+    """Smallest distance [m] between the robot's disc and an obstacle over the run (the
+    recorded steps and the final state), each moving obstacle where it was at the time; with
+    ``moving_only``, to the moving obstacles alone. None without a run or such obstacles."""
     ex, world = sim.execution, sim.scenario.map
     static = () if moving_only else world.static_obstacles
     moving = world.moving_obstacles
     if ex is None or ex.log is None or not (static or moving):
         return None
     n = int(ex.steps[0])
-    xy = external_state(ex.log.y[0, :n], sim.robot.ball_radius)[:, :2]
-    gaps = [obstacle.distance(xy, np.arange(n) * sim.robot.control_dt).min() for obstacle in moving]
+    # The recorded steps start each control step; the final state (where a collision is
+    # detected) ends the last one.
+    y = np.concatenate([ex.log.y[0, :n], ex.final_state[:1]])
+    xy = external_state(y, sim.robot.ball_radius)[:, :2]
+    times = np.arange(n + 1) * sim.robot.control_dt
+    gaps = [obstacle.distance(xy, times).min() for obstacle in moving]
     if static:
         union = shapely.union_all([o.shape for o in static])
         gaps.append(shapely.distance(union, shapely.points(xy)).min())

@@ -10,7 +10,7 @@
 # The moving obstacle removes no domain (only static obstacles do): it blocks the domains
 # its sweep over the look-ahead horizon touches, for as long as it does. Every outer
 # footprint reaches 0.75 m ahead of its tip and 0.7 m to each side, so the route's domains,
-# grown by the robot radius, cover the band |y| <= 0.885 m from x = -0.85 to 11.15 m.
+# grown by the robot radius, cover the band |y| <= 0.885 m from x = -1.035 to 11.335 m.
 defaults:
   ellipsoid: [0.6, 0.4, 0.4, 0.45]      # a_u, a_v [m], a_du, a_dv [m/s]
   cone_length: 1.0                      # h [m]

@@ -19,6 +19,7 @@ from click.testing import CliRunner
 from test_executor import BOT, _chain, _start
 
 from ballbotnav.cli import cli
+from ballbotnav.disturbances import Disturbances, Push
 from ballbotnav.dstar_lite import DStarLite
 from ballbotnav.errors import NoPlanError
 from ballbotnav.executor import ExecutionOptions, MapTarget, execute, external_state
@@ -335,3 +336,45 @@ def test_a_shorter_look_ahead_is_recorded_and_waits_nearer_the_crossing(
     assert (default["look_ahead"], short["look_ahead"]) == (5.0, 2.0)
     assert 0.0 < short["min_clearance_moving"] < default["min_clearance_moving"]
     assert short["time_to_goal"] < default["time_to_goal"]
+
+
+def test_a_robot_pushed_into_the_track_waits_off_it() -> None:
+    """Pushed towards the obstacle's track while the obstacle comes, the robot does not stop
+    (or wait) in the track: it stops at a rest point off it, waits there and goes on."""
+    scenario = load_scenario(MOVING_MAP, MOVING_POLICIES)
+    (m,) = scenario.map.obstacles
+    late = dataclasses.replace(m, core=shapely.Point(5.0, -6.0))
+    world = dataclasses.replace(scenario.map, obstacles=(late,))
+    push = Disturbances(pushes=(Push(13.0, 0.0, -100.0, 0.5),))
+    sim = simulate(Scenario(world, scenario.policies, scenario.robot), disturbances=push)
+    assert sim.outcome == "reached"
+    assert min_clearance(sim, moving_only=True) > 0.1
+    kinds = [kind for _, kind, _ in sim.execution.events[0]]
+    assert kinds.index("recover") < kinds.index("wait") < kinds.index("replan")
+    # Where it waited, the obstacle never comes within the robot radius.
+    wait = next(t for t, kind, _ in sim.execution.events[0] if kind == "wait")
+    k = round(wait / PARAMS.control_dt)
+    rest = external_state(sim.execution.log.y[0, k:], R)[:, :2]
+    assert not late.comes_within(rest[:1], wait, PARAMS.body_radius)[0]
+
+
+def test_blocked_only_tells_a_blocked_path_from_none() -> None:
+    plan = plan_navigation(load_map(MOVING_MAP), load_policies(MOVING_POLICIES))
+    replanner = GraphReplanner(plan)
+    in_e2 = plan.domain("E2").sample(1, np.random.default_rng(0))[0]
+    far = np.array([0.0, 3.5, 0.0, 0.0])  # in no domain
+    assert replanner.replan(in_e2) is not None and replanner.blocked_only(in_e2)
+    # At 10 s the obstacle's next 5 s sweep the crossing: no path from E2, only blocked.
+    replanner.block(10.0, 5.0)
+    assert replanner.blocked.any()
+    assert replanner.replan(in_e2) is None and replanner.blocked_only(in_e2)
+    assert replanner.replan(far) is None and not replanner.blocked_only(far)
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-1"])
+def test_a_bad_look_ahead_is_refused(tmp_path: Path, value: str) -> None:
+    out = tmp_path / "out"
+    args = ["simulate", str(MOVING_MAP), str(MOVING_POLICIES), "-o", str(out)]
+    result = CliRunner().invoke(cli, [*args, "--look-ahead", value])
+    assert result.exit_code == 2 and "--look-ahead" in result.output
+    assert not out.exists()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from math import comb
 
 import numpy as np
@@ -9,8 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ballbotnav import shape_planner
 from ballbotnav.bezier import (
     BezierTrajectory,
+    Constraint,
     control_points,
     plan_trajectories,
     sampled_derivatives,
@@ -160,6 +163,100 @@ def test_without_a_feasible_duration_the_plan_strays_least() -> None:
     np.testing.assert_allclose(traj.duration, wanted, rtol=0.01)
 
 
+def _rest_to_rest_duration(derivs: np.ndarray, distance: np.ndarray) -> np.ndarray:
+    """Durations (B, nT) of sampled rest-to-rest moves over ``distance`` (B,), read off the
+    peak speed 35/16 distance / T of this degree (the midpoint is a sample)."""
+    peak = np.linalg.norm(derivs[..., 1, :], axis=-1).max(axis=-1)
+    return 35 / 16 * distance[:, None] / peak
+
+
+def _rest_to_rest(goals: list[list[float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start and goal states (B, 4, 2) of rest-to-rest moves from the origin, and distances."""
+    start, goal = np.zeros((len(goals), 4, 2)), np.zeros((len(goals), 4, 2))
+    goal[:, 0] = goals
+    return start, goal, np.linalg.norm(goal[:, 0], axis=-1)
+
+
+def _index(derivs: np.ndarray) -> np.ndarray:
+    return np.broadcast_to(1.0 + np.arange(derivs.shape[1]), derivs.shape[:2])
+
+
+def _reverse_index(derivs: np.ndarray) -> np.ndarray:
+    return np.broadcast_to(100.0 - np.arange(derivs.shape[1]), derivs.shape[:2])
+
+
+def test_huge_violations_still_pick_the_least_violating_duration() -> None:
+    """Violations of any size rank by size: none saturates into a tie."""
+    start, goal, distance = _rest_to_rest([[2.0, 0.0], [0.0, 1.0]])
+    wanted = np.array([7.3, 12.0])
+
+    def far(derivs: np.ndarray) -> np.ndarray:
+        T = _rest_to_rest_duration(derivs, distance)
+        return 1e6 * np.abs(T - wanted[:, None]) + 1e3
+
+    traj, feasible = plan_trajectories(
+        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=far
+    )
+    assert not feasible.any()
+    np.testing.assert_allclose(traj.duration, wanted, rtol=0.01)
+
+    # Least violation at the last candidate of every call: the longest duration allowed.
+    traj, feasible = plan_trajectories(
+        start,
+        goal,
+        lean_of_acceleration=PLANNER.k_hat() / R,
+        lean_limit=1.0,
+        constraint=_reverse_index,
+    )
+    assert not feasible.any()
+    np.testing.assert_array_equal(traj.duration, 60.0)
+
+
+def test_a_nan_violation_is_never_chosen_over_a_number() -> None:
+    start, goal, distance = _rest_to_rest([[2.0, 0.0], [0.0, 1.0]])
+
+    def patchy(derivs: np.ndarray) -> np.ndarray:
+        T0, T1 = _rest_to_rest_duration(derivs, distance)
+        # Row 0: undefined below 20 s, least violation just above. Row 1: undefined except
+        # for an acceptable band of [5, 6] s.
+        row0 = np.where(T0 < 20.0, np.nan, 1.0 + T0)
+        row1 = np.where((T1 >= 5.0) & (T1 <= 6.0), 0.0, np.nan)
+        return np.stack([row0, row1])
+
+    traj, feasible = plan_trajectories(
+        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=patchy
+    )
+    np.testing.assert_array_equal(feasible, [False, True])
+    assert 20.0 <= traj.duration[0] <= 20.0 * 1.02  # within a step of the refined grid
+    assert 5.0 <= traj.duration[1] <= 6.0
+
+
+@pytest.mark.parametrize("duration_range", [(0.3, 60.0), (0.5, 4.0)])
+@pytest.mark.parametrize(
+    ("lean_limit", "constraint"),
+    [
+        (1e9, _index),  # pushed to the shortest duration
+        (1e9, _reverse_index),  # pushed to the longest
+        (1e-9, None),  # no lean is small enough: the longest, of least lean
+        (1e9, None),  # unconstrained
+    ],
+)
+def test_every_returned_duration_lies_within_the_range(
+    duration_range: tuple[float, float], lean_limit: float, constraint: Constraint | None
+) -> None:
+    start, goal, _ = _rest_to_rest([[2.0, 0.0], [0.0, 0.01], [-3.0, 4.0]])
+    traj, _ = plan_trajectories(
+        start,
+        goal,
+        lean_of_acceleration=PLANNER.k_hat() / R,
+        lean_limit=lean_limit,
+        constraint=constraint,
+        duration_range=duration_range,
+    )
+    lo, hi = duration_range
+    assert np.all((traj.duration >= lo) & (traj.duration <= hi))
+
+
 def test_sampled_derivatives_agree_with_evaluate() -> None:
     rng = np.random.default_rng(4)
     points, T = rng.normal(size=(3, 5, 8, 2)), rng.uniform(0.5, 4.0, size=(3, 5))
@@ -254,3 +351,43 @@ def test_batched_gain_equals_individual_gains() -> None:
     np.testing.assert_allclose(
         batch[1], PLANNER.optimal_gain(0.5 * acc, 0.5 * jerk, 0.5 * snap)[0], rtol=1e-3, atol=5e-6
     )
+
+
+def _profiles(
+    goals: list[list[float]], start_velocities: list[list[float]]
+) -> tuple[np.ndarray, ...]:
+    """Desired rolling-angle derivatives (B, 101, 2) of lean-limited moves from the origin."""
+    start, goal = np.zeros((len(goals), 4, 2)), np.zeros((len(goals), 4, 2))
+    goal[:, 0], start[:, 1] = goals, start_velocities
+    traj, _ = plan_trajectories(
+        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=PARAMS.lean_limit
+    )
+    t = np.linspace(0.0, 1.0, 101)[None, :] * traj.duration[:, None]
+    d = traj.evaluate(t, order=4) / R
+    return d[..., 2, :], d[..., 3, :], d[..., 4, :]
+
+
+def test_a_gain_does_not_depend_on_the_rest_of_the_batch() -> None:
+    """Each trajectory's fit stops on its own, so batching changes no bit of its K."""
+    acc, jerk, snap = _profiles(
+        [[2.0, 1.0], [0.3, -1.5], [-1.0, 0.2], [0.0, 0.5]],
+        [[0.0, 0.0], [0.4, 0.1], [0.0, 0.0], [-0.2, 0.3]],
+    )
+    batch = PLANNER.optimal_gain(acc, jerk, snap)
+    for b in range(acc.shape[0]):
+        alone = PLANNER.optimal_gain(acc[b : b + 1], jerk[b : b + 1], snap[b : b + 1])[0]
+        np.testing.assert_allclose(batch[b], alone, rtol=1e-15, atol=0.0)
+
+
+def test_an_unfinished_fit_is_reported(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    acc, jerk, snap = _diagonal_profile()
+    with caplog.at_level(logging.WARNING, logger=shape_planner.__name__):
+        PLANNER.optimal_gain(acc, jerk, snap)
+    assert not caplog.records
+    monkeypatch.setattr(shape_planner, "_LM_ITERATIONS", 1)
+    with caplog.at_level(logging.WARNING, logger=shape_planner.__name__):
+        PLANNER.optimal_gain(acc, jerk, snap)
+    assert [r.levelno for r in caplog.records] == [logging.WARNING]
+    assert "1 of 1 trajectories not converged" in caplog.records[0].getMessage()

@@ -9,7 +9,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from ballbotnav.disturbances import Push
+from ballbotnav.disturbances import Disturbances, Push
 from ballbotnav.domains import Domain
 from ballbotnav.executor import execute, external_state, upright_states
 from ballbotnav.fileio import data_path
@@ -106,7 +106,7 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
         def replan(self, external: np.ndarray) -> list[int] | None:
             return [0] if small.contains(external) else None
 
-        def rest_point(self, external: np.ndarray) -> np.ndarray | None:
+        def rest_point(self, external: np.ndarray, clear: object = None) -> np.ndarray | None:
             return None
 
     # A long sideways push: the robot leaves D' across its side and is held (leaning into the
@@ -125,7 +125,8 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
 
 
 def test_simulate_replans_and_records_it() -> None:
-    sim = simulate(SCENARIO, pushes=[Push(20.0, 40.0, 0.0, 0.5), Push(30.0, 0.0, 50.0, 0.5)])
+    pushes = (Push(20.0, 40.0, 0.0, 0.5), Push(30.0, 0.0, 50.0, 0.5))
+    sim = simulate(SCENARIO, disturbances=Disturbances(pushes=pushes))
     assert sim.outcome == "reached"
     events = [kind for _, kind, _ in sim.execution.events[0]]
     assert "recover" in events or "replan" in events

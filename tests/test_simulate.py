@@ -273,6 +273,7 @@ def test_the_map_scenario_section_disturbs_the_run_and_options_replace_its_entri
         + "  pushes: [{t: 4, force: [0, 15], duration: 0.5}]\n"
         + "  random_pushes: {count: 1, force: [12, 14]}\n"
         + "  sensor_noise: {angle: 0.0001, rate: 0.001}\n"
+        + "  model_error: 0.05\n"
     )
 
     def summary(*options: str) -> dict:
@@ -288,11 +289,16 @@ def test_the_map_scenario_section_disturbs_the_run_and_options_replace_its_entri
     (drawn,) = [p for p in pushes if p["t"] != 4.0]
     assert 12.0 <= math.hypot(drawn["fx"], drawn["fy"]) <= 14.0
     assert from_file["sensor_noise"] == {"sigma_angle": 0.0001, "sigma_rate": 0.001}
+    assert from_file["model_error"]["fraction"] == 0.05
     assert [e["t"] for e in from_file["events"] if e["kind"] == "push"] == [p["t"] for p in pushes]
 
     replaced = summary("--push", "2,10,0,0.5", "--random-pushes", "0")
     assert replaced["pushes"] == [{"t": 2.0, "fx": 10.0, "fy": 0.0, "duration": 0.5}]
     assert replaced["sensor_noise"] == from_file["sensor_noise"]
+    harder = summary("--push-force", "30,31", "--model-error", "0")
+    (drawn,) = [p for p in harder["pushes"] if p["t"] != 4.0]
+    assert 30.0 <= math.hypot(drawn["fx"], drawn["fy"]) <= 31.0
+    assert harder["model_error"] is None
     quiet = summary("--sensor-noise", "0,0")
     assert quiet["pushes"] == pushes and quiet["sensor_noise"] == {
         "sigma_angle": 0.0,

@@ -9,7 +9,13 @@ import sys
 import click
 import numpy as np
 
-from ballbotnav.cli.options import ProgressLine, robot_option, scenario_arguments, seed_option
+from ballbotnav.cli.options import (
+    FiniteRange,
+    ProgressLine,
+    robot_option,
+    scenario_arguments,
+    seed_option,
+)
 from ballbotnav.control_policy import PolicyPlanner
 from ballbotnav.convergence import ConvergenceCheck, check_convergence
 from ballbotnav.errors import BallbotnavError
@@ -162,7 +168,7 @@ def _failures(
 @seed_option("Seed of the samples.")
 @click.option(
     "--min-rate",
-    type=click.FloatRange(0.0, 1.0),
+    type=FiniteRange(0.0, 1.0),
     default=0.95,
     show_default=True,
     help="Convergence rate below which a policy fails the Monte Carlo check.",

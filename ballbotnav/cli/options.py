@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -11,6 +12,7 @@ import click
 
 __all__ = [
     "DEFAULT_OUTPUT",
+    "FiniteRange",
     "ProgressLine",
     "output_option",
     "robot_option",
@@ -21,6 +23,19 @@ __all__ = [
 DEFAULT_OUTPUT = Path("ballbotnav-out")
 
 F = Callable[..., Any]
+
+
+class FiniteRange(click.FloatRange):
+    """A float range that also refuses NaN and infinities (``click.FloatRange`` lets NaN
+    through: it compares false with both bounds)."""
+
+    name = "finite float range"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return number
 
 
 def scenario_arguments(command: F) -> F:

@@ -11,11 +11,24 @@ from typing import Any
 
 import click
 
-from ballbotnav.cli.options import ProgressLine, output_option, robot_option, seed_option
-from ballbotnav.disturbances import Disturbances, Push, SensorNoise
+from ballbotnav.cli.options import (
+    FiniteRange,
+    ProgressLine,
+    output_option,
+    robot_option,
+    seed_option,
+)
+from ballbotnav.disturbances import (
+    MAX_PUSH_FORCE,
+    MAX_RANDOM_PUSHES,
+    MAX_SENSOR_NOISE,
+    Disturbances,
+    Push,
+    SensorNoise,
+)
 from ballbotnav.errors import BallbotnavError, InputError
 from ballbotnav.executor import ExecutionOptions
-from ballbotnav.fileio import data_path, write_csv, write_json
+from ballbotnav.fileio import atomic_write, data_path, json_text, write_csv
 from ballbotnav.search import load_scenario
 from ballbotnav.simulation import simulate, summary_document, trajectory_table
 
@@ -46,18 +59,21 @@ class _Numbers(click.ParamType):
 def _push(t: float, fx: float, fy: float, duration: float) -> Push:
     if t < 0 or duration <= 0:
         raise ValueError("needs T >= 0 and DUR > 0")
+    if max(abs(fx), abs(fy)) > MAX_PUSH_FORCE:
+        raise ValueError(f"needs |FX|, |FY| <= {MAX_PUSH_FORCE:g} N")
     return Push(t, fx, fy, duration)
 
 
 def _force_range(lo: float, hi: float) -> tuple[float, float]:
-    if not 0 <= lo <= hi:
-        raise ValueError("needs 0 <= LO <= HI")
+    if not 0 <= lo <= hi <= MAX_PUSH_FORCE:
+        raise ValueError(f"needs 0 <= LO <= HI <= {MAX_PUSH_FORCE:g} N")
     return lo, hi
 
 
 def _noise(angle: float, rate: float) -> SensorNoise:
-    if angle < 0 or rate < 0:
-        raise ValueError("needs non-negative standard deviations")
+    if not (0 <= angle <= MAX_SENSOR_NOISE[0] and 0 <= rate <= MAX_SENSOR_NOISE[1]):
+        limits = "SIGMA_ANGLE <= {:g} rad, SIGMA_RATE <= {:g} rad/s".format(*MAX_SENSOR_NOISE)
+        raise ValueError(f"needs non-negative standard deviations, {limits}")
     return SensorNoise(angle, rate)
 
 
@@ -78,7 +94,7 @@ def _given(ctx: click.Context, name: str) -> bool:
 @robot_option
 @click.option(
     "--duration",
-    type=click.FloatRange(min=0.0, min_open=True),
+    type=FiniteRange(min=0.0, min_open=True),
     default=300.0,
     show_default=True,
     help="Longest simulated time [s].",
@@ -101,7 +117,7 @@ def _given(ctx: click.Context, name: str) -> bool:
 )
 @click.option(
     "--random-pushes",
-    type=click.IntRange(min=0),
+    type=click.IntRange(0, MAX_RANDOM_PUSHES),
     default=0,
     help="Add N pushes of random direction, magnitude (--push-force) and time (seeded).",
 )
@@ -122,14 +138,14 @@ def _given(ctx: click.Context, name: str) -> bool:
 )
 @click.option(
     "--model-error",
-    type=click.FloatRange(0.0, 0.9),
+    type=FiniteRange(0.0, 0.9),
     default=0.0,
     metavar="FRACTION",
     help="Perturb the simulated robot's masses, inertias and COM height by up to FRACTION.",
 )
 @click.option(
     "--look-ahead",
-    type=click.FloatRange(min=0.0),
+    type=FiniteRange(min=0.0),
     default=ExecutionOptions.look_ahead,
     show_default=True,
     metavar="S",
@@ -184,9 +200,7 @@ def simulate_command(
         sim = simulate(
             scenario,
             ExecutionOptions(duration=duration, look_ahead=look_ahead),
-            pushes=disturbances.all_pushes(duration, seed),
-            sensor_noise=disturbances.sensor_noise,
-            model_error=disturbances.model_error,
+            disturbances=disturbances,
             seed=seed,
             progress=progress,
         )
@@ -209,8 +223,12 @@ def simulate_command(
                 output / "body_angles.png": fig.plot_body_angles(sim),
             }
     try:
+        summary_text = json_text(summary)
+    except ValueError:
+        raise BallbotnavError("the simulation diverged: its state is no longer finite") from None
+    try:
         write_csv(output / "trajectory.csv", header, rows)
-        write_json(output / "summary.json", summary)
+        atomic_write(output / "summary.json", summary_text)
         for path, figure in figures.items():
             fig.save_figure(figure, path)
     except OSError as exc:
