@@ -29,7 +29,7 @@ class FiniteRange(click.FloatRange):
     """A float range that also refuses NaN and infinities (``click.FloatRange`` lets NaN
     through: it compares false with both bounds)."""
 
-    name = "finite float range"
+    name = "float"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         number = super().convert(value, param, ctx)
