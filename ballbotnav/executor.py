@@ -346,6 +346,7 @@ def execute(
     blocked = np.zeros(len(universe), dtype=bool)  # domains blocked by moving obstacles
     returned = np.zeros(B, dtype=bool)  # sent to a domain's rest point since the last plan
     hold_until = np.zeros(B)  # end of the station-keeping trajectory
+    retry_at = np.zeros(B)  # a robot that found nowhere safe to wait asks again from then
     seen_goal = np.zeros(B, dtype=bool)  # the active policy's goal set has been reached
     executed: list[list[str]] = [[] for _ in range(B)]
     switches: list[list[tuple[float, str | None, str]]] = [[] for _ in range(B)]
@@ -447,10 +448,12 @@ def execute(
             return
         else:
             ref = safe_stop(one)
-        if ref is not None:
-            waiting[b] = True
-            detail = ", ".join(seq.ids[i] for i in np.flatnonzero(blocked))
-            hold(one, ref, kind="wait", detail=detail)
+        if ref is None:
+            retry_at[b] = state.t[b] + options.look_period
+            return
+        waiting[b] = True
+        detail = ", ".join(seq.ids[i] for i in np.flatnonzero(blocked))
+        hold(one, ref, kind="wait", detail=detail)
 
     def replan(rows: np.ndarray, ext: np.ndarray, *, when_none: str) -> None:
         """New paths for ``rows`` from their states. Without one: when the blocking by moving
@@ -609,7 +612,7 @@ def execute(
             & ~finished
             & recovering
             & (np.linalg.norm(ext[:, 2:], axis=1) < options.reach_speed)
-            & (state.t >= hold_until)
+            & (state.t >= np.maximum(hold_until, retry_at))
         )
         if target is not None:
             # Station keeping within the goal tolerance goes on until the robot is at rest.
