@@ -479,7 +479,13 @@ def execute(
                 )
                 activate(np.array([b]), np.array([0]))
                 continue
-            if blocker is not None and blocked.any() and blocker.blocked_only(ext[b]):
+            # A waiting robot is judged where it will stand, at rest at the end of its
+            # station keeping: on the way there its state may leave every domain for a while.
+            probe = ext[b]
+            if waiting[b]:
+                stop = reference.take(np.array([b])).positions(np.array([1.0]))[0, 0]
+                probe = np.r_[stop, 0.0, 0.0]
+            if blocker is not None and blocked.any() and blocker.blocked_only(probe):
                 # A path opens once the obstacle has passed: wait for it.
                 if not waiting[b]:
                     wait(np.array([b]), may_follow=when_none == "follow")
@@ -487,6 +493,7 @@ def execute(
             if waiting[b]:
                 # The blocking no longer explains why no domain leads on from here: the robot
                 # is stopping, and once settled the recovery below takes over.
+                log.debug("robot %d stops waiting at %.3f s (%s)", b, state.t[b], when_none)
                 waiting[b] = False
                 continue
             if when_none == "hold" and not recovering[b]:

@@ -279,7 +279,8 @@ def test_the_moving_scenario_reaches_the_goal_clear_of_the_obstacle(
     assert summary["min_clearance_moving"] > 0.0
     assert summary["min_clearance"] == summary["min_clearance_moving"]  # no static obstacle
     kinds = [e["kind"] for e in summary["events"]]
-    assert "wait" in kinds and kinds.index("wait") < kinds.index("replan")
+    # One wait, through its whole stop (it rolls on and back before it stands), then on.
+    assert kinds.count("wait") == 1 and kinds.index("wait") < kinds.index("replan")
     wait = next(e for e in summary["events"] if e["kind"] == "wait")
     assert wait["blocked"] and set(wait["blocked"]) <= set(summary["planned_path"])
     # The clearance, recomputed from the trajectory: the disc at (5, -3.6 + 0.25 t).
