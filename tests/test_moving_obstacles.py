@@ -379,3 +379,21 @@ def test_a_bad_look_ahead_is_refused(tmp_path: Path, value: str) -> None:
     result = CliRunner().invoke(cli, [*args, "--look-ahead", value])
     assert result.exit_code == 2 and "--look-ahead" in result.output
     assert not out.exists()
+
+
+def test_the_reroute_scenario_takes_the_other_route() -> None:
+    """maps/reroute.yaml: the obstacle comes along the planned route; the robot replans onto
+    the other route at once and reaches the goal clear of it. Blind, it meets it."""
+    scenario = load_scenario(
+        data_path("maps", "reroute.yaml"), data_path("maps", "reroute-policies.yaml")
+    )
+    sim = simulate(scenario)
+    assert sim.plan.path[0] == "U1" and sim.plan.path[-1] == "GU"
+    assert sim.outcome == "reached"
+    replans = [detail for _, kind, detail in sim.execution.events[0] if kind == "replan"]
+    assert replans and replans[0].split(" -> ")[-1] == "GL"
+    assert sim.execution.executed[0][-1] == "GL"
+    assert not {"U4", "U5", "U6", "U7", "U8"} & set(sim.execution.executed[0])
+    assert min_clearance(sim, moving_only=True) > 1.0
+    blind = simulate(scenario, ExecutionOptions(look_ahead=None))
+    assert blind.outcome == "collision"
