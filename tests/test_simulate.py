@@ -299,6 +299,9 @@ def test_the_map_scenario_section_disturbs_the_run_and_options_replace_its_entri
     (drawn,) = [p for p in harder["pushes"] if p["t"] != 4.0]
     assert 30.0 <= math.hypot(drawn["fx"], drawn["fy"]) <= 31.0
     assert harder["model_error"] is None
+    plain = summary("--no-scenario")
+    assert plain["pushes"] == [] and plain["sensor_noise"] is None
+    assert plain["model_error"] is None
     quiet = summary("--sensor-noise", "0,0")
     assert quiet["pushes"] == pushes and quiet["sensor_noise"] == {
         "sigma_angle": 0.0,

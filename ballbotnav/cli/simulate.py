@@ -151,6 +151,11 @@ def _given(ctx: click.Context, name: str) -> bool:
     metavar="S",
     help="Horizon [s] over which moving obstacles block the domains they will sweep.",
 )
+@click.option(
+    "--no-scenario",
+    is_flag=True,
+    help="Ignore the map's scenario section (its pushes, noise and model error).",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.pass_context
@@ -169,13 +174,15 @@ def simulate_command(
     sensor_noise: SensorNoise | None,
     model_error: float,
     look_ahead: float,
+    no_scenario: bool,
     no_plots: bool,
     quiet: bool,
 ) -> None:
     """Plan the policy sequence and simulate the 3D ballbot executing it.
 
     With no MAP and POLICIES, runs the bundled paper scenario. The disturbances are the map's
-    `scenario` section, each entry replaced by its option when one is given. Writes
+    `scenario` section (unless --no-scenario), each entry replaced by its option when one is
+    given. Writes
     DIR/trajectory.csv, DIR/summary.json and the figures paths.png, positions.png,
     body_angles.png and prepares.png. Exit 0 when the goal is reached, 1 for any other
     outcome, 2 on bad input.
@@ -186,7 +193,7 @@ def simulate_command(
         map_path = str(data_path("maps", "paper.yaml"))
         policies_path = str(data_path("maps", "paper-policies.yaml"))
     scenario = load_scenario(map_path, policies_path, robot_path)
-    given = scenario.map.disturbances
+    given = Disturbances() if no_scenario else scenario.map.disturbances
     disturbances = Disturbances(
         pushes=push_specs if push_specs else given.pushes,
         random_pushes=random_pushes if _given(ctx, "random_pushes") else given.random_pushes,
