@@ -41,7 +41,21 @@ __all__ = [
     "write_json",
 ]
 
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """The safe YAML loader (C when available) that also reads ``1e9`` as a number.
+
+    YAML 1.1, which PyYAML follows, wants a dot in a float (``1.0e9``); YAML 1.2 and JSON do
+    not, and a number that silently becomes a string would be refused as "expected number".
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+_LOADER = _Loader
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 from ballbotnav.errors import InputError
-from ballbotnav.fileio import atomic_write, load_document
+from ballbotnav.fileio import atomic_write, load_document, load_yaml
+from ballbotnav.maps import load_map
 
 
 def test_every_unknown_and_missing_field_is_reported(tmp_path: Path) -> None:
@@ -52,3 +53,16 @@ def test_a_policy_with_a_schema_error_still_gets_its_other_checks(tmp_path: Path
     fields = {p.field for p in err.value.problems}
     assert {"policies[0].goal", "policies[1].goal[0]"} <= fields
     assert {"policies[0].speed", "policies[1].speed", "policies[1].id"} <= fields
+
+
+def test_exponents_without_a_dot_are_numbers(tmp_path: Path) -> None:
+    """YAML 1.1 reads ``1e4`` as a string; a map must not fail with "expected number"."""
+    path = tmp_path / "map.yaml"
+    path.write_text("a: [1e4, -2E-3, 10, 1.5, '1e4']\n")
+    assert load_yaml(path) == {"a": [1.0e4, -2.0e-3, 10, 1.5, "1e4"]}
+    world = tmp_path / "world.yaml"
+    world.write_text(
+        "bounds: [0, 0, 1e1, 1e1]\nstart: {position: [1, 1]}\ngoal: {position: [9, 9]}\n"
+        "scenario: {pushes: [{t: 1, force: [2e1, 0], duration: 5e-1}]}\n"
+    )
+    assert load_map(world).disturbances.pushes[0].fx == 20.0
