@@ -46,6 +46,7 @@ __all__ = [
     "gauge_local",
     "goal_set_corners",
     "inside_local",
+    "outer_excess_local",
     "scale_about_reference",
     "to_local",
 ]
@@ -149,6 +150,23 @@ def gauge_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> ND
     return np.where(e >= 0.0, cap, cone)
 
 
+def outer_excess_local(
+    local: ArrayLike,
+    axes: ArrayLike,
+    cone_length: ArrayLike,
+    outer_scale: ArrayLike,
+    margin: float = 0.0,
+) -> NDArray[np.float64]:
+    """How far local states lie outside D' (``<= 0`` inside), in units of D's gauge.
+
+    D' is where D's gauge is at most ``outer_scale`` = s. With ``margin`` m the limit is
+    ``1 + (1 - m)(s - 1)``: D' less the fraction m of the gap between D and D' (m = 1 is D
+    itself), the room a planned trajectory keeps.
+    """
+    limit = 1.0 + (1.0 - margin) * (np.asarray(outer_scale, dtype=float) - 1.0)
+    return gauge_local(local, axes, cone_length) - limit
+
+
 def scale_about_reference(
     local: ArrayLike, cone_length: ArrayLike, scale: ArrayLike
 ) -> NDArray[np.float64]:
@@ -189,17 +207,14 @@ def footprint_coords(
     # Mid-angles of the tangent segments, from the +w side (phi = pi/2) round to -w.
     phi = math.pi / 2 - delta * (1 + 2 * np.arange(FOOTPRINT_SEGMENTS))
     grow = 1.0 / math.cos(delta)
-    e = np.concatenate([-h, np.zeros_like(h), a_u * grow * np.cos(phi), np.zeros_like(h)], axis=-1)
+    d = np.concatenate([np.zeros_like(h), h, h + a_u * grow * np.cos(phi), h], axis=-1)
     w = np.concatenate([np.zeros_like(h), a_v, a_v * grow * np.sin(phi), -a_v], axis=-1)
-    # Local (d_u, d_w) = (-(h + s e), s w): tip, +w side, round the back, -w side is
-    # counter-clockwise.
-    du, dw = -(h + scale * e), scale * w
+    # Local (d_u, d_w) = (-d, w): tip, +w side, round the back, -w side is counter-clockwise.
+    local = np.stack([-d, w, np.zeros_like(d), np.zeros_like(d)], axis=-1)
+    local = scale_about_reference(local, h, scale)
+    goal = np.asarray(goal_position, dtype=float)[..., None, :]
     heading = np.asarray(heading, dtype=float)[..., None]
-    cos, sin = np.cos(heading), np.sin(heading)
-    goal = np.asarray(goal_position, dtype=float)
-    x = goal[..., 0:1] + du * cos - dw * sin
-    y = goal[..., 1:2] + du * sin + dw * cos
-    return np.stack([x, y], axis=-1)
+    return from_local(local, goal, np.zeros_like(goal), heading)[..., :2]
 
 
 @dataclass(frozen=True, eq=False)
@@ -281,7 +296,8 @@ class Domain:
         """Whether states ``(..., 4)`` lie in D (or in D' with ``outer=True``)."""
         local = self.local(states)
         if outer:
-            return gauge_local(local, self.semi_axes, self.cone_length) <= self.outer_scale
+            excess = outer_excess_local(local, self.semi_axes, self.cone_length, self.outer_scale)
+            return excess <= 0.0
         return inside_local(local, self.semi_axes, self.cone_length)
 
     def gauge(self, states: ArrayLike, *, outer: bool = False) -> NDArray[np.float64]:

@@ -44,7 +44,13 @@ import shapely
 from ballbotnav.control_policy import PolicyPlanner, goal_boundary
 from ballbotnav.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
 from ballbotnav.disturbances import Push, SensorNoise, push_forces
-from ballbotnav.domains import Domain, DomainArrays, gauge_local, inside_local, to_local
+from ballbotnav.domains import (
+    Domain,
+    DomainArrays,
+    inside_local,
+    outer_excess_local,
+    to_local,
+)
 from ballbotnav.maps import Obstacle
 from ballbotnav.model import Ballbot, ball_position, ball_velocity
 
@@ -211,12 +217,13 @@ class _Sequence:
 
     def _excess_local(self, local: np.ndarray, idx: np.ndarray, margin: float) -> np.ndarray:
         a, n = self.arrays, local.ndim
-        # D' is {gauge of D <= outer_scale} (see ballbotnav.domains).
-        limit = 1.0 + (1.0 - margin) * (a.outer_scale - 1.0)
-        gauge = gauge_local(
-            local, self._rows(a.semi_axes, idx, n), self._rows(a.cone_length, idx, n)
+        return outer_excess_local(
+            local,
+            self._rows(a.semi_axes, idx, n),
+            self._rows(a.cone_length, idx, n),
+            self._rows(a.outer_scale, idx, n),
+            margin,
         )
-        return gauge - self._rows(limit, idx, n)
 
     def _goal_local(self, local: np.ndarray, idx: np.ndarray) -> np.ndarray:
         local = np.abs(local)
@@ -426,12 +433,9 @@ def execute(
         already in an obstacle's track must be able to leave it."""
         return (lambda track: not in_track(track[-1:], b)) if moving else None
 
-    def safe_stop(one: np.ndarray) -> Reference | None:
-        """Station keeping for robot ``one`` that no moving obstacle will touch: where it
-        stops, else at the nearest rest point off every track; None if neither is."""
-        ref = stop_reference(one)
-        if not moving or not in_the_way(one, ref)[0]:
-            return ref
+    def rest_stop(one: np.ndarray) -> Reference | None:
+        """Station keeping for robot ``one`` at the nearest rest point (off every moving
+        obstacle's track, if there are any), or None if there is none."""
         b = int(one[0])
         rest = None if replanner is None else replanner.rest_point(ext[b], clear=clear_of(b))
         return None if rest is None else stop_reference(one, np.asarray(rest, float)[None])
@@ -442,12 +446,16 @@ def execute(
         its path, which may clear the track in time; one already stopping waits at the
         nearest rest point clear of the track; with neither, it looks again next period."""
         b = int(one[0])
-        if recovering[b] and not in_the_way(one, reference.take(one))[0]:
-            ref: Reference | None = reference.take(one)
-        elif may_follow and not recovering[b] and in_the_way(one, stop_reference(one))[0]:
-            return
-        else:
-            ref = safe_stop(one)
+        current = reference.take(one)
+        ref: Reference | None = current
+        # A robot already stopping keeps its station keeping unless an obstacle will pass there.
+        if not recovering[b] or in_the_way(one, current)[0]:
+            here = stop_reference(one)
+            ref = here
+            if in_the_way(one, here)[0]:
+                if may_follow and not recovering[b]:
+                    return
+                ref = rest_stop(one)
         if ref is None:
             retry_at[b] = state.t[b] + options.look_period
             return
@@ -499,14 +507,14 @@ def execute(
             if when_none == "hold" and not recovering[b]:
                 one = np.array([b])
                 # Pushed into a moving obstacle's track, it stops beside it if it can.
-                hold(one, safe_stop(one) or stop_reference(one))
+                here = stop_reference(one)
+                hold(one, (rest_stop(one) or here) if in_the_way(one, here)[0] else here)
                 continue
-            rest = None
-            if when_none == "settled" and not returned[b]:
-                rest = replanner.rest_point(ext[b], clear=clear_of(b))
-            if rest is not None:
+            one = np.array([b])
+            ref = rest_stop(one) if when_none == "settled" and not returned[b] else None
+            if ref is not None:
                 returned[b] = True
-                hold(np.array([b]), stop_reference(np.array([b]), np.asarray(rest, float)[None]))
+                hold(one, ref)
             else:
                 outcome[b], end_time[b] = "lost", float(state.t[b])
 
