@@ -1,0 +1,86 @@
+"""Behaviour pinned before the re-layout and the executor rewrite (issue 11): the bundled
+scenarios give the plans, summaries and trajectories they gave before.
+
+The pins in ``tests/data/pinned`` were written by ``ballbotnav simulate`` / ``plan`` before
+any module moved: every 200th control step of the trajectory and its last row, the summary
+without ``wall_time`` and the paper plan. Numbers must agree to 1e-9; everything else exactly.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+from click.testing import CliRunner
+
+from ballbotnav.cli import cli
+
+PINNED = Path(__file__).parents[1] / "data" / "pinned"
+MAPS = Path(__file__).parents[2] / "maps"
+
+RUNS = {
+    "paper": [],
+    "moving": [str(MAPS / "moving.yaml"), str(MAPS / "moving-policies.yaml")],
+    "reroute": [str(MAPS / "reroute.yaml"), str(MAPS / "reroute-policies.yaml")],
+    "push": ["--push", "20,30,-20,0.5", "--random-pushes", "2", "--seed", "3"],
+}
+
+
+def _close(a: Any, b: Any, where: str = "") -> None:
+    """Assert two JSON values equal, numbers to 1e-9 (absolute and relative)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and sorted(a) == sorted(b), where
+        for key in a:
+            _close(a[key], b[key], f"{where}.{key}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _close(x, y, f"{where}[{i}]")
+    elif isinstance(a, float | int) and not isinstance(a, bool):
+        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), f"{where}: {a} != {b}"
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+def _rows(path: Path) -> list[list[str]]:
+    with open(path, newline="") as fh:
+        return list(csv.reader(fh))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(RUNS))
+def test_simulate_outputs_are_the_pinned_ones(name: str, tmp_path: Path) -> None:
+    result = CliRunner().invoke(
+        cli, ["simulate", *RUNS[name], "-o", str(tmp_path), "--no-plots", "--quiet"]
+    )
+    assert result.exit_code == 0, result.output
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary.pop("wall_time")
+    _close(json.loads((PINNED / f"{name}-summary.json").read_text()), summary, name)
+    pinned = _rows(PINNED / f"{name}-trajectory.csv")
+    rows = _rows(tmp_path / "trajectory.csv")
+    body = rows[1:]
+    assert rows[0] == pinned[0]
+    kept = body[::200] + ([body[-1]] if (len(body) - 1) % 200 else [])
+    assert len(kept) == len(pinned) - 1
+    for want, got in zip(pinned[1:], kept, strict=True):
+        for column, a, b in zip(pinned[0], want, got, strict=True):
+            if column == "policy":
+                assert a == b
+            else:
+                assert math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-9), column
+
+
+def test_paper_plan_is_the_pinned_one(tmp_path: Path) -> None:
+    world, policies = str(MAPS / "paper.yaml"), str(MAPS / "paper-policies.yaml")
+    result = CliRunner().invoke(cli, ["plan", world, policies, "-o", str(tmp_path), "--no-plots"])
+    assert result.exit_code == 0, result.output
+    plan = json.loads((tmp_path / "plan.json").read_text())
+    pinned = json.loads((PINNED / "paper-plan.json").read_text())
+    for doc in (plan, pinned):
+        doc.pop("map"), doc.pop("policies")
+    _close(pinned, plan, "plan")
