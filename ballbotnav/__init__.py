@@ -7,6 +7,104 @@ body's top toward +x (rotation about y), ``theta_x`` is the ball's rotation rela
 body in the x-z plane, so the ball centre is ``x = r (theta_x + phi_x)``,
 ``y = r (theta_y + phi_y)``; ``tau = [tau_x, tau_y]`` are the drive torques, the generalized
 forces on ``theta``.
+
+The layers, top to bottom (data flows down: files -> validated objects -> plan -> execution
+-> documents and figures):
+
+- :mod:`ballbotnav.io`: files, schemas, scenarios and output documents;
+- :mod:`ballbotnav.planning`: screening, the prepares graph, A*, D* Lite, the plan;
+- :mod:`ballbotnav.execution`: the hybrid executor, replanning, disturbances, Monte Carlo;
+- :mod:`ballbotnav.control`: Bezier and shape planners, tracking and balancing controllers;
+- :mod:`ballbotnav.geometry`: the world and the hypercone domains;
+- :mod:`ballbotnav.dynamics`: robot parameters and the 3D model;
+- :mod:`ballbotnav.viz` and :mod:`ballbotnav.cli` on top.
+
+The names below are the public API; they are imported on first use, so that importing the
+package (and ``ballbotnav --help``) stays light.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 __version__ = "0.1.0"
+
+_PUBLIC = {
+    "Ballbot": "ballbotnav.dynamics.model",
+    "RobotParams": "ballbotnav.dynamics.params",
+    "Map": "ballbotnav.geometry.world",
+    "Obstacle": "ballbotnav.geometry.world",
+    "Domain": "ballbotnav.geometry.domains",
+    "PolicySpec": "ballbotnav.io.policies",
+    "Scenario": "ballbotnav.io.scenario",
+    "load_scenario": "ballbotnav.io.scenario",
+    "load_map": "ballbotnav.io.maps",
+    "load_policies": "ballbotnav.io.policies",
+    "load_robot": "ballbotnav.io.robot",
+    "Plan": "ballbotnav.planning.plan",
+    "plan_navigation": "ballbotnav.planning.plan",
+    "check_plan": "ballbotnav.planning.plan",
+    "Simulation": "ballbotnav.execution.simulation",
+    "simulate": "ballbotnav.execution.simulation",
+    "Disturbances": "ballbotnav.execution.disturbances",
+    "Push": "ballbotnav.execution.disturbances",
+    "ExecutionOptions": "ballbotnav.execution.executor",
+    "BallbotnavError": "ballbotnav.errors",
+    "InputError": "ballbotnav.errors",
+    "NoPlanError": "ballbotnav.errors",
+}
+
+__all__ = [
+    "Ballbot",
+    "BallbotnavError",
+    "Disturbances",
+    "Domain",
+    "ExecutionOptions",
+    "InputError",
+    "Map",
+    "NoPlanError",
+    "Obstacle",
+    "Plan",
+    "PolicySpec",
+    "Push",
+    "RobotParams",
+    "Scenario",
+    "Simulation",
+    "__version__",
+    "check_plan",
+    "load_map",
+    "load_policies",
+    "load_robot",
+    "load_scenario",
+    "plan_navigation",
+    "simulate",
+]
+
+if TYPE_CHECKING:
+    from ballbotnav.dynamics.model import Ballbot
+    from ballbotnav.dynamics.params import RobotParams
+    from ballbotnav.errors import BallbotnavError, InputError, NoPlanError
+    from ballbotnav.execution.disturbances import Disturbances, Push
+    from ballbotnav.execution.executor import ExecutionOptions
+    from ballbotnav.execution.simulation import Simulation, simulate
+    from ballbotnav.geometry.domains import Domain
+    from ballbotnav.geometry.world import Map, Obstacle
+    from ballbotnav.io.maps import load_map
+    from ballbotnav.io.policies import PolicySpec, load_policies
+    from ballbotnav.io.robot import load_robot
+    from ballbotnav.io.scenario import Scenario, load_scenario
+    from ballbotnav.planning.plan import Plan, check_plan, plan_navigation
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name's module on first use (PEP 562)."""
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'ballbotnav' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_PUBLIC))

@@ -1,10 +1,10 @@
 """Speed of the closed loop (3D model + controllers) beside MuJoCo's ``mj_step``, same robot.
 
-Steps :func:`ballbotnav.controllers.run_closed_loop` (PD tracking, PID balancing, RK4 at the
+Steps :func:`ballbotnav.control.controllers.run_closed_loop` (PD tracking, PID balancing, RK4 at the
 control step) for batches of 1, 100 and 10 000 robots, each tracking a rest-to-rest Bezier
 trajectory with its optimal shape gain (Eq. 11), and MuJoCo's ``mj_step`` on the robot of
-:func:`ballbotnav.mujoco_model.mjcf` (one ball-floor contact) at the control step and at 1 ms,
-with MuJoCo's default integrator (Euler), ``implicitfast`` and RK4. Both run on one thread;
+:func:`ballbotnav.testing.mujoco_model.mjcf` (one ball-floor contact) at the control step and at
+1 ms, with MuJoCo's default integrator (Euler), ``implicitfast`` and RK4. Both run on one thread;
 the rates are in state-steps per second (robots times steps, per second of wall time), best of
 three, numba compilation excluded. MuJoCo steps one state at a time, so its rate does not
 depend on the batch size; it is stepped in C (``mj_step(..., nstep=n)``), with no Python
@@ -25,10 +25,10 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from ballbotnav.control_policy import PolicyPlanner, goal_boundary
-from ballbotnav.controllers import ClosedLoopState, Reference, run_closed_loop
-from ballbotnav.model import Ballbot, RobotParams
-from ballbotnav.mujoco_model import mjcf, mujoco_state
+from ballbotnav.control.controllers import ClosedLoopState, Reference, run_closed_loop
+from ballbotnav.control.policy import PolicyPlanner, goal_boundary
+from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.testing.mujoco_model import mjcf, mujoco_state
 
 BATCHES = (1, 100, 10_000)
 STATE_STEPS = 1_500_000  # per timing of the closed loop

@@ -27,11 +27,12 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from ballbotnav.domains import Domain
-from ballbotnav.maps import load_map
-from ballbotnav.policies import load_policies
-from ballbotnav.prepares import prepares_graph, screen_domains
-from ballbotnav.search import plan_navigation, plan_sequence
+from ballbotnav.geometry.domains import Domain
+from ballbotnav.io.maps import load_map
+from ballbotnav.io.policies import load_policies
+from ballbotnav.planning.astar import plan_sequence
+from ballbotnav.planning.plan import plan_navigation
+from ballbotnav.planning.prepares import prepares_graph, screen_domains
 
 DENSITY = 2.0  # policies per square metre
 OBSTACLES_PER_M2 = 0.02

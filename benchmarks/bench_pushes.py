@@ -14,11 +14,12 @@ import time
 
 import numpy as np
 
-from ballbotnav.disturbances import random_pushes
-from ballbotnav.executor import upright_states
-from ballbotnav.fileio import data_path
-from ballbotnav.search import load_scenario, plan_navigation
-from ballbotnav.simulation import execute_plan
+from ballbotnav.execution.disturbances import random_pushes
+from ballbotnav.execution.executor import upright_states
+from ballbotnav.execution.simulation import execute_plan
+from ballbotnav.io.files import data_path
+from ballbotnav.io.scenario import load_scenario
+from ballbotnav.planning.plan import plan_navigation
 
 
 def run_batch(runs: int, seed: int, *, pushed: bool = True) -> tuple[np.ndarray, float]:

@@ -22,11 +22,12 @@ import numpy as np
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
-from ballbotnav.control_policy import PolicyPlanner
-from ballbotnav.convergence import check_convergence
-from ballbotnav.fileio import data_path
-from ballbotnav.model import Ballbot
-from ballbotnav.search import load_scenario, plan_navigation
+from ballbotnav.control.policy import PolicyPlanner
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.execution.convergence import check_convergence
+from ballbotnav.io.files import data_path
+from ballbotnav.io.scenario import load_scenario
+from ballbotnav.planning.plan import plan_navigation
 
 
 def _open_loop_seconds(bot: Ballbot, states: int, steps: int) -> float:

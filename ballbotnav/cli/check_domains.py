@@ -16,12 +16,13 @@ from ballbotnav.cli.options import (
     scenario_arguments,
     seed_option,
 )
-from ballbotnav.control_policy import PolicyPlanner
-from ballbotnav.convergence import ConvergenceCheck, check_convergence
+from ballbotnav.control.policy import PolicyPlanner
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
-from ballbotnav.model import Ballbot
-from ballbotnav.robot import RobotParams
-from ballbotnav.search import DomainCheck, Plan, check_plan, load_scenario, plan_navigation
+from ballbotnav.execution.convergence import ConvergenceCheck, check_convergence
+from ballbotnav.io.scenario import load_scenario
+from ballbotnav.planning.plan import DomainCheck, Plan, check_plan, plan_navigation
 
 __all__ = ["check_document", "check_domains_command", "check_table"]
 

@@ -8,8 +8,9 @@ import click
 
 from ballbotnav.cli.options import output_option, robot_option, scenario_arguments
 from ballbotnav.errors import BallbotnavError
-from ballbotnav.fileio import write_json
-from ballbotnav.search import Plan, load_scenario, plan_navigation
+from ballbotnav.io.files import write_json
+from ballbotnav.io.scenario import load_scenario
+from ballbotnav.planning.plan import Plan, plan_navigation
 
 __all__ = ["describe_plan", "plan_command"]
 
@@ -51,7 +52,7 @@ def plan_command(
     document = plan.to_document(map_path, policies_path)
     figures = {}
     if not no_plots:
-        from ballbotnav.figures import plot_plan, plot_prepares, save_figure
+        from ballbotnav.viz.figures import plot_plan, plot_prepares, save_figure
 
         figures = {
             output / "plan.png": plot_plan(plan),

@@ -18,7 +18,8 @@ from ballbotnav.cli.options import (
     robot_option,
     seed_option,
 )
-from ballbotnav.disturbances import (
+from ballbotnav.errors import BallbotnavError, InputError
+from ballbotnav.execution.disturbances import (
     MAX_PUSH_FORCE,
     MAX_RANDOM_PUSHES,
     MAX_SENSOR_NOISE,
@@ -26,11 +27,10 @@ from ballbotnav.disturbances import (
     Push,
     SensorNoise,
 )
-from ballbotnav.errors import BallbotnavError, InputError
-from ballbotnav.executor import ExecutionOptions
-from ballbotnav.fileio import atomic_write, data_path, json_text, write_csv
-from ballbotnav.search import load_scenario
-from ballbotnav.simulation import simulate, summary_document, trajectory_table
+from ballbotnav.execution.executor import ExecutionOptions
+from ballbotnav.execution.simulation import simulate, summary_document, trajectory_table
+from ballbotnav.io.files import atomic_write, data_path, json_text, write_csv
+from ballbotnav.io.scenario import load_scenario
 
 __all__ = ["simulate_command"]
 
@@ -193,7 +193,7 @@ def simulate_command(
         map_path = str(data_path("maps", "paper.yaml"))
         policies_path = str(data_path("maps", "paper-policies.yaml"))
     scenario = load_scenario(map_path, policies_path, robot_path)
-    given = Disturbances() if no_scenario else scenario.map.disturbances
+    given = Disturbances() if no_scenario else scenario.disturbances
     disturbances = Disturbances(
         pushes=push_specs if push_specs else given.pushes,
         random_pushes=random_pushes if _given(ctx, "random_pushes") else given.random_pushes,
@@ -220,7 +220,7 @@ def simulate_command(
     )
     figures = {}
     if not no_plots:
-        from ballbotnav import figures as fig
+        from ballbotnav.viz import figures as fig
 
         figures = {output / "prepares.png": fig.plot_prepares(sim.plan)}
         if sim.execution is not None:

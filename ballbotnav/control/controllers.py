@@ -1,0 +1,260 @@
+r"""Balancing and tracking control (paper Sec. III-B, Fig. 2) and the compiled closed loop.
+
+Per control step, in each vertical plane (x and y independently):
+
+.. math::
+
+    q_s^c &= \gamma_p (x - x^d) + \gamma_d (\dot x - \dot x^d)
+        && \text{(tracking PD, Eq. 15)} \\
+    q_s^d &= q_s^p + q_s^c, \qquad \dot q_s^d = \dot q_s^p \\
+    \tau &= \beta_p (q_s - q_s^d) + \beta_i \textstyle\int (q_s - q_s^d)\,dt
+        + \beta_d (\dot q_s - \dot q_s^d)  && \text{(balancing PID, Eq. 14)}
+
+with the planned shape ``q_s^p = K xdd^d / r``, ``qd_s^p = K xddd^d / r`` of the optimal shape
+planner (the external variable being the rolling angle ``x / r``). The tracking errors are
+taken on the ball position (metres), so ``gamma`` is in rad/m; the compensation's rate is not
+differentiated (it would need the ball's acceleration), so ``qd_s^d`` is the planned rate.
+The torque is saturated at the robot's torque limit and held over the step (zero-order hold)
+while the model is integrated by RK4.
+
+:func:`run_closed_loop` steps a batch of robots, each with its own reference trajectory, in one
+compiled loop; the hybrid executor and the benchmarks use it alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ballbotnav.control.bezier import BezierTrajectory, power_basis
+from ballbotnav.dynamics.model import Ballbot, rk4_into
+
+__all__ = ["ClosedLoopState", "Reference", "StepLog", "run_closed_loop"]
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Reference trajectories of a batch: the desired ball motion and its shape gain.
+
+    ``coefficients`` (B, 8, 2) power basis of the Bezier curve in ``s = (t - start) /
+    duration``; ``duration`` and ``start`` (B,) [s]; ``gain`` (B, 2, 2) the planner's ``K``
+    mapping rolling acceleration [rad/s^2] to lean [rad].
+    """
+
+    coefficients: np.ndarray
+    duration: np.ndarray
+    start: np.ndarray
+    gain: np.ndarray
+
+    @classmethod
+    def from_trajectory(
+        cls, trajectory: BezierTrajectory, start: np.ndarray, gain: np.ndarray
+    ) -> Reference:
+        """The reference of Bezier trajectories starting at times ``start`` with gains ``K``."""
+        B = len(trajectory)
+        return cls(
+            np.ascontiguousarray(trajectory.coefficients),
+            np.ascontiguousarray(trajectory.duration, dtype=float),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(start, float), (B,))),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(gain, float), (B, 2, 2))),
+        )
+
+    @classmethod
+    def hold(cls, positions: np.ndarray, gain: np.ndarray) -> Reference:
+        """References that stay at ``positions`` (B, 2) at rest."""
+        positions = np.atleast_2d(np.asarray(positions, float))
+        B = positions.shape[0]
+        coefficients = np.zeros((B, 8, 2))
+        coefficients[:, 0] = positions
+        return cls(
+            coefficients,
+            np.ones(B),
+            np.zeros(B),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(gain, float), (B, 2, 2))),
+        )
+
+    def positions(self, s: np.ndarray) -> np.ndarray:
+        """Desired ball positions (B, ns, 2) at the fractions ``s`` (ns,) of each duration."""
+        return np.einsum(
+            "sj,bjd->bsd", power_basis(np.asarray(s, float), 0)[:, 0], self.coefficients
+        )
+
+    def take(self, rows: np.ndarray) -> Reference:
+        """The references of ``rows``, in that order."""
+        return Reference(
+            self.coefficients[rows], self.duration[rows], self.start[rows], self.gain[rows]
+        )
+
+    def replace_rows(self, rows: np.ndarray, other: Reference) -> Reference:
+        """A copy with the references of ``rows`` taken from ``other`` (same length as rows)."""
+        fields = [a.copy() for a in (self.coefficients, self.duration, self.start, self.gain)]
+        for f, o in zip(
+            fields, (other.coefficients, other.duration, other.start, other.gain), strict=True
+        ):
+            f[rows] = o
+        return Reference(*fields)
+
+
+@dataclass
+class ClosedLoopState:
+    """Mutable state of a batch of controlled robots: ``y = [q, qd]`` (B, 8), the balancing
+    integrator (B, 2) and the time (B,) [s]."""
+
+    y: np.ndarray
+    integral: np.ndarray
+    t: np.ndarray
+
+    @classmethod
+    def at_rest(
+        cls, q: np.ndarray, qd: np.ndarray | None = None, t: float = 0.0
+    ) -> ClosedLoopState:
+        """Robots at configurations ``q`` (B, 4) with rates ``qd`` (zero by default)."""
+        q = np.atleast_2d(np.asarray(q, float))
+        qd = np.zeros_like(q) if qd is None else np.atleast_2d(np.asarray(qd, float))
+        y = np.ascontiguousarray(np.concatenate([q, np.broadcast_to(qd, q.shape)], axis=1))
+        return cls(y, np.zeros((len(y), 2)), np.full(len(y), float(t)))
+
+
+@dataclass(frozen=True)
+class StepLog:
+    """What :func:`run_closed_loop` records per step (B, n, ...): the state at the start of the
+    step ``y`` (8), the applied torque ``tau`` (2), the desired lean ``phi_des`` (2) and the
+    desired ball position and velocity ``x_des`` (2) and ``v_des`` (2)."""
+
+    y: np.ndarray
+    tau: np.ndarray
+    phi_des: np.ndarray
+    x_des: np.ndarray
+    v_des: np.ndarray
+
+
+@njit(cache=True)
+def _reference(c, T, tr, out):  # pragma: no cover - compiled
+    """Ball position, velocity, acceleration and jerk (4, 2) at ``tr`` s into the reference; past
+    its duration the reference moves on at its final velocity."""
+    s = min(max(tr / T, 0.0), 1.0)
+    for d in range(2):
+        p = v = a = j = 0.0
+        for k in range(7, -1, -1):
+            p = p * s + c[k, d]
+        for k in range(7, 0, -1):
+            v = v * s + k * c[k, d]
+        for k in range(7, 1, -1):
+            a = a * s + k * (k - 1) * c[k, d]
+        for k in range(7, 2, -1):
+            j = j * s + k * (k - 1) * (k - 2) * c[k, d]
+        v /= T
+        if tr > T:
+            out[0, d] = p + v * (tr - T)
+            out[1, d] = v
+            out[2, d] = 0.0
+            out[3, d] = 0.0
+        else:
+            out[0, d] = p
+            out[1, d] = v
+            out[2, d] = a / (T * T)
+            out[3, d] = j / (T * T * T)
+
+
+@njit(cache=True)
+def _closed_loop(
+    p, fr, gains, tau_limit, dt, y, integ, t, coef, dur, t0, K, force, noise, run, steps, ly, lu
+):  # pragma: no cover - compiled
+    r = p[0]
+    bp, bi, bd, gp, gd = gains[0], gains[1], gains[2], gains[3], gains[4]
+    record = ly.shape[1] > 0
+    ref = np.empty((4, 2))
+    tau = np.empty(2)
+    phi_des = np.empty(2)
+    for n in range(y.shape[0]):
+        if not run[n]:
+            continue
+        cur = y[n]
+        for step in range(steps):
+            _reference(coef[n], dur[n], t[n] - t0[n], ref)
+            for d in range(2):
+                phi_p = (K[n, d, 0] * ref[2, 0] + K[n, d, 1] * ref[2, 1]) / r
+                dphi_p = (K[n, d, 0] * ref[3, 0] + K[n, d, 1] * ref[3, 1]) / r
+                # The controller sees the measured state: the true one plus sensor noise.
+                th, ph = cur[d] + noise[n, d], cur[2 + d] + noise[n, 2 + d]
+                dth, dph = cur[4 + d] + noise[n, 4 + d], cur[6 + d] + noise[n, 6 + d]
+                xb = r * (th + ph)
+                vb = r * (dth + dph)
+                phi_des[d] = phi_p + gp * (xb - ref[0, d]) + gd * (vb - ref[1, d])
+                err = ph - phi_des[d]
+                integ[n, d] += err * dt
+                u = bp * err + bi * integ[n, d] + bd * (dph - dphi_p)
+                if tau_limit > 0.0:
+                    u = min(max(u, -tau_limit), tau_limit)
+                tau[d] = u
+            if record:
+                for i in range(8):
+                    ly[n, step, i] = cur[i]
+                lu[n, step, 0], lu[n, step, 1] = tau[0], tau[1]
+                lu[n, step, 2], lu[n, step, 3] = phi_des[0], phi_des[1]
+                lu[n, step, 4], lu[n, step, 5] = ref[0, 0], ref[0, 1]
+                lu[n, step, 6], lu[n, step, 7] = ref[1, 0], ref[1, 1]
+            rk4_into(p, fr, cur, tau, force[n], dt, cur)
+            t[n] += dt
+
+
+def run_closed_loop(
+    bot: Ballbot,
+    state: ClosedLoopState,
+    reference: Reference,
+    steps: int,
+    *,
+    force: np.ndarray | None = None,
+    noise: np.ndarray | None = None,
+    mask: np.ndarray | None = None,
+    record: bool = False,
+    gains_of: Ballbot | None = None,
+) -> StepLog | None:
+    """Advance every robot of ``state`` (in place) by ``steps`` control steps, each tracking its
+    reference with the PD tracking and PID balancing controllers (Eqs. 14-15).
+
+    ``force`` (B, 4) are extra generalized forces held over the call (e.g. a push); ``noise``
+    (B, 8) is added to the state the controllers measure (held over the call); robots where
+    ``mask`` (B,) is false are left as they are. ``bot`` is the simulated robot; the
+    controller's gains and limits are those of ``gains_of`` (default ``bot``), so a
+    controller tuned for a nominal model can drive a perturbed one. With ``record`` the
+    per-step signals are returned as a :class:`StepLog` (NaN for masked robots).
+    """
+    rp = (gains_of or bot).params
+    g = rp.gains
+    B = state.y.shape[0]
+    gains = np.array([g.balance_p, g.balance_i, g.balance_d, g.track_p, g.track_d])
+    force = (
+        np.zeros((B, 4))
+        if force is None
+        else np.ascontiguousarray(np.broadcast_to(force, (B, 4)), float)
+    )
+    n_log = steps if record else 0
+    ly, lu = np.full((B, n_log, 8), np.nan), np.full((B, n_log, 8), np.nan)
+    run = np.ones(B, dtype=bool) if mask is None else np.ascontiguousarray(mask, dtype=bool)
+    noise = np.zeros((B, 8)) if noise is None else np.ascontiguousarray(noise, dtype=float)
+    _closed_loop(
+        bot.p,
+        bot.friction,
+        gains,
+        rp.torque_limit or 0.0,
+        rp.control_dt,
+        state.y,
+        state.integral,
+        state.t,
+        reference.coefficients,
+        reference.duration,
+        reference.start,
+        reference.gain,
+        force,
+        noise,
+        run,
+        int(steps),
+        ly,
+        lu,
+    )
+    if not record:
+        return None
+    return StepLog(ly, lu[..., 0:2], lu[..., 2:4], lu[..., 4:6], lu[..., 6:8])

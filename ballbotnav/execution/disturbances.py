@@ -1,0 +1,146 @@
+"""Disturbances of a run: pushes on the body, sensor noise and model error.
+
+A push is a constant horizontal force ``(fx, fy)`` [N] applied to the body's centre of mass
+from time ``t`` for ``duration`` seconds (the IJRR 2014 experiments pushed the ballbot with
+20 N for 0.5 s); the executor turns the pushes acting at each control step into generalized
+forces with :meth:`ballbotnav.dynamics.model.Ballbot.push_force`. Sensor noise is added to the state
+the controllers and the switching see; model error makes the simulated robot differ from the
+nominal one the planners and controllers use.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ballbotnav.dynamics.params import RobotParams
+
+__all__ = [
+    "MAX_PUSH_FORCE",
+    "MAX_RANDOM_PUSHES",
+    "MAX_SENSOR_NOISE",
+    "Disturbances",
+    "Push",
+    "SensorNoise",
+    "perturb_robot",
+    "push_forces",
+    "random_pushes",
+]
+
+MAX_PUSH_FORCE = 1.0e4
+"""Largest push force component or magnitude accepted [N] (the robot weighs about 530 N)."""
+MAX_RANDOM_PUSHES = 1000
+"""Most random pushes accepted in one run."""
+MAX_SENSOR_NOISE = (1.0, 10.0)
+"""Largest sensor-noise standard deviations accepted [rad, rad/s]."""
+
+
+@dataclass(frozen=True)
+class Push:
+    """A horizontal force ``(fx, fy)`` [N] on the body's centre of mass during
+    ``[t, t + duration)`` [s]."""
+
+    t: float
+    fx: float
+    fy: float
+    duration: float
+
+    def to_document(self) -> dict[str, Any]:
+        """The push as recorded in ``summary.json``."""
+        return {"t": self.t, "fx": self.fx, "fy": self.fy, "duration": self.duration}
+
+
+def push_forces(pushes: Sequence[Sequence[Push]], t: np.ndarray) -> np.ndarray:
+    """The total push force (B, 2) [N] on each robot at its time ``t`` (B,); ``pushes[b]`` are
+    robot b's pushes."""
+    out = np.zeros((len(pushes), 2))
+    for b, robot_pushes in enumerate(pushes):
+        for p in robot_pushes:
+            if p.t <= t[b] < p.t + p.duration:
+                out[b] += (p.fx, p.fy)
+    return out
+
+
+def random_pushes(
+    count: int,
+    force_range: tuple[float, float],
+    time_range: tuple[float, float],
+    rng: np.random.Generator,
+    *,
+    duration: float = 0.5,
+) -> list[Push]:
+    """``count`` pushes of uniformly random direction, magnitude in ``force_range`` [N] and
+    start time in ``time_range`` [s], sorted by time."""
+    lo, hi = force_range
+    times = np.sort(rng.uniform(*time_range, size=count))
+    magnitudes = rng.uniform(lo, hi, size=count)
+    angles = rng.uniform(0.0, 2 * math.pi, size=count)
+    return [
+        Push(float(t), float(m * math.cos(a)), float(m * math.sin(a)), duration)
+        for t, m, a in zip(times, magnitudes, angles, strict=True)
+    ]
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Gaussian noise on the measured state: standard deviations of the angles ``theta,
+    phi`` [rad] and of their rates [rad/s], drawn afresh every control step."""
+
+    sigma_angle: float
+    sigma_rate: float
+
+    def sample(self, rng: np.random.Generator, batch: int) -> np.ndarray:
+        """Noise (batch, 8) to add to robot states ``[q, qd]``."""
+        scale = np.repeat([self.sigma_angle, self.sigma_rate], 4)
+        return rng.normal(size=(batch, 8)) * scale
+
+    def to_document(self) -> dict[str, Any]:
+        return {"sigma_angle": self.sigma_angle, "sigma_rate": self.sigma_rate}
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """What a run is disturbed by, as a map file's ``scenario`` section or the options of
+    ``ballbotnav simulate`` give it.
+
+    ``pushes`` are given pushes; ``random_pushes`` more pushes of random direction, magnitude
+    in ``push_force`` [N] and time (see :meth:`all_pushes`); ``sensor_noise`` or None;
+    ``model_error`` the fraction by which the simulated robot differs (see
+    :func:`perturb_robot`).
+    """
+
+    pushes: tuple[Push, ...] = ()
+    random_pushes: int = 0
+    push_force: tuple[float, float] = (10.0, 40.0)
+    sensor_noise: SensorNoise | None = None
+    model_error: float = 0.0
+
+    def all_pushes(self, duration: float, seed: int) -> list[Push]:
+        """The given pushes and the random ones, sorted by time. Random pushes (0.5 s each)
+        start in the run's first half, at most its first 60 s and from 1 s on, drawn from
+        ``seed``."""
+        extra: list[Push] = []
+        if self.random_pushes:
+            window = (1.0, max(1.0, min(duration / 2, 60.0)))
+            rng = np.random.default_rng(seed)
+            extra = random_pushes(self.random_pushes, self.push_force, window, rng)
+        return sorted([*self.pushes, *extra], key=lambda p: p.t)
+
+
+def perturb_robot(params: RobotParams, fraction: float, rng: np.random.Generator) -> RobotParams:
+    """The robot with its masses, inertias and centre-of-mass height each scaled by an
+    independent factor drawn uniformly from ``[1 - fraction, 1 + fraction]``: the real robot
+    the nominal model (used by planners and controllers) gets wrong."""
+    factor = 1.0 + fraction * rng.uniform(-1.0, 1.0, size=7)
+    return replace(
+        params,
+        ball_mass=params.ball_mass * factor[0],
+        ball_inertia=params.ball_inertia * factor[1],
+        body_mass=params.body_mass * factor[2],
+        body_inertia=tuple(float(v) for v in np.asarray(params.body_inertia) * factor[3:6]),
+        com_height=params.com_height * factor[6],
+    )

@@ -1,0 +1,162 @@
+"""Replanning the policy sequence from wherever the robot is (paper Sec. IV-D, VII).
+
+When a disturbance throws the robot out of its active policy's outer domain, the kept domains
+whose inner domain D contains its state become the new starts, each entered at the distance
+from the robot to its goal, and D* Lite repairs the cheapest path through the prepares graph
+to the goal domains: only the start moved, so most of the previous search is reused. A robot
+that came to rest outside every domain is sent to the nearest *rest point*: a position where
+some domain that leads to the goal contains the robot at rest, reachable along a straight
+line that keeps the robot's disc clear of the static obstacles.
+
+Moving obstacles (Sec. VII: dynamic obstacles) block domains for a while. At time t, a kept
+domain is *blocked* when its outer footprint, grown by the robot's radius, touches the
+region a moving obstacle sweeps over the look-ahead window ``[t, t + horizon]`` (the convex
+hull of the obstacle at both ends: the whole sweep of a translation, conservatively for a
+non-convex polygon). A blocked domain costs ``inf`` to enter and to leave in D* Lite and is
+no start, so the next path avoids it; once the sweep no longer touches it, the prepares
+graph's weights are restored. Either way only the edges of the domains whose state changed
+are updated, and D* Lite repairs its previous search.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import networkx as nx
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from ballbotnav.errors import NoPlanError
+from ballbotnav.geometry.domains import Domain, DomainArrays
+from ballbotnav.planning.dstar_lite import DStarLite
+from ballbotnav.planning.plan import Plan
+
+__all__ = ["GraphReplanner"]
+
+_LINE_SAMPLES = 16  # points of a straight track to a rest point handed to ``clear``
+
+
+class GraphReplanner:
+    """A :class:`~ballbotnav.execution.executor.Replanner` over a plan's prepares graph, by D* Lite.
+
+    ``domains`` are the kept domains of the plan (the nodes of its graph), in file order.
+    The map's moving obstacles block them as :meth:`block` finds; no domain is blocked until
+    it is first called.
+    """
+
+    def __init__(self, plan: Plan) -> None:
+        self.domains: tuple[Domain, ...] = tuple(d for d in plan.domains if d.id in plan.graph)
+        self._index = {d.id: i for i, d in enumerate(self.domains)}
+        self._arrays = DomainArrays.from_domains(self.domains)
+        self._graph: nx.DiGraph = plan.graph
+        self._search = DStarLite(plan.graph, {}, plan.goal_domains)
+        # The same graph never blocked: whether a path exists but for the blocking.
+        self._free = DStarLite(plan.graph, {}, plan.goal_domains)
+        self._obstacles = shapely.union_all([o.shape for o in plan.map.static_obstacles])
+        self._moving = plan.map.moving_obstacles
+        self._footprints = shapely.STRtree(self._arrays.footprints(outer=True))
+        self._blocked = np.zeros(len(self.domains), dtype=bool)
+        self._radius = plan.robot_radius
+        xmin, ymin, xmax, ymax = plan.map.bounds
+        self._bounds = shapely.box(xmin, ymin, xmax, ymax)
+        points = [_rest_point(d) for d in self.domains]
+        self._rest = np.array(
+            [p for p in points if p is not None and self.replan(np.r_[p, 0.0, 0.0]) is not None]
+        ).reshape(-1, 2)
+
+    @property
+    def blocked(self) -> NDArray[np.bool_]:
+        """Which of ``domains`` are blocked (S,), as of the last :meth:`block` (a copy)."""
+        return self._blocked.copy()
+
+    def block(self, t: float, horizon: float) -> bool:
+        """Block the domains that a moving obstacle will touch over ``[t, t + horizon]`` [s]
+        and unblock the others; whether any domain changed.
+
+        A domain is blocked when its outer footprint, grown by the robot radius, touches the
+        region an obstacle sweeps in that window; its in- and out-edges then cost ``inf`` in
+        the search, and regain their prepares-graph weights when it is unblocked (an edge
+        stays ``inf`` while either end is blocked).
+        """
+        blocked = np.zeros(len(self.domains), dtype=bool)
+        if self._moving:
+            swept = [o.swept_core(t, t + horizon) for o in self._moving]
+            reach = [self._radius + o.inflation for o in self._moving]
+            _, hit = self._footprints.query(swept, predicate="dwithin", distance=reach)
+            blocked[hit] = True
+        changed = np.flatnonzero(blocked != self._blocked)
+        self._blocked = blocked
+        graph, index = self._graph, self._index
+        for k in changed.tolist():
+            node = self.domains[k].id
+            for u, v, weight in [
+                *graph.in_edges(node, data="weight"),
+                *graph.out_edges(node, data="weight"),
+            ]:
+                cut = blocked[index[u]] or blocked[index[v]]
+                self._search.update_edge_cost(u, v, math.inf if cut else weight)
+        return bool(changed.size)
+
+    def replan(self, external: np.ndarray) -> list[int] | None:
+        """The cheapest path (indices into ``domains``) from the ball state ``[x, y, vx, vy]``
+        to a goal domain through unblocked domains, or None when no unblocked domain contains
+        the state or none leads on."""
+        return self._path(self._search, external, self._blocked)
+
+    def blocked_only(self, external: np.ndarray) -> bool:
+        """Whether a path from the ball state would exist if no domain were blocked (so that
+        the blocking is why :meth:`replan` finds none)."""
+        return self._path(self._free, external, np.zeros_like(self._blocked)) is not None
+
+    def _path(
+        self, search: DStarLite, external: np.ndarray, blocked: NDArray[np.bool_]
+    ) -> list[int] | None:
+        external = np.asarray(external, float)
+        inside = self._arrays.contains(external) & ~blocked
+        starts = {
+            d.id: math.dist(external[:2], d.goal_position)
+            for d, covered in zip(self.domains, inside, strict=True)
+            if covered
+        }
+        if not starts:
+            return None
+        search.move_start(starts)
+        try:
+            path = search.path()
+        except NoPlanError:
+            return None
+        return [self._index[node] for node in path]
+
+    def rest_point(
+        self, external: np.ndarray, clear: Callable[[np.ndarray], bool] | None = None
+    ) -> np.ndarray | None:
+        """The nearest rest point (2,) reachable in a straight line from the ball state
+        ``[x, y, vx, vy]`` with the robot's disc clear of the static obstacles and the bounds,
+        and, with ``clear``, whose line (as points (n, 2)) passes ``clear``; or None."""
+        here = np.asarray(external, float)[:2]
+        for k in np.argsort(np.linalg.norm(self._rest - here, axis=1), kind="stable"):
+            track = shapely.LineString([here, self._rest[k]]).buffer(self._radius)
+            if not self._bounds.contains(track) or track.intersects(self._obstacles):
+                continue
+            if clear is None or clear(np.linspace(here, self._rest[k], _LINE_SAMPLES)):
+                return self._rest[k].copy()
+        return None
+
+
+def _rest_point(domain: Domain) -> np.ndarray | None:
+    """A position on the domain's axis where its D contains the robot at rest, or None.
+
+    At rest the velocity deviation is the goal velocity: along the axis ``-speed``, using
+    ``(speed / a_du)^2`` of the cross-section; the point is half-way into the cap depth that
+    leaves, or at the cone's base for a stop policy.
+    """
+    a_u, _, a_du, _ = domain.semi_axes
+    used = (domain.speed / a_du) ** 2
+    if used >= 1.0:
+        return None
+    depth = domain.cone_length + 0.5 * a_u * math.sqrt(1.0 - used)
+    heading = np.array([math.cos(domain.heading), math.sin(domain.heading)])
+    point = domain.goal_position - depth * heading
+    return point if domain.contains(np.r_[point, 0.0, 0.0]) else None

@@ -1,0 +1,289 @@
+"""The main job: plan a policy sequence for a scenario and execute it on the 3D ballbot.
+
+:func:`simulate` runs the planner (:func:`~ballbotnav.planning.plan.plan_navigation`) and the
+hybrid executor (:func:`~ballbotnav.execution.executor.execute`) for one robot;
+:func:`trajectory_table` and :func:`summary_document` turn the result into the
+``trajectory.csv`` and ``summary.json`` outputs (``schemas/summary.schema.json``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise, perturb_robot
+from ballbotnav.execution.executor import (
+    Execution,
+    ExecutionOptions,
+    MapTarget,
+    Progress,
+    execute,
+    external_state,
+    upright_states,
+)
+from ballbotnav.execution.replanning import GraphReplanner
+from ballbotnav.io.scenario import Scenario
+from ballbotnav.planning.plan import Plan, plan_navigation
+
+__all__ = [
+    "TRAJECTORY_COLUMNS",
+    "Simulation",
+    "execute_plan",
+    "simulate",
+    "summary_document",
+    "trajectory_table",
+]
+
+TRAJECTORY_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "theta_x",
+    "theta_y",
+    "phi_x",
+    "phi_y",
+    "dtheta_x",
+    "dtheta_y",
+    "dphi_x",
+    "dphi_y",
+    "tau_x",
+    "tau_y",
+    "phi_x_des",
+    "phi_y_des",
+    "policy",
+    "x_des",
+    "y_des",
+    "vx_des",
+    "vy_des",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Simulation:
+    """A planned and executed scenario: the plan, the execution (None without a plan), the
+    limits and look-ahead it ran with, and the disturbances (``plant``: the simulated robot's
+    parameters)."""
+
+    scenario: Scenario
+    plan: Plan
+    execution: Execution | None
+    options: ExecutionOptions = field(default_factory=ExecutionOptions)
+    pushes: tuple[Push, ...] = ()
+    sensor_noise: SensorNoise | None = None
+    plant: RobotParams | None = None
+    model_error: float = 0.0
+
+    @property
+    def outcome(self) -> str:
+        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost`` or ``no-plan``."""
+        return "no-plan" if self.execution is None else str(self.execution.outcome[0])
+
+    @property
+    def robot(self) -> RobotParams:
+        return self.scenario.robot
+
+
+def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: Any) -> Execution:
+    """Run robots from ``starts`` (B, 8) through a plan's sequence in the scenario's world:
+    its goal as the target, its static and moving obstacles, the plan's robot radius,
+    replanning over the plan's prepares graph. ``options`` go to
+    :func:`~ballbotnav.execution.executor.execute`."""
+    world = scenario.map
+    return execute(
+        Ballbot(scenario.robot),
+        plan.sequence,
+        starts,
+        target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
+        obstacles=[o.shape for o in world.static_obstacles],
+        moving_obstacles=world.moving_obstacles,
+        robot_radius=plan.robot_radius,
+        replanner=GraphReplanner(plan),
+        **options,
+    )
+
+
+def simulate(
+    scenario: Scenario,
+    options: ExecutionOptions | None = None,
+    *,
+    disturbances: Disturbances | None = None,
+    seed: int = 0,
+    progress: Progress | None = None,
+) -> Simulation:
+    """Plan the scenario's policy sequence and execute it from its start state, recording.
+
+    ``disturbances`` (by default the map's ``scenario`` section) push the robot on the way,
+    give the controllers a noisy state and make the simulated robot's masses, inertias and
+    centre-of-mass height differ from the nominal ones; random pushes, noise and model error
+    are drawn from ``seed``. ``progress(t, policy_id)`` is called now and then with the
+    simulated time.
+    """
+    options = options or ExecutionOptions()
+    disturbances = scenario.disturbances if disturbances is None else disturbances
+    pushes = disturbances.all_pushes(options.duration, seed)
+    sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
+    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    world, robot = scenario.map, scenario.robot
+    plant = (
+        perturb_robot(robot, model_error, np.random.default_rng([seed, 0]))
+        if model_error
+        else robot
+    )
+    disturbed = {
+        "options": options,
+        "pushes": tuple(pushes),
+        "sensor_noise": sensor_noise,
+        "plant": plant,
+        "model_error": model_error,
+    }
+    if not plan.success:
+        return Simulation(scenario, plan, None, **disturbed)
+    y0 = upright_states(world.start_state, robot.ball_radius)
+    execution = execute_plan(
+        scenario,
+        plan,
+        y0,
+        options=options,
+        record=True,
+        progress=progress,
+        pushes=[list(pushes)] if pushes else None,
+        plant=Ballbot(plant) if model_error else None,
+        sensor_noise=sensor_noise,
+        rng=np.random.default_rng([seed, 1]),
+    )
+    return Simulation(scenario, plan, execution, **disturbed)
+
+
+def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:
+    """Header and rows of ``trajectory.csv``: one row per control step (every ``every``-th).
+
+    ``x, y, vx, vy`` are the ball centre's; ``tau_*`` the torque applied over the step that
+    starts at ``t``; ``policy`` the id of the active policy, empty while station keeping.
+    """
+    ex = sim.execution
+    if ex is None or ex.log is None:
+        return TRAJECTORY_COLUMNS, []
+    n = int(ex.steps[0])
+    dt = sim.robot.control_dt
+    keep = np.arange(0, n, every)
+    y = ex.log.y[0, keep]
+    ext = external_state(y, sim.robot.ball_radius)
+    t = keep * dt
+    numbers = np.concatenate(
+        [t[:, None], ext, y, ex.log.tau[0, keep], ex.log.phi_des[0, keep]], axis=1
+    ).tolist()
+    extra = np.concatenate([ex.log.x_des[0, keep], ex.log.v_des[0, keep]], axis=1).tolist()
+    ids = [ex.sequence[i] if i >= 0 else "" for i in ex.policy[0, keep]]
+    return TRAJECTORY_COLUMNS, [
+        [*a, pid, *b] for a, pid, b in zip(numbers, ids, extra, strict=True)
+    ]
+
+
+def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None:
+    """Smallest distance [m] between the robot's disc and an obstacle over the run (the
+    recorded steps and the final state), each moving obstacle where it was at the time; with
+    ``moving_only``, to the moving obstacles alone. None without a run or such obstacles."""
+    ex, world = sim.execution, sim.scenario.map
+    static = () if moving_only else world.static_obstacles
+    moving = world.moving_obstacles
+    if ex is None or ex.log is None or not (static or moving):
+        return None
+    n = int(ex.steps[0])
+    # The recorded steps start each control step; the final state (where a collision is
+    # detected) ends the last one.
+    y = np.concatenate([ex.log.y[0, :n], ex.final_state[:1]])
+    xy = external_state(y, sim.robot.ball_radius)[:, :2]
+    times = np.arange(n + 1) * sim.robot.control_dt
+    gaps = [obstacle.distance(xy, times).min() for obstacle in moving]
+    if static:
+        union = shapely.union_all([o.shape for o in static])
+        gaps.append(shapely.distance(union, shapely.points(xy)).min())
+    return float(min(gaps) - sim.plan.robot_radius)
+
+
+def _events(sim: Simulation) -> list[dict[str, Any]]:
+    """Pushes, policy switches, replans, recoveries and waits of the run, in time order."""
+    events: list[dict[str, Any]] = [
+        {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
+        for p in sim.pushes
+    ]
+    ex = sim.execution
+    # The executor's event details: a replan's new path, a wait's blocked domains.
+    details = {"replan": ("path", " -> "), "wait": ("blocked", ", ")}
+    if ex is not None:
+        events += [{"t": t, "kind": "switch", "from": a, "to": b} for t, a, b in ex.switches[0]]
+        for t, kind, detail in ex.events[0]:
+            key, separator = details.get(kind, ("", ""))
+            events.append({"t": t, "kind": kind, **({key: detail.split(separator)} if key else {})})
+    order = {"push": 0, "recover": 1, "wait": 2, "replan": 3, "switch": 4}
+    return sorted(events, key=lambda e: (e["t"], order[e["kind"]]))
+
+
+def summary_document(
+    sim: Simulation, *, map_path: str, policies_path: str, seed: int, wall_time: float
+) -> dict[str, Any]:
+    """The ``summary.json`` document (``schemas/summary.schema.json``)."""
+    world, robot, ex = sim.scenario.map, sim.robot, sim.execution
+    base: dict[str, Any] = {
+        "map": map_path,
+        "policies": policies_path,
+        "outcome": sim.outcome,
+        "reached_goal": sim.outcome == "reached",
+        "planned_path": list(sim.plan.path),
+    }
+    if ex is None:
+        state = np.concatenate([world.start_position, world.start_velocity])
+        rest: dict[str, Any] = {
+            "time_to_goal": None,
+            "executed": [],
+            "switches": [],
+            "duration": 0.0,
+            "steps": 0,
+            "max_lean_deg": 0.0,
+            "reason": sim.plan.reason,
+        }
+    else:
+        state = external_state(ex.final_state[0], robot.ball_radius)
+        rest = {
+            "time_to_goal": float(ex.end_time[0]) if sim.outcome == "reached" else None,
+            "executed": ex.executed[0],
+            "switches": [{"t": t, "from": a, "to": b} for t, a, b in ex.switches[0]],
+            "duration": float(ex.end_time[0]),
+            "steps": int(ex.steps[0]),
+            "max_lean_deg": math.degrees(float(ex.max_lean[0])),
+            "reason": None,
+        }
+    return {
+        **base,
+        "time_to_goal": rest["time_to_goal"],
+        "goal_error": float(np.linalg.norm(state[:2] - world.goal_position)),
+        "final_state": dict(zip(("x", "y", "vx", "vy"), map(float, state), strict=True)),
+        "executed": rest["executed"],
+        "switches": rest["switches"],
+        "replans": int(ex.replans[0]) if ex is not None else 0,
+        "pushes": [p.to_document() for p in sim.pushes],
+        "sensor_noise": None if sim.sensor_noise is None else sim.sensor_noise.to_document(),
+        "model_error": None
+        if not sim.model_error
+        else {"fraction": sim.model_error, "robot": sim.plant.to_document()},
+        "events": _events(sim),
+        "min_clearance": min_clearance(sim),
+        "min_clearance_moving": min_clearance(sim, moving_only=True),
+        "look_ahead": sim.options.look_ahead,
+        "max_lean_deg": rest["max_lean_deg"],
+        "duration": rest["duration"],
+        "steps": rest["steps"],
+        "control_dt": robot.control_dt,
+        "wall_time": wall_time,
+        "seed": seed,
+        "no_plan_reason": rest["reason"],
+        "robot": robot.to_document(),
+    }

@@ -1,0 +1,2 @@
+"""The world (bounds, obstacles, start, goal) and the policies' ice-cream hypercone domains (paper
+Sec. IV-B)."""

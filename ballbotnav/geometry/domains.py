@@ -1,0 +1,476 @@
+"""Ice-cream hypercone policy domains in the 4D external state space (paper Sec. IV-B, Fig. 3).
+
+A policy's domain lives in ``(x, y, vx, vy)``, the ball's position and velocity. In the
+policy's frame (rotated by its heading ψ, centred on its goal state ``(p_g, v_g)``) a state
+has coordinates
+
+.. math::
+
+    (d_u, d_w) = R^T(\\psi)(p - p_g), \\qquad (d_{vu}, d_{vw}) = R^T(\\psi)(v - v_g),
+
+with ``d = -d_u`` the distance behind the tip along the axis and
+``c = (d_w/a_v)^2 + (d_{vu}/a_{du})^2 + (d_{vw}/a_{dv})^2``. The inner domain D is the
+hypercone ``0 <= d <= h, c <= (d/h)^2`` fused with the semi-hyperellipsoid cap
+``d > h, ((d - h)/a_u)^2 + c <= 1``. The outer domain D' is D scaled by ``outer_scale`` = s
+about its reference point, the axis point ``d = h`` at the goal velocity: D' is the set where
+D's gauge (:func:`gauge_local`) is at most s. D' therefore surrounds D everywhere, the cone
+included: its own tip lies ``(s - 1) h`` ahead of D's, and at D's tip it still admits
+cross-sections ``c <= (s - 1)^2``. That margin is what lets a policy converge from near its
+tip (a tracking error there does not leave D'). The goal set G is the box
+``|d_u|, |d_w| <= eps_p``, ``|d_vu|, |d_vw| <= eps_v``.
+
+Every function here is vectorized: states have shape ``(..., 4)`` and results shape
+``(...,)``; a single state goes through the same code path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    import shapely
+
+    from ballbotnav.io.policies import PolicySpec
+
+__all__ = [
+    "FOOTPRINT_SEGMENTS",
+    "Domain",
+    "DomainArrays",
+    "footprint_coords",
+    "from_local",
+    "gauge_local",
+    "goal_set_corners",
+    "inside_local",
+    "outer_excess_local",
+    "scale_about_reference",
+    "to_local",
+]
+
+FOOTPRINT_SEGMENTS = 16
+"""Edges of the polygon that circumscribes a footprint's half-ellipse."""
+
+
+def _states(states: ArrayLike) -> NDArray[np.float64]:
+    s = np.asarray(states, dtype=float)
+    if s.ndim == 0 or s.shape[-1] != 4:
+        raise ValueError(f"states must have shape (..., 4) = [x, y, vx, vy], got {s.shape}")
+    return s
+
+
+def to_local(
+    states: ArrayLike,
+    goal_position: ArrayLike,
+    goal_velocity: ArrayLike,
+    heading: ArrayLike,
+) -> NDArray[np.float64]:
+    """States in a policy's frame: ``[d_u, d_w, d_vu, d_vw]``, shape ``(..., 4)``.
+
+    ``goal_position``, ``goal_velocity`` (``(..., 2)``) and ``heading`` (``(...)``, rad)
+    broadcast against ``states`` (``(..., 4)``), so one call can transform many states into
+    many frames.
+    """
+    s = _states(states)
+    heading = np.asarray(heading, dtype=float)
+    cos, sin = np.cos(heading), np.sin(heading)
+    dp = s[..., 0:2] - np.asarray(goal_position, dtype=float)
+    dv = s[..., 2:4] - np.asarray(goal_velocity, dtype=float)
+    # R^T(psi) applied to a vector (a, b): (a cos + b sin, -a sin + b cos).
+    return np.stack(
+        [
+            dp[..., 0] * cos + dp[..., 1] * sin,
+            -dp[..., 0] * sin + dp[..., 1] * cos,
+            dv[..., 0] * cos + dv[..., 1] * sin,
+            -dv[..., 0] * sin + dv[..., 1] * cos,
+        ],
+        axis=-1,
+    )
+
+
+def _cross_section(local: NDArray[np.float64], axes: NDArray[np.float64]) -> NDArray[np.float64]:
+    return (
+        (local[..., 1] / axes[..., 1]) ** 2
+        + (local[..., 2] / axes[..., 2]) ** 2
+        + (local[..., 3] / axes[..., 3]) ** 2
+    )
+
+
+def inside_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> NDArray[np.bool_]:
+    """Membership of local states in the ice-cream hypercone, exactly as defined (Sec. IV-B).
+
+    Parameters
+    ----------
+    local : array_like, shape (..., 4)
+        ``[d_u, d_w, d_vu, d_vw]`` from :func:`to_local`.
+    axes : array_like, shape (..., 4)
+        Semi-axes ``[a_u, a_v, a_du, a_dv]``.
+    cone_length : array_like, shape (...)
+        Hypercone height ``h``.
+
+    Returns
+    -------
+    ndarray of bool, shape (...)
+        ``d >= 0`` and either ``d <= h, c <= (d/h)^2`` or ``d > h, ((d-h)/a_u)^2 + c <= 1``.
+    """
+    local = np.asarray(local, dtype=float)
+    axes = np.asarray(axes, dtype=float)
+    h = np.asarray(cone_length, dtype=float)
+    d = -local[..., 0]
+    c = _cross_section(local, axes)
+    cone = (d <= h) & (c <= (d / h) ** 2)
+    cap = (d > h) & (((d - h) / axes[..., 0]) ** 2 + c <= 1.0)
+    return (d >= 0.0) & (cone | cap)
+
+
+def gauge_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> NDArray[np.float64]:
+    """Minkowski gauge of the hypercone about the axis point ``d = h`` (at the goal velocity).
+
+    With ``e = d - h`` and ``q = sqrt(c)``, the ray from the reference point through a state
+    leaves the domain through the cap when ``e >= 0`` and through the cone otherwise:
+
+    .. math::
+
+        \\gamma = \\sqrt{(e/a_u)^2 + q^2} \\; (e \\ge 0), \\qquad
+        \\gamma = q - e/h \\; (e < 0).
+
+    The gauge is continuous, positively homogeneous about the reference point, equal to 1 on
+    the boundary, and ``gauge <= 1`` exactly where :func:`inside_local` holds.
+    """
+    local = np.asarray(local, dtype=float)
+    axes = np.asarray(axes, dtype=float)
+    h = np.asarray(cone_length, dtype=float)
+    e = -local[..., 0] - h
+    q2 = _cross_section(local, axes)
+    cap = np.sqrt((e / axes[..., 0]) ** 2 + q2)
+    cone = np.sqrt(q2) - e / h
+    return np.where(e >= 0.0, cap, cone)
+
+
+def outer_excess_local(
+    local: ArrayLike,
+    axes: ArrayLike,
+    cone_length: ArrayLike,
+    outer_scale: ArrayLike,
+    margin: float = 0.0,
+) -> NDArray[np.float64]:
+    """How far local states lie outside D' (``<= 0`` inside), in units of D's gauge.
+
+    D' is where D's gauge is at most ``outer_scale`` = s. With ``margin`` m the limit is
+    ``1 + (1 - m)(s - 1)``: D' less the fraction m of the gap between D and D' (m = 1 is D
+    itself), the room a planned trajectory keeps.
+    """
+    limit = 1.0 + (1.0 - margin) * (np.asarray(outer_scale, dtype=float) - 1.0)
+    return gauge_local(local, axes, cone_length) - limit
+
+
+def scale_about_reference(
+    local: ArrayLike, cone_length: ArrayLike, scale: ArrayLike
+) -> NDArray[np.float64]:
+    """Local states ``(..., 4)`` scaled by ``scale`` about the reference point ``d = h``.
+
+    Maps D onto D' (``scale`` = outer_scale) and, with ``1 / scale``, D' back onto D.
+    """
+    local = np.asarray(local, dtype=float)
+    h = np.asarray(cone_length, dtype=float)[..., None]
+    scale = np.asarray(scale, dtype=float)[..., None]
+    reference = np.concatenate([-h, np.zeros_like(h).repeat(3, axis=-1)], axis=-1)
+    return reference + scale * (local - reference)
+
+
+def footprint_coords(
+    goal_position: ArrayLike,
+    heading: ArrayLike,
+    axes: ArrayLike,
+    cone_length: ArrayLike,
+    scale: ArrayLike = 1.0,
+) -> NDArray[np.float64]:
+    """Vertices of footprints, shape ``(..., FOOTPRINT_SEGMENTS + 3, 2)``, counter-clockwise.
+
+    The projection of the hypercone on the (x, y) plane is the triangle from the tip to the
+    cap base (half-width ``a_v`` at ``d = h``) plus the half-ellipse of semi-axes
+    ``(a_u, a_v)`` behind it. The half-ellipse is replaced by the polygon whose edges are
+    tangent to it (vertices pushed out by ``1/cos(delta)``), so the polygon contains the
+    exact projection and exceeds it by less than 0.5 % of the semi-axes: collision checks
+    stay conservative. With ``scale`` = s the polygon is scaled by s about the axis point
+    ``d = h``: the footprint of D' (see the module docstring).
+    """
+    axes = np.asarray(axes, dtype=float)
+    scale = np.asarray(scale, dtype=float)[..., None]
+    h = np.asarray(cone_length, dtype=float)[..., None]
+    a_u = axes[..., 0:1]
+    a_v = axes[..., 1:2]
+    delta = math.pi / (2 * FOOTPRINT_SEGMENTS)
+    # Mid-angles of the tangent segments, from the +w side (phi = pi/2) round to -w.
+    phi = math.pi / 2 - delta * (1 + 2 * np.arange(FOOTPRINT_SEGMENTS))
+    grow = 1.0 / math.cos(delta)
+    d = np.concatenate([np.zeros_like(h), h, h + a_u * grow * np.cos(phi), h], axis=-1)
+    w = np.concatenate([np.zeros_like(h), a_v, a_v * grow * np.sin(phi), -a_v], axis=-1)
+    # Local (d_u, d_w) = (-d, w): tip, +w side, round the back, -w side is counter-clockwise.
+    local = np.stack([-d, w, np.zeros_like(d), np.zeros_like(d)], axis=-1)
+    local = scale_about_reference(local, h, scale)
+    goal = np.asarray(goal_position, dtype=float)[..., None, :]
+    heading = np.asarray(heading, dtype=float)[..., None]
+    return from_local(local, goal, np.zeros_like(goal), heading)[..., :2]
+
+
+@dataclass(frozen=True, eq=False)
+class Domain:
+    """The domain and goal set of one control policy (paper Sec. IV-B, IV-C).
+
+    Attributes
+    ----------
+    id : str
+        The policy's id.
+    kind : {"stop", "flow"}
+        Stopping (goal at rest) or flow-through (goal at ``speed`` along ``heading``).
+    goal_position : ndarray, shape (2,)
+        Tip position ``p_g`` [m].
+    heading : float
+        Direction of travel at the tip ψ [rad].
+    speed : float
+        Exit speed [m/s]; 0 for a stop policy.
+    semi_axes : ndarray, shape (4,)
+        ``[a_u, a_v, a_du, a_dv]``: cap depth along the axis [m], lateral half-width [m],
+        along-axis and lateral velocity half-widths [m/s].
+    cone_length : float
+        Hypercone height ``h`` [m].
+    outer_scale : float
+        Factor s (>= 1) from D to D' about D's reference point (the axis point ``d = h``).
+    goal_set : tuple of float
+        ``(eps_p, eps_v)``: half-widths of the goal-set box [m, m/s].
+    """
+
+    id: str
+    kind: str
+    goal_position: NDArray[np.float64]
+    heading: float
+    speed: float
+    semi_axes: NDArray[np.float64]
+    cone_length: float
+    outer_scale: float
+    goal_set: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        for name in ("goal_position", "semi_axes"):
+            value = np.array(getattr(self, name), dtype=float)
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def from_policy(cls, spec: PolicySpec) -> Domain:
+        """The domain of a policy read from a policy-placement file."""
+        return cls(
+            id=spec.id,
+            kind=spec.kind,
+            goal_position=np.array(spec.goal, dtype=float),
+            heading=math.radians(spec.heading),
+            speed=spec.speed,
+            semi_axes=np.array(spec.ellipsoid, dtype=float),
+            cone_length=spec.cone_length,
+            outer_scale=spec.outer_scale,
+            goal_set=spec.goal_set,
+        )
+
+    @property
+    def goal_velocity(self) -> NDArray[np.float64]:
+        """``v_g = speed (cos ψ, sin ψ)``; zero for a stop policy."""
+        return self.speed * np.array([math.cos(self.heading), math.sin(self.heading)])
+
+    @property
+    def goal_state(self) -> NDArray[np.float64]:
+        """The tip state ``[x, y, vx, vy]``."""
+        return np.concatenate([self.goal_position, self.goal_velocity])
+
+    def _scale(self, outer: bool) -> float:
+        return self.outer_scale if outer else 1.0
+
+    def local(self, states: ArrayLike) -> NDArray[np.float64]:
+        """States in this policy's frame, ``[d_u, d_w, d_vu, d_vw]`` (see :func:`to_local`)."""
+        return to_local(states, self.goal_position, self.goal_velocity, self.heading)
+
+    def contains(self, states: ArrayLike, *, outer: bool = False) -> NDArray[np.bool_]:
+        """Whether states ``(..., 4)`` lie in D (or in D' with ``outer=True``)."""
+        local = self.local(states)
+        if outer:
+            excess = outer_excess_local(local, self.semi_axes, self.cone_length, self.outer_scale)
+            return excess <= 0.0
+        return inside_local(local, self.semi_axes, self.cone_length)
+
+    def gauge(self, states: ArrayLike, *, outer: bool = False) -> NDArray[np.float64]:
+        """Minkowski gauge of D (or D') about the axis point ``d = h`` at the goal velocity.
+
+        ``<= 1`` exactly inside, 1 on the boundary, growing linearly along rays outward; a
+        trajectory with ``gauge <= 1 - margin`` keeps a relative margin to the boundary.
+        D' is D scaled about the same point, so its gauge is D's divided by ``outer_scale``.
+        """
+        g = gauge_local(self.local(states), self.semi_axes, self.cone_length)
+        return g / self._scale(outer)
+
+    def in_goal_set(self, states: ArrayLike) -> NDArray[np.bool_]:
+        """Whether states ``(..., 4)`` lie in the goal set G, the box about the tip state."""
+        local = np.abs(self.local(states))
+        eps_p, eps_v = self.goal_set
+        return (
+            (local[..., 0] <= eps_p)
+            & (local[..., 1] <= eps_p)
+            & (local[..., 2] <= eps_v)
+            & (local[..., 3] <= eps_v)
+        )
+
+    def goal_set_corners(self) -> NDArray[np.float64]:
+        """The 16 corner states of G, shape (16, 4); G ⊂ D(other) iff all 16 are in D."""
+        return goal_set_corners(
+            self.goal_position, self.goal_velocity, self.heading, np.asarray(self.goal_set)
+        )
+
+    def footprint(self, *, outer: bool = True) -> shapely.Polygon:
+        """The (x, y) projection of D' (or D with ``outer=False``) as a shapely polygon."""
+        import shapely
+
+        coords = footprint_coords(
+            self.goal_position,
+            self.heading,
+            self.semi_axes,
+            self.cone_length,
+            self._scale(outer),
+        )
+        return shapely.Polygon(coords)
+
+    def sample(
+        self, n: int, rng: np.random.Generator, *, outer: bool = False
+    ) -> NDArray[np.float64]:
+        """``n`` states drawn uniformly from D (or D'), shape (n, 4).
+
+        Rejection sampling in D's bounding box in its own frame (acceptance about 20 % for
+        the default proportions), scaled about the reference point for D', then rotated and
+        shifted into the world: affine maps keep uniformity.
+        """
+        axes, h = self.semi_axes, self.cone_length
+        low = np.array([-(h + axes[0]), -axes[1], -axes[2], -axes[3]])
+        high = np.array([0.0, axes[1], axes[2], axes[3]])
+        kept: list[NDArray[np.float64]] = []
+        count = 0
+        while count < n:
+            batch = rng.uniform(low, high, size=(max(6 * (n - count), 16), 4))
+            batch = batch[inside_local(batch, axes, h)]
+            kept.append(batch)
+            count += len(batch)
+        local = scale_about_reference(np.concatenate(kept)[:n], h, self._scale(outer))
+        return from_local(local, self.goal_position, self.goal_velocity, self.heading)
+
+
+def from_local(
+    local: ArrayLike, goal_position: ArrayLike, goal_velocity: ArrayLike, heading: ArrayLike
+) -> NDArray[np.float64]:
+    """Inverse of :func:`to_local`: world states ``[x, y, vx, vy]`` from frame coordinates."""
+    local = _states(local)
+    heading = np.asarray(heading, dtype=float)
+    cos, sin = np.cos(heading), np.sin(heading)
+    p = np.asarray(goal_position, dtype=float)
+    v = np.asarray(goal_velocity, dtype=float)
+    return np.stack(
+        [
+            p[..., 0] + local[..., 0] * cos - local[..., 1] * sin,
+            p[..., 1] + local[..., 0] * sin + local[..., 1] * cos,
+            v[..., 0] + local[..., 2] * cos - local[..., 3] * sin,
+            v[..., 1] + local[..., 2] * sin + local[..., 3] * cos,
+        ],
+        axis=-1,
+    )
+
+
+_CORNER_SIGNS = np.array(
+    [[su, sw, svu, svw] for su in (-1, 1) for sw in (-1, 1) for svu in (-1, 1) for svw in (-1, 1)],
+    dtype=float,
+)
+
+
+def goal_set_corners(
+    goal_position: ArrayLike, goal_velocity: ArrayLike, heading: ArrayLike, goal_set: ArrayLike
+) -> NDArray[np.float64]:
+    """Corner states of goal-set boxes, shape ``(..., 16, 4)`` (batched over policies).
+
+    ``goal_set`` is ``(..., 2)`` = ``[eps_p, eps_v]``.
+    """
+    eps = np.asarray(goal_set, dtype=float)
+    half = np.stack([eps[..., 0], eps[..., 0], eps[..., 1], eps[..., 1]], axis=-1)
+    local = _CORNER_SIGNS * half[..., None, :]
+    return from_local(
+        local,
+        np.asarray(goal_position, dtype=float)[..., None, :],
+        np.asarray(goal_velocity, dtype=float)[..., None, :],
+        np.asarray(heading, dtype=float)[..., None],
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class DomainArrays:
+    """Many domains as arrays (structure of arrays), for batched geometry over policies.
+
+    Row ``k`` describes ``domains[k]``; shapes are ``(N,)``, ``(N, 2)`` or ``(N, 4)``.
+    """
+
+    ids: tuple[str, ...]
+    goal_position: NDArray[np.float64]
+    goal_velocity: NDArray[np.float64]
+    heading: NDArray[np.float64]
+    semi_axes: NDArray[np.float64]
+    cone_length: NDArray[np.float64]
+    outer_scale: NDArray[np.float64]
+    goal_set: NDArray[np.float64]
+
+    @classmethod
+    def from_domains(cls, domains: list[Domain] | tuple[Domain, ...]) -> DomainArrays:
+        """Stack the parameters of ``domains`` (in order)."""
+        n = len(domains)
+        heading = np.array([d.heading for d in domains], dtype=float)
+        speed = np.array([d.speed for d in domains], dtype=float)
+        return cls(
+            ids=tuple(d.id for d in domains),
+            goal_position=np.array([d.goal_position for d in domains], dtype=float).reshape(n, 2),
+            goal_velocity=speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1),
+            heading=heading,
+            semi_axes=np.array([d.semi_axes for d in domains], dtype=float).reshape(n, 4),
+            cone_length=np.array([d.cone_length for d in domains], dtype=float),
+            outer_scale=np.array([d.outer_scale for d in domains], dtype=float),
+            goal_set=np.array([d.goal_set for d in domains], dtype=float).reshape(n, 2),
+        )
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def take(self, index: NDArray[np.intp]) -> DomainArrays:
+        """The rows ``index``, in that order."""
+        return DomainArrays(
+            ids=tuple(self.ids[k] for k in index.tolist()),
+            goal_position=self.goal_position[index],
+            goal_velocity=self.goal_velocity[index],
+            heading=self.heading[index],
+            semi_axes=self.semi_axes[index],
+            cone_length=self.cone_length[index],
+            outer_scale=self.outer_scale[index],
+            goal_set=self.goal_set[index],
+        )
+
+    def contains(self, state: ArrayLike) -> NDArray[np.bool_]:
+        """Whether one state ``(4,)`` lies in each inner domain D: shape (N,)."""
+        local = to_local(state, self.goal_position, self.goal_velocity, self.heading)
+        return inside_local(local, self.semi_axes, self.cone_length)
+
+    def footprints(self, *, outer: bool = True) -> NDArray[np.object_]:
+        """Footprints of D' (or D) as an array of shapely polygons, shape (N,)."""
+        import shapely
+
+        scale = self.outer_scale if outer else np.ones(len(self))
+        coords = footprint_coords(
+            self.goal_position, self.heading, self.semi_axes, self.cone_length, scale
+        )
+        return shapely.polygons(coords)
+
+    def reach(self) -> NDArray[np.float64]:
+        """Largest distance from each tip to a position in its inner domain D [m]."""
+        return np.hypot(self.cone_length + self.semi_axes[:, 0], self.semi_axes[:, 1])

@@ -1,0 +1,145 @@
+"""Policy-placement files: where the control policies' domains sit in the 4D state space.
+
+A policy-placement file (YAML, ``schemas/policies.schema.json``) lists policies, each of type
+``stop`` (comes to rest at its goal, paper Sec. IV-C (i)) or ``flow`` (passes through its goal
+at ``speed`` along ``heading``, Sec. IV-C (ii)). Every field of ``defaults`` can be overridden
+per policy. After the schema, the semantic checks: unique ids, a stop policy gives no speed,
+a flow policy has a speed > 0, and every domain parameter is given somewhere.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any
+
+from ballbotnav.errors import InputError, Problem
+from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
+
+__all__ = ["BUILTIN_DEFAULTS", "PolicySpec", "load_policies", "policies_from_document"]
+
+BUILTIN_DEFAULTS: dict[str, Any] = {"outer_scale": 1.75, "goal_set": (0.08, 0.08)}
+"""Defaults that apply when neither the policy nor the file's ``defaults`` give the field."""
+
+_REQUIRED = ("ellipsoid", "cone_length")
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """One policy as the file gives it, with the defaults merged in.
+
+    Attributes
+    ----------
+    id : str
+    kind : {"stop", "flow"}
+    goal : tuple of float
+        Tip position ``(x, y)`` [m].
+    heading : float
+        Direction of travel at the tip [degrees].
+    speed : float
+        Exit speed [m/s]; 0 for a stop policy.
+    ellipsoid : tuple of float
+        ``(a_u, a_v, a_du, a_dv)`` [m, m, m/s, m/s].
+    cone_length : float
+        [m].
+    outer_scale : float
+        >= 1.
+    goal_set : tuple of float
+        ``(eps_p, eps_v)`` [m, m/s].
+    """
+
+    id: str
+    kind: str
+    goal: tuple[float, float]
+    heading: float
+    speed: float
+    ellipsoid: tuple[float, float, float, float]
+    cone_length: float
+    outer_scale: float
+    goal_set: tuple[float, float]
+
+
+def _speed(kind: str, item: dict[str, Any], merged: dict[str, Any]) -> float | str:
+    """The exit speed of a policy, or what is wrong with it."""
+    if kind == "stop":
+        if item.get("speed", 0) != 0:
+            return "a stop policy ends at rest: remove speed (or make it a flow policy)"
+        return 0.0
+    if "speed" not in merged:
+        return "missing: a flow policy needs an exit speed (here or in defaults)"
+    if merged["speed"] <= 0:
+        return f"a flow policy needs an exit speed > 0, got {merged['speed']!r}"
+    return float(merged["speed"])
+
+
+def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
+    """Validate a parsed policy-placement document and merge the defaults into each policy.
+
+    The semantic checks run on every policy the schema accepted, so one pass reports every
+    problem.
+
+    Raises
+    ------
+    InputError
+        Listing every problem, each naming ``source`` and the field.
+    """
+    problems = validate(doc, "policies", source)
+    blocked = blocked_by(problems)
+    if blocked("policies", inner=False):
+        raise InputError(problems)
+    given = {} if blocked("defaults", inner=False) else doc.get("defaults", {})
+    defaults = {
+        **BUILTIN_DEFAULTS,
+        **{k: v for k, v in given.items() if not blocked(f"defaults.{k}")},
+    }
+    specs: list[PolicySpec] = []
+    ids: list[tuple[str, str]] = []
+    for index, item in enumerate(doc["policies"]):
+        field = f"policies[{index}]"
+        if blocked(field, inner=False):
+            continue
+        # Each check runs on the fields it needs, so a bad goal does not hide a bad speed.
+        if not blocked(f"{field}.id"):
+            ids.append((field, item["id"]))
+        merged = {**defaults, **item}
+        # A default that is itself wrong has been reported; its absence is no news.
+        missing = [k for k in _REQUIRED if k not in merged and not blocked(f"defaults.{k}")]
+        for key in missing:
+            problems.append(
+                Problem(source, f"{field}.{key}", "missing (give it here or in defaults)")
+            )
+        if blocked(f"{field}.type") or blocked(f"{field}.speed"):
+            continue
+        speed = _speed(item["type"], item, merged)
+        if isinstance(speed, str) and not ("speed" not in item and blocked("defaults.speed")):
+            problems.append(Problem(source, f"{field}.speed", speed))
+        if problems or blocked(field):
+            continue  # the file is rejected: only the checks matter from here on
+        specs.append(
+            PolicySpec(
+                id=item["id"],
+                kind=item["type"],
+                goal=(float(item["goal"][0]), float(item["goal"][1])),
+                heading=float(item["heading"]),
+                speed=speed,
+                ellipsoid=tuple(float(v) for v in merged["ellipsoid"]),
+                cone_length=float(merged["cone_length"]),
+                outer_scale=float(merged["outer_scale"]),
+                goal_set=(float(merged["goal_set"][0]), float(merged["goal_set"][1])),
+            )
+        )
+    problems.extend(duplicate_ids(ids, source))
+    if problems:
+        raise InputError(problems)
+    return tuple(specs)
+
+
+def load_policies(path: str | os.PathLike[str]) -> tuple[PolicySpec, ...]:
+    """Load and validate a policy-placement file, in file order.
+
+    Raises
+    ------
+    InputError
+        Every problem found, each naming the file and the field.
+    """
+    return policies_from_document(load_yaml(path), str(path))

@@ -1,0 +1,57 @@
+"""A navigation problem's inputs loaded and validated together: map, policies, robot."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.errors import InputError, Problem
+from ballbotnav.execution.disturbances import Disturbances
+from ballbotnav.geometry.world import Map
+from ballbotnav.io.maps import load_map_scenario
+from ballbotnav.io.policies import PolicySpec, load_policies
+from ballbotnav.io.robot import load_robot
+
+__all__ = ["Scenario", "load_scenario"]
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """The inputs of a navigation problem, loaded and validated together."""
+
+    map: Map
+    policies: tuple[PolicySpec, ...]
+    robot: RobotParams
+    disturbances: Disturbances = field(default_factory=Disturbances)
+    """The map file's ``scenario`` section: what ``ballbotnav simulate`` disturbs runs with."""
+
+
+def load_scenario(
+    map_path: str | os.PathLike[str],
+    policies_path: str | os.PathLike[str],
+    robot_path: str | os.PathLike[str] | None = None,
+) -> Scenario:
+    """Load a map, a policy-placement file and an optional robot file.
+
+    Raises
+    ------
+    InputError
+        Every problem in every file (all files are read even when one is bad).
+    """
+    problems: list[Problem] = []
+    loaded: list[Any] = []
+    for loader, path in (
+        (load_map_scenario, map_path),
+        (load_policies, policies_path),
+        (load_robot, robot_path),
+    ):
+        try:
+            loaded.append(loader(path))
+        except InputError as exc:
+            problems.extend(exc.problems)
+    if problems:
+        raise InputError(problems)
+    (world, disturbances), policies, robot = loaded
+    return Scenario(map=world, policies=policies, robot=robot, disturbances=disturbances)

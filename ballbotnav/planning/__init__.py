@@ -1,0 +1,2 @@
+"""Planning the policy sequence (paper Sec. IV-D, V): domain screening, the prepares graph, A*, D*
+Lite."""

@@ -1,0 +1,300 @@
+"""Collision filtering of policy domains and the prepares graph (paper Sec. IV-A, IV-D, V).
+
+A domain is removed when its outer footprint (the projection of D'), grown by the robot's
+radius, touches a static obstacle or leaves the workspace bounds (a moving obstacle passes:
+it blocks domains for a while during execution, see :mod:`ballbotnav.execution.replanning`). On the
+kept domains, policy i *prepares* policy j (``Φi ⪰ Φj``) when its goal set lies in j's inner
+domain, ``G(Φi) ⊂ D(Φj)``; since D is convex and G a box, that holds exactly when the 16
+corners of G lie in D. Both steps use spatial indexes (an STRtree over the obstacles, a
+KD-tree over the goal positions), so their cost grows about linearly with the number of
+policies.
+"""
+
+from __future__ import annotations
+
+import gc
+import logging
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from ballbotnav.geometry.domains import (
+    Domain,
+    DomainArrays,
+    goal_set_corners,
+    inside_local,
+    to_local,
+)
+from ballbotnav.geometry.world import Map
+
+__all__ = ["Screening", "prepares", "prepares_graph", "screen_domains"]
+
+logger = logging.getLogger(__name__)
+
+_CHUNK = 1 << 15
+"""Candidate pairs tested at once (16 corners x 4 values x 8 bytes each: ~16 MB a chunk)."""
+
+
+@dataclass(frozen=True)
+class Screening:
+    """The collision check of one domain's outer footprint against the map.
+
+    Attributes
+    ----------
+    id : str
+        The policy's id.
+    collides : tuple of str
+        Ids of the static obstacles the grown outer footprint touches, in map order.
+    in_bounds : bool
+        Whether the grown outer footprint lies inside the workspace bounds.
+    clearance : float or None
+        Distance from the outer footprint to the nearest static obstacle minus the robot
+        radius [m]: the gap the robot's disc keeps anywhere in D'. Negative (at most by the
+        radius) when it collides; None when the map has no static obstacles.
+    """
+
+    id: str
+    collides: tuple[str, ...]
+    in_bounds: bool
+    clearance: float | None
+
+    @property
+    def removed(self) -> bool:
+        """Whether the domain is dropped before building the prepares graph."""
+        return bool(self.collides) or not self.in_bounds
+
+
+def screen_domains(domains: Sequence[Domain], world: Map, robot_radius: float) -> list[Screening]:
+    """Check every domain's outer footprint, grown by ``robot_radius``, against ``world``:
+    its bounds and its static obstacles (moving ones never remove a domain).
+
+    Circles are tested exactly (distance to the centre against radius plus robot radius);
+    footprints are polygons that contain the exact projection of D' (see
+    :func:`~ballbotnav.geometry.domains.footprint_coords`), so the test is conservative.
+
+    Returns
+    -------
+    list of Screening
+        One per domain, in the order given.
+    """
+    arrays = DomainArrays.from_domains(list(domains))
+    n = len(arrays)
+    footprints = arrays.footprints(outer=True)
+    xmin, ymin, xmax, ymax = world.bounds
+    box = shapely.bounds(footprints).reshape(n, 4)
+    in_bounds = (
+        (box[:, 0] - robot_radius >= xmin)
+        & (box[:, 1] - robot_radius >= ymin)
+        & (box[:, 2] + robot_radius <= xmax)
+        & (box[:, 3] + robot_radius <= ymax)
+    )
+    collides: list[list[str]] = [[] for _ in range(n)]
+    clearance: NDArray[np.float64] | None = None
+    static = world.static_obstacles
+    if static:
+        cores = np.array([o.core for o in static], dtype=object)
+        inflation = np.array([o.inflation for o in static])
+        tree = shapely.STRtree(cores)
+        hit_domain, hit_obstacle = _surface_within(
+            tree, footprints, cores, inflation, np.full(n, robot_radius)
+        )
+        for k, o in sorted(zip(hit_domain.tolist(), hit_obstacle.tolist(), strict=True)):
+            collides[k].append(static[o].id)
+        clearance = _nearest_surface(tree, footprints, cores, inflation) - robot_radius
+    screened = [
+        Screening(
+            id=arrays.ids[k],
+            collides=tuple(collides[k]),
+            in_bounds=bool(in_bounds[k]),
+            clearance=None if clearance is None else float(clearance[k]),
+        )
+        for k in range(n)
+    ]
+    logger.info(
+        "collision filtering: %d of %d domains removed", sum(s.removed for s in screened), n
+    )
+    return screened
+
+
+def _surface_distance(
+    footprints: NDArray[np.object_],
+    cores: NDArray[np.object_],
+    inflation: NDArray[np.float64],
+    domain: NDArray[np.intp],
+    obstacle: NDArray[np.intp],
+) -> NDArray[np.float64]:
+    gap = shapely.distance(footprints[domain], cores[obstacle]) - inflation[obstacle]
+    return np.maximum(gap, 0.0)
+
+
+def _surface_within(
+    tree: shapely.STRtree,
+    footprints: NDArray[np.object_],
+    cores: NDArray[np.object_],
+    inflation: NDArray[np.float64],
+    distance: NDArray[np.float64],
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Pairs (domain, obstacle) whose surfaces are within ``distance[domain]`` of each other."""
+    domain, obstacle = tree.query(
+        footprints, predicate="dwithin", distance=distance + inflation.max()
+    )
+    near = _surface_distance(footprints, cores, inflation, domain, obstacle) <= distance[domain]
+    return domain[near], obstacle[near]
+
+
+def _nearest_surface(
+    tree: shapely.STRtree,
+    footprints: NDArray[np.object_],
+    cores: NDArray[np.object_],
+    inflation: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Distance from each footprint to the nearest obstacle surface.
+
+    The nearest core bounds the answer from above; every obstacle that could beat that bound
+    has its core within the bound plus the largest circle radius, so one more query finds it.
+    """
+    (domain, obstacle), _ = tree.query_nearest(footprints, return_distance=True)
+    bound = np.full(len(footprints), np.inf)
+    np.minimum.at(bound, domain, _surface_distance(footprints, cores, inflation, domain, obstacle))
+    domain, obstacle = tree.query(footprints, predicate="dwithin", distance=bound + inflation.max())
+    nearest = bound.copy()
+    np.minimum.at(
+        nearest, domain, _surface_distance(footprints, cores, inflation, domain, obstacle)
+    )
+    return nearest
+
+
+def prepares(first: Domain, second: Domain) -> bool:
+    """Whether ``first`` prepares ``second``: ``G(first) ⊂ D(second)`` (Sec. IV-A)."""
+    return bool(np.all(second.contains(first.goal_set_corners())))
+
+
+def _candidate_pairs(arrays: DomainArrays) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Pairs (i, j), i != j, whose goal-set corners can reach j's inner domain.
+
+    A corner of G(i) lies within ``sqrt(2) eps_p`` of i's goal; every position of D(j) lies
+    within :meth:`DomainArrays.reach` of j's tip. A KD-tree over the goals gives the pairs
+    within the largest such radius (in C), which are then cut to each j's own radius.
+    Sorted by (i, j).
+    """
+    positions = arrays.goal_position
+    radius = arrays.reach() + np.sqrt(2.0) * float(arrays.goal_set[:, 0].max())
+    pairs = cKDTree(positions).query_pairs(float(radius.max()), output_type="ndarray")
+    i = np.concatenate([pairs[:, 0], pairs[:, 1]]).astype(np.intp)
+    j = np.concatenate([pairs[:, 1], pairs[:, 0]]).astype(np.intp)
+    near = np.linalg.norm(positions[i] - positions[j], axis=1) <= radius[j]
+    i, j = i[near], j[near]
+    return _sorted_pairs(i, j, len(arrays))
+
+
+def _sorted_pairs(
+    i: NDArray[np.intp], j: NDArray[np.intp], n: int
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    order = np.argsort(i.astype(np.int64) * n + j, kind="stable")
+    return i[order], j[order]
+
+
+def _spatial_order(positions: NDArray[np.float64], cell: float) -> NDArray[np.intp]:
+    """An order of the points that visits them cell by cell (row by row of cells)."""
+    cells = np.floor((positions - positions.min(axis=0)) / cell)
+    return np.lexsort((cells[:, 0], cells[:, 1]))
+
+
+def _prepares_pairs(
+    arrays: DomainArrays, i: NDArray[np.intp], j: NDArray[np.intp]
+) -> NDArray[np.bool_]:
+    """``G(i) ⊂ D(j)`` for each candidate pair, batched over pairs."""
+    result = np.zeros(len(i), dtype=bool)
+    for start in range(0, len(i), _CHUNK):
+        ii, jj = i[start : start + _CHUNK], j[start : start + _CHUNK]
+        frame = (arrays.goal_position[jj], arrays.goal_velocity[jj], arrays.heading[jj])
+        # The box centre (i's tip state) must be inside; it is cheap and rejects most pairs.
+        tips = np.concatenate([arrays.goal_position[ii], arrays.goal_velocity[ii]], axis=-1)
+        ok = inside_local(to_local(tips, *frame), arrays.semi_axes[jj], arrays.cone_length[jj])
+        ii, jj = ii[ok], jj[ok]
+        corners = goal_set_corners(
+            arrays.goal_position[ii],
+            arrays.goal_velocity[ii],
+            arrays.heading[ii],
+            arrays.goal_set[ii],
+        )
+        local = to_local(
+            corners,
+            arrays.goal_position[jj][:, None, :],
+            arrays.goal_velocity[jj][:, None, :],
+            arrays.heading[jj][:, None],
+        )
+        inside = inside_local(
+            local, arrays.semi_axes[jj][:, None, :], arrays.cone_length[jj][:, None]
+        ).all(axis=1)
+        result[start + np.flatnonzero(ok)[inside]] = True
+    return result
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector while filling a graph.
+
+    Inserting 10^5 nodes allocates as many dicts, which sets off full collections that
+    rescan every object alive (the loaded policies among them): a third of the build time
+    at that size, and growing with it. The graph's dicts form no cycles, so nothing is lost.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def prepares_graph(domains: Sequence[Domain]) -> nx.DiGraph:
+    """The prepares graph of ``domains`` (Sec. IV-D, Fig. 4b).
+
+    Nodes are the policy ids, in the order given, with attributes ``kind`` and ``position``
+    (the goal position). An edge i → j means i prepares j; its ``weight`` is the Euclidean
+    distance between the goal positions. Candidate pairs come from a KD-tree over the goal
+    positions, so the graph is built without comparing all pairs.
+    """
+    arrays = DomainArrays.from_domains(list(domains))
+    if len(arrays) < 2:
+        i = j = np.empty(0, dtype=np.intp)
+        pairs = 0
+    else:
+        # Working in an order that visits the goals cell by cell keeps the domains of a
+        # candidate pair close in memory; with 10^5 policies the batched tests run faster.
+        order = _spatial_order(arrays.goal_position, float(arrays.reach().max()))
+        near = arrays.take(order)
+        i, j = _candidate_pairs(near)
+        linked = _prepares_pairs(near, i, j)
+        pairs = len(linked)
+        i, j = _sorted_pairs(order[i[linked]], order[j[linked]], len(arrays))
+    weight = np.linalg.norm(arrays.goal_position[i] - arrays.goal_position[j], axis=1)
+    ids = arrays.ids
+    graph = nx.DiGraph()
+    with _collector_paused():
+        graph.add_nodes_from(
+            (d.id, {"kind": d.kind, "position": (float(p[0]), float(p[1]))})
+            for d, p in zip(domains, arrays.goal_position.tolist(), strict=True)
+        )
+        graph.add_weighted_edges_from(
+            zip(
+                [ids[k] for k in i.tolist()],
+                [ids[k] for k in j.tolist()],
+                weight.tolist(),
+                strict=True,
+            )
+        )
+    logger.info(
+        "prepares graph: %d nodes, %d edges (%d candidate pairs)",
+        graph.number_of_nodes(),
+        graph.number_of_edges(),
+        pairs,
+    )
+    return graph

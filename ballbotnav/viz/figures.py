@@ -1,0 +1,715 @@
+"""Figures: the plan (paper Fig. 4a/5 without the trajectory), the prepares graph (Fig. 4b) and
+a simulated run (Fig. 5-7: paths, positions and body angles against time).
+
+Every plot function takes ``ax=None`` (a new figure is made, without pyplot, on the Agg
+canvas), draws, and returns the figure; nothing is ever shown. :func:`save_figure` writes a
+PNG atomically and byte-reproducibly. The building blocks (:func:`draw_map`,
+:func:`draw_footprints`) are shared by the plot functions, planned and simulated alike.
+"""
+
+from __future__ import annotations
+
+import io
+import itertools
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ballbotnav.io.files import atomic_write
+
+if TYPE_CHECKING:
+    from collections.abc import Hashable
+
+    import networkx as nx
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ballbotnav.execution.simulation import Simulation
+    from ballbotnav.geometry.domains import Domain
+    from ballbotnav.geometry.world import Map, Obstacle
+    from ballbotnav.planning.plan import Plan
+
+__all__ = [
+    "COLORS",
+    "draw_footprints",
+    "draw_map",
+    "new_axes",
+    "plot_body_angles",
+    "plot_paths",
+    "plot_plan",
+    "plot_positions",
+    "plot_prepares",
+    "save_figure",
+]
+
+COLORS = {
+    "obstacle": "#4d4d4d",
+    "domain": "#7f9fbf",
+    "path": "#1f77b4",
+    "removed": "#d62728",
+    "start": "#2ca02c",
+    "goal": "#ff7f0e",
+    "edge": "#9a9a9a",
+    "moving": "#9467bd",
+}
+"""The palette shared by every figure."""
+
+_DPI = 120
+_LABELS_UP_TO = 200
+"""Above this many policies, ids are not written next to them (they would be unreadable)."""
+_ARROWS_UP_TO = 2000
+"""Above this many edges, the prepares graph is drawn with plain lines (arrows are slow)."""
+_MOVING_ARROW = 4.0
+"""A moving obstacle's arrow shows how far it goes in this many seconds."""
+_MOVING_SNAPSHOTS = 4
+"""Positions of a moving obstacle drawn over a run without replans (besides t = 0 and the
+closest one)."""
+_HOLDING = "#808080"
+"""Colour of the ball path while no policy is active (station keeping)."""
+
+
+def new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.5, 7.5)) -> Axes:
+    """``ax`` itself, or the axes of a new Agg figure that pyplot does not track."""
+    if ax is not None:
+        return ax
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure.add_subplot()
+
+
+def save_figure(figure: Figure, path: str | os.PathLike[str]) -> None:
+    """Write a figure as PNG, atomically and byte-identically for identical figures."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=_DPI, metadata={"Software": None})
+    atomic_write(path, buffer.getvalue())
+
+
+def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:
+    """The workspace bounds, the obstacles (with ids), the start and the goal.
+
+    A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
+    way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
+    robot's disc is drawn at the start.
+    """
+    from matplotlib.patches import Circle, Polygon, Rectangle
+
+    xmin, ymin, xmax, ymax = world.bounds
+    ax.add_patch(
+        Rectangle(
+            (xmin, ymin),
+            xmax - xmin,
+            ymax - ymin,
+            fill=False,
+            edgecolor="black",
+            linewidth=1.2,
+            zorder=1,
+        )
+    )
+    for obstacle in world.obstacles:
+        xy = np.asarray(obstacle.shape.exterior.coords)
+        moving = obstacle.moving
+        ax.add_patch(
+            Polygon(
+                xy,
+                closed=True,
+                facecolor=COLORS["moving" if moving else "obstacle"],
+                edgecolor="black",
+                linestyle="--" if moving else "-",
+                alpha=0.45 if moving else 1.0,
+                linewidth=0.8,
+                zorder=3,
+                label=f"{obstacle.id} at t = 0 (arrow: {_MOVING_ARROW:g} s of motion)"
+                if moving
+                else None,
+            )
+        )
+        centre = obstacle.shape.representative_point()
+        if moving:
+            base = np.array([centre.x, centre.y])
+            tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
+            ax.annotate(
+                "",
+                tip,
+                xytext=base,
+                arrowprops={"arrowstyle": "-|>", "color": COLORS["moving"], "lw": 1.5},
+                zorder=4,
+            )
+            ax.annotate(
+                f"{np.hypot(*obstacle.velocity):.2g} m/s",
+                (base + tip) / 2,
+                xytext=(6, 0),
+                textcoords="offset points",
+                color=COLORS["moving"],
+                fontsize=8,
+                va="center",
+                zorder=4,
+            )
+        ax.text(
+            centre.x,
+            centre.y,
+            obstacle.id,
+            color="white",
+            ha="center",
+            va="center",
+            fontsize=11,
+            fontweight="bold",
+            zorder=4,
+        )
+    sx, sy = world.start_position
+    gx, gy = world.goal_position
+    if robot_radius:
+        ax.add_patch(
+            Circle(
+                (sx, sy),
+                robot_radius,
+                facecolor=COLORS["start"],
+                alpha=0.35,
+                edgecolor="none",
+                zorder=5,
+            )
+        )
+    ax.plot(
+        sx,
+        sy,
+        "o",
+        color=COLORS["start"],
+        markersize=8,
+        markeredgecolor="black",
+        zorder=9,
+        label="start",
+    )
+    ax.add_patch(
+        Circle(
+            (gx, gy),
+            max(world.goal_tolerance, 0.05),
+            fill=False,
+            edgecolor=COLORS["goal"],
+            linewidth=1.0,
+            zorder=5,
+        )
+    )
+    ax.plot(
+        gx,
+        gy,
+        "*",
+        color=COLORS["goal"],
+        markersize=15,
+        markeredgecolor="black",
+        zorder=9,
+        label="goal",
+    )
+    margin = 0.02 * max(xmax - xmin, ymax - ymin)
+    ax.set_xlim(xmin - margin, xmax + margin)
+    ax.set_ylim(ymin - margin, ymax + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def draw_footprints(
+    ax: Axes,
+    domains: Sequence[Domain],
+    *,
+    color: str,
+    inner_alpha: float = 0.25,
+    outer_style: str = "--",
+    linewidth: float = 0.8,
+    zorder: float = 2,
+    label: str | None = None,
+) -> None:
+    """Inner footprints filled and outer footprints outlined, as two collections."""
+    from matplotlib.collections import PolyCollection
+
+    if not domains:
+        return
+    inner = [np.asarray(d.footprint(outer=False).exterior.coords) for d in domains]
+    outer = [np.asarray(d.footprint(outer=True).exterior.coords) for d in domains]
+    ax.add_collection(
+        PolyCollection(
+            outer,
+            facecolors="none",
+            edgecolors=color,
+            linestyles=outer_style,
+            linewidths=linewidth,
+            zorder=zorder,
+        )
+    )
+    ax.add_collection(
+        PolyCollection(
+            inner,
+            facecolors=color,
+            edgecolors=color,
+            alpha=inner_alpha,
+            linewidths=linewidth * 0.6,
+            zorder=zorder,
+            label=label,
+        )
+    )
+
+
+def _tips(ax: Axes, domains: Sequence[Domain], color: str, zorder: float) -> None:
+    """Goal positions: arrows along the exit velocity for flow policies, squares for stops."""
+    flows = [d for d in domains if d.kind == "flow"]
+    stops = [d for d in domains if d.kind == "stop"]
+    if flows:
+        xy = np.array([d.goal_position for d in flows])
+        uv = np.array([[np.cos(d.heading), np.sin(d.heading)] for d in flows])
+        ax.quiver(
+            xy[:, 0],
+            xy[:, 1],
+            uv[:, 0],
+            uv[:, 1],
+            color=color,
+            angles="xy",
+            scale_units="xy",
+            scale=3.0,
+            width=0.004,
+            zorder=zorder,
+        )
+    if stops:
+        xy = np.array([d.goal_position for d in stops])
+        ax.plot(xy[:, 0], xy[:, 1], "s", color=color, markersize=5, zorder=zorder)
+
+
+def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
+    """The workspace with every domain's footprints and the planned sequence (Fig. 4a, 5).
+
+    Kept domains are drawn grey-blue (inner D filled, outer D' dashed), removed ones red and
+    dotted, the sequence blue and numbered in execution order, joined start-to-goal by a line
+    through the goals.
+    """
+    ax = new_axes(ax)
+    draw_map(ax, plan.map, robot_radius=plan.robot_radius)
+    on_path = set(plan.path)
+    removed = set(plan.removed)
+    kept = [d for d in plan.domains if d.id not in removed and d.id not in on_path]
+    dropped = [d for d in plan.domains if d.id in removed]
+    sequence = list(plan.sequence)
+    draw_footprints(ax, kept, color=COLORS["domain"], inner_alpha=0.15, label="kept domain")
+    draw_footprints(
+        ax,
+        dropped,
+        color=COLORS["removed"],
+        inner_alpha=0.12,
+        outer_style=":",
+        label="removed domain",
+    )
+    draw_footprints(
+        ax,
+        sequence,
+        color=COLORS["path"],
+        inner_alpha=0.3,
+        outer_style="-",
+        linewidth=1.0,
+        zorder=2.5,
+        label="planned sequence",
+    )
+    _tips(ax, kept + dropped, COLORS["edge"], zorder=6)
+    _tips(ax, sequence, COLORS["path"], zorder=7)
+    if sequence:
+        route = np.array([plan.map.start_position] + [d.goal_position for d in sequence])
+        ax.plot(
+            route[:, 0], route[:, 1], "-", color=COLORS["path"], linewidth=1.5, alpha=0.8, zorder=8
+        )
+        for k, d in enumerate(sequence, start=1):
+            ax.annotate(
+                str(k),
+                d.goal_position,
+                xytext=(4, 4),
+                textcoords="offset points",
+                fontsize=8,
+                color=COLORS["path"],
+                fontweight="bold",
+                zorder=10,
+            )
+    if len(plan.domains) <= _LABELS_UP_TO:
+        for d in plan.domains:
+            if d.id not in on_path:
+                ax.annotate(
+                    d.id,
+                    d.goal_position,
+                    xytext=(4, -10),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color=COLORS["removed"] if d.id in removed else "#555555",
+                    zorder=10,
+                )
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    if plan.success:
+        summary = (
+            f"{len(plan.path)} policies, cost {plan.cost:.2f} m"
+            f" — {len(removed)} of {len(plan.domains)} domains removed"
+        )
+    else:
+        summary = f"no plan ({plan.reason})"
+    ax.set_title(f"{plan.map.name}: {summary}", fontsize=10)
+    return ax.figure
+
+
+def _spread(graph: nx.DiGraph, radius: float = 0.3) -> dict[Hashable, np.ndarray]:
+    """Node positions at their goals; nodes sharing a goal are spread on a small circle."""
+    groups: dict[tuple[float, float], list[Hashable]] = {}
+    for node, p in graph.nodes(data="position"):
+        groups.setdefault((round(p[0], 6), round(p[1], 6)), []).append(node)
+    position = {}
+    for p, nodes in groups.items():
+        for k, node in enumerate(nodes):
+            angle = 2 * np.pi * k / len(nodes) + np.pi / 4
+            offset = radius * np.array([np.cos(angle), np.sin(angle)]) if len(nodes) > 1 else 0.0
+            position[node] = np.asarray(p) + offset
+    return position
+
+
+def _arrow(
+    ax: Axes, tail: np.ndarray, head: np.ndarray, *, color: str, width: float, zorder: float
+) -> None:
+    """An arrow between two nodes, stopping short of their markers."""
+    from matplotlib.patches import FancyArrowPatch
+
+    ax.add_patch(
+        FancyArrowPatch(
+            tail,
+            head,
+            arrowstyle="-|>",
+            mutation_scale=6 + 4 * width,
+            color=color,
+            linewidth=width,
+            shrinkA=5,
+            shrinkB=5,
+            zorder=zorder,
+        )
+    )
+
+
+def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
+    """The prepares graph of the kept domains, laid out at their goals, path highlighted.
+
+    An arrow i → j means i prepares j (Fig. 4b). Start domains are green, goal domains
+    orange, the planned path's links and nodes blue.
+    """
+    from matplotlib.collections import LineCollection
+
+    ax = new_axes(ax)
+    graph = plan.graph
+    position = _spread(graph)
+    path_edges = list(itertools.pairwise(plan.path))
+    for obstacle in plan.map.obstacles:
+        xy = np.asarray(obstacle.shape.exterior.coords)
+        ax.fill(xy[:, 0], xy[:, 1], color=COLORS["obstacle"], alpha=0.15, zorder=0)
+    on_route = set(path_edges)
+    edges = [(a, b) for a, b in graph.edges if (a, b) not in on_route]
+    if len(edges) <= _ARROWS_UP_TO:
+        for a, b in edges:
+            _arrow(ax, position[a], position[b], color=COLORS["edge"], width=0.7, zorder=1)
+    else:
+        ax.add_collection(
+            LineCollection(
+                [(position[a], position[b]) for a, b in edges],
+                colors=COLORS["edge"],
+                linewidths=0.3,
+                zorder=1,
+            )
+        )
+    for a, b in path_edges:
+        _arrow(ax, position[a], position[b], color=COLORS["path"], width=2.0, zorder=3)
+    nodes = list(graph.nodes)
+    if nodes:
+        xy = np.array([position[n] for n in nodes])
+        starts, goals, on_path = set(plan.start_domains), set(plan.goal_domains), set(plan.path)
+        face = [
+            COLORS["start"]
+            if n in starts
+            else COLORS["goal"]
+            if n in goals
+            else COLORS["path"]
+            if n in on_path
+            else "white"
+            for n in nodes
+        ]
+        ax.scatter(
+            xy[:, 0],
+            xy[:, 1],
+            s=60 if len(nodes) <= _LABELS_UP_TO else 4,
+            c=face,
+            edgecolors="black",
+            linewidths=0.6,
+            zorder=4,
+        )
+        if len(nodes) <= _LABELS_UP_TO:
+            for n in nodes:
+                ax.annotate(
+                    str(n),
+                    position[n],
+                    xytext=(5, 4),
+                    textcoords="offset points",
+                    fontsize=7,
+                    zorder=5,
+                )
+    ax.plot([], [], "o", color=COLORS["start"], markeredgecolor="black", label="start domain")
+    ax.plot([], [], "o", color=COLORS["goal"], markeredgecolor="black", label="goal domain")
+    ax.plot([], [], "-", color=COLORS["path"], linewidth=2, label="planned path")
+    ax.plot([], [], "-", color=COLORS["edge"], label="i prepares j (i → j)")
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    xmin, ymin, xmax, ymax = plan.map.bounds
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_xlabel("goal x [m]")
+    ax.set_ylabel("goal y [m]")
+    ax.set_title(
+        f"prepares graph: {graph.number_of_nodes()} kept domains"
+        f" ({len(plan.removed)} removed, not shown), {graph.number_of_edges()} links",
+        fontsize=10,
+    )
+    return ax.figure
+
+
+def _new_figure(rows: int, figsize: tuple[float, float]) -> tuple[Figure, list[Axes]]:
+    """A new Agg figure (untracked by pyplot) with ``rows`` axes sharing the time axis."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(rows, 1, sharex=True)
+    return figure, list(np.atleast_1d(axes))
+
+
+def _run_signals(sim: Simulation) -> dict[str, np.ndarray]:
+    """Per-step signals of the run: time, ball state, angles, references, active policy."""
+    from ballbotnav.execution.executor import external_state
+
+    ex = sim.execution
+    n = int(ex.steps[0])
+    y = ex.log.y[0, :n]
+    return {
+        "t": np.arange(n) * sim.robot.control_dt,
+        "ext": external_state(y, sim.robot.ball_radius),
+        "phi": y[:, 2:4],
+        "phi_des": ex.log.phi_des[0, :n],
+        "x_des": ex.log.x_des[0, :n],
+        "policy": ex.policy[0, :n],
+    }
+
+
+def _policy_colors(count: int) -> list[tuple[float, ...]]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab20"]
+    return [cmap(k % 20) for k in range(count)]
+
+
+def _mark_switches(ax: Axes, sim: Simulation) -> None:
+    for t, _, _ in sim.execution.switches[0][1:]:
+        ax.axvline(t, color="#bbbbbb", linewidth=0.6, zorder=0)
+
+
+def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
+    """The executed ball path among the obstacles (paper Fig. 5).
+
+    The footprints of the planned sequence (inner filled, outer outlined), the ball's path
+    coloured by the active policy (grey while station keeping), the switch points (dots,
+    labelled with the policy switched to), the pushes (red arrows, 1 cm per 0.5 N, ending
+    where the push began), the replans, recoveries and waits (red diamonds) and the final
+    position. Each moving obstacle is drawn where it was at t = 0 (see :func:`draw_map`),
+    along its track at a few times (outlines labelled with the time) and where it came
+    closest to the robot (with the robot's disc at that time).
+    """
+    from matplotlib.collections import LineCollection
+
+    ax = new_axes(ax)
+    draw_map(ax, sim.plan.map, robot_radius=sim.plan.robot_radius)
+    used = dict.fromkeys([*sim.plan.path, *sim.execution.executed[0]])
+    draw_footprints(
+        ax,
+        [sim.plan.domain(pid) for pid in used],
+        color=COLORS["domain"],
+        inner_alpha=0.15,
+        outer_style="-",
+        linewidth=0.7,
+        label="planned domains",
+    )
+    sig = _run_signals(sim)
+    xy, pol = sig["ext"][:, :2], sig["policy"]
+    colors = _policy_colors(len(sim.execution.sequence))
+    segments = np.stack([xy[:-1], xy[1:]], axis=1)
+    ax.add_collection(
+        LineCollection(
+            segments,
+            colors=[colors[k] if k >= 0 else _HOLDING for k in pol[:-1]],
+            linewidths=2.2,
+            zorder=8,
+            label="ball path",
+        )
+    )
+    replans = [t for t, kind, _ in sim.execution.events[0] if kind in ("replan", "recover", "wait")]
+    # A moving obstacle is drawn where it was when the robot replanned or waited, so that the
+    # two can be matched by their time labels; evenly over the run if it never did.
+    snapshots = replans or list(np.linspace(0.0, sig["t"][-1], _MOVING_SNAPSHOTS + 1)[1:])
+    for obstacle in sim.plan.map.moving_obstacles:
+        _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots)
+    dt = sim.robot.control_dt
+    for t, _, to in sim.execution.switches[0][1:]:
+        k = min(round(t / dt), len(xy) - 1)
+        ax.plot(*xy[k], "o", color="black", markersize=3.5, zorder=9)
+        ax.annotate(to, xy[k], xytext=(-14, 5), textcoords="offset points", fontsize=7, zorder=10)
+    ax.plot(*xy[-1], "X", color="black", markersize=8, zorder=10, label="end")
+    for n, push in enumerate(sim.pushes):
+        k = min(round(push.t / dt), len(xy) - 1)
+        ax.annotate(
+            "",
+            xy[k],
+            xytext=xy[k] - 0.02 * np.array([push.fx, push.fy]),
+            arrowprops={"arrowstyle": "-|>", "color": COLORS["removed"], "lw": 1.5},
+            zorder=11,
+        )
+        ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
+    for n, t in enumerate(replans):
+        k = min(round(t / dt), len(xy) - 1)
+        ax.plot(
+            *xy[k],
+            "D",
+            color=COLORS["removed"],
+            markersize=7,
+            markeredgecolor="black",
+            zorder=11,
+            label="replan / recover / wait" if n == 0 else None,
+        )
+        ax.annotate(
+            f"{t:.1f} s",
+            xy[k],
+            xytext=(0, -8 - 8 * (n % 2)),
+            textcoords="offset points",
+            ha="center",
+            va="top",
+            fontsize=7,
+            color=COLORS["removed"],
+            zorder=11,
+        )
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    summary = sim.outcome
+    if sim.outcome == "reached":
+        summary += f" in {sim.execution.end_time[0]:.1f} s"
+    holding = ", grey: station keeping" if (pol < 0).any() else ""
+    ax.set_title(
+        f"{sim.plan.map.name}: {summary}, {len(sim.execution.executed[0])} policies "
+        f"(path coloured by active policy{holding}, dots: switches)",
+        fontsize=9,
+    )
+    return ax.figure
+
+
+def _draw_moving(
+    ax: Axes,
+    obstacle: Obstacle,
+    t: np.ndarray,
+    xy: np.ndarray,
+    robot_radius: float,
+    snapshots: Sequence[float],
+) -> None:
+    """A moving obstacle over a run whose ball positions ``xy`` (n, 2) were at times ``t``
+    (n,): its track, outlines at the times ``snapshots`` [s] and where it came closest to
+    the robot."""
+    import shapely
+    from matplotlib.patches import Circle, Polygon
+
+    color = COLORS["moving"]
+    start = np.asarray(obstacle.shape.centroid.coords[0])
+    track = start + obstacle.offset(np.array([0.0, t[-1]]))
+    ax.plot(track[:, 0], track[:, 1], ":", color=color, linewidth=1.0, zorder=3)
+    for when in snapshots:
+        outline = np.asarray(obstacle.shape_at(when).exterior.coords)
+        ax.add_patch(
+            Polygon(outline, closed=True, fill=False, edgecolor=color, linewidth=0.7, zorder=3)
+        )
+        ax.annotate(
+            f"{when:.1f} s",
+            (outline[:, 0].max(), start[1] + obstacle.offset(when)[1]),
+            xytext=(3, 0),
+            textcoords="offset points",
+            ha="left",
+            va="center",
+            fontsize=7,
+            color=color,
+            zorder=4,
+        )
+    gap = obstacle.distance(xy, t) - robot_radius
+    k = int(np.argmin(gap))
+    outline = np.asarray(obstacle.shape_at(t[k]).exterior.coords)
+    ax.add_patch(
+        Polygon(
+            outline,
+            closed=True,
+            facecolor=color,
+            alpha=0.8,
+            edgecolor="black",
+            linewidth=0.8,
+            zorder=4,
+            label=f"{obstacle.id} closest: {gap[k]:.2f} m at {t[k]:.1f} s",
+        )
+    )
+    ax.add_patch(
+        Circle(xy[k], robot_radius, fill=False, edgecolor="black", linestyle="--", zorder=9)
+    )
+    # The gap itself, from the robot's centre to the obstacle's nearest point.
+    gap_line = shapely.shortest_line(shapely.Point(xy[k]), obstacle.shape_at(t[k]))
+    line = np.asarray(gap_line.coords)
+    ax.plot(line[:, 0], line[:, 1], "--", color="black", linewidth=0.7, zorder=9)
+
+
+def _desired_and_actual(
+    sim: Simulation,
+    desired: np.ndarray,
+    actual: np.ndarray,
+    names: tuple[str, str],
+    unit: str,
+    title: str,
+) -> Figure:
+    """Two stacked time plots (x and y components), desired dashed over actual, with the
+    policy switches as vertical lines."""
+    figure, axes = _new_figure(2, (8.0, 5.5))
+    t = _run_signals(sim)["t"]
+    for k, (ax, name) in enumerate(zip(axes, names, strict=True)):
+        ax.plot(t, actual[:, k], "-", color=COLORS["path"], linewidth=2.2, label=f"{name} actual")
+        ax.plot(
+            t,
+            desired[:, k],
+            "--",
+            color=COLORS["goal"],
+            linewidth=1.2,
+            zorder=3,
+            label=f"{name} desired",
+        )
+        _mark_switches(ax, sim)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title(f"{title} (grey lines: policy switches)", fontsize=10)
+    return figure
+
+
+def plot_positions(sim: Simulation) -> Figure:
+    """Ball position x and y against time, desired and actual (paper Fig. 6)."""
+    sig = _run_signals(sim)
+    return _desired_and_actual(
+        sim, sig["x_des"], sig["ext"][:, :2], ("x", "y"), "m", "Ball position"
+    )
+
+
+def plot_body_angles(sim: Simulation) -> Figure:
+    """Body lean angles phi_x and phi_y against time, desired and actual (paper Fig. 7)."""
+    sig = _run_signals(sim)
+    return _desired_and_actual(
+        sim,
+        np.degrees(sig["phi_des"]),
+        np.degrees(sig["phi"]),
+        ("phi_x", "phi_y"),
+        "deg",
+        "Body lean angles",
+    )

@@ -1,0 +1,124 @@
+"""The Monte Carlo convergence check of a policy's domain (Sec. IV-B) and its CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from click.testing import CliRunner
+
+from ballbotnav.cli import cli
+from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.execution.convergence import check_convergence
+from ballbotnav.execution.executor import execute, external_state, upright_states
+from ballbotnav.geometry.domains import Domain
+from ballbotnav.io.files import data_path, validate
+
+PARAMS = RobotParams.default()
+BOT = Ballbot(PARAMS)
+
+
+def _stop(semi_axes: tuple[float, ...], cone_length: float) -> Domain:
+    return Domain(
+        id="S",
+        kind="stop",
+        goal_position=np.array([1.0, 2.0]),
+        heading=math.radians(30),
+        speed=0.0,
+        semi_axes=np.array(semi_axes),
+        cone_length=cone_length,
+        outer_scale=1.25,
+        goal_set=(0.05, 0.05),
+    )
+
+
+def test_counts_add_up_and_agree_with_the_executor() -> None:
+    domain = _stop((0.8, 0.5, 1.5, 1.0), 0.6)
+    result = check_convergence(BOT, domain, 24, np.random.default_rng(7))
+    assert result.samples == 24
+    assert result.converged + result.left_outer + result.fell <= 24
+    assert result.rate == result.converged / 24
+    # The same samples through the executor directly give the same outcomes.
+    states = upright_states(domain.sample(24, np.random.default_rng(7)), PARAMS.ball_radius)
+    run = execute(BOT, [domain], states)
+    assert (run.outcome == "reached").sum() == result.converged
+    assert (run.outcome == "lost").sum() == result.left_outer
+    reached = run.outcome == "reached"
+    if reached.any():
+        assert result.worst_time == run.end_time[reached].max()
+        final = external_state(run.final_state[reached], PARAMS.ball_radius)
+        assert domain.in_goal_set(final).all()
+
+
+def test_same_seed_same_result_and_samples_lie_in_the_domain() -> None:
+    domain = _stop((0.8, 0.5, 1.5, 1.0), 0.6)
+    a = check_convergence(BOT, domain, 12, np.random.default_rng(3))
+    b = check_convergence(BOT, domain, 12, np.random.default_rng(3))
+    assert a == b
+    assert domain.contains(domain.sample(500, np.random.default_rng(3))).all()
+
+
+def test_an_oversized_domain_converges_less_than_a_modest_one() -> None:
+    """Velocities up to 3 m/s in a 1 m cone: most samples cannot stay inside D'."""
+    modest = check_convergence(BOT, _stop((0.8, 0.5, 1.5, 1.0), 0.6), 40, np.random.default_rng(1))
+    oversized = check_convergence(
+        BOT, _stop((0.8, 0.5, 3.0, 3.0), 0.6), 40, np.random.default_rng(1)
+    )
+    assert oversized.rate < 0.5
+    assert oversized.rate < modest.rate
+    assert oversized.left_outer > modest.left_outer
+
+
+def _scenario(tmp_path: Path, extra_policy: str = "") -> tuple[Path, Path]:
+    world = tmp_path / "line.yaml"
+    world.write_text(
+        "name: line\nbounds: [-2, -2, 6, 2]\nstart: {position: [0, 0]}\n"
+        "goal: {position: [2.2, 0]}\nobstacles: []\n"
+    )
+    policies = tmp_path / "line-policies.yaml"
+    policies.write_text(
+        "defaults: {ellipsoid: [0.8, 0.5, 1.5, 1.0], cone_length: 0.6}\n"
+        "policies:\n"
+        "  - {id: A, type: stop, goal: [1.0, 0], heading: 0}\n"
+        "  - {id: B, type: stop, goal: [2.2, 0], heading: 0}\n" + extra_policy
+    )
+    return world, policies
+
+
+def test_cli_reports_mc_per_kept_policy_and_fails_below_min_rate(tmp_path: Path) -> None:
+    world, policies = _scenario(
+        tmp_path,
+        "  - {id: BIG, type: stop, goal: [3.5, 0], heading: 0, ellipsoid: [0.8, 0.5, 3.0, 3.0]}\n",
+    )
+    args = ["check-domains", str(world), str(policies), "--samples", "20", "--seed", "5"]
+    result = CliRunner().invoke(cli, [*args, "--json", "--min-rate", "0.5"])
+    document = json.loads(result.stdout)
+    assert validate(document, "check", "check.json") == []
+    mc = {d["id"]: d["mc"] for d in document["domains"]}
+    assert set(mc) == {"A", "B", "BIG"}
+    assert all(m["samples"] == 20 for m in mc.values())
+    assert mc["BIG"]["rate"] < 0.5
+    assert result.exit_code == 1 and not document["ok"]
+    assert "BIG" in result.stderr and "fewer than 50%" in result.stderr
+    # The table shows the same numbers; the run is reproducible.
+    table = CliRunner().invoke(cli, [*args, "--min-rate", "0.5"])
+    assert table.exit_code == 1
+    row = next(line for line in table.stdout.splitlines() if line.startswith("BIG"))
+    assert f"{mc['BIG']['rate']:.3f}" in row
+
+
+def test_every_kept_paper_policy_converges_from_200_samples() -> None:
+    """Issue 4's acceptance: the Monte Carlo check of Sec. IV-B passes on the paper scenario,
+    and every policy's own counts add up."""
+    paper = [str(data_path("maps", "paper.yaml")), str(data_path("maps", "paper-policies.yaml"))]
+    result = CliRunner().invoke(cli, ["check-domains", *paper, "--samples", "200", "--json"])
+    document = json.loads(result.stdout)
+    kept = [d for d in document["domains"] if not d["removed"]]
+    assert len(kept) >= 20
+    for d in kept:
+        mc = d["mc"]
+        assert mc["rate"] >= 0.95, d["id"]
+        assert mc["converged"] + mc["left_outer"] + mc["fell"] <= mc["samples"] == 200
+    assert result.exit_code == 0 and document["ok"]
