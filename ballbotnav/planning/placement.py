@@ -1,0 +1,364 @@
+"""Automatic policy placement (``ballbotnav place``): verified policies along a route.
+
+:func:`place` builds the free space of the robot's centre (:mod:`.freespace`), its
+medial-axis roadmap and the clearance-weighted route from the start to the goal, pulled taut
+where the domains keep their room and rounded at its corners (:mod:`.roadmap`); then a chain
+of policies along it, each sized to the free space and preparing the next
+(:mod:`.placement_chain`, shapes from :mod:`.placement_shapes`); then, with ``verify`` > 0,
+the Monte Carlo check of every policy (:mod:`.placement_verify`): the policies that fail are
+replaced by smaller, slower ones and checked again, a bounded number of rounds. The result
+is accepted unchanged by ``plan``, ``simulate`` and ``check-domains``: nothing placed is
+removed by the collision filtering (it is placed with :data:`SPARE` to spare).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ballbotnav.control.policy import PolicyPlanner
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.errors import BallbotnavError
+from ballbotnav.geometry.domains import Domain
+from ballbotnav.geometry.world import Map
+from ballbotnav.io.policies import PolicySpec
+from ballbotnav.planning.freespace import FreeSpace, free_space
+from ballbotnav.planning.placement_chain import ChainSearch, Link, NoChainError
+from ballbotnav.planning.placement_shapes import LEVELS, shape
+from ballbotnav.planning.placement_text import placement_yaml
+from ballbotnav.planning.placement_verify import Verdict, verdict
+from ballbotnav.planning.prepares import screen_domains
+from ballbotnav.planning.roadmap import Roadmap, Route, build_roadmap, pull_taut, round_corners
+from ballbotnav.planning.roadmap import route as roadmap_route
+
+__all__ = ["DEFAULT_SPEED", "SPARE", "Placement", "PlacementError", "PlacementReport", "place"]
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_SPEED = 0.35
+"""Exit speed of the full-size flow policies [m/s] (the measured paper placement's)."""
+
+SPARE = 0.05
+"""Room every grown outer footprint keeps from the obstacles and bounds [m]."""
+
+ROUNDS = 3
+"""Verification rounds: each replaces the failing policies by smaller ones."""
+
+_PROFILE_STEP = 0.05
+"""Spacing of the route points whose clearance gives the narrowest passage [m]."""
+
+
+class PlacementError(BallbotnavError):
+    """No placement links the start to the goal: ``reason`` says why, ``where`` (x, y) where.
+
+    ``reason`` is one of :attr:`REASONS`.
+    """
+
+    REASONS = ("start-blocked", "goal-unreachable", "too-narrow", "no-chain", "unverified")
+
+    def __init__(self, reason: str, message: str, where: tuple[float, float] | None) -> None:
+        if reason not in self.REASONS:
+            raise ValueError(f"unknown placement failure {reason!r}")
+        self.reason = reason
+        self.where = where
+        super().__init__(message)
+
+
+@dataclass(frozen=True)
+class PlacementReport:
+    """What was placed and measured (the header of the written file).
+
+    Attributes
+    ----------
+    map_name : str
+    robot_radius : float
+        [m].
+    route_length : float
+        [m].
+    flows, stops : int
+        Policies of each type (the goal's stop policy included).
+    narrowest_width : float
+        Width of the narrowest passage along the route: twice the distance from the route
+        to the nearest obstacle or bound there [m].
+    narrowest_at : tuple of float
+        Where it is (x, y) [m].
+    scales : tuple of float
+        Smallest and largest shape scale k placed (1 = the paper shape).
+    speeds : tuple of float
+        Smallest and largest exit speed of the flow policies [m/s].
+    min_clearance : float or None
+        Smallest gap between a grown outer footprint and a static obstacle [m].
+    samples : int
+        Monte Carlo samples per policy (0: not verified).
+    worst : Verdict or None
+        The verdict with the lowest rate.
+    unverified : tuple of str
+        Policies that failed their check after the last round.
+    rounds : int
+        Verification rounds run.
+    seed : int
+    """
+
+    map_name: str
+    robot_radius: float
+    route_length: float
+    flows: int
+    stops: int
+    narrowest_width: float
+    narrowest_at: tuple[float, float]
+    scales: tuple[float, float]
+    speeds: tuple[float, float]
+    min_clearance: float | None
+    samples: int
+    worst: Verdict | None
+    unverified: tuple[str, ...]
+    rounds: int
+    seed: int
+
+    @property
+    def count(self) -> int:
+        """Policies placed."""
+        return self.flows + self.stops
+
+
+@dataclass(frozen=True, eq=False)
+class Placement:
+    """The result of :func:`place`: the policies, the report and what they were built on."""
+
+    policies: tuple[PolicySpec, ...]
+    report: PlacementReport
+    space: FreeSpace
+    roadmap: Roadmap
+    route: Route
+
+    def to_yaml(self) -> str:
+        """The policy-placement file, its header saying what was placed and measured."""
+        return placement_yaml(self.policies, self.report)
+
+
+def _point(p: Sequence[float]) -> str:
+    return f"({p[0]:.2f}, {p[1]:.2f})"
+
+
+def _route(world: Map, space: FreeSpace, roadmap: Roadmap) -> Route:
+    """The route from the start to the goal (PlacementError when there is none)."""
+    start, goal = world.start_position, world.goal_position
+    radius = space.radius
+    for name, p, reason in (("start", start, "start-blocked"), ("goal", goal, "goal-unreachable")):
+        if not bool(space.contains(p)):
+            raise PlacementError(
+                reason,
+                f"the {name} {_point(p)} is not in the free space: the robot's disc "
+                f"(radius {radius:g} m) there touches an obstacle or a bound",
+                (float(p[0]), float(p[1])),
+            )
+    component = space.component(start)
+    path = roadmap_route(roadmap, start, goal)
+    if path is None or component is None or not component.covers(_shapely_point(goal)):
+        raise PlacementError(
+            "goal-unreachable",
+            f"the goal {_point(goal)} is not reachable in free space from the start "
+            f"{_point(start)}: no way between them is wide enough for the robot's disc "
+            f"(radius {radius:g} m)",
+            (float(goal[0]), float(goal[1])),
+        )
+    wanted = shape(0, "flow", DEFAULT_SPEED).outer_half_width + 2 * SPARE
+    return Route(round_corners(space, pull_taut(space, path, wanted), wanted))
+
+
+def _shapely_point(p: np.ndarray):
+    import shapely
+
+    return shapely.Point(p)
+
+
+def _narrowest(space: FreeSpace, route: Route) -> tuple[float, tuple[float, float]]:
+    """The route's smallest clearance [m] and where it is."""
+    s = np.linspace(0.0, route.length, max(2, int(route.length / _PROFILE_STEP) + 1))
+    points = route.point(s)
+    gap = space.clearance(points)
+    k = int(np.argmin(gap))
+    return float(gap[k]), (float(points[k, 0]), float(points[k, 1]))
+
+
+def _need(top_speed: float) -> float:
+    """Clearance the narrowest shape needs on each side [m]."""
+    return shape(len(LEVELS) - 1, "flow", top_speed).outer_half_width + SPARE
+
+
+def _too_narrow(space: FreeSpace, gap: float, where: tuple[float, float], top: float):
+    r = space.radius
+    return PlacementError(
+        "too-narrow",
+        f"a passage at {_point(where)} is {2 * (gap + r):.2f} m wide, narrower than the "
+        f"narrowest domain the robot can hold ({2 * (_need(top) + r):.2f} m: outer "
+        f"half-width {_need(top) - SPARE:.2f} m, robot radius {r:g} m and {SPARE:g} m spare "
+        "on each side)",
+        where,
+    )
+
+
+def _chain(world: Map, space: FreeSpace, route: Route, top: float, floors) -> list[Link]:
+    """The policy chain along ``route`` (PlacementError where none can be placed)."""
+    search = ChainSearch(world, route, space.radius, SPARE, top, floors)
+    try:
+        return search.run()
+    except NoChainError as exc:
+        lo, hi = max(0.0, exc.s - 1.0), min(route.length, exc.s + 2.0)
+        s = np.linspace(lo, hi, 61)
+        points = route.point(s)
+        gap = space.clearance(points)
+        k = int(np.argmin(gap))
+        where = (float(points[k, 0]), float(points[k, 1]))
+        if gap[k] < _need(top) + 0.02:
+            raise _too_narrow(space, float(gap[k]), where, top) from None
+        raise PlacementError(
+            "no-chain",
+            f"no chain of linked policies could be placed beyond {_point(route.point(exc.s))}"
+            f" (searched {search.expansions} placements; the passage near {_point(where)} is "
+            f"{2 * (gap[k] + space.radius):.2f} m wide): the route turns more sharply than a "
+            "domain that fits there can follow",
+            where,
+        ) from None
+
+
+def _named(chain: list[Link]) -> list[Link]:
+    """The chain with its final ids: P01, P02, ... in route order, G for the goal."""
+    width = max(2, len(str(len(chain))))
+    named = []
+    for k, link in enumerate(chain):
+        pid = "G" if k == len(chain) - 1 else f"P{k + 1:0{width}d}"
+        spec = replace(link.spec, id=pid)
+        named.append(replace(link, spec=spec, domain=Domain.from_policy(spec)))
+    return named
+
+
+def _verify(
+    chain: list[Link], robot: RobotParams, samples: int, seed: int, cache: dict
+) -> list[Verdict]:
+    """The verdict of every policy of the chain (reusing those of identical policies at the
+    same index, whose streams are the same)."""
+    bot = Ballbot(robot)
+    planner = PolicyPlanner(bot)
+    verdicts = []
+    for index, link in enumerate(chain):
+        key = (index, link.spec)
+        if key not in cache:
+            cache[key] = verdict(bot, planner, link.domain, index, samples, seed)
+            logger.info("verified %s: %d of %d", link.spec.id, cache[key].converged, samples)
+        verdicts.append(cache[key])
+    return verdicts
+
+
+def _floors(chain: list[Link], verdicts: list[Verdict]) -> list[tuple[float, float, int]]:
+    """Where the next round must use smaller shapes: about each failed policy, one level
+    below its own (none for a policy already of the smallest shape)."""
+    floors = []
+    for link, v in zip(chain, verdicts, strict=True):
+        if not v.passed and link.form.level + 1 < len(LEVELS):
+            h = link.form.cone_length
+            floors.append((link.s - 1.5 * h, link.s + 0.5 * h, link.form.level + 1))
+    return floors
+
+
+def place(
+    world: Map,
+    robot: RobotParams | None = None,
+    *,
+    speed: float | None = None,
+    verify: int = 100,
+    seed: int = 0,
+) -> Placement:
+    """Place verified control policies that take the robot from the map's start to its goal.
+
+    Parameters
+    ----------
+    world : Map
+    robot : RobotParams, optional
+        The robot (default: the CMU ballbot); its body radius unless the map gives one.
+    speed : float, optional
+        Exit speed of the full-size flow policies [m/s] (default :data:`DEFAULT_SPEED`);
+        smaller shapes go proportionally slower.
+    verify : int
+        Monte Carlo samples per policy (0: no verification).
+    seed : int
+        Seed of the verification streams.
+
+    Raises
+    ------
+    PlacementError
+        When no placement links the start to the goal, or a policy of it could not be
+        verified after :data:`ROUNDS` rounds.
+    """
+    robot = robot or RobotParams.default()
+    top = DEFAULT_SPEED if speed is None else float(speed)
+    if not top > 0.0 or verify < 0:
+        raise ValueError("speed must be > 0 and verify >= 0")
+    radius = world.robot_radius if world.robot_radius is not None else robot.body_radius
+    space = free_space(world, radius)
+    roadmap = build_roadmap(space)
+    path = _route(world, space, roadmap)
+    gap, where = _narrowest(space, path)
+    if gap < _need(top):
+        raise _too_narrow(space, gap, where, top)
+    floors: list[tuple[float, float, int]] = []
+    cache: dict = {}
+    chain = _named(_chain(world, space, path, top, floors))
+    verdicts: list[Verdict] = []
+    rounds = 0
+    while verify and rounds < ROUNDS:
+        rounds += 1
+        verdicts = _verify(chain, robot, verify, seed, cache)
+        more = _floors(chain, verdicts)
+        if not more or rounds == ROUNDS:
+            break
+        try:
+            chain = _named(_chain(world, space, path, top, floors + more))
+        except PlacementError:
+            break  # no smaller shapes fit there: report what failed
+        floors += more
+    report = _report(world, space, path, chain, verdicts, verify, rounds, seed, (gap, where))
+    placement = Placement(tuple(k.spec for k in chain), report, space, roadmap, path)
+    if report.unverified:
+        raise PlacementError(
+            "unverified",
+            f"{len(report.unverified)} placed policies could not be verified after {rounds} "
+            f"rounds ({_verdicts_text(verdicts)}), and the route needs each of them",
+            None,
+        )
+    return placement
+
+
+def _verdicts_text(verdicts: list[Verdict]) -> str:
+    return ", ".join(f"{v.id} {v.converged}/{v.samples}" for v in verdicts if not v.passed)
+
+
+def _report(world, space, path, chain, verdicts, samples, rounds, seed, narrowest):
+    """The :class:`PlacementReport` of a finished placement."""
+    gap, where = narrowest
+    screening = screen_domains([k.domain for k in chain], world, space.radius)
+    clearances = [s.clearance for s in screening if s.clearance is not None]
+    scales = [k.form.scale for k in chain]
+    speeds = [k.spec.speed for k in chain if k.spec.kind == "flow"] or [0.0]
+    stops = sum(k.spec.kind == "stop" for k in chain)
+    return PlacementReport(
+        map_name=world.name,
+        robot_radius=space.radius,
+        route_length=path.length,
+        flows=len(chain) - stops,
+        stops=stops,
+        narrowest_width=2 * (gap + space.radius),
+        narrowest_at=where,
+        scales=(min(scales), max(scales)),
+        speeds=(min(speeds), max(speeds)),
+        min_clearance=min(clearances) if clearances else None,
+        samples=samples,
+        worst=min(verdicts, key=lambda v: (v.rate, v.id)) if verdicts else None,
+        unverified=tuple(v.id for v in verdicts if not v.passed),
+        rounds=rounds,
+        seed=seed,
+    )

@@ -1,0 +1,237 @@
+"""Policies along a route: a chain from the start to the goal, each preparing the next.
+
+The chain is searched depth first. From the last placed policy (or the start) the candidates
+are policies a little further along the route, of every shape of
+:mod:`ballbotnav.planning.placement_shapes`: flow policies with their heading along the
+route, stop policies (headed as the policy before them: the robot arrives that way) and, when
+the goal is near, the goal's stop policy. A candidate is kept when
+
+- its outer footprint, grown by the robot radius plus a spare, passes the removal test of
+  ``plan`` (:func:`~ballbotnav.planning.prepares.screen_domains`), and
+- it is linked: the previous goal set lies in its inner domain D with margin (every corner of
+  G at D's gauge <= ``LINK_GAUGE``, then :func:`~ballbotnav.planning.prepares.prepares`
+  exactly), or, for the first policy, the start state lies deep in it (gauge <=
+  ``START_GAUGE``). The gauge includes the velocity cross-section, so a turn of Δψ at speed v
+  (a velocity change of 2 v sin(Δψ/2)) is admitted exactly when the next domain holds it.
+
+Per shape the farthest candidate is tried first, larger shapes before smaller, flow before
+stop; a stop is followed by a policy that leaves from rest. A state that led nowhere is not
+tried again, and the search gives up after a bounded number of expansions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ballbotnav.geometry.domains import Domain, DomainArrays, gauge_local, to_local
+from ballbotnav.geometry.world import Map
+from ballbotnav.io.policies import PolicySpec
+from ballbotnav.planning.placement_shapes import LEVELS, Shape, shape, spec
+from ballbotnav.planning.prepares import prepares, screen_domains
+from ballbotnav.planning.roadmap import Route
+
+__all__ = ["LINK_GAUGE", "START_GAUGE", "ChainSearch", "Link", "NoChainError"]
+
+LINK_GAUGE = 0.9
+"""Largest gauge, in the next inner domain, of a corner of a goal set it must hold."""
+
+START_GAUGE = 0.8
+"""Largest gauge of the start state in the first domain: deep inside, in its cap."""
+
+_STEPS = (1.25, 1.15, 1.05, 0.95, 0.85, 0.75, 0.65, 0.55, 0.45)
+"""Candidate tip spacings, in cone lengths of the candidate's shape."""
+
+_LEAVE_STEPS = (1.2, 1.1, 1.0, 0.9)
+"""Candidate spacings after rest (the start or a stop): the rest state in the cap."""
+
+_WINDOW = 0.4
+"""Half-window of the smoothed route heading, in cone lengths."""
+
+_BUDGET = 600
+"""Expansions of the search before it gives up."""
+
+
+@dataclass(frozen=True, eq=False)
+class Link:
+    """One placed policy: its spec (temporary id), domain, shape and arclength [m]."""
+
+    spec: PolicySpec
+    domain: Domain
+    form: Shape
+    s: float
+
+    @property
+    def key(self) -> tuple[str, int, float, float]:
+        return (self.form.role, self.form.level, round(self.s, 2), round(self.spec.heading, 1))
+
+
+class NoChainError(Exception):
+    """No chain found; ``s`` is the farthest arclength [m] a placed policy reached."""
+
+    def __init__(self, s: float, exhausted: bool) -> None:
+        super().__init__(s)
+        self.s = s
+        self.exhausted = exhausted
+
+
+@dataclass
+class ChainSearch:
+    """The depth-first search of a policy chain along ``route``.
+
+    ``floors`` are ``(s_lo, s_hi, level)``: tips between s_lo and s_hi [m] use shapes of
+    that level or smaller (verification sets them where policies failed).
+    """
+
+    world: Map
+    route: Route
+    radius: float
+    spare: float
+    top_speed: float
+    floors: Sequence[tuple[float, float, int]] = ()
+    expansions: int = 0
+    farthest: float = 0.0
+    dead: set[tuple[str, int, float, float]] = field(default_factory=set)
+
+    def run(self) -> list[Link]:
+        """The chain from the start to the goal's stop policy (:class:`NoChainError` if none)."""
+        chain = self._search(None)
+        if chain is None:
+            raise NoChainError(self.farthest, self.expansions > _BUDGET)
+        return chain
+
+    def _search(self, prev: Link | None) -> list[Link] | None:
+        if prev is not None and prev.key in self.dead:
+            return None
+        self.expansions += 1
+        if self.expansions > _BUDGET:
+            return None
+        for child in self._children(prev):
+            self.farthest = max(self.farthest, child.s)
+            if child.spec.id == "goal":
+                return [child]
+            rest = self._search(child)
+            if rest is not None:
+                return [child, *rest]
+            if self.expansions > _BUDGET:
+                return None
+        if prev is not None:
+            self.dead.add(prev.key)
+        return None
+
+    def _children(self, prev: Link | None) -> list[Link]:
+        """Kept candidates after ``prev``, in the order they are tried."""
+        goal = self._kept(prev, self._goal_candidates(prev))
+        if goal:
+            return goal[:1]
+        resting = prev is None or prev.form.role == "stop"
+        flows = self._best(self._kept(prev, self._flow_candidates(prev, resting)))
+        if resting:
+            return flows
+        stops = self._best(self._kept(prev, self._stop_candidates(prev)))
+        level = prev.form.level
+        near = [c for c in flows if c.form.level <= level + 2]
+        return near + stops + [c for c in flows if c.form.level > level + 2]
+
+    def _levels(self, s: float, prev: Link | None) -> range:
+        low = 0 if prev is None else max(0, prev.form.level - 1)
+        for s_lo, s_hi, level in self.floors:
+            if s_lo <= s <= s_hi:
+                low = max(low, level)
+        return range(low, len(LEVELS))
+
+    def _candidate(self, form: Shape, s: float, tip: np.ndarray, heading: float, pid: str):
+        return Link(spec(pid, (float(tip[0]), float(tip[1])), heading, form), None, form, s)
+
+    def _flow_candidates(self, prev: Link | None, resting: bool) -> list[Link]:
+        s0 = 0.0 if prev is None else prev.s
+        end = self.route.length
+        out = []
+        for level in range(len(LEVELS)):
+            role = "start" if prev is None else "leave" if resting else "flow"
+            form = shape(level, role, self.top_speed)
+            h = form.cone_length
+            for step in _LEAVE_STEPS if resting else _STEPS:
+                s = s0 + step * h
+                if s > end - 0.3 * h or level not in self._levels(s, prev):
+                    continue
+                tip = self.route.point(s)
+                out.append(self._candidate(form, s, tip, self._heading(s, h), "flow"))
+        return out
+
+    def _stop_candidates(self, prev: Link) -> list[Link]:
+        out = []
+        for level in range(len(LEVELS)):
+            form = shape(level, "stop", self.top_speed)
+            for step in _STEPS:
+                s = prev.s + step * form.cone_length
+                if s > self.route.length or level not in self._levels(s, prev):
+                    continue
+                tip = self.route.point(s)
+                out.append(self._candidate(form, s, tip, prev.domain.heading, "stop"))
+        return out
+
+    def _goal_candidates(self, prev: Link | None) -> list[Link]:
+        end = self.route.length
+        s0 = 0.0 if prev is None else prev.s
+        tip = self.world.goal_position
+        out = []
+        for level in range(len(LEVELS)):
+            form = shape(level, "stop", self.top_speed)
+            if end - s0 > 1.3 * (form.cone_length + form.ellipsoid[0]):
+                continue
+            headings = [self._heading(end, form.cone_length)]
+            if prev is not None:
+                headings.append(prev.domain.heading)
+            for heading in headings:
+                out.append(self._candidate(form, end, tip, float(heading), "goal"))
+        return out
+
+    def _heading(self, s: float, cone_length: float) -> float:
+        return float(self.route.heading(s, _WINDOW * cone_length))
+
+    def _kept(self, prev: Link | None, candidates: list[Link]) -> list[Link]:
+        """The candidates that pass the removal test with the spare and are linked."""
+        if not candidates:
+            return []
+        domains = [Domain.from_policy(c.spec) for c in candidates]
+        screening = screen_domains(domains, self.world, self.radius + self.spare)
+        kept = [
+            Link(c.spec, d, c.form, c.s)
+            for c, d, sc in zip(candidates, domains, screening, strict=True)
+            if not sc.removed
+        ]
+        if not kept:
+            return []
+        gauge = _entry_gauge(prev, self.world, [k.domain for k in kept])
+        limit = START_GAUGE if prev is None else LINK_GAUGE
+        linked = [k for k, g in zip(kept, gauge.tolist(), strict=True) if g <= limit]
+        if prev is not None:
+            linked = [k for k in linked if prepares(prev.domain, k.domain)]
+        return linked
+
+    @staticmethod
+    def _best(links: list[Link]) -> list[Link]:
+        """The farthest link of each level (candidates come farthest first), largest first."""
+        best: dict[int, Link] = {}
+        for link in links:
+            if link.form.level not in best or link.s > best[link.form.level].s:
+                best[link.form.level] = link
+        return [best[level] for level in sorted(best)]
+
+
+def _entry_gauge(prev: Link | None, world: Map, domains: list[Domain]) -> np.ndarray:
+    """Largest gauge in each domain's D of the start state (``prev`` None) or of the corners
+    of ``prev``'s goal set: shape (N,)."""
+    states = world.start_state[None] if prev is None else prev.domain.goal_set_corners()
+    arrays = DomainArrays.from_domains(domains)
+    local = to_local(
+        states[None],
+        arrays.goal_position[:, None],
+        arrays.goal_velocity[:, None],
+        arrays.heading[:, None],
+    )
+    gauge = gauge_local(local, arrays.semi_axes[:, None], arrays.cone_length[:, None])
+    return gauge.max(axis=1)
