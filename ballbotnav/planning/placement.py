@@ -2,7 +2,7 @@
 
 :func:`place` builds the free space of the robot's centre (:mod:`.freespace`), its
 medial-axis roadmap and the clearance-weighted route from the start to the goal, pulled taut
-where the domains keep their room and rounded at its corners (:mod:`.roadmap`); then a chain
+where the domains keep their room and smoothed (:mod:`.roadmap`); then a chain
 of policies along it, each sized to the free space and preparing the next
 (:mod:`.placement_chain`, shapes from :mod:`.placement_shapes`); then, with ``verify`` > 0,
 the Monte Carlo check of every policy (:mod:`.placement_verify`): the policies that fail are
@@ -32,7 +32,7 @@ from ballbotnav.planning.placement_shapes import LEVELS, shape
 from ballbotnav.planning.placement_text import placement_yaml
 from ballbotnav.planning.placement_verify import Verdict, verdict
 from ballbotnav.planning.prepares import screen_domains
-from ballbotnav.planning.roadmap import Roadmap, Route, build_roadmap, pull_taut, round_corners
+from ballbotnav.planning.roadmap import Roadmap, Route, build_roadmap, pull_taut, smooth
 from ballbotnav.planning.roadmap import route as roadmap_route
 
 __all__ = ["DEFAULT_SPEED", "SPARE", "Placement", "PlacementError", "PlacementReport", "place"]
@@ -167,7 +167,7 @@ def _route(world: Map, space: FreeSpace, roadmap: Roadmap) -> Route:
             (float(goal[0]), float(goal[1])),
         )
     wanted = shape(0, "flow", DEFAULT_SPEED).outer_half_width + 2 * SPARE
-    return Route(round_corners(space, pull_taut(space, path, wanted), wanted))
+    return Route(smooth(space, pull_taut(space, path, wanted), wanted))
 
 
 def _shapely_point(p: np.ndarray):

@@ -3,7 +3,8 @@
 The chain is searched depth first. From the last placed policy (or the start) the candidates
 are policies a little further along the route, of every shape of
 :mod:`ballbotnav.planning.placement_shapes`: flow policies with their heading along the
-route, stop policies (headed as the policy before them: the robot arrives that way) and, when
+route, stop policies (headed as the policy before them: the robot arrives that way), flow
+policies leaving from rest headed from the rest point to their tip, and, when
 the goal is near, the goal's stop policy. A candidate is kept when
 
 - its outer footprint, grown by the robot radius plus a spare, passes the removal test of
@@ -50,7 +51,7 @@ _LEAVE_STEPS = (1.2, 1.1, 1.0, 0.9)
 _WINDOW = 0.4
 """Half-window of the smoothed route heading, in cone lengths."""
 
-_BUDGET = 600
+_BUDGET = 1500
 """Expansions of the search before it gives up."""
 
 
@@ -64,8 +65,10 @@ class Link:
     s: float
 
     @property
-    def key(self) -> tuple[str, int, float, float]:
-        return (self.form.role, self.form.level, round(self.s, 2), round(self.spec.heading, 1))
+    def key(self) -> tuple[str, int, int, int]:
+        """What the search remembers of a dead end: the shape, where (to 5 cm) and the
+        heading (to 2 degrees); a policy that close to one that led nowhere is not tried."""
+        return (self.form.role, self.form.level, round(self.s / 0.05), round(self.spec.heading / 2))
 
 
 class NoChainError(Exception):
@@ -93,7 +96,7 @@ class ChainSearch:
     floors: Sequence[tuple[float, float, int]] = ()
     expansions: int = 0
     farthest: float = 0.0
-    dead: set[tuple[str, int, float, float]] = field(default_factory=set)
+    dead: set[tuple[str, int, int, int]] = field(default_factory=set)
 
     def run(self) -> list[Link]:
         """The chain from the start to the goal's stop policy (:class:`NoChainError` if none)."""
@@ -158,8 +161,20 @@ class ChainSearch:
                 if s > end - 0.3 * h or level not in self._levels(s, prev):
                     continue
                 tip = self.route.point(s)
-                out.append(self._candidate(form, s, tip, self._heading(s, h), "flow"))
+                heading = self._heading(s, h)
+                if resting:
+                    heading = self._chord(prev, tip, heading)
+                out.append(self._candidate(form, s, tip, heading, "flow"))
         return out
+
+    def _chord(self, prev: Link | None, tip: np.ndarray, heading: float) -> float:
+        """Heading from the rest point (the start, or a stop's tip) to ``tip``: the rest
+        state then lies on the axis, behind the tip by the chord's length."""
+        rest = self.world.start_position if prev is None else prev.domain.goal_position
+        chord = tip - rest
+        if float(np.hypot(*chord)) < 1e-6:
+            return heading
+        return float(np.arctan2(chord[1], chord[0]))
 
     def _stop_candidates(self, prev: Link) -> list[Link]:
         out = []

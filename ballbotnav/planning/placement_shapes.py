@@ -6,7 +6,9 @@ policies a_du 0.6, start policies a_du 0.5) is measured to converge. A narrow pl
 the same shape scaled by k < 1: positions (h, a_u, a_v), velocity half-widths and the exit
 speed all by k, so the lateral speed a lateral offset needs to be corrected still fits
 (``a_dv >= a_v`` per metre and per m/s) and the braking distance shrinks with the domain.
-The goal set shrinks by ``sqrt(k)`` only: tracking errors do not vanish with the speed.
+The goal set scales by k too, so that a goal set lies as deep in the next domain at every
+scale (the prepares margin, and a stop's goal set in the policy leaving it, do not depend
+on k); whether the smaller shapes still converge is measured, not assumed (``--verify``).
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ def _r(value: float) -> float:
 def shape(level: int, role: str, top_speed: float) -> Shape:
     """The shape of ``level`` in ``role``, the exit speed scaled from ``top_speed`` [m/s]."""
     k = LEVELS[level]
-    eps = _r(_PAPER["goal_set"] * math.sqrt(k))
+    eps = _r(_PAPER["goal_set"] * k)
     return Shape(
         level=level,
         role=role,

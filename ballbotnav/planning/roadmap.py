@@ -12,7 +12,6 @@ and the goal are joined to the nodes they see. The route is that path pulled tau
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass
 
 import networkx as nx
@@ -29,8 +28,8 @@ __all__ = [
     "Route",
     "build_roadmap",
     "pull_taut",
-    "round_corners",
     "route",
+    "smooth",
 ]
 
 logger = logging.getLogger(__name__)
@@ -217,50 +216,28 @@ class Route:
         return np.arctan2(chord[..., 1], chord[..., 0])
 
 
-_ARC_STEP = 0.1
-"""Largest spacing of the points of a rounded corner [m]."""
+_SMOOTH_STEP = 0.25
+"""Spacing of the points of a smoothed route [m]."""
+
+_SMOOTH_ITERATIONS = 400
 
 
-def _fillet(a, b, c, radius: float) -> NDArray[np.float64] | None:
-    """Points of the arc of ``radius`` tangent to segments b->a and b->c, or None if the
-    tangent points would fall outside half of either segment."""
-    u, w = a - b, c - b
-    lu, lw = float(np.linalg.norm(u)), float(np.linalg.norm(w))
-    u, w = u / lu, w / lw
-    angle = math.acos(float(np.clip(u @ w, -1.0, 1.0)))
-    turn = math.pi - angle
-    if turn < 1e-3:
-        return np.empty((0, 2))
-    tangent = radius / math.tan(angle / 2)
-    if tangent > 0.5 * min(lu, lw):
-        return None
-    bisector = (u + w) / np.linalg.norm(u + w)
-    centre = b + bisector * radius / math.sin(angle / 2)
-    p, q = b + u * tangent - centre, b + w * tangent - centre
-    start, sweep = math.atan2(p[1], p[0]), math.atan2(q[1], q[0]) - math.atan2(p[1], p[0])
-    sweep = (sweep + math.pi) % (2 * math.pi) - math.pi
-    count = max(2, math.ceil(abs(sweep) * radius / _ARC_STEP) + 1)
-    phi = start + sweep * np.linspace(0.0, 1.0, count)
-    return centre + radius * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
-
-
-def round_corners(
-    space: FreeSpace, path: ArrayLike, wanted: float, largest: float = 4.0
-) -> NDArray[np.float64]:
-    """``path`` (K, 2) with each corner replaced by the widest circular arc (radius up to
-    ``largest`` [m], halved until it fits) that keeps the clearance of the corner or
-    ``wanted`` [m], whichever is less; a corner with no such arc stays sharp."""
+def smooth(space: FreeSpace, path: ArrayLike, wanted: float) -> NDArray[np.float64]:
+    """``path`` (K, 2) resampled every 0.25 m and smoothed by repeated averaging (each point
+    moves halfway to the midpoint of its neighbours, the ends fixed), a move kept only where
+    the point's clearance stays at least ``wanted`` [m] or what it was: corners round off as
+    far as the free space allows, and a narrow passage keeps its middle."""
     path = np.asarray(path, dtype=float)
-    out = [path[0]]
-    for k in range(1, len(path) - 1):
-        need = min(wanted, float(space.clearance(path[k])))
-        radius, arc = largest, None
-        while radius >= 0.05 and arc is None:
-            arc = _fillet(path[k - 1], path[k], path[k + 1], radius)
-            if arc is not None and len(arc) > 1:
-                gaps = space.segment_clearance(arc[:-1], arc[1:])
-                arc = arc if gaps.min() >= need - 1e-9 else None
-            radius /= 2
-        out.extend(arc if arc is not None and len(arc) else [path[k]])
-    out.append(path[-1])
-    return np.array(out)
+    line = shapely.segmentize(shapely.LineString(path), _SMOOTH_STEP)
+    points = shapely.get_coordinates(line)
+    if len(points) < 3:
+        return points
+    clearance = space.clearance(points)
+    for _ in range(_SMOOTH_ITERATIONS):
+        inner = points[1:-1]
+        moved = 0.5 * inner + 0.25 * (points[:-2] + points[2:])
+        gap = space.clearance(moved)
+        ok = gap >= np.minimum(wanted, clearance[1:-1]) - 1e-9
+        points[1:-1] = np.where(ok[:, None], moved, inner)
+        clearance[1:-1] = np.where(ok, gap, clearance[1:-1])
+    return points
