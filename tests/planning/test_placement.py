@@ -1,0 +1,152 @@
+"""Automatic placement (``ballbotnav.planning.placement``) without simulation: free space,
+route, chain links, sizing to the free space, the written file and the failures."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+import yaml
+
+from ballbotnav.geometry.domains import Domain
+from ballbotnav.geometry.world import Map, Obstacle
+from ballbotnav.io.files import data_path
+from ballbotnav.io.maps import load_map
+from ballbotnav.io.policies import policies_from_document
+from ballbotnav.planning.freespace import free_space
+from ballbotnav.planning.placement import SPARE, PlacementError, place
+from ballbotnav.planning.plan import plan_navigation
+from ballbotnav.planning.prepares import prepares, screen_domains
+
+RADIUS = 0.185
+
+
+def bundled(name: str) -> Map:
+    return load_map(data_path("maps", f"{name}.yaml"))
+
+
+def box_map(obstacles, start=(1.0, 2.0), goal=(11.0, 2.0), bounds=(0.0, 0.0, 12.0, 4.0)):
+    polygons = tuple(
+        Obstacle(f"O{k}", "polygon", shapely.Polygon(p)) for k, p in enumerate(obstacles)
+    )
+    return Map(
+        name="test",
+        bounds=bounds,
+        start_position=np.array(start, dtype=float),
+        start_velocity=np.zeros(2),
+        goal_position=np.array(goal, dtype=float),
+        obstacles=polygons,
+    )
+
+
+@pytest.fixture(scope="module")
+def placements():
+    return {
+        name: place(bundled(name), verify=0) for name in ("paper", "doorway", "corridor", "uturn")
+    }
+
+
+def test_free_space_clearance_is_the_distance_to_the_disc_less_the_radius():
+    world = bundled("paper")
+    space = free_space(world, RADIUS)
+    b = world.obstacle("B")
+    points = np.array([[6.8, 9.0], [8.0, 7.0], [10.0, 11.0]])
+    expected = np.minimum(
+        np.hypot(*(points - [6.8, 7.0]).T) - b.inflation,
+        np.array([3.0, 5.0, 1.0]),  # to the nearest bound
+    )
+    assert np.allclose(space.clearance(points), expected - RADIUS)
+    # The region holds no point where the disc would touch an obstacle.
+    assert not space.contains(np.array([6.8, 7.0 + b.inflation + RADIUS - 0.01]))
+    assert space.contains(np.array([6.8, 7.0 + b.inflation + RADIUS + 0.02]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper", "doorway", "corridor", "uturn"])
+def test_placement_is_a_chain_plan_keeps_everything_and_finds_it(placements, name):
+    placement = placements[name]
+    world = bundled(name)
+    domains = [Domain.from_policy(p) for p in placement.policies]
+    for first, second in itertools.pairwise(domains):
+        assert prepares(first, second), (first.id, second.id)
+    assert domains[0].contains(world.start_state)
+    assert domains[-1].kind == "stop"
+    assert np.linalg.norm(domains[-1].goal_position - world.goal_position) <= world.goal_tolerance
+    plan = plan_navigation(world, placement.policies)
+    assert plan.success, plan.message
+    assert plan.removed == ()
+    # Placed with room to spare: the removal test passes with a larger robot too.
+    assert not any(s.removed for s in screen_domains(domains, world, RADIUS + SPARE - 1e-6))
+    assert placement.report.count == len(domains)
+
+
+@pytest.mark.slow
+def test_narrow_passages_get_narrower_slower_domains(placements):
+    policies = placements["corridor"].policies
+    inside = [p for p in policies if 4.5 < p.goal[0] < 13.5]
+    halls = [p for p in policies if p.goal[0] < 3.0 and p.kind == "flow"]
+    assert inside and halls
+    assert max(p.ellipsoid[1] * p.outer_scale for p in inside) + RADIUS + SPARE <= 0.6
+    assert max(p.speed for p in inside) < min(p.speed for p in halls)
+
+
+@pytest.mark.slow
+def test_sharp_turn_gets_stop_policies(placements):
+    policies = placements["uturn"].policies
+    stops = [p for p in policies[:-1] if p.kind == "stop"]
+    assert stops and all(p.goal[0] > 7.5 for p in stops)
+
+
+@pytest.mark.slow
+def test_same_inputs_give_the_same_file_and_the_file_is_what_was_checked(placements):
+    again = place(bundled("doorway"), verify=0)
+    text = placements["doorway"].to_yaml()
+    assert again.to_yaml() == text
+    assert text.startswith("# Policy placement for map 'doorway'")
+    assert "narrowest passage 1.20 m wide" in text
+    loaded = policies_from_document(yaml.safe_load(text), "doorway-policies.yaml")
+    assert loaded == placements["doorway"].policies
+
+
+def test_goal_in_a_closed_room_is_unreachable():
+    with pytest.raises(PlacementError) as info:
+        place(bundled("closed"), verify=0)
+    assert info.value.reason == "goal-unreachable"
+    assert info.value.where == (7.0, 5.0)
+    assert "not reachable in free space" in str(info.value)
+
+
+def test_a_gap_narrower_than_the_smallest_domain_is_reported_where_it_is():
+    # Two rooms joined by a 0.7 m gap at x = 6, y 1.65-2.35.
+    world = box_map(
+        [
+            [(5.9, 0.0), (6.1, 0.0), (6.1, 1.65), (5.9, 1.65)],
+            [(5.9, 2.35), (6.1, 2.35), (6.1, 4.0), (5.9, 4.0)],
+        ]
+    )
+    with pytest.raises(PlacementError) as info:
+        place(world, verify=0)
+    assert info.value.reason == "too-narrow"
+    x, y = info.value.where
+    assert math.hypot(x - 6.0, y - 2.0) < 0.2
+    assert "0.70 m wide, narrower than the narrowest domain" in str(info.value)
+
+
+@pytest.mark.slow
+def test_posts_and_an_s_bend_are_placed_and_linked():
+    posts = [
+        [(x - 0.15, y - 0.15), (x + 0.15, y - 0.15), (x + 0.15, y + 0.15), (x - 0.15, y + 0.15)]
+        for x, y in ((4.0, 1.2), (6.0, 2.8), (8.0, 1.2))
+    ]
+    s_bend = [
+        [(3.0, 0.0), (4.0, 0.0), (4.0, 2.8), (3.0, 2.8)],
+        [(7.0, 1.2), (8.0, 1.2), (8.0, 4.0), (7.0, 4.0)],
+    ]
+    for obstacles in (posts, s_bend):
+        world = box_map(obstacles)
+        placement = place(world, verify=0)
+        plan = plan_navigation(world, placement.policies)
+        assert plan.success and plan.removed == ()
