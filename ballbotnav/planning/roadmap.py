@@ -3,8 +3,8 @@
 The roadmap is the medial axis of the free space, approximated by the Voronoi diagram of
 points sampled along its boundary: the Voronoi edges that lie inside the free space run
 midway between obstacles (and bounds), where the clearance is largest. Each node knows its
-clearance; an edge is weighted by its length times ``1 + CLEARANCE_WEIGHT / clearance``, so
-the shortest path prefers wide passages to narrow ones when the detour is short. The start
+clearance; an edge is weighted by its length times ``1 + (CLEARANCE_WEIGHT / clearance)^2``,
+so the shortest path prefers wide passages to narrow ones when the detour is short. The start
 and the goal are joined to the nodes they see. The route is that path pulled taut
 (:func:`pull_taut`) wherever the straighter line keeps the clearance the domains need.
 """
@@ -34,8 +34,11 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-CLEARANCE_WEIGHT = 0.3
-"""Metres of clearance at which an edge costs twice its length."""
+CLEARANCE_WEIGHT = 0.8
+"""Clearance [m] at which an edge costs twice its length (about what the full-size domain
+needs on each side): an edge of clearance c costs its length times ``1 + (0.8 / c)^2``, so a
+passage half as wide costs five times its length, and the route takes a wide way round
+when the detour is less than that."""
 
 _SPACING = 0.1
 """Boundary sample spacing [m] (coarsened on large maps to keep about 20 000 samples)."""
@@ -76,7 +79,7 @@ def _boundary_samples(space: FreeSpace) -> NDArray[np.float64]:
 
 
 def _edge_weight(length: float, clearance: float) -> float:
-    return length * (1.0 + CLEARANCE_WEIGHT / max(clearance, 1e-3))
+    return length * (1.0 + (CLEARANCE_WEIGHT / max(clearance, 1e-3)) ** 2)
 
 
 def build_roadmap(space: FreeSpace) -> Roadmap:

@@ -91,7 +91,15 @@ def test_place_then_simulate_reaches_the_goal(tmp_path, name):
         float(last["x"]) - world.goal_position[0], float(last["y"]) - world.goal_position[1]
     )
     assert goal_error <= 0.05
-    assert math.hypot(float(last["vx"]), float(last["vy"])) <= 0.02
+    # The CSV's last row is the state one control step (2 ms) before the run ended, when
+    # the speed fell below 2 cm/s: within a step's change of it; the final state is in the
+    # summary.
+    assert math.hypot(float(last["vx"]), float(last["vy"])) <= 0.0205
+    final = summary["final_state"]
+    assert math.hypot(final["vx"], final["vy"]) <= 0.02
+    assert (
+        math.hypot(final["x"] - world.goal_position[0], final["y"] - world.goal_position[1]) <= 0.05
+    )
     lean = max(math.hypot(float(r["phi_x"]), float(r["phi_y"])) for r in rows)
     assert lean <= math.radians(10.0)
     assert free_space(world, 0.185).clearance(xy).min() > 0.0
