@@ -150,3 +150,56 @@ def test_posts_and_an_s_bend_are_placed_and_linked():
         placement = place(world, verify=0)
         plan = plan_navigation(world, placement.policies)
         assert plan.success and plan.removed == ()
+
+
+def _fail_first_round(failing: str):
+    """A stand-in verdict: the policy with id ``failing`` fails while it has its first
+    shape, everything else passes (the loop is tested here, the physics below)."""
+    from ballbotnav.planning import placement_verify
+
+    first_shape = {}
+
+    def fake(bot, planner, domain, index, samples, seed):
+        shape = (domain.cone_length, tuple(domain.semi_axes))
+        first_shape.setdefault(domain.id, shape)
+        passed = not (domain.id == failing and shape == first_shape[domain.id])
+        return placement_verify.Verdict(domain.id, passed, samples if passed else 0, samples)
+
+    return fake
+
+
+@pytest.mark.slow
+def test_a_failing_policy_is_replaced_by_a_smaller_one_and_checked_again(monkeypatch):
+    from ballbotnav.planning import placement as module
+
+    world = bundled("paper")
+    before = {p.id: p for p in place(world, verify=0).policies}
+    monkeypatch.setattr(module, "verdict", _fail_first_round("P05"))
+    after = place(world, verify=3)
+    assert after.report.rounds == 2 and after.report.unverified == ()
+    near = [p for p in after.policies if math.dist(p.goal, before["P05"].goal) < 1.0]
+    assert near and min(p.cone_length for p in near) < before["P05"].cone_length
+    assert "2 round(s)" in after.to_yaml()
+
+
+@pytest.mark.slow
+def test_a_policy_that_never_passes_is_reported(monkeypatch):
+    from ballbotnav.planning import placement as module
+    from ballbotnav.planning import placement_verify
+
+    def never(bot, planner, domain, index, samples, seed):
+        return placement_verify.Verdict(domain.id, domain.id != "G", samples, samples)
+
+    monkeypatch.setattr(module, "verdict", never)
+    with pytest.raises(PlacementError) as info:
+        place(bundled("paper"), verify=2)
+    assert info.value.reason == "unverified" and "could not be verified" in str(info.value)
+
+
+@pytest.mark.slow
+def test_verification_measures_every_policy_and_says_so():
+    placement = place(bundled("doorway"), verify=8, seed=1)
+    report = placement.report
+    assert report.samples == 8 and report.worst is not None and report.worst.samples == 8
+    assert report.worst.rate >= 0.95 or report.rounds > 1
+    assert f"({report.worst.converged}/8, {report.worst.id})" in placement.to_yaml()
