@@ -51,7 +51,7 @@ _LEAVE_STEPS = (1.2, 1.1, 1.0, 0.9)
 _WINDOW = 0.4
 """Half-window of the smoothed route heading, in cone lengths."""
 
-_BUDGET = 1500
+_BUDGET = 300
 """Expansions of the search before it gives up."""
 
 

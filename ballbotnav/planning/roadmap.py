@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from functools import cached_property
 
 import networkx as nx
 import numpy as np
@@ -191,13 +192,13 @@ class Route:
 
     points: NDArray[np.float64]
 
-    @property
+    @cached_property
     def arclength(self) -> NDArray[np.float64]:
         """Distance along the route at each vertex [m], shape (K,)."""
         steps = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
         return np.concatenate([[0.0], np.cumsum(steps)])
 
-    @property
+    @cached_property
     def length(self) -> float:
         """Total length [m]."""
         return float(self.arclength[-1])
