@@ -8,12 +8,15 @@ every number is finite. All problems are collected and raised together as one
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import json
 import math
 import os
 import re
+import reprlib
+import stat
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from functools import cache
@@ -22,9 +25,10 @@ from typing import Any
 
 import jsonschema
 import referencing
-import yaml
 
 from ballbotnav.errors import InputError, Problem
+from ballbotnav.io.parsing import DuplicateKeys, parse_json, parse_yaml
+from ballbotnav.io.schema_predicate import Predicate, compile_predicate
 
 __all__ = [
     "atomic_write",
@@ -35,6 +39,8 @@ __all__ = [
     "json_text",
     "load_document",
     "load_yaml",
+    "quote",
+    "read_text",
     "schema",
     "validate",
     "write_csv",
@@ -42,20 +48,6 @@ __all__ = [
 ]
 
 
-class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
-    """The safe YAML loader (C when available) that also reads ``1e9`` as a number.
-
-    YAML 1.1, which PyYAML follows, wants a dot in a float (``1.0e9``); YAML 1.2 and JSON do
-    not, and a number that silently becomes a string would be refused as "expected number".
-    """
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-_LOADER = _Loader
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
@@ -100,30 +92,85 @@ def field_path(parts: Iterable[str | int]) -> str:
     return out
 
 
-def load_yaml(path: str | os.PathLike[str]) -> Any:
-    """Parse a YAML (or JSON) file; unreadable files and syntax errors raise :class:`InputError`."""
-    source = str(path)
+MAX_FILE_BYTES = 256 * 2**20
+"""Largest input file read (a generated 10^5-policy file is about 8 MB)."""
+
+
+def _file_kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def read_text(path: str | os.PathLike[str], role: str = "input file") -> str:
+    """The text of a regular UTF-8 file of at most :data:`MAX_FILE_BYTES`.
+
+    A path that names no regular file (a directory, a FIFO, a device) is refused before it is
+    opened for reading: reading a FIFO or ``/dev/zero`` would never end. ``role`` names the
+    argument in the message about an empty path (e.g. ``MAP``).
+
+    Raises
+    ------
+    InputError
+        Naming the file (or ``role`` for an empty path) and what is wrong.
+    """
+    source = os.fspath(path)
+    if isinstance(source, bytes) or source == "":
+        raise InputError.single(role, "", "empty path: give a file name")
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
+        before = os.stat(source)
+        if not stat.S_ISREG(before.st_mode):
+            raise InputError.single(
+                source, "", f"not a regular file ({_file_kind(before.st_mode)})"
+            )
+        # O_NONBLOCK: should the path become a FIFO after the check, opening it does not wait.
+        fd = os.open(
+            source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+        )
     except OSError as exc:
         raise InputError.single(source, "", f"cannot read file: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise InputError.single(source, "", "not a UTF-8 text file") from None
-    if text.lstrip().startswith("{"):
+    with os.fdopen(fd, "rb") as fh:
+        now = os.fstat(fh.fileno())
+        if not stat.S_ISREG(now.st_mode):
+            raise InputError.single(source, "", f"not a regular file ({_file_kind(now.st_mode)})")
+        if now.st_size > MAX_FILE_BYTES:
+            raise InputError.single(
+                source, "", f"file too large ({now.st_size} bytes; at most {MAX_FILE_BYTES})"
+            )
+        data = fh.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise InputError.single(source, "", f"file too large (more than {MAX_FILE_BYTES} bytes)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        where = f"byte {exc.start}"
+        raise InputError.single(source, "", f"not a UTF-8 text file (at {where})") from None
+
+
+def load_yaml(path: str | os.PathLike[str], role: str = "input file") -> Any:
+    """Parse a YAML (or JSON) file (see :mod:`ballbotnav.io.parsing` for the limits).
+
+    Raises
+    ------
+    InputError
+        For an unreadable file, a syntax error or a document past a limit.
+    """
+    text = read_text(path, role)
+    source = os.fspath(path)
+    if text.lstrip().startswith(("{", "[")):
         # JSON is YAML too, and json parses a generated 10^5-policy file ~100x faster than
         # the C YAML loader. YAML flow syntax (unquoted keys) is not JSON: then YAML decides.
-        try:
-            return json.loads(text)
-        except ValueError:
-            pass
-    try:
-        return yaml.load(text, Loader=_LOADER)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise InputError.single(source, "", f"YAML syntax error{where}: {problem}") from None
+        document = parse_json(text, source)
+        if document is not NotImplemented:
+            return document
+    return parse_yaml(text, source)
 
 
 def _describe_all(error: jsonschema.ValidationError) -> list[tuple[list[str | int], str]]:
@@ -158,16 +205,16 @@ def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
         return path, f"needs {bound} {value} {noun}, got {n}"
     if validator in ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"):
         op = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=", "exclusiveMaximum": "<"}
-        return path, f"must be {op[validator]} {value}, got {error.instance!r}"
+        return path, f"must be {op[validator]} {value}, got {quote(error.instance)}"
     if validator == "enum":
-        return path, f"must be one of {', '.join(map(str, value))}, got {error.instance!r}"
+        return path, f"must be one of {', '.join(map(str, value))}, got {quote(error.instance)}"
     if validator == "oneOf" and isinstance(error.instance, dict):
         keys = error.schema.get("x-oneOfKeys")
         if keys:
             return path, f"needs exactly one of {', '.join(keys)}"
     if validator == "minLength":
         return path, "must not be empty"
-    return path, error.message
+    return path, f"not accepted by the schema ({validator} {quote(value)})"
 
 
 # JSON-Schema type names as a YAML author knows them (the same words _kind uses).
@@ -190,16 +237,39 @@ def _kind(value: Any) -> str:
     return type(value).__name__
 
 
-def _nonfinite(value: Any, path: tuple[str | int, ...] = ()) -> Iterator[tuple[str | int, ...]]:
-    """Paths of NaN or infinite numbers anywhere in a parsed document."""
-    if isinstance(value, float) and not math.isfinite(value):
-        yield path
-    elif isinstance(value, dict):
-        for key, item in value.items():
-            yield from _nonfinite(item, (*path, str(key)))
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            yield from _nonfinite(item, (*path, i))
+def _scan(
+    value: Any, path: tuple[str | int, ...] = ()
+) -> Iterator[tuple[tuple[str | int, ...], str]]:
+    """(path, message) of every non-finite number and repeated key in a parsed document.
+
+    Iterative: a document may nest deeply (JSON up to the parser's recursion limit).
+    """
+    stack = [(value, path)]
+    while stack:
+        item, where = stack.pop()
+        kind = type(item)
+        if kind is float:
+            if not math.isfinite(item):
+                yield where, _FINITE
+        elif isinstance(item, dict):
+            if isinstance(item, DuplicateKeys):
+                for key in dict.fromkeys(item.duplicates):
+                    yield (*where, key), f"duplicate key {quote(key)}"
+            stack.extend((v, (*where, str(k))) for k, v in reversed(item.items()))
+        elif kind is list:
+            stack.extend((v, (*where, i)) for i, v in reversed(list(enumerate(item))))
+
+
+_FINITE = "must be a finite number"
+_QUOTE = reprlib.Repr()
+_QUOTE.maxstring = _QUOTE.maxother = 40
+_QUOTE.maxlist, _QUOTE.maxdict, _QUOTE.maxlevel = 6, 4, 2
+
+
+def quote(value: Any) -> str:
+    """``repr(value)``, cut to a few dozen characters (a message never quotes 100 kB)."""
+    text = _QUOTE.repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _natural(field: str) -> list[str | int]:
@@ -207,23 +277,90 @@ def _natural(field: str) -> list[str | int]:
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", field)]
 
 
+class _Schema:
+    """A bundled schema ready to check documents: a fast predicate of validity, jsonschema for
+    the messages, and the same pair for the items of each top-level list (a policy file's
+    10^5 policies go through jsonschema one by one, and only those the predicate does not
+    accept)."""
+
+    def __init__(self, name: str) -> None:
+        root = schema(name)
+        self.accepts = compile_predicate(root)
+        self.bulk: dict[str, tuple[Predicate, jsonschema.Draft202012Validator]] = {}
+        shape = copy.deepcopy(root)
+        shape["$id"] = root["$id"].replace(".schema.json", ".shape.schema.json")
+        for key, sub in root.get("properties", {}).items():
+            if sub.get("type") == "array" and isinstance(sub.get("items"), dict):
+                item_schema = {"$ref": f"{root['$id']}#/properties/{key}/items"}
+                self.bulk[key] = (
+                    compile_predicate(sub["items"], root),
+                    jsonschema.Draft202012Validator(item_schema, registry=_registry()),
+                )
+                del shape["properties"][key]["items"]
+        self.whole = jsonschema.Draft202012Validator(root, registry=_registry())
+        self.shape = jsonschema.Draft202012Validator(shape, registry=_registry())
+
+    def findings(self, document: Any) -> Iterator[tuple[tuple[str | int, ...], Any]]:
+        """(path, scan message) and (path prefix, jsonschema error) of all not accepted."""
+        if type(document) is not dict:
+            yield from _scan(document)
+            yield from (((), e) for e in self.whole.iter_errors(document))
+            return
+        bulk = {k: document[k] for k in self.bulk if type(document.get(k)) is list}
+        yield from _scan({k: ([] if k in bulk else v) for k, v in document.items()})
+        yield from (((), e) for e in self.shape.iter_errors(document))
+        for key, items in bulk.items():
+            accepts, validator = self.bulk[key]
+            for index, item in enumerate(items):
+                if not accepts(item):
+                    yield from _scan(item, (key, index))
+                    yield from (((key, index), e) for e in validator.iter_errors(item))
+
+
+@cache
+def _checker(name: str) -> _Schema:
+    return _Schema(name)
+
+
+def _numeric(error: jsonschema.ValidationError) -> bool:
+    """Whether a type error is about a number where a number belongs (then the non-finite
+    number's own line says it all)."""
+    value = error.validator_value
+    return bool({"number", "integer"} & set(value if isinstance(value, list) else [value]))
+
+
 def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
-    """Every violation of ``schemas/<schema_name>.schema.json`` and every non-finite number."""
-    validator = jsonschema.Draft202012Validator(schema(schema_name), registry=_registry())
+    """Every violation of ``schemas/<schema_name>.schema.json``, every non-finite number and
+    every repeated key, one problem each.
+
+    A field of the wrong type gets that one line (not also the checks that its type cannot
+    pass), and a non-finite number only ``must be a finite number``.
+    """
+    checker = _checker(schema_name)
+    if checker.accepts(document):
+        return []
+    scanned: dict[str, str] = {}
+    errors: list[tuple[tuple[str | int, ...], jsonschema.ValidationError]] = []
+    for prefix, finding in checker.findings(document):
+        if isinstance(finding, str):
+            scanned.setdefault(field_path(prefix), finding)
+        else:
+            errors.append((prefix, finding))
+    mistyped = {field_path((*p, *e.absolute_path)): e for p, e in errors if e.validator == "type"}
     problems: dict[tuple[str, str], Problem] = {}
-    for path in _nonfinite(document):
-        field = field_path(path)
-        problems[(field, "nan")] = Problem(source, field, "must be a finite number")
-    for error in validator.iter_errors(document):
-        if (
-            error.validator == "type"
-            and isinstance(error.instance, float)
-            and not math.isfinite(error.instance)
-        ):
+    for field, message in scanned.items():
+        wrong = mistyped.get(field)
+        if message != _FINITE or wrong is None or _numeric(wrong):
+            problems[(field, message)] = Problem(source, field, message)
+    for prefix, error in errors:
+        field = field_path((*prefix, *error.absolute_path))
+        if scanned.get(field) == _FINITE and (error.validator != "type" or _numeric(error)):
+            continue
+        if field in mistyped and mistyped[field] is not error:
             continue
         for path, message in _describe_all(error):
-            field = field_path(path)
-            problems.setdefault((field, message), Problem(source, field, message))
+            where = field_path((*prefix, *path))
+            problems.setdefault((where, message), Problem(source, where, message))
     return sorted(problems.values(), key=lambda p: (_natural(p.field), p.message))
 
 
@@ -236,6 +373,8 @@ def blocked_by(problems: Iterable[Problem]) -> Callable[..., bool]:
     other check, and no check trips over a value of the wrong type.
     """
     fields = {p.field for p in problems}
+    if not fields:
+        return lambda field, *, inner=True: False
 
     def blocked(field: str, *, inner: bool = True) -> bool:
         if "" in fields or field in fields:
@@ -253,15 +392,16 @@ def duplicate_ids(ids: Iterable[tuple[str, str]], source: str, key: str = "id") 
     problems = []
     for field, item_id in ids:
         if item_id in first:
-            message = f"duplicate id {item_id!r} (also {first[item_id]})"
+            message = f"duplicate id {quote(item_id)} (also {first[item_id]})"
             problems.append(Problem(source, f"{field}.{key}", message))
         first.setdefault(item_id, field)
     return problems
 
 
-def load_document(path: str | os.PathLike[str], schema_name: str) -> Any:
-    """Load a YAML file and validate it; raises :class:`InputError` listing every problem."""
-    document = load_yaml(path)
+def load_document(path: str | os.PathLike[str], schema_name: str, role: str = "input file") -> Any:
+    """Load a YAML file and validate it; raises :class:`InputError` listing every problem
+    (``role``: as for :func:`read_text`)."""
+    document = load_yaml(path, role)
     problems = validate(document, schema_name, str(path))
     if problems:
         raise InputError(problems)

@@ -26,6 +26,7 @@ from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
 
 __all__ = ["load_map", "load_map_scenario", "map_from_document", "read_map_document"]
 
+
 def _obstacle(doc: dict[str, Any], index: int) -> Obstacle | str:
     """The obstacle of a schema-valid entry, or what is wrong with its polygon."""
     oid = doc.get("id", str(index))
@@ -146,23 +147,25 @@ def map_from_document(doc: Any, source: str) -> Map:
     return read_map_document(doc, source)[0]
 
 
-def load_map(path: str | os.PathLike[str]) -> Map:
-    """Load and validate a map file (schema ``map``, then the semantic checks).
+def load_map(path: str | os.PathLike[str], role: str = "MAP") -> Map:
+    """Load and validate a map file (schema ``map``, then the semantic checks); ``role`` names
+    the argument in the message about an empty path.
 
     Raises
     ------
     InputError
         Every problem found, each naming the file and the field.
     """
-    return map_from_document(load_yaml(path), str(path))
+    return map_from_document(load_yaml(path, role), str(path))
 
 
-def load_map_scenario(path: str | os.PathLike[str]) -> tuple[Map, Disturbances]:
-    """Load and validate a map file: its map and its ``scenario`` section's disturbances.
+def load_map_scenario(path: str | os.PathLike[str], role: str = "MAP") -> tuple[Map, Disturbances]:
+    """Load and validate a map file: its map and its ``scenario`` section's disturbances
+    (``role``: as for :func:`load_map`).
 
     Raises
     ------
     InputError
         Every problem found, each naming the file and the field.
     """
-    return read_map_document(load_yaml(path), str(path))
+    return read_map_document(load_yaml(path, role), str(path))

@@ -72,6 +72,30 @@ def _speed(kind: str, item: dict[str, Any], merged: dict[str, Any]) -> float | s
     return float(merged["speed"])
 
 
+def _converted(key: str, value: Any) -> Any:
+    """A schema-valid field in the types of :class:`PolicySpec`."""
+    if key in ("ellipsoid", "goal_set"):
+        return tuple(map(float, value))
+    return float(value)
+
+
+def _build(item: dict[str, Any], speed: float, defaults: dict[str, Any]) -> PolicySpec:
+    """The spec of a checked policy; ``defaults`` are already converted (and shared)."""
+    fields = {
+        k: (_converted(k, item[k]) if k in item else defaults[k])
+        for k in ("ellipsoid", "cone_length", "outer_scale", "goal_set")
+    }
+    goal = item["goal"]
+    return PolicySpec(
+        id=item["id"],
+        kind=item["type"],
+        goal=(float(goal[0]), float(goal[1])),
+        heading=float(item["heading"]),
+        speed=speed,
+        **fields,
+    )
+
+
 def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
     """Validate a parsed policy-placement document and merge the defaults into each policy.
 
@@ -92,6 +116,9 @@ def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
         **BUILTIN_DEFAULTS,
         **{k: v for k, v in given.items() if not blocked(f"defaults.{k}")},
     }
+    converted = {k: _converted(k, v) for k, v in defaults.items() if k != "speed"}
+    # A default that is itself wrong has been reported; its absence is no news.
+    needed = [k for k in _REQUIRED if k not in defaults and not blocked(f"defaults.{k}")]
     specs: list[PolicySpec] = []
     ids: list[tuple[str, str]] = []
     for index, item in enumerate(doc["policies"]):
@@ -101,45 +128,31 @@ def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
         # Each check runs on the fields it needs, so a bad goal does not hide a bad speed.
         if not blocked(f"{field}.id"):
             ids.append((field, item["id"]))
-        merged = {**defaults, **item}
-        # A default that is itself wrong has been reported; its absence is no news.
-        missing = [k for k in _REQUIRED if k not in merged and not blocked(f"defaults.{k}")]
-        for key in missing:
-            problems.append(
-                Problem(source, f"{field}.{key}", "missing (give it here or in defaults)")
-            )
+        for key in needed:
+            if key not in item:
+                message = "missing (give it here or in defaults)"
+                problems.append(Problem(source, f"{field}.{key}", message))
         if blocked(f"{field}.type") or blocked(f"{field}.speed"):
             continue
-        speed = _speed(item["type"], item, merged)
+        speed = _speed(item["type"], item, {**defaults, **item} if "speed" in defaults else item)
         if isinstance(speed, str) and not ("speed" not in item and blocked("defaults.speed")):
             problems.append(Problem(source, f"{field}.speed", speed))
         if problems or blocked(field):
             continue  # the file is rejected: only the checks matter from here on
-        specs.append(
-            PolicySpec(
-                id=item["id"],
-                kind=item["type"],
-                goal=(float(item["goal"][0]), float(item["goal"][1])),
-                heading=float(item["heading"]),
-                speed=speed,
-                ellipsoid=tuple(float(v) for v in merged["ellipsoid"]),
-                cone_length=float(merged["cone_length"]),
-                outer_scale=float(merged["outer_scale"]),
-                goal_set=(float(merged["goal_set"][0]), float(merged["goal_set"][1])),
-            )
-        )
+        specs.append(_build(item, speed, converted))
     problems.extend(duplicate_ids(ids, source))
     if problems:
         raise InputError(problems)
     return tuple(specs)
 
 
-def load_policies(path: str | os.PathLike[str]) -> tuple[PolicySpec, ...]:
-    """Load and validate a policy-placement file, in file order.
+def load_policies(path: str | os.PathLike[str], role: str = "POLICIES") -> tuple[PolicySpec, ...]:
+    """Load and validate a policy-placement file, in file order; ``role`` names the argument
+    in the message about an empty path.
 
     Raises
     ------
     InputError
         Every problem found, each naming the file and the field.
     """
-    return policies_from_document(load_yaml(path), str(path))
+    return policies_from_document(load_yaml(path, role), str(path))

@@ -1,5 +1,12 @@
 """Robot files (YAML, ``schemas/robot.schema.json``): any subset of the default robot's
-parameters (:class:`~ballbotnav.dynamics.params.RobotParams`)."""
+parameters (:class:`~ballbotnav.dynamics.params.RobotParams`).
+
+The schema bounds every parameter to a physically sane range (README, "Robot file"); the
+semantic checks here refuse what the ranges alone let through: a lean limit of 90 degrees or
+more, and gains or friction that give the linearized closed loop a pole too fast for the
+fixed-step RK4 integrator at the control rate (a simulation would diverge numerically, not
+fall).
+"""
 
 from __future__ import annotations
 
@@ -8,28 +15,101 @@ import os
 from dataclasses import replace
 from typing import Any
 
+import numpy as np
+
 from ballbotnav.dynamics.params import ControllerGains, RobotParams
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.io.files import load_document
 
-__all__ = ["load_robot", "robot_from_document"]
+__all__ = ["fastest_pole", "load_robot", "robot_from_document"]
+
+_RK4_LIMIT = 2.785
+"""RK4 is stable for a real ``lambda * dt`` down to about -2.785."""
+
+
+def _closed_loop_matrix(params: RobotParams, plane: str) -> np.ndarray:
+    """The planar model linearized about upright rest (with viscous drive friction when
+    enabled) under the tracking PD (Eq. 15) and balancing PID (Eq. 14) of the controller,
+    reference at rest: state ``[theta, phi, dtheta, dphi, integral of the lean error]``."""
+    from ballbotnav.dynamics.model import PlanarBallbot  # numba: only once a file is valid
+
+    bot = PlanarBallbot(params, plane)
+    a, b = bot.linearization()
+    alpha, beta, gamma = bot.constants
+    g, r = params.gains, params.ball_radius
+    if params.friction:
+        minv = np.linalg.inv(
+            np.array([[alpha, alpha + beta], [alpha + beta, alpha + gamma + 2 * beta]])
+        )
+        a[2:, 2] -= minv[:, 0] * params.viscous_friction
+    # lean error e = phi - phi_des, phi_des = gp r (theta + phi) + gd r (dtheta + dphi)
+    e = np.array([-g.track_p * r, 1 - g.track_p * r, -g.track_d * r, -g.track_d * r, 0.0])
+    u = g.balance_p * e + np.array([0, 0, 0, g.balance_d, g.balance_i])
+    closed = np.zeros((5, 5))
+    closed[:4, :4] = a
+    closed[:4, :] += b @ u[None, :]
+    closed[4, :] = e
+    return closed
+
+
+def fastest_pole(params: RobotParams) -> float:
+    """The largest ``|lambda|`` [rad/s] over the closed-loop poles of both planes.
+
+    RK4 with step ``dt`` follows a mode ``exp(lambda t)`` only while ``|lambda| dt`` stays
+    below about 2.785 (its stability limit on the negative real axis; 2.83 on the imaginary
+    one); past it the integration diverges where the robot would not, or a mode faster than
+    a step is numerical noise.
+    """
+    return max(
+        float(np.abs(np.linalg.eigvals(_closed_loop_matrix(params, plane))).max())
+        for plane in ("xz", "yz")
+    )
+
+
+def _gains(doc: dict[str, Any], base: ControllerGains) -> ControllerGains:
+    gains_doc = doc.get("control", {}).get("gains", {})
+    balance, tracking = gains_doc.get("balance", {}), gains_doc.get("tracking", {})
+    return ControllerGains(
+        balance_p=balance.get("p", base.balance_p),
+        balance_i=balance.get("i", base.balance_i),
+        balance_d=balance.get("d", base.balance_d),
+        track_p=tracking.get("p", base.track_p),
+        track_d=tracking.get("d", base.track_d),
+    )
+
+
+def _stiff_field(doc: dict[str, Any]) -> str:
+    """The field to blame for an unstable integration: the given gain furthest from its
+    default (relative), else the control rate."""
+    gains = doc.get("control", {}).get("gains", {})
+    default = ControllerGains()
+    names = {("balance", "p"): "balance_p", ("balance", "i"): "balance_i"}
+    names |= {("balance", "d"): "balance_d", ("tracking", "p"): "track_p"}
+    names |= {("tracking", "d"): "track_d"}
+    ratios = {
+        f"control.gains.{group}.{key}": abs(gains[group][key] / getattr(default, name))
+        for (group, key), name in names.items()
+        if key in gains.get(group, {})
+    }
+    if "friction" in doc and "viscous" in doc["friction"]:
+        ratios["friction.viscous"] = doc["friction"]["viscous"] / RobotParams().viscous_friction
+    if not ratios or ("rate" in doc.get("control", {}) and max(ratios.values()) <= 1):
+        return "control.rate"
+    return max(ratios, key=ratios.__getitem__)
 
 
 def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotParams:
-    """Build parameters from a validated robot document; absent fields keep the defaults."""
+    """Build parameters from a validated robot document; absent fields keep the defaults.
+
+    Raises
+    ------
+    InputError
+        When the lean limit is 90 degrees or more, or when RK4 at the control rate cannot
+        integrate the closed loop these parameters make (see :func:`fastest_pole`).
+    """
     base = RobotParams.default()
     ball, body = doc.get("ball", {}), doc.get("body", {})
     friction, control = doc.get("friction", {}), doc.get("control", {})
-    gains_doc = control.get("gains", {})
-    balance, tracking = gains_doc.get("balance", {}), gains_doc.get("tracking", {})
-    g = base.gains
-    gains = ControllerGains(
-        balance_p=balance.get("p", g.balance_p),
-        balance_i=balance.get("i", g.balance_i),
-        balance_d=balance.get("d", g.balance_d),
-        track_p=tracking.get("p", g.track_p),
-        track_d=tracking.get("d", g.track_d),
-    )
     params = replace(
         base,
         ball_radius=ball.get("radius", base.ball_radius),
@@ -46,18 +126,33 @@ def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotPa
         control_rate=control.get("rate", base.control_rate),
         torque_limit=control.get("torque_limit", base.torque_limit),
         lean_limit=math.radians(control.get("lean_limit_deg", math.degrees(base.lean_limit))),
-        gains=gains,
+        gains=_gains(doc, base.gains),
     )
     problems = []
     if params.lean_limit >= math.pi / 2:
         problems.append(Problem(source, "control.lean_limit_deg", "must be below 90"))
+    pole = fastest_pole(params)
+    if not pole * params.control_dt <= _RK4_LIMIT:
+        message = (
+            f"the closed loop has a pole at {pole:.3g} rad/s, too fast for RK4 at"
+            f" control.rate {params.control_rate:g} Hz (it needs a rate of at least"
+            f" {pole / _RK4_LIMIT:.3g} Hz): lower the gains or the friction"
+        )
+        problems.append(Problem(source, _stiff_field(doc), message))
     if problems:
         raise InputError(problems)
     return params
 
 
-def load_robot(path: str | os.PathLike[str] | None) -> RobotParams:
-    """Load a robot file, or the default robot when ``path`` is None."""
+def load_robot(path: str | os.PathLike[str] | None, role: str = "--robot") -> RobotParams:
+    """Load a robot file, or the default robot when ``path`` is None; ``role`` names the
+    argument in the message about an empty path.
+
+    Raises
+    ------
+    InputError
+        Every problem found, each naming the file and the field.
+    """
     if path is None:
         return RobotParams.default()
-    return robot_from_document(load_document(path, "robot"), str(path))
+    return robot_from_document(load_document(path, "robot", role), os.fspath(path))

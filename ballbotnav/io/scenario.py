@@ -32,8 +32,13 @@ def load_scenario(
     map_path: str | os.PathLike[str],
     policies_path: str | os.PathLike[str],
     robot_path: str | os.PathLike[str] | None = None,
+    *,
+    roles: tuple[str, str, str] = ("MAP", "POLICIES", "--robot"),
 ) -> Scenario:
     """Load a map, a policy-placement file and an optional robot file.
+
+    ``roles`` name the three arguments in the message about an empty path (by default the
+    command line's: ``MAP``, ``POLICIES`` and ``--robot``).
 
     Raises
     ------
@@ -42,13 +47,14 @@ def load_scenario(
     """
     problems: list[Problem] = []
     loaded: list[Any] = []
-    for loader, path in (
-        (load_map_scenario, map_path),
-        (load_policies, policies_path),
-        (load_robot, robot_path),
+    for loader, path, role in zip(
+        (load_map_scenario, load_policies, load_robot),
+        (map_path, policies_path, robot_path),
+        roles,
+        strict=True,
     ):
         try:
-            loaded.append(loader(path))
+            loaded.append(loader(path, role))
         except InputError as exc:
             problems.extend(exc.problems)
     if problems:
