@@ -1,9 +1,15 @@
 """Scale of the discrete planner: generated maps with N = 10^3, 10^4, 10^5 policies.
 
-Times loading the policy file (as YAML and as the same document in JSON), building the
-domains, collision filtering, building the prepares graph and A* (best of three), and prints
-the 10^5 / 10^4 ratio of graph build + A*. Targets
-(issue 3): graph build + A* for 10^5 under 30 s, ratio at most 15, loading not dominant.
+Times loading and validating the policy file (block-style YAML, and the same document in
+JSON), building the domains, collision filtering, building the prepares graph and A* (best of
+three), the whole load + plan, and prints the 10^5 / 10^4 ratio of graph build + A*. Targets:
+graph build + A* for 10^5 under 30 s, ratio at most 15 (issue 3); loading and validating 10^5
+policies under 3 s, load + plan under 10 s end to end (issue 11).
+
+The baseline, run in the same process on the same files: PyYAML's C loader (``yaml.load``
+with ``CSafeLoader``; ``json.loads`` for JSON) and one jsonschema pass over the whole
+document, as the loader did before issue 11 (without its semantic checks, so the baseline is
+the cheaper side).
 
 Each map keeps the same density (policies and obstacles per square metre), so a linear
 algorithm takes ten times longer for ten times the policies. A straight chain of flow
@@ -25,9 +31,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
+import jsonschema
 import numpy as np
+import yaml
 
 from ballbotnav.geometry.domains import Domain
+from ballbotnav.io.files import _registry, schema
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import load_policies
 from ballbotnav.planning.astar import plan_sequence
@@ -40,11 +49,6 @@ SPACING = 1.1  # between the tips of the guaranteed chain [m]
 REPEAT = 3  # graph build and A* are timed as the best of this many runs
 
 T = TypeVar("T")
-
-
-def _flow(mapping: dict) -> str:
-    """A mapping in YAML flow style: ``{id: P1, goal: [1.0, 2.0]}``."""
-    return "{" + ", ".join(f"{k}: {v}" for k, v in mapping.items()) + "}"
 
 
 def generate(n: int, folder: Path, seed: int = 0) -> tuple[Path, Path]:
@@ -115,12 +119,11 @@ def generate(n: int, folder: Path, seed: int = 0) -> tuple[Path, Path]:
         {"id": f"R{k}", "type": "stop" if stop[k] else "flow", "goal": xy[k], "heading": heading[k]}
         for k in range(rest)
     ]
-    # The same document twice: YAML (one flow mapping a line, as a person would write it) and
-    # JSON (as a program would).
-    lines = [f"defaults: {_flow(defaults)}", "policies:"]
-    lines += [f"  - {_flow(p)}" for p in policies]
+    # The same document twice: block-style YAML (the slowest YAML to read: one event per
+    # key and per number) and JSON (as a program would write it).
+    document = {"defaults": defaults, "policies": policies}
     policies_path = folder / f"policies-{n}.yaml"
-    policies_path.write_text("\n".join(lines) + "\n")
+    policies_path.write_text(yaml.dump(document, Dumper=yaml.CSafeDumper, sort_keys=False))
     (folder / f"policies-{n}.json").write_text(
         json.dumps({"defaults": defaults, "policies": policies})
     )
@@ -137,16 +140,32 @@ def _best_of(repeat: int, function: Callable[..., T], *args: Any, **kwargs: Any)
     return best, result
 
 
+def _baseline_load(path: Path) -> Any:
+    """Load and validate as before issue 11: PyYAML's C loader, one jsonschema pass."""
+    text = path.read_text()
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    document = json.loads(text) if path.suffix == ".json" else yaml.load(text, Loader=loader)
+    validator = jsonschema.Draft202012Validator(schema("policies"), registry=_registry())
+    if any(True for _ in validator.iter_errors(document)):
+        raise ValueError(f"{path}: the generated file is invalid")
+    return document
+
+
 def bench(n: int, folder: Path) -> dict[str, float]:
     map_path, policies_path = generate(n, folder)
+    json_path = policies_path.with_suffix(".json")
     times: dict[str, float] = {}
+    start = time.perf_counter()
     world = load_map(map_path)
-    t = time.perf_counter()
     load_policies(policies_path)
-    times["load"] = time.perf_counter() - t
+    times["load"] = time.perf_counter() - start
     t = time.perf_counter()
-    specs = load_policies(policies_path.with_suffix(".json"))
+    specs = load_policies(json_path)
     times["load_json"] = time.perf_counter() - t
+    for key, path in (("base_yaml", policies_path), ("base_json", json_path)):
+        t = time.perf_counter()
+        _baseline_load(path)
+        times[key] = time.perf_counter() - t
     t = time.perf_counter()
     domains = [Domain.from_policy(s) for s in specs]
     times["domains"] = time.perf_counter() - t
@@ -158,6 +177,7 @@ def bench(n: int, folder: Path) -> dict[str, float]:
     t = time.perf_counter()
     plan = plan_navigation(world, domains)
     times["plan"] = time.perf_counter() - t
+    times["end_to_end"] = times["load"] + times["domains"] + times["plan"]
     # A* alone, on the graph the planning call built, with its start and goal sets.
     positions = {d.id: d.goal_position for d in kept}
     entry = {p: math.dist(world.start_position, positions[p]) for p in plan.start_domains}
@@ -176,6 +196,14 @@ def bench(n: int, folder: Path) -> dict[str, float]:
         f" ({graph.number_of_edges()} edges) | A* {times['astar']:5.2f} s"
         f" | plan_navigation {times['plan']:6.2f} s"
         f" | kept {len(kept)} | path {len(plan.path)} policies, reason {plan.reason}",
+        flush=True,
+    )
+    print(
+        f"  load + validate: YAML {times['load']:.2f} s against {times['base_yaml']:.2f} s"
+        f" (baseline, x{times['base_yaml'] / times['load']:.1f}), JSON {times['load_json']:.2f} s"
+        f" against {times['base_json']:.2f} s (x{times['base_json'] / times['load_json']:.1f})"
+        f" | load YAML + domains + plan_navigation {times['end_to_end']:.2f} s (with the"
+        f" baseline loader {times['end_to_end'] - times['load'] + times['base_yaml']:.2f} s)",
         flush=True,
     )
     return times
