@@ -60,10 +60,16 @@ def fastest_pole(params: RobotParams) -> float:
     one); past it the integration diverges where the robot would not, or a mode faster than
     a step is numerical noise.
     """
-    return max(
-        float(np.abs(np.linalg.eigvals(_closed_loop_matrix(params, plane))).max())
-        for plane in ("xz", "yz")
-    )
+    worst = 0.0
+    with np.errstate(all="ignore"):
+        for plane in ("xz", "yz"):
+            try:
+                matrix = _closed_loop_matrix(params, plane)
+                poles = np.linalg.eigvals(matrix) if np.isfinite(matrix).all() else [np.inf]
+            except np.linalg.LinAlgError:  # a singular mass matrix: no model at all
+                poles = [np.inf]
+            worst = max(worst, float(np.abs(poles).max()))
+    return worst if math.isfinite(worst) else math.inf
 
 
 def _gains(doc: dict[str, Any], base: ControllerGains) -> ControllerGains:
@@ -132,11 +138,14 @@ def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotPa
     if params.lean_limit >= math.pi / 2:
         problems.append(Problem(source, "control.lean_limit_deg", "must be below 90"))
     pole = fastest_pole(params)
-    if not pole * params.control_dt <= _RK4_LIMIT:
+    if not math.isfinite(pole):
+        message = "these masses, inertias and lengths give no finite linearized model"
+        problems.append(Problem(source, "body" if "body" in doc else "ball", message))
+    elif not pole * params.control_dt <= _RK4_LIMIT:
         message = (
             f"the closed loop has a pole at {pole:.3g} rad/s, too fast for RK4 at"
             f" control.rate {params.control_rate:g} Hz (it needs a rate of at least"
-            f" {pole / _RK4_LIMIT:.3g} Hz): lower the gains or the friction"
+            f" {pole / _RK4_LIMIT:.3g} Hz): lower the gains or the friction, or raise the rate"
         )
         problems.append(Problem(source, _stiff_field(doc), message))
     if problems:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import signal
+import warnings
 from pathlib import Path
 
 import pytest
@@ -182,3 +183,45 @@ def test_the_bundled_files_load_the_same_as_json(tmp_path, path):
         assert loader(as_json) == loader(path)
     else:
         assert loader(as_json)[1] == loader(path)[1]
+
+
+def _robot_numbers():
+    """Every number field of the robot schema with its bounds, as (path, low, high)."""
+    from ballbotnav.io.files import schema
+
+    def walk(node, path):
+        if node.get("type") == "object":
+            for key, sub in node["properties"].items():
+                yield from walk(sub, (*path, key))
+        elif node.get("type") in ("number", ["number", "null"]):
+            low = node.get("minimum", node.get("exclusiveMinimum", -1e6))
+            high = node.get("maximum", node.get("exclusiveMaximum", 1e6))
+            yield path, low, high
+
+    return list(walk(schema("robot"), ()))
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=st.data())
+def test_schema_valid_robot_files_load_or_are_refused_cleanly(tmp_path_factory, data):
+    """Any robot within the schema's ranges (extremes included): loads, or is refused with
+    one clean line; never a numpy error or warning."""
+    document: dict = {}
+    for path, low, high in _robot_numbers():
+        if data.draw(st.booleans()):
+            value = data.draw(st.sampled_from([low, high, (low + high) / 2, low * 1.001 + 1e-9]))
+            value = min(max(value, low), high)
+            target = document
+            for key in path[:-1]:
+                target = target.setdefault(key, {})
+            target[path[-1]] = value
+    if data.draw(st.booleans()):
+        document.setdefault("friction", {})["enabled"] = True
+    file = tmp_path_factory.mktemp("robot") / "robot.json"
+    file.write_text(json.dumps(document))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            load_robot(file)
+        except InputError as exc:
+            assert all(p.source == str(file) and "\n" not in p.message for p in exc.problems)

@@ -313,8 +313,8 @@ def test_validate_keeps_the_old_messages_for_a_large_file():
     ("robot", "field", "message"),
     [
         ("ball: {mass: 1e300}", "ball.mass", "must be <= 1000, got 1e+300"),
-        ("ball: {mass: 0}", "ball.mass", "must be > 0, got 0"),
-        ("body: {inertia: [1, -1, 1]}", "body.inertia[1]", "must be > 0, got -1"),
+        ("ball: {mass: 0}", "ball.mass", "must be >= 0.01, got 0"),
+        ("body: {inertia: [1, -1, 1]}", "body.inertia[1]", "must be >= 1e-06, got -1"),
         ("control: {gains: {balance: {p: 1e12}}}", "control.gains.balance.p", "must be <= 1000000"),
         ("friction: {enabled: true, viscous: 1e9}", "friction.viscous", "must be <= 10000"),
         ("control: {rate: 100000}", "control.rate", "must be <= 10000, got 100000"),
