@@ -3,7 +3,8 @@
 For each bundled map-only scenario (paper, doorway, corridor, uturn) times
 ``place(verify=0)`` (best of three), ``place(verify=N)`` (once: N Monte Carlo samples per
 placed policy, default 100) and ``plan_navigation`` of the placed policies (best of three),
-and prints each as a ratio to the baseline measured first in the same process: one ``plan``
+and prints each (the verified run also in CPU seconds of this process, since the machine
+is shared) as a ratio to the baseline measured first in the same process: one ``plan``
 of the bundled paper scenario (``maps/paper.yaml`` with ``maps/paper-policies.yaml``).
 Targets (issue 9), on this machine: place without verification under 10 s per map, with
 ``--verify 100`` under 60 s.
@@ -38,6 +39,14 @@ def timed(fn: Callable[[], Any], repeat: int = 1) -> tuple[float, Any]:
     return best, result
 
 
+def cpu_timed(fn: Callable[[], Any]) -> tuple[float, float, Any]:
+    """Wall and CPU time of one call [s] (this process's CPU: on a shared machine the wall
+    time also counts what others run) and its result."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    result = fn()
+    return time.perf_counter() - w0, time.process_time() - c0, result
+
+
 def main(samples: int) -> None:
     paper = load_map(data_path("maps", "paper.yaml"))
     policies = load_policies(data_path("maps", "paper-policies.yaml"))
@@ -51,14 +60,14 @@ def main(samples: int) -> None:
         world = load_map(data_path("maps", f"{name}.yaml"))
         t_place, placed = timed(lambda w=world: place(w, verify=0), repeat=3)
         t_plan, _ = timed(lambda w=world, p=placed: plan_navigation(w, p.policies), repeat=3)
-        t_verified, worst = float("nan"), "-"
+        t_verified, c_verified, worst = float("nan"), float("nan"), "-"
         if samples:
-            t_verified, verified = timed(lambda w=world: place(w, verify=samples))
+            t_verified, c_verified, verified = cpu_timed(lambda w=world: place(w, verify=samples))
             v = verified.report.worst
             worst = f"{v.converged}/{v.samples}"
         print(
             f"{name:<10}{placed.report.count:>9}{t_place:>10.2f}{t_place / baseline:>9.0f}"
-            f"{t_verified:>12.1f}{worst:>9}{t_plan * 1e3:>10.1f}"
+            f"{t_verified:>12.1f}{c_verified:>8.1f}{worst:>9}{t_plan * 1e3:>10.1f}"
         )
         if t_place > TARGET_PLACE or (samples == 100 and t_verified > TARGET_VERIFIED):
             print(f"  {name}: over target ({TARGET_PLACE:g} s / {TARGET_VERIFIED:g} s)")
