@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
+import shapely
 
 from ballbotnav.control.policy import PolicyPlanner
 from ballbotnav.dynamics.model import Ballbot
@@ -48,6 +49,10 @@ SPARE = 0.05
 ROUNDS = 3
 """Verification rounds: each replaces the failing policies by smaller ones."""
 
+LONGEST_ROUTE = 1000.0
+"""Longest route placed [m] (about a thousand policies): a longer one is refused rather than
+searched for minutes."""
+
 _PROFILE_STEP = 0.05
 """Spacing of the route points whose clearance gives the narrowest passage [m]."""
 
@@ -58,7 +63,14 @@ class PlacementError(BallbotnavError):
     ``reason`` is one of :attr:`REASONS`.
     """
 
-    REASONS = ("start-blocked", "goal-unreachable", "too-narrow", "no-chain", "unverified")
+    REASONS = (
+        "start-blocked",
+        "goal-unreachable",
+        "too-narrow",
+        "too-long",
+        "no-chain",
+        "unverified",
+    )
 
     def __init__(self, reason: str, message: str, where: tuple[float, float] | None) -> None:
         if reason not in self.REASONS:
@@ -124,6 +136,11 @@ class PlacementReport:
         """Policies placed."""
         return self.flows + self.stops
 
+    @property
+    def worst_rate(self) -> float | None:
+        """The lowest verification rate (None when not verified)."""
+        return None if self.worst is None else self.worst.rate
+
 
 @dataclass(frozen=True, eq=False)
 class Placement:
@@ -158,7 +175,7 @@ def _route(world: Map, space: FreeSpace, roadmap: Roadmap) -> Route:
             )
     component = space.component(start)
     path = roadmap_route(roadmap, start, goal)
-    if path is None or component is None or not component.covers(_shapely_point(goal)):
+    if path is None or component is None or not component.covers(shapely.Point(goal)):
         raise PlacementError(
             "goal-unreachable",
             f"the goal {_point(goal)} is not reachable in free space from the start "
@@ -168,12 +185,6 @@ def _route(world: Map, space: FreeSpace, roadmap: Roadmap) -> Route:
         )
     wanted = shape(0, "flow", DEFAULT_SPEED).outer_half_width + 2 * SPARE
     return Route(smooth(space, pull_taut(space, path, wanted), wanted))
-
-
-def _shapely_point(p: np.ndarray):
-    import shapely
-
-    return shapely.Point(p)
 
 
 def _narrowest(space: FreeSpace, route: Route) -> tuple[float, tuple[float, float]]:
@@ -302,6 +313,13 @@ def place(
     space = free_space(world, radius)
     roadmap = build_roadmap(space)
     path = _route(world, space, roadmap)
+    if path.length > LONGEST_ROUTE:
+        raise PlacementError(
+            "too-long",
+            f"the route from the start to the goal is {path.length:.0f} m long: more than the "
+            f"{LONGEST_ROUTE:g} m a placement covers",
+            None,
+        )
     gap, where = _narrowest(space, path)
     if gap < _need(top):
         raise _too_narrow(space, gap, where, top)

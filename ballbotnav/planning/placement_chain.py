@@ -52,7 +52,10 @@ _WINDOW = 0.4
 """Half-window of the smoothed route heading, in cone lengths."""
 
 _BUDGET = 300
-"""Expansions of the search before it gives up."""
+"""Expansions of the search before it gives up, beyond ``_BUDGET_PER_METRE`` per metre of
+route (a successful search needs about one per policy: 1-3 per metre)."""
+
+_BUDGET_PER_METRE = 5.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,30 +102,32 @@ class ChainSearch:
     dead: set[tuple[str, int, int, int]] = field(default_factory=set)
 
     def run(self) -> list[Link]:
-        """The chain from the start to the goal's stop policy (:class:`NoChainError` if none)."""
-        chain = self._search(None)
-        if chain is None:
-            raise NoChainError(self.farthest, self.expansions > _BUDGET)
-        return chain
+        """The chain from the start to the goal's stop policy (:class:`NoChainError` if none).
 
-    def _search(self, prev: Link | None) -> list[Link] | None:
-        if prev is not None and prev.key in self.dead:
-            return None
-        self.expansions += 1
-        if self.expansions > _BUDGET:
-            return None
-        for child in self._children(prev):
+        Depth first with an explicit stack (a chain may be longer than Python's recursion
+        limit), at most ``budget`` expansions.
+        """
+        budget = _BUDGET + int(_BUDGET_PER_METRE * self.route.length)
+        chain: list[Link] = []
+        stack = [iter(self._children(None))]
+        while stack:
+            child = next(stack[-1], None)
+            if child is None:
+                stack.pop()
+                if chain:
+                    self.dead.add(chain.pop().key)
+                continue
             self.farthest = max(self.farthest, child.s)
             if child.spec.id == "goal":
-                return [child]
-            rest = self._search(child)
-            if rest is not None:
-                return [child, *rest]
-            if self.expansions > _BUDGET:
-                return None
-        if prev is not None:
-            self.dead.add(prev.key)
-        return None
+                return [*chain, child]
+            if child.key in self.dead:
+                continue
+            self.expansions += 1
+            if self.expansions > budget:
+                break
+            chain.append(child)
+            stack.append(iter(self._children(child)))
+        raise NoChainError(self.farthest, self.expansions > budget)
 
     def _children(self, prev: Link | None) -> list[Link]:
         """Kept candidates after ``prev``, in the order they are tried."""
