@@ -1,28 +1,109 @@
-"""Arguments and options shared by several subcommands."""
+"""Arguments and options shared by several subcommands.
+
+Nothing here imports the numerical library: parsing the command line (``--help``, usage
+errors) stays light.
+"""
 
 from __future__ import annotations
 
+import logging
 import math
+import sys
 import time
-from collections.abc import Callable
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
+if TYPE_CHECKING:
+    from ballbotnav.io.outputs import OutputSet
+
 __all__ = [
     "DEFAULT_OUTPUT",
+    "MAX_SEED",
     "FiniteRange",
     "ProgressLine",
+    "configure_logging",
     "output_option",
+    "path_argument",
     "robot_option",
     "scenario_arguments",
     "seed_option",
+    "verbose_option",
+    "write_outputs",
 ]
 
 DEFAULT_OUTPUT = Path("ballbotnav-out")
+MAX_SEED = 2**32 - 1
+"""The largest ``--seed`` (numpy's legacy seeding range, so that every seed can be handed on)."""
 
 F = Callable[..., Any]
+_VERBOSITY = "ballbotnav.verbosity"
+_warnings_log = logging.getLogger("ballbotnav.warnings")
+
+
+def _log_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """Library warnings (numpy's ``RuntimeWarning: overflow ...``) as log records, shown
+    with ``-v``: never stray lines on the user's terminal."""
+    _warnings_log.info("%s: %s (%s:%d)", category.__name__, message, filename, lineno)
+
+
+class _StderrHandler(logging.StreamHandler):
+    """A handler writing to whatever ``sys.stderr`` is when a record comes (click's test
+    runner swaps it)."""
+
+    @property
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _value: Any) -> None:
+        pass
+
+
+_HANDLER = _StderrHandler()
+_HANDLER.setFormatter(logging.Formatter("%(levelname)s: %(name)s: %(message)s"))
+
+
+def configure_logging(verbose: int) -> None:
+    """Diagnostics on stderr: warnings by default, info with ``-v``, debug with ``-vv``;
+    Python warnings become ``ballbotnav.warnings`` info records."""
+    root = logging.getLogger()
+    if _HANDLER not in root.handlers:
+        root.addHandler(_HANDLER)
+    root.setLevel(logging.WARNING - 10 * min(verbose, 2))
+    warnings.showwarning = _log_warning
+
+
+def _add_verbosity(ctx: click.Context, _param: click.Parameter, value: int) -> int:
+    """Count ``-v`` given before and after the subcommand together."""
+    root = ctx.find_root()
+    total = root.meta.get(_VERBOSITY, 0) + value
+    root.meta[_VERBOSITY] = total
+    configure_logging(total)
+    return value
+
+
+def verbose_option(command: F) -> F:
+    """``-v/--verbose`` (repeatable), accepted before and after the subcommand alike."""
+    return click.option(
+        "-v",
+        "--verbose",
+        count=True,
+        expose_value=False,
+        callback=_add_verbosity,
+        help="More diagnostics on stderr (-vv for debug).",
+    )(command)
 
 
 class FiniteRange(click.FloatRange):
@@ -38,14 +119,23 @@ class FiniteRange(click.FloatRange):
         return number
 
 
-def scenario_arguments(command: F) -> F:
-    """``MAP POLICIES``: the map file and the policy-placement file.
+def _non_empty(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    if value is not None and not value.strip():
+        raise click.BadParameter("empty path", ctx=ctx, param=param)
+    return value
 
-    Plain strings: a missing or unreadable file is reported by the loader as bad input
-    (``error: FILE: cannot read file: ...``, exit 2), like any other problem with a file.
-    """
-    command = click.argument("policies_path", metavar="POLICIES")(command)
-    return click.argument("map_path", metavar="MAP")(command)
+
+def path_argument(name: str, metavar: str, *, required: bool = True) -> Callable[[F], F]:
+    """A file argument given as a plain string, refused when empty (the message names the
+    argument); a missing or unreadable file is the loader's to report, like any other
+    problem with a file."""
+    return click.argument(name, metavar=metavar, required=required, callback=_non_empty)
+
+
+def scenario_arguments(command: F) -> F:
+    """``MAP POLICIES``: the map file and the policy-placement file."""
+    command = path_argument("policies_path", "POLICIES")(command)
+    return path_argument("map_path", "MAP")(command)
 
 
 def robot_option(command: F) -> F:
@@ -55,38 +145,73 @@ def robot_option(command: F) -> F:
         "robot_path",
         metavar="FILE",
         default=None,
+        callback=_non_empty,
         help="Robot parameter file (YAML); default: the CMU ballbot.",
     )(command)
 
 
+def _writable_dir(ctx: click.Context, param: click.Parameter, value: Path | str) -> Path:
+    from ballbotnav.errors import InputError
+    from ballbotnav.io.outputs import check_output_dir
+
+    try:
+        return check_output_dir(value)
+    except InputError as exc:
+        raise click.BadParameter(exc.problems[0].message, ctx=ctx, param=param) from None
+
+
 def output_option(command: F) -> F:
-    """``-o/--output DIR``: where output files go."""
+    """``-o/--output DIR``: where output files go, checked before any work is done."""
     return click.option(
         "-o",
         "--output",
         "output",
-        type=click.Path(file_okay=False, path_type=Path),
-        default=DEFAULT_OUTPUT,
+        metavar="DIR",
+        default=str(DEFAULT_OUTPUT),
         show_default=True,
+        callback=_writable_dir,
         help="Output directory (created if needed).",
     )(command)
 
 
+@contextmanager
+def write_outputs(directory: str | Path) -> Iterator[OutputSet]:
+    """The run's :class:`~ballbotnav.io.outputs.OutputSet`: every file added in the block is
+    written when it ends, or none is (an error while writing them is a failed task,
+    ``error: cannot write to DIR: ...``, exit 1)."""
+    from ballbotnav.errors import BallbotnavError
+    from ballbotnav.io.outputs import OutputSet
+
+    out = OutputSet(directory)
+    try:
+        with out:
+            yield out
+    except OSError as exc:
+        raise BallbotnavError(f"cannot write to {directory}: {exc.strerror or exc}") from None
+
+
 def seed_option(help_text: str) -> Callable[[F], F]:
-    """``--seed N`` (default 0) with a command's own help text."""
-    return click.option("--seed", type=int, default=0, show_default=True, help=help_text)
+    """``--seed N`` (default 0, 0 <= N <= 2^32 - 1) with a command's own help text."""
+    return click.option(
+        "--seed",
+        type=click.IntRange(0, MAX_SEED),
+        default=0,
+        show_default=True,
+        help=help_text,
+    )
 
 
 class ProgressLine:
-    """A one-line progress report on a terminal's stderr, shown once a run passes a second."""
+    """A one-line progress report on a terminal's stderr, shown once a run passes a second.
+
+    Superseded by :class:`ballbotnav.cli.progress.Progress` (a bar with rate and ETA); kept
+    while ``check-domains`` still uses it.
+    """
 
     def __init__(self, enabled: bool) -> None:
         self.enabled = enabled
         self.started = time.monotonic()
         self.shown = False
-
-    def __call__(self, t: float, policy: str) -> None:
-        self.show(f"simulating: t = {t:6.1f} s, policy {policy:<12}")
 
     def show(self, text: str) -> None:
         """Overwrite the line with ``text`` (once the run has lasted a second)."""

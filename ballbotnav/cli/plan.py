@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from ballbotnav.cli.options import output_option, robot_option, scenario_arguments
-from ballbotnav.errors import BallbotnavError
-from ballbotnav.io.files import write_json
-from ballbotnav.io.scenario import load_scenario
-from ballbotnav.planning.plan import Plan, plan_navigation
+from ballbotnav.cli.options import (
+    output_option,
+    robot_option,
+    scenario_arguments,
+    write_outputs,
+)
+
+if TYPE_CHECKING:
+    from ballbotnav.planning.plan import Plan
 
 __all__ = ["describe_plan", "plan_command"]
 
@@ -44,28 +49,29 @@ def plan_command(
     """Plan the sequence of control policies from the map's start to its goal.
 
     Writes DIR/plan.json, DIR/plan.png (workspace, domains, sequence) and DIR/prepares.png
-    (the prepares graph). Exit 0 with a plan, 1 without, 2 on bad input.
+    (the prepares graph), all or none of them. Exit 0 with a plan, 1 without, 2 on bad
+    input.
+
+    Example (the bundled maps: see 'ballbotnav maps'):
+
+    \b
+        ballbotnav plan maps/paper.yaml maps/paper-policies.yaml -o out
     """
+    from ballbotnav.io.files import json_text
+    from ballbotnav.io.scenario import load_scenario
+    from ballbotnav.planning.plan import plan_navigation
+
     scenario = load_scenario(map_path, policies_path, robot_path)
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
-    # Everything is computed before the first file is written.
-    document = plan.to_document(map_path, policies_path)
-    figures = {}
-    if not no_plots:
-        from ballbotnav.viz.figures import plot_plan, plot_prepares, save_figure
+    with write_outputs(output) as out:
+        out.write("plan.json", json_text(plan.to_document(map_path, policies_path)))
+        if not no_plots:
+            from ballbotnav.viz.figures import plot_plan, plot_prepares, png_bytes
 
-        figures = {
-            output / "plan.png": plot_plan(plan),
-            output / "prepares.png": plot_prepares(plan),
-        }
-    try:
-        write_json(output / "plan.json", document)
-        for path, figure in figures.items():
-            save_figure(figure, path)
-    except OSError as exc:
-        raise BallbotnavError(f"cannot write to {output}: {exc.strerror or exc}") from None
+            out.write("plan.png", png_bytes(plot_plan(plan)))
+            out.write("prepares.png", png_bytes(plot_prepares(plan)))
     for line in describe_plan(plan):
         click.echo(line)
-    click.echo(f"wrote {', '.join(str(p) for p in [output / 'plan.json', *figures])}")
+    click.echo(f"wrote {', '.join(str(p) for p in out.paths)}")
     if not plan.success:
         raise plan.no_plan_error()

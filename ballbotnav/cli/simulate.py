@@ -3,36 +3,40 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from ballbotnav.cli.options import (
     FiniteRange,
-    ProgressLine,
     output_option,
+    path_argument,
     robot_option,
     seed_option,
+    write_outputs,
 )
-from ballbotnav.errors import BallbotnavError, InputError
-from ballbotnav.execution.disturbances import (
-    MAX_PUSH_FORCE,
-    MAX_RANDOM_PUSHES,
-    MAX_SENSOR_NOISE,
-    Disturbances,
-    Push,
-    SensorNoise,
-)
-from ballbotnav.execution.executor import ExecutionOptions
-from ballbotnav.execution.simulation import simulate, summary_document, trajectory_table
-from ballbotnav.io.files import atomic_write, data_path, json_text, write_csv
-from ballbotnav.io.scenario import load_scenario
+from ballbotnav.cli.progress import Progress
+
+if TYPE_CHECKING:
+    from ballbotnav.dynamics.params import RobotParams
+    from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise
+    from ballbotnav.execution.simulation import Simulation
+    from ballbotnav.io.outputs import OutputSet
+    from ballbotnav.io.scenario import Scenario
 
 __all__ = ["simulate_command"]
+
+MAX_EVERY = 10**9
+"""The largest ``--every`` (anything larger keeps the first step only, as this does)."""
+MEMORY_BUDGET = 2**30
+"""Bytes of recording a run may need (estimated up front; a longer run is refused)."""
+_BYTES_PER_STEP = 200
+"""Memory the executor's recording takes per control step (states, references, policy)."""
+_BYTES_PER_ROW = 1500
+"""Memory one ``trajectory.csv`` row takes while the file is made (the row's values and text)."""
 
 
 class _Numbers(click.ParamType):
@@ -57,6 +61,8 @@ class _Numbers(click.ParamType):
 
 
 def _push(t: float, fx: float, fy: float, duration: float) -> Push:
+    from ballbotnav.execution.disturbances import MAX_PUSH_FORCE, Push
+
     if t < 0 or duration <= 0:
         raise ValueError("needs T >= 0 and DUR > 0")
     if max(abs(fx), abs(fy)) > MAX_PUSH_FORCE:
@@ -65,12 +71,16 @@ def _push(t: float, fx: float, fy: float, duration: float) -> Push:
 
 
 def _force_range(lo: float, hi: float) -> tuple[float, float]:
+    from ballbotnav.execution.disturbances import MAX_PUSH_FORCE
+
     if not 0 <= lo <= hi <= MAX_PUSH_FORCE:
         raise ValueError(f"needs 0 <= LO <= HI <= {MAX_PUSH_FORCE:g} N")
     return lo, hi
 
 
 def _noise(angle: float, rate: float) -> SensorNoise:
+    from ballbotnav.execution.disturbances import MAX_SENSOR_NOISE, SensorNoise
+
     if not (0 <= angle <= MAX_SENSOR_NOISE[0] and 0 <= rate <= MAX_SENSOR_NOISE[1]):
         limits = "SIGMA_ANGLE <= {:g} rad, SIGMA_RATE <= {:g} rad/s".format(*MAX_SENSOR_NOISE)
         raise ValueError(f"needs non-negative standard deviations, {limits}")
@@ -88,8 +98,8 @@ def _given(ctx: click.Context, name: str) -> bool:
 
 
 @click.command("simulate")
-@click.argument("map_path", metavar="[MAP", required=False)
-@click.argument("policies_path", metavar="POLICIES]", required=False)
+@path_argument("map_path", "[MAP", required=False)
+@path_argument("policies_path", "POLICIES]", required=False)
 @output_option
 @robot_option
 @click.option(
@@ -101,7 +111,7 @@ def _given(ctx: click.Context, name: str) -> bool:
 )
 @click.option(
     "--every",
-    type=click.IntRange(min=1),
+    type=click.IntRange(1, MAX_EVERY),
     default=1,
     show_default=True,
     help="Keep every N-th control step in trajectory.csv.",
@@ -117,17 +127,16 @@ def _given(ctx: click.Context, name: str) -> bool:
 )
 @click.option(
     "--random-pushes",
-    type=click.IntRange(0, MAX_RANDOM_PUSHES),
+    type=click.IntRange(min=0),
     default=0,
     help="Add N pushes of random direction, magnitude (--push-force) and time (seeded).",
 )
 @click.option(
     "--push-force",
     type=FORCE_RANGE,
-    default="10,40",
-    show_default=True,
+    default=None,
     metavar="LO,HI",
-    help="Magnitude range [N] of the random pushes (0.5 s each).",
+    help="Magnitude range [N] of the random pushes (0.5 s each).  [default: 10,40]",
 )
 @click.option(
     "--sensor-noise",
@@ -146,10 +155,9 @@ def _given(ctx: click.Context, name: str) -> bool:
 @click.option(
     "--look-ahead",
     type=FiniteRange(min=0.0),
-    default=ExecutionOptions.look_ahead,
-    show_default=True,
+    default=None,
     metavar="S",
-    help="Horizon [s] over which moving obstacles block the domains they will sweep.",
+    help="Horizon [s] over which moving obstacles block the domains they sweep.  [default: 5]",
 )
 @click.option(
     "--no-scenario",
@@ -170,10 +178,10 @@ def simulate_command(
     seed: int,
     push_specs: tuple[Push, ...],
     random_pushes: int,
-    push_force: tuple[float, float],
+    push_force: tuple[float, float] | None,
     sensor_noise: SensorNoise | None,
     model_error: float,
-    look_ahead: float,
+    look_ahead: float | None,
     no_scenario: bool,
     no_plots: bool,
     quiet: bool,
@@ -182,75 +190,142 @@ def simulate_command(
 
     With no MAP and POLICIES, runs the bundled paper scenario. The disturbances are the map's
     `scenario` section (unless --no-scenario), each entry replaced by its option when one is
-    given. Writes
-    DIR/trajectory.csv, DIR/summary.json and the figures paths.png, positions.png,
-    body_angles.png and prepares.png. Exit 0 when the goal is reached, 1 for any other
-    outcome, 2 on bad input.
+    given. Writes DIR/trajectory.csv, DIR/summary.json and the figures paths.png,
+    positions.png, body_angles.png and prepares.png, all or
+    none of them. A run whose recording would need more than 1 GiB is refused up front.
+    Exit 0 when the goal is reached, 1 for any other outcome, 2 on bad input.
+
+    Example (the moving-obstacle scenario, pushed at 20 s):
+
+    \b
+        ballbotnav simulate maps/moving.yaml maps/moving-policies.yaml \\
+            --push 20,20,0,0.5 -o out
     """
-    if (map_path is None) != (policies_path is None):
-        raise InputError.single("simulate", "POLICIES", "give both MAP and POLICIES, or neither")
-    if map_path is None or policies_path is None:
-        map_path = str(data_path("maps", "paper.yaml"))
-        policies_path = str(data_path("maps", "paper-policies.yaml"))
+    from ballbotnav.execution.executor import ExecutionOptions
+    from ballbotnav.execution.simulation import simulate, summary_document
+    from ballbotnav.io.scenario import load_scenario
+
+    map_path, policies_path = _scenario_paths(map_path, policies_path)
     scenario = load_scenario(map_path, policies_path, robot_path)
-    given = Disturbances() if no_scenario else scenario.disturbances
-    disturbances = Disturbances(
-        pushes=push_specs if push_specs else given.pushes,
-        random_pushes=random_pushes if _given(ctx, "random_pushes") else given.random_pushes,
-        push_force=push_force if _given(ctx, "push_force") else given.push_force,
-        sensor_noise=sensor_noise if _given(ctx, "sensor_noise") else given.sensor_noise,
-        model_error=model_error if _given(ctx, "model_error") else given.model_error,
-    )
+    _check_cost(duration, every, scenario.robot)
+    disturbances = _disturbances(ctx, scenario, no_scenario=no_scenario)
+    if look_ahead is None:
+        look_ahead = ExecutionOptions.look_ahead
+    options = ExecutionOptions(duration=duration, look_ahead=look_ahead)
     started = time.perf_counter()
-    progress = ProgressLine(enabled=not quiet and sys.stderr.isatty())
-    try:
+    with Progress(duration, "simulating", unit="s", hidden=quiet) as bar:
         sim = simulate(
             scenario,
-            ExecutionOptions(duration=duration, look_ahead=look_ahead),
+            options,
             disturbances=disturbances,
             seed=seed,
-            progress=progress,
+            progress=lambda t, policy: bar.update_to(t, f"policy {policy}"),
         )
-    finally:
-        progress.close()
     wall_time = time.perf_counter() - started
-    header, rows = trajectory_table(sim, every)
     summary = summary_document(
         sim, map_path=map_path, policies_path=policies_path, seed=seed, wall_time=wall_time
     )
-    figures = {}
-    if not no_plots:
-        from ballbotnav.viz import figures as fig
+    with write_outputs(output) as out:
+        _write_outputs(out, sim, summary, every=every, plots=not no_plots)
+    if not quiet:
+        _report(sim, summary, wall_time, output)
+    if not sim.plan.success:
+        raise sim.plan.no_plan_error()
+    if sim.outcome != "reached":
+        from ballbotnav.errors import BallbotnavError
 
-        figures = {output / "prepares.png": fig.plot_prepares(sim.plan)}
-        if sim.execution is not None:
-            figures |= {
-                output / "paths.png": fig.plot_paths(sim),
-                output / "positions.png": fig.plot_positions(sim),
-                output / "body_angles.png": fig.plot_body_angles(sim),
-            }
+        raise BallbotnavError(f"the robot did not reach the goal: {sim.outcome}")
+
+
+def _scenario_paths(map_path: str | None, policies_path: str | None) -> tuple[str, str]:
+    """MAP and POLICIES as given, or the bundled paper scenario's when neither is."""
+    from ballbotnav.errors import InputError
+    from ballbotnav.io.bundled import bundled_scenario
+
+    if (map_path is None) != (policies_path is None):
+        raise InputError.single("simulate", "POLICIES", "give both MAP and POLICIES, or neither")
+    if map_path is None or policies_path is None:
+        return tuple(str(p) for p in bundled_scenario("paper").paths)
+    return map_path, policies_path
+
+
+def _check_cost(duration: float, every: int, robot: RobotParams) -> None:
+    """Refuse, before any work, a run whose recording would not fit in
+    :data:`MEMORY_BUDGET`, saying what it would cost and how to shorten it."""
+    steps = math.ceil(duration / robot.control_dt)
+    rows = math.ceil(steps / every)
+    need = steps * _BYTES_PER_STEP + rows * _BYTES_PER_ROW
+    if need <= MEMORY_BUDGET:
+        return
+    fits = MEMORY_BUDGET // (_BYTES_PER_STEP + _BYTES_PER_ROW / every)
+    longest = fits * robot.control_dt
+    raise click.BadParameter(
+        f"{duration:g} s at {1 / robot.control_dt:g} Hz is {steps:.3g} control steps, about "
+        f"{need / 2**30:.3g} GiB of recording (at most {MEMORY_BUDGET / 2**30:g} GiB): give a "
+        f"--duration of at most {longest:.4g} s"
+        + ("" if every > 1 else " (or more with --every N)"),
+        param_hint="'--duration'",
+    )
+
+
+def _disturbances(ctx: click.Context, scenario: Scenario, *, no_scenario: bool) -> Disturbances:
+    """The map's scenario section (unless ``no_scenario``), each entry replaced by its
+    option when one was given."""
+    from ballbotnav.execution.disturbances import MAX_RANDOM_PUSHES, Disturbances
+
+    params = ctx.params
+    if params["random_pushes"] > MAX_RANDOM_PUSHES:
+        raise click.BadParameter(
+            f"{params['random_pushes']} is more than {MAX_RANDOM_PUSHES}",
+            param_hint="'--random-pushes'",
+        )
+    given = Disturbances() if no_scenario else scenario.disturbances
+    pushes = params["push_specs"]
+    return Disturbances(
+        pushes=pushes if pushes else given.pushes,
+        **{
+            name: params[name] if _given(ctx, name) else getattr(given, name)
+            for name in ("random_pushes", "push_force", "sensor_noise", "model_error")
+        },
+    )
+
+
+def _write_outputs(
+    out: OutputSet,
+    sim: Simulation,
+    summary: dict[str, Any],
+    *,
+    every: int,
+    plots: bool,
+) -> None:
+    """Stage the run's files: trajectory, summary, figures and the animation."""
+    from ballbotnav.errors import BallbotnavError
+    from ballbotnav.execution.simulation import trajectory_table
+    from ballbotnav.io.files import json_text, write_csv
+
     try:
         summary_text = json_text(summary)
     except ValueError:
         raise BallbotnavError("the simulation diverged: its state is no longer finite") from None
-    try:
-        write_csv(output / "trajectory.csv", header, rows)
-        atomic_write(output / "summary.json", summary_text)
-        for path, figure in figures.items():
-            fig.save_figure(figure, path)
-    except OSError as exc:
-        raise BallbotnavError(f"cannot write to {output}: {exc.strerror or exc}") from None
-    if not quiet:
-        click.echo(f"outcome: {sim.outcome}")
-        if sim.plan.success:
-            click.echo(f"planned: {' -> '.join(sim.plan.path)}")
-        click.echo(
-            f"goal error {summary['goal_error']:.3f} m, "
-            f"max lean {summary['max_lean_deg']:.1f} deg, "
-            f"simulated {summary['duration']:.1f} s in {wall_time:.1f} s"
-        )
-        click.echo(f"wrote {output}/")
-    if not sim.plan.success:
-        raise sim.plan.no_plan_error()
-    if sim.outcome != "reached":
-        raise BallbotnavError(f"the robot did not reach the goal: {sim.outcome}")
+    write_csv(out.staged("trajectory.csv"), *trajectory_table(sim, every))
+    out.write("summary.json", summary_text)
+    if plots:
+        from ballbotnav.viz import figures as fig
+
+        out.write("prepares.png", fig.png_bytes(fig.plot_prepares(sim.plan)))
+        if sim.execution is not None:
+            out.write("paths.png", fig.png_bytes(fig.plot_paths(sim)))
+            out.write("positions.png", fig.png_bytes(fig.plot_positions(sim)))
+            out.write("body_angles.png", fig.png_bytes(fig.plot_body_angles(sim)))
+
+
+def _report(sim: Simulation, summary: dict[str, Any], wall_time: float, output: Path) -> None:
+    click.echo(f"outcome: {sim.outcome}")
+    if sim.plan.success:
+        click.echo(f"planned: {' -> '.join(sim.plan.path)}")
+    click.echo(
+        f"goal error {summary['goal_error']:.3f} m, "
+        f"max lean {summary['max_lean_deg']:.1f} deg, "
+        f"simulated {summary['duration']:.1f} s in {wall_time:.1f} s"
+    )
+    click.echo(f"wrote {output}/")

@@ -41,6 +41,7 @@ __all__ = [
     "plot_plan",
     "plot_positions",
     "plot_prepares",
+    "png_bytes",
     "save_figure",
 ]
 
@@ -82,11 +83,16 @@ def new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.5, 7.5)) -> Axes
     return figure.add_subplot()
 
 
-def save_figure(figure: Figure, path: str | os.PathLike[str]) -> None:
-    """Write a figure as PNG, atomically and byte-identically for identical figures."""
+def png_bytes(figure: Figure) -> bytes:
+    """A figure as PNG bytes, identical for identical figures (no timestamp, no version)."""
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=_DPI, metadata={"Software": None})
-    atomic_write(path, buffer.getvalue())
+    return buffer.getvalue()
+
+
+def save_figure(figure: Figure, path: str | os.PathLike[str]) -> None:
+    """Write a figure as PNG, atomically and byte-identically for identical figures."""
+    atomic_write(path, png_bytes(figure))
 
 
 def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:

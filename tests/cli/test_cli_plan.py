@@ -75,8 +75,8 @@ def test_output_dir_that_is_a_file(tmp_path):
     target = tmp_path / "file"
     target.write_text("")
     result = run("plan", MAP, POLICIES, "-o", str(target / "sub"), "--no-plots")
-    assert result.exit_code == 1
-    assert result.stderr.startswith("error: cannot write to ")
+    assert result.exit_code == 2
+    assert "cannot write there: it lies under" in result.stderr
     assert "Traceback" not in result.output
 
 

@@ -1,0 +1,53 @@
+"""``ballbotnav maps [--copy DIR]``: the bundled scenarios, listed or copied for editing."""
+
+from __future__ import annotations
+
+import click
+
+__all__ = ["maps_command"]
+
+
+@click.command("maps")
+@click.option(
+    "--copy",
+    "destination",
+    metavar="DIR",
+    default=None,
+    help="Copy every bundled map and policy file into DIR (created if needed).",
+)
+@click.option("--force", is_flag=True, help="With --copy, overwrite files already in DIR.")
+def maps_command(destination: str | None, force: bool) -> None:
+    """List the bundled scenarios, or copy them to a directory for editing.
+
+    Each scenario is a map NAME.yaml with its policy placement NAME-policies.yaml; the
+    listing gives the paths to pass as MAP and POLICIES. --copy DIR writes them all to DIR
+    (no file is overwritten without --force, and either all are copied or none is).
+
+    Example:
+
+    \b
+        ballbotnav maps --copy my-maps
+        ballbotnav simulate my-maps/moving.yaml my-maps/moving-policies.yaml
+    """
+    from ballbotnav.errors import InputError
+    from ballbotnav.io.bundled import bundled_scenarios
+    from ballbotnav.io.outputs import OutputSet, check_output_dir
+
+    scenarios = bundled_scenarios()
+    if destination is None:
+        width = max(len(s.name) for s in scenarios)
+        for s in scenarios:
+            click.echo(f"{s.name:<{width}}  {s.description}")
+            click.echo(f"{'':<{width}}  {s.map_path} {s.policies_path}")
+        return
+    directory = check_output_dir(destination)
+    files = [path for s in scenarios for path in s.paths]
+    existing = [str(directory / p.name) for p in files if (directory / p.name).exists()]
+    if existing and not force:
+        raise InputError.single(
+            destination, "", f"would overwrite {', '.join(existing)} (use --force)"
+        )
+    with OutputSet(directory) as out:
+        for path in files:
+            out.write(path.name, path.read_bytes())
+    click.echo(f"copied {len(scenarios)} scenarios ({len(files)} files) to {directory}/")

@@ -1,0 +1,82 @@
+"""The scenarios bundled with ballbotnav: ``maps/NAME.yaml`` with ``maps/NAME-policies.yaml``.
+
+They are found through :func:`ballbotnav.io.files.data_path`, inside the installed package
+or at the top of a source checkout, so the library loads them from any working directory::
+
+    from ballbotnav import load_scenario
+    from ballbotnav.io.bundled import bundled_scenario
+
+    scenario = load_scenario(*bundled_scenario("paper").paths)
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from ballbotnav.errors import InputError
+from ballbotnav.io.files import data_path
+
+__all__ = ["BundledScenario", "bundled_scenario", "bundled_scenarios"]
+
+_POLICIES_SUFFIX = "-policies.yaml"
+_SENTENCE = re.compile(r"(.+?(?<!Sec)(?<!Fig)(?<!Eq)(?<!e\.g)(?<!i\.e)[.!?])(\s|$)")
+"""A first sentence: up to the first full stop that does not end an abbreviation."""
+
+
+@dataclass(frozen=True)
+class BundledScenario:
+    """A bundled map and its policy placement, with the first sentence of the map's header."""
+
+    name: str
+    map_path: Path
+    policies_path: Path
+    description: str
+
+    @property
+    def paths(self) -> tuple[Path, Path]:
+        """``(map, policies)``, the arguments of :func:`~ballbotnav.io.scenario.load_scenario`."""
+        return self.map_path, self.policies_path
+
+
+def _description(path: Path) -> str:
+    """The first sentence of the file's leading comment block (empty without one)."""
+    lines = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            break
+        text = line.lstrip("#").strip()
+        if not text:
+            break
+        lines.append(text)
+    header = " ".join(lines)
+    match = _SENTENCE.match(header)
+    return match.group(1) if match else header
+
+
+def bundled_scenarios() -> list[BundledScenario]:
+    """Every bundled scenario, by name."""
+    directory = data_path("maps")
+    scenarios = []
+    for policies in sorted(directory.glob(f"*{_POLICIES_SUFFIX}")):
+        name = policies.name.removesuffix(_POLICIES_SUFFIX)
+        world = directory / f"{name}.yaml"
+        if world.is_file():
+            scenarios.append(BundledScenario(name, world, policies, _description(world)))
+    return scenarios
+
+
+def bundled_scenario(name: str) -> BundledScenario:
+    """The bundled scenario ``name`` (``"paper"``, ``"moving"``, ``"reroute"``).
+
+    Raises
+    ------
+    InputError
+        When there is no bundled scenario of that name (the message lists them).
+    """
+    scenarios = {s.name: s for s in bundled_scenarios()}
+    if name not in scenarios:
+        known = ", ".join(scenarios)
+        raise InputError.single(name, "", f"no bundled scenario of that name (there are {known})")
+    return scenarios[name]

@@ -1,0 +1,67 @@
+"""Start-up (issue 11 §5): help, version and usage errors import none of the heavy library
+(numpy, numba, scipy, matplotlib, shapely, ...). Speed itself is measured by
+``benchmarks/bench_startup.py``, never asserted here."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+HEAVY = ("numpy", "numba", "scipy", "matplotlib", "shapely", "networkx", "jsonschema", "yaml")
+
+PROBE = """
+import sys
+sys.argv = ["ballbotnav", *{args!r}]
+from ballbotnav.cli import main
+try:
+    main()
+except SystemExit as exc:
+    code = exc.code
+print("EXIT", code, file=sys.stderr)
+print("HEAVY", sorted(m for m in {heavy!r} if m in sys.modules), file=sys.stderr)
+"""
+
+
+def _imports(args: list[str]) -> tuple[int, list[str]]:
+    script = PROBE.format(args=args, heavy=HEAVY)
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    lines = dict(line.split(" ", 1) for line in done.stderr.splitlines() if " " in line)
+    return int(lines["EXIT"]), eval(lines["HEAVY"])
+
+
+@pytest.mark.parametrize(
+    ("args", "code"),
+    [
+        (["--help"], 0),
+        (["--version"], 0),
+        (["plan", "--help"], 0),
+        (["simulate", "--help"], 0),
+        (["maps", "--help"], 0),
+        (["no-such-command"], 2),
+        (["simulate", "--seed", "-1"], 2),
+        (["simulate", "--every", "0"], 2),
+        (["plan", "", "p.yaml"], 2),
+        (["plan", "m.yaml", "p.yaml", "-o", ""], 2),
+    ],
+)
+def test_help_version_and_usage_errors_import_nothing_heavy(args: list[str], code: int) -> None:
+    exit_code, heavy = _imports(args)
+    assert exit_code == code
+    assert heavy == []
+
+
+def test_the_probe_sees_heavy_imports() -> None:
+    """The probe itself works: a command that loads a map imports the library."""
+    world = str(ROOT / "maps" / "paper.yaml")
+    policies = str(ROOT / "maps" / "paper-policies.yaml")
+    under_a_file = str(ROOT / "README.md" / "out")
+    exit_code, heavy = _imports(["plan", world, policies, "-o", under_a_file])
+    assert exit_code == 2 and heavy == []  # refused before loading anything
+    exit_code, heavy = _imports(["maps"])
+    assert exit_code == 0 and "yaml" in heavy

@@ -1,0 +1,106 @@
+"""An output set is written all or nothing (issue 12 §1)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from ballbotnav.errors import InputError
+from ballbotnav.io.outputs import OutputSet, check_output_dir
+
+
+def _listing(directory: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(directory.iterdir())}
+
+
+def test_a_new_directory_appears_whole(tmp_path: Path) -> None:
+    target = tmp_path / "sub" / "out"
+    with OutputSet(target) as out:
+        out.write("a.txt", "alpha")
+        out.write("b.bin", b"\x00\x01")
+        assert not target.exists()
+    assert _listing(target) == {"a.txt": b"alpha", "b.bin": b"\x00\x01"}
+    assert out.paths == [target / "a.txt", target / "b.bin"]
+    assert sorted(p.name for p in target.parent.iterdir()) == ["out"]  # no staging left
+    assert oct(target.stat().st_mode & 0o777) == oct(0o777 & ~_umask())
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def test_an_existing_directory_gets_the_new_files_and_keeps_the_others(tmp_path: Path) -> None:
+    (tmp_path / "a.txt").write_text("old")
+    (tmp_path / "keep.txt").write_text("mine")
+    with OutputSet(tmp_path) as out:
+        out.write("a.txt", "new")
+        out.write("b.txt", "added")
+    assert _listing(tmp_path) == {"a.txt": b"new", "b.txt": b"added", "keep.txt": b"mine"}
+
+
+def test_an_error_in_the_block_writes_nothing(tmp_path: Path) -> None:
+    (tmp_path / "a.txt").write_text("old")
+    with pytest.raises(RuntimeError), OutputSet(tmp_path) as out:
+        out.write("a.txt", "new")
+        out.write("b.txt", "added")
+        raise RuntimeError("a figure failed")
+    assert _listing(tmp_path) == {"a.txt": b"old"}
+    new = tmp_path / "new"
+    with pytest.raises(RuntimeError), OutputSet(new) as out:
+        out.write("a.txt", "x")
+        raise RuntimeError("boom")
+    assert not new.exists()
+
+
+def test_a_failed_move_puts_everything_back(tmp_path: Path, monkeypatch) -> None:
+    (tmp_path / "a.txt").write_text("old a")
+    (tmp_path / "c.txt").write_text("old c")
+    real = os.replace
+    calls = []
+
+    def flaky(src, dst):
+        calls.append(dst)
+        # a.txt's backup and its new version go through; c.txt's backup does, then its move fails.
+        if len(calls) == 5:
+            raise OSError(28, "No space left on device")
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", flaky)
+    with pytest.raises(OSError), OutputSet(tmp_path) as out:
+        out.write("a.txt", "new a")
+        out.write("b.txt", "new b")
+        out.write("c.txt", "new c")
+    monkeypatch.setattr(os, "replace", real)
+    assert len(calls) > 5  # the rollback ran
+    assert _listing(tmp_path) == {"a.txt": b"old a", "c.txt": b"old c"}
+
+
+@pytest.mark.parametrize("name", ["", ".", "..", "sub/x.txt", "../x.txt"])
+def test_output_names_are_plain(tmp_path: Path, name: str) -> None:
+    with pytest.raises(ValueError, match="plain name"), OutputSet(tmp_path) as out:
+        out.write(name, "x")
+
+
+def test_writing_a_name_twice_is_a_bug(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="twice"), OutputSet(tmp_path) as out:
+        out.write("a", "x")
+        out.write("a", "y")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_check_output_dir_creates_nothing(tmp_path: Path) -> None:
+    target = tmp_path / "a" / "b"
+    assert check_output_dir(target) == target
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "f").write_text("")
+    for bad, message in [
+        ("", "empty path"),
+        (tmp_path / "f", "it is not a directory"),
+        (tmp_path / "f" / "x", f"it lies under {tmp_path / 'f'}, which is not a directory"),
+    ]:
+        with pytest.raises(InputError, match=message):
+            check_output_dir(bad)
