@@ -58,6 +58,8 @@ COLORS = {
 """The palette shared by every figure."""
 
 _DPI = 120
+_LEGEND_WIDTH = 1.9
+"""Inches beside a map figure for its legend."""
 _LABELS_UP_TO = 200
 """Above this many policies, ids are not written next to them (they would be unreadable)."""
 _ARROWS_UP_TO = 2000
@@ -71,16 +73,75 @@ _HOLDING = "#808080"
 """Colour of the ball path while no policy is active (station keeping)."""
 
 
-def new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.5, 7.5)) -> Axes:
-    """``ax`` itself, or the axes of a new Agg figure that pyplot does not track."""
+def literal(text: object) -> str:
+    """``text`` as matplotlib should draw it, character for character: an id such as
+    ``$x$`` would otherwise be parsed as mathtext (and a malformed one, ``$\\frac$``,
+    would make the figure fail to render)."""
+    return str(text).replace("$", r"\$")
+
+
+def map_figsize(
+    bounds: Sequence[float], *, side: float = 7.5, extra_width: float = 0.0
+) -> tuple[float, float]:
+    """A figure size whose axes take the map's aspect ratio: ``side`` inches along the
+    map's longer side, plus room for the axis labels and title and ``extra_width`` inches
+    (a legend beside the map)."""
+    xmin, ymin, xmax, ymax = bounds
+    width, height = xmax - xmin, ymax - ymin
+    scale = side / max(width, height)
+    return (width * scale + 0.9 + extra_width, height * scale + 0.8)
+
+
+def new_axes(
+    ax: Axes | None,
+    figsize: tuple[float, float] = (7.5, 7.5),
+    *,
+    bounds: Sequence[float] | None = None,
+    extra_width: float = 0.0,
+) -> Axes:
+    """``ax`` itself, or the axes of a new Agg figure that pyplot does not track (shaped
+    like the map when its ``bounds`` are given, see :func:`map_figsize`)."""
     if ax is not None:
         return ax
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    if bounds is not None:
+        figsize = map_figsize(bounds, extra_width=extra_width)
     figure = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
+    figure.map_figure = bounds is not None
     FigureCanvasAgg(figure)
     return figure.add_subplot()
+
+
+def _legend_beside(ax: Axes, *, loc: str = "outside right upper", **kwargs: object) -> None:
+    """The axes' legend beside the map (on the figure), so that it hides nothing."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.figure.legend(handles, labels, loc=loc, fontsize=8, framealpha=0.9, **kwargs)
+
+
+def _fit_legends(ax: Axes, bounds: Sequence[float]) -> None:
+    """Widen the figure so that the map keeps its size and aspect and the legends beside
+    it fit whole (their width measured as drawn). Only for a figure made here (by
+    :func:`new_axes`, marked by ``map_figure``): a caller's own figure keeps its size."""
+    figure = ax.figure
+    if not getattr(figure, "map_figure", False):
+        return
+    legends = figure.legends
+    if not legends:
+        return
+    renderer = figure.canvas.get_renderer()
+    widest = max(legend.get_window_extent(renderer).width for legend in legends) / figure.dpi
+    width, height = map_figsize(bounds)
+    figure.set_size_inches(width + widest + 0.3, height)
+
+
+def _outlined(color: str = "white", width: float = 2.5) -> list:
+    """A halo round text, so that it stays legible over any background."""
+    from matplotlib import patheffects
+
+    return [patheffects.withStroke(linewidth=width, foreground=color)]
 
 
 def png_bytes(figure: Figure) -> bytes:
@@ -129,7 +190,7 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
                 alpha=0.45 if moving else 1.0,
                 linewidth=0.8,
                 zorder=3,
-                label=f"{obstacle.id} at t = 0 (arrow: {_MOVING_ARROW:g} s of motion)"
+                label=literal(f"{obstacle.id} at t = 0 (arrow: {_MOVING_ARROW:g} s of motion)")
                 if moving
                 else None,
             )
@@ -155,17 +216,7 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
                 va="center",
                 zorder=4,
             )
-        ax.text(
-            centre.x,
-            centre.y,
-            obstacle.id,
-            color="white",
-            ha="center",
-            va="center",
-            fontsize=11,
-            fontweight="bold",
-            zorder=4,
-        )
+        _label_obstacle(ax, obstacle, world.bounds)
     sx, sy = world.start_position
     gx, gy = world.goal_position
     if robot_radius:
@@ -215,6 +266,43 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+
+
+_THIN = 0.04
+"""An obstacle narrower than this fraction of the map's longer side is labelled beside it."""
+
+
+def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> None:
+    """The obstacle's id in dark text with a white halo, above the paths: on the obstacle,
+    or beside it when it is too thin or small to hold the text (a wall, a post), so that
+    both stay visible."""
+    xmin, ymin, xmax, ymax = obstacle.shape.bounds
+    width, height = xmax - xmin, ymax - ymin
+    thin = _THIN * max(bounds[2] - bounds[0], bounds[3] - bounds[1])
+    style = {"fontsize": 10, "fontweight": "bold", "path_effects": _outlined(), "zorder": 12}
+    centre = obstacle.shape.representative_point()
+    if min(width, height) >= thin:
+        ax.text(centre.x, centre.y, literal(obstacle.id), ha="center", va="center", **style)
+    elif width < height:  # an upright wall or a post: to its right
+        ax.annotate(
+            literal(obstacle.id),
+            (xmax, (ymin + ymax) / 2),
+            xytext=(4, 0),
+            textcoords="offset points",
+            ha="left",
+            va="center",
+            **style,
+        )
+    else:  # a lying wall: above it
+        ax.annotate(
+            literal(obstacle.id),
+            ((xmin + xmax) / 2, ymax),
+            xytext=(0, 3),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            **style,
+        )
 
 
 def draw_footprints(
@@ -286,10 +374,10 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
     """The workspace with every domain's footprints and the planned sequence (Fig. 4a, 5).
 
     Kept domains are drawn grey-blue (inner D filled, outer D' dashed), removed ones red and
-    dotted, the sequence blue and numbered in execution order, joined start-to-goal by a line
-    through the goals.
+    dotted, the sequence blue, numbered in execution order and named, joined start-to-goal by
+    a line through the goals. The figure takes the map's aspect ratio, the legend beside it.
     """
-    ax = new_axes(ax)
+    ax = new_axes(ax, bounds=plan.map.bounds, extra_width=_LEGEND_WIDTH)
     draw_map(ax, plan.map, robot_radius=plan.robot_radius)
     on_path = set(plan.path)
     removed = set(plan.removed)
@@ -324,20 +412,21 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
         )
         for k, d in enumerate(sequence, start=1):
             ax.annotate(
-                str(k),
+                literal(f"{k} {d.id}"),
                 d.goal_position,
                 xytext=(4, 4),
                 textcoords="offset points",
                 fontsize=8,
                 color=COLORS["path"],
                 fontweight="bold",
+                path_effects=_outlined(width=2.0),
                 zorder=10,
             )
     if len(plan.domains) <= _LABELS_UP_TO:
         for d in plan.domains:
             if d.id not in on_path:
                 ax.annotate(
-                    d.id,
+                    literal(d.id),
                     d.goal_position,
                     xytext=(4, -10),
                     textcoords="offset points",
@@ -345,7 +434,7 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
                     color=COLORS["removed"] if d.id in removed else "#555555",
                     zorder=10,
                 )
-    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    _legend_beside(ax)
     if plan.success:
         summary = (
             f"{len(plan.path)} policies, cost {plan.cost:.2f} m"
@@ -353,7 +442,8 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
         )
     else:
         summary = f"no plan ({plan.reason})"
-    ax.set_title(f"{plan.map.name}: {summary}", fontsize=10)
+    ax.set_title(literal(f"{plan.map.name}: {summary}"), fontsize=10)
+    _fit_legends(ax, plan.map.bounds)
     return ax.figure
 
 
@@ -392,15 +482,59 @@ def _arrow(
     )
 
 
+def _prepares_nodes(ax: Axes, plan: Plan, position: dict[Hashable, np.ndarray]) -> None:
+    """The graph's nodes: flow policies as circles, stop policies as squares, filled by
+    their role (start, goal, on the path), labelled with their ids when few enough."""
+    nodes = list(plan.graph.nodes)
+    if not nodes:
+        return
+    starts, goals, on_path = set(plan.start_domains), set(plan.goal_domains), set(plan.path)
+
+    def face(n: Hashable) -> str:
+        if n in starts:
+            return COLORS["start"]
+        if n in goals:
+            return COLORS["goal"]
+        return COLORS["path"] if n in on_path else "white"
+
+    labelled = len(nodes) <= _LABELS_UP_TO
+    kinds = {d.id: d.kind for d in plan.domains}
+    for kind, marker in (("flow", "o"), ("stop", "s")):
+        group = [n for n in nodes if kinds.get(n) == kind]
+        if group:
+            xy = np.array([position[n] for n in group])
+            ax.scatter(
+                xy[:, 0],
+                xy[:, 1],
+                s=60 if labelled else 4,
+                marker=marker,
+                c=[face(n) for n in group],
+                edgecolors="black",
+                linewidths=0.6,
+                zorder=4,
+            )
+    if labelled:
+        for n in nodes:
+            ax.annotate(
+                literal(n),
+                position[n],
+                xytext=(5, 4),
+                textcoords="offset points",
+                fontsize=7,
+                zorder=5,
+            )
+
+
 def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
     """The prepares graph of the kept domains, laid out at their goals, path highlighted.
 
-    An arrow i → j means i prepares j (Fig. 4b). Start domains are green, goal domains
-    orange, the planned path's links and nodes blue.
+    An arrow i → j means i prepares j (Fig. 4b). Flow policies are circles, stop policies
+    squares; start domains are green, goal domains orange, the planned path's links and
+    nodes blue.
     """
     from matplotlib.collections import LineCollection
 
-    ax = new_axes(ax)
+    ax = new_axes(ax, bounds=plan.map.bounds, extra_width=_LEGEND_WIDTH)
     graph = plan.graph
     position = _spread(graph)
     path_edges = list(itertools.pairwise(plan.path))
@@ -423,55 +557,28 @@ def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
         )
     for a, b in path_edges:
         _arrow(ax, position[a], position[b], color=COLORS["path"], width=2.0, zorder=3)
-    nodes = list(graph.nodes)
-    if nodes:
-        xy = np.array([position[n] for n in nodes])
-        starts, goals, on_path = set(plan.start_domains), set(plan.goal_domains), set(plan.path)
-        face = [
-            COLORS["start"]
-            if n in starts
-            else COLORS["goal"]
-            if n in goals
-            else COLORS["path"]
-            if n in on_path
-            else "white"
-            for n in nodes
-        ]
-        ax.scatter(
-            xy[:, 0],
-            xy[:, 1],
-            s=60 if len(nodes) <= _LABELS_UP_TO else 4,
-            c=face,
-            edgecolors="black",
-            linewidths=0.6,
-            zorder=4,
-        )
-        if len(nodes) <= _LABELS_UP_TO:
-            for n in nodes:
-                ax.annotate(
-                    str(n),
-                    position[n],
-                    xytext=(5, 4),
-                    textcoords="offset points",
-                    fontsize=7,
-                    zorder=5,
-                )
+    _prepares_nodes(ax, plan, position)
+    ax.plot([], [], "o", color="white", markeredgecolor="black", label="flow policy")
+    ax.plot([], [], "s", color="white", markeredgecolor="black", label="stop policy")
     ax.plot([], [], "o", color=COLORS["start"], markeredgecolor="black", label="start domain")
     ax.plot([], [], "o", color=COLORS["goal"], markeredgecolor="black", label="goal domain")
+    ax.plot([], [], "o", color=COLORS["path"], markeredgecolor="black", label="on the path")
     ax.plot([], [], "-", color=COLORS["path"], linewidth=2, label="planned path")
     ax.plot([], [], "-", color=COLORS["edge"], label="i prepares j (i → j)")
-    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    _legend_beside(ax)
     xmin, ymin, xmax, ymax = plan.map.bounds
     ax.set_xlim(xmin, xmax)
     ax.set_ylim(ymin, ymax)
     ax.set_aspect("equal")
     ax.set_xlabel("goal x [m]")
     ax.set_ylabel("goal y [m]")
+    removed = f" ({len(plan.removed)} removed, not shown)" if plan.removed else ""
     ax.set_title(
-        f"prepares graph: {graph.number_of_nodes()} kept domains"
-        f" ({len(plan.removed)} removed, not shown), {graph.number_of_edges()} links",
+        f"prepares graph: {graph.number_of_nodes()} kept domains{removed},"
+        f" {graph.number_of_edges()} links",
         fontsize=10,
     )
+    _fit_legends(ax, plan.map.bounds)
     return ax.figure
 
 
@@ -504,10 +611,14 @@ def _run_signals(sim: Simulation) -> dict[str, np.ndarray]:
 
 
 def _policy_colors(count: int) -> list[tuple[float, ...]]:
+    """``count`` distinct colours: tab10's, then tab20's lighter ones, then again."""
     from matplotlib import colormaps
 
-    cmap = colormaps["tab20"]
-    return [cmap(k % 20) for k in range(count)]
+    dark, light = colormaps["tab10"], colormaps["tab20"]
+    # tab10's grey (7) is left out: grey is station keeping's.
+    palette = [dark(k) for k in range(10) if k != 7]
+    palette += [light(2 * k + 1) for k in range(10) if k != 7]
+    return [palette[k % len(palette)] for k in range(count)]
 
 
 def _mark_switches(ax: Axes, sim: Simulation) -> None:
@@ -518,41 +629,20 @@ def _mark_switches(ax: Axes, sim: Simulation) -> None:
 def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     """The executed ball path among the obstacles (paper Fig. 5).
 
-    The footprints of the planned sequence (inner filled, outer outlined), the ball's path
-    coloured by the active policy (grey while station keeping), the switch points (dots,
-    labelled with the policy switched to), the pushes (red arrows, 1 cm per 0.5 N, ending
-    where the push began), the replans, recoveries and waits (red diamonds) and the final
-    position. Each moving obstacle is drawn where it was at t = 0 (see :func:`draw_map`),
-    along its track at a few times (outlines labelled with the time) and where it came
-    closest to the robot (with the robot's disc at that time).
+    Each policy that ran or was planned has a colour, and the key beside the map names
+    them: its footprints (inner D filled, outer D' outlined) and the stretch of the ball's
+    path it was active for are drawn in it, and its id is written at its domain's tip. The
+    path is grey while station keeping. Also the switch points (black dots), the pushes
+    (red arrows, 1 cm per 0.5 N, ending where the push began), the replans, recoveries and
+    waits (red diamonds) and the final position. Each moving obstacle is drawn where it was
+    at t = 0 (see :func:`draw_map`), along its track at a few times (outlines labelled with
+    the time) and where it came closest to the robot (with the robot's disc at that time).
     """
-    from matplotlib.collections import LineCollection
-
-    ax = new_axes(ax)
+    ax = new_axes(ax, bounds=sim.plan.map.bounds, extra_width=_LEGEND_WIDTH)
     draw_map(ax, sim.plan.map, robot_radius=sim.plan.robot_radius)
-    used = dict.fromkeys([*sim.plan.path, *sim.execution.executed[0]])
-    draw_footprints(
-        ax,
-        [sim.plan.domain(pid) for pid in used],
-        color=COLORS["domain"],
-        inner_alpha=0.15,
-        outer_style="-",
-        linewidth=0.7,
-        label="planned domains",
-    )
     sig = _run_signals(sim)
     xy, pol = sig["ext"][:, :2], sig["policy"]
-    colors = _policy_colors(len(sim.execution.sequence))
-    segments = np.stack([xy[:-1], xy[1:]], axis=1)
-    ax.add_collection(
-        LineCollection(
-            segments,
-            colors=[colors[k] if k >= 0 else _HOLDING for k in pol[:-1]],
-            linewidths=2.2,
-            zorder=8,
-            label="ball path",
-        )
-    )
+    colour = _draw_policies(ax, sim, xy, pol)
     replans = [t for t, kind, _ in sim.execution.events[0] if kind in ("replan", "recover", "wait")]
     # A moving obstacle is drawn where it was when the robot replanned or waited, so that the
     # two can be matched by their time labels; evenly over the run if it never did.
@@ -560,10 +650,9 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     for obstacle in sim.plan.map.moving_obstacles:
         _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots)
     dt = sim.robot.control_dt
-    for t, _, to in sim.execution.switches[0][1:]:
-        k = min(round(t / dt), len(xy) - 1)
-        ax.plot(*xy[k], "o", color="black", markersize=3.5, zorder=9)
-        ax.annotate(to, xy[k], xytext=(-14, 5), textcoords="offset points", fontsize=7, zorder=10)
+    switches = [min(round(t / dt), len(xy) - 1) for t, _, _ in sim.execution.switches[0][1:]]
+    if switches:
+        ax.plot(*xy[switches].T, "o", color="black", markersize=3.5, zorder=9, label="switch")
     ax.plot(*xy[-1], "X", color="black", markersize=8, zorder=10, label="end")
     for n, push in enumerate(sim.pushes):
         k = min(round(push.t / dt), len(xy) - 1)
@@ -597,17 +686,81 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
             color=COLORS["removed"],
             zorder=11,
         )
-    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    _legend_beside(ax, loc="outside right lower")
+    _policy_key(ax, colour, holding=bool((pol < 0).any()))
     summary = sim.outcome
     if sim.outcome == "reached":
         summary += f" in {sim.execution.end_time[0]:.1f} s"
-    holding = ", grey: station keeping" if (pol < 0).any() else ""
     ax.set_title(
-        f"{sim.plan.map.name}: {summary}, {len(sim.execution.executed[0])} policies "
-        f"(path coloured by active policy{holding}, dots: switches)",
-        fontsize=9,
+        literal(f"{sim.plan.map.name}: {summary}, {len(sim.execution.executed[0])} policies"),
+        fontsize=10,
     )
+    _fit_legends(ax, sim.plan.map.bounds)
     return ax.figure
+
+
+def _draw_policies(
+    ax: Axes, sim: Simulation, xy: np.ndarray, pol: np.ndarray
+) -> dict[str, tuple[float, ...]]:
+    """Each planned or executed policy in its colour: footprints, id at the tip and the
+    stretch of the path ``xy`` it was active for (``pol``: index into the executed sequence
+    per step, -1 while station keeping). Returns the colour of each policy id."""
+    from matplotlib.collections import LineCollection
+
+    sequence = list(sim.execution.sequence)
+    active = [sequence[k] for k in np.unique(pol) if k >= 0]
+    used = list(dict.fromkeys([*sim.plan.path, *sim.execution.executed[0], *active]))
+    palette = _policy_colors(len(used))
+    colour = {pid: palette[k] for k, pid in enumerate(used)}
+    for pid in used:
+        domain = sim.plan.domain(pid)
+        draw_footprints(
+            ax, [domain], color=colour[pid], inner_alpha=0.18, outer_style="-", linewidth=0.7
+        )
+        ax.annotate(
+            literal(pid),
+            domain.goal_position,
+            xytext=(0, 6),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            fontsize=7,
+            fontweight="bold",
+            color=colour[pid],
+            path_effects=_outlined(width=2.0),
+            zorder=12,
+        )
+    segments = np.stack([xy[:-1], xy[1:]], axis=1)
+    ax.add_collection(
+        LineCollection(
+            segments,
+            colors=[colour[sequence[k]] if k >= 0 else _HOLDING for k in pol[:-1]],
+            linewidths=2.2,
+            zorder=8,
+        )
+    )
+    return colour
+
+
+def _policy_key(ax: Axes, colour: dict[str, tuple[float, ...]], *, holding: bool) -> None:
+    """The colour key of the policies, beside the map, in the order they come."""
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, linewidth=3) for c in colour.values()]
+    labels = [literal(pid) for pid in colour]
+    if holding:
+        handles.append(Line2D([], [], color=_HOLDING, linewidth=3))
+        labels.append("station keeping")
+    ax.figure.legend(
+        handles,
+        labels,
+        loc="outside right upper",
+        fontsize=8,
+        title="active policy",
+        title_fontsize=8,
+        ncols=1 + len(labels) // 24,
+        framealpha=0.9,
+    )
 
 
 def _draw_moving(
@@ -656,7 +809,7 @@ def _draw_moving(
             edgecolor="black",
             linewidth=0.8,
             zorder=4,
-            label=f"{obstacle.id} closest: {gap[k]:.2f} m at {t[k]:.1f} s",
+            label=literal(f"{obstacle.id} closest: {gap[k]:.2f} m at {t[k]:.1f} s"),
         )
     )
     ax.add_patch(
@@ -675,12 +828,14 @@ def _desired_and_actual(
     names: tuple[str, str],
     unit: str,
     title: str,
-) -> Figure:
+    *,
+    extra_rows: int = 0,
+) -> tuple[Figure, list[Axes]]:
     """Two stacked time plots (x and y components), desired dashed over actual, with the
-    policy switches as vertical lines."""
-    figure, axes = _new_figure(2, (8.0, 5.5))
+    policy switches as vertical lines, and ``extra_rows`` empty axes below them."""
+    figure, axes = _new_figure(2 + extra_rows, (8.0, 5.5 + 2.2 * extra_rows))
     t = _run_signals(sim)["t"]
-    for k, (ax, name) in enumerate(zip(axes, names, strict=True)):
+    for k, (ax, name) in enumerate(zip(axes, names, strict=False)):
         ax.plot(t, actual[:, k], "-", color=COLORS["path"], linewidth=2.2, label=f"{name} actual")
         ax.plot(
             t,
@@ -691,27 +846,37 @@ def _desired_and_actual(
             zorder=3,
             label=f"{name} desired",
         )
-        _mark_switches(ax, sim)
         ax.set_ylabel(f"{name} [{unit}]")
+    for ax in axes:
+        _mark_switches(ax, sim)
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(f"{title} (grey lines: policy switches)", fontsize=10)
-    return figure
+    return figure, axes
 
 
 def plot_positions(sim: Simulation) -> Figure:
-    """Ball position x and y against time, desired and actual (paper Fig. 6)."""
+    """Ball position x and y against time, desired and actual (paper Fig. 6), and under
+    them the tracking error ``|p - p_des|``."""
     sig = _run_signals(sim)
-    return _desired_and_actual(
-        sim, sig["x_des"], sig["ext"][:, :2], ("x", "y"), "m", "Ball position"
+    actual, desired = sig["ext"][:, :2], sig["x_des"]
+    figure, axes = _desired_and_actual(
+        sim, desired, actual, ("x", "y"), "m", "Ball position", extra_rows=1
     )
+    error = np.hypot(*(actual - desired).T)
+    axes[2].plot(sig["t"], error, "-", color=COLORS["removed"], linewidth=1.5, label="|p - p_des|")
+    axes[2].set_ylabel("tracking error [m]")
+    axes[2].set_ylim(bottom=0.0)
+    for ax in axes:
+        ax.legend(loc="upper left", fontsize=8)
+    return figure
 
 
 def plot_body_angles(sim: Simulation) -> Figure:
-    """Body lean angles phi_x and phi_y against time, desired and actual (paper Fig. 7)."""
+    """Body lean angles phi_x and phi_y against time, desired and actual (paper Fig. 7),
+    with the robot's lean limit (the largest lean the planners ask for) on either side."""
     sig = _run_signals(sim)
-    return _desired_and_actual(
+    figure, axes = _desired_and_actual(
         sim,
         np.degrees(sig["phi_des"]),
         np.degrees(sig["phi"]),
@@ -719,3 +884,15 @@ def plot_body_angles(sim: Simulation) -> Figure:
         "deg",
         "Body lean angles",
     )
+    limit = np.degrees(sim.robot.lean_limit)
+    for ax in axes:
+        for sign in (1, -1):
+            ax.axhline(
+                sign * limit,
+                color=COLORS["removed"],
+                linestyle=":",
+                linewidth=1.2,
+                label=f"lean limit ±{limit:g}°" if sign > 0 else None,
+            )
+        ax.legend(loc="upper left", fontsize=8)
+    return figure

@@ -1,0 +1,202 @@
+"""What the figures show (issue 12 §3), checked on their artists, not their pixels: the
+colour key and the policy names at their tips, the tracking-error panel, the lean limit,
+the map's aspect ratio, legible obstacle names and ids drawn literally."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib import cbook
+from matplotlib.collections import LineCollection, PathCollection
+
+from ballbotnav.geometry.domains import Domain
+from ballbotnav.io.bundled import bundled_scenario
+from ballbotnav.io.scenario import load_scenario
+from ballbotnav.planning.plan import plan_navigation
+from ballbotnav.viz import figures as fig
+
+ROOM = """\
+name: room $12 \\times 8$
+bounds: [0, 0, 12, 8]
+start: {position: [3, 4]}
+goal: {position: [8.2, 4]}
+obstacles:
+  - {id: "$W_1$", polygon: [[3, 6], [9, 6], [9, 6.1], [3, 6.1]]}
+  - {id: post, circle: {center: [9.5, 2], radius: 0.1}}
+  - {id: "$\\\\frac$", polygon: [[11, 1], [11.1, 1], [11.1, 7], [11, 7]]}
+  - {id: block, polygon: [[1, 0.5], [2.5, 0.5], [2.5, 1.5], [1, 1.5]]}
+"""
+POLICIES = """\
+defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0, speed: 0.3,
+           goal_set: [0.05, 0.05]}
+policies:
+  - {id: "$F_1$", type: flow, goal: [4.2, 4], heading: 0}
+  - {id: F2, type: flow, goal: [5.7, 4], heading: 0}
+  - {id: "$\\\\frac", type: flow, goal: [7.2, 4], heading: 0}
+  - {id: S, type: stop, goal: [8.2, 4], heading: 0, cone_length: 0.5,
+     ellipsoid: [0.8, 0.5, 1.5, 1.0]}
+"""
+IDS = ["$F_1$", "F2", "$\\frac", "S"]
+
+
+def _room(tmp_path: Path, extra_policy: str = ""):
+    world, policies = tmp_path / "room.yaml", tmp_path / "room-policies.yaml"
+    world.write_text(ROOM)
+    policies.write_text(POLICIES + extra_policy)
+    return load_scenario(world, policies)
+
+
+@pytest.fixture(scope="module")
+def room_plan(tmp_path_factory: pytest.TempPathFactory):
+    scenario = _room(tmp_path_factory.mktemp("room"))
+    return plan_navigation(scenario.map, scenario.policies, scenario.robot)
+
+
+@pytest.fixture(scope="module")
+def room_run(tmp_path_factory: pytest.TempPathFactory):
+    from ballbotnav.execution.simulation import simulate
+
+    sim = simulate(_room(tmp_path_factory.mktemp("run")))
+    assert sim.outcome == "reached"
+    return sim
+
+
+def _texts(figure) -> list:
+    figure.canvas.draw()  # renders every text: a mathtext parse error would raise here
+    return [t for t in figure.findobj(lambda a: hasattr(a, "get_text")) if t.get_text()]
+
+
+def _assert_literal(figure) -> None:
+    for text in _texts(figure):
+        assert not cbook.is_math_text(text.get_text()), text.get_text()
+
+
+def test_literal_escapes_every_dollar() -> None:
+    assert fig.literal("$x$") == r"\$x\$"
+    assert not cbook.is_math_text(fig.literal("$\\frac$ and $y$"))
+    assert fig.literal("plain") == "plain"
+
+
+def test_map_figures_take_the_maps_aspect_ratio(room_plan) -> None:
+    for figure in (fig.plot_plan(room_plan), fig.plot_prepares(room_plan)):
+        figure.canvas.draw()
+        (ax,) = figure.axes
+        box = ax.get_window_extent()
+        assert box.width / box.height == pytest.approx(12 / 8, rel=0.03)
+        # No white bands: the map fills the figure's height but for the title and labels.
+        assert box.height / (figure.get_figheight() * figure.dpi) > 0.8
+        legends = [legend.get_window_extent() for legend in figure.legends]
+        assert legends and all(legend.x0 >= box.x1 for legend in legends)  # beside the map
+
+
+def test_obstacle_names_are_legible_on_thin_walls_and_small_posts(room_plan) -> None:
+    figure = fig.plot_plan(room_plan)
+    texts = {t.get_text(): t for t in _texts(figure)}
+    wall, post, upright, block = (
+        texts[fig.literal(i)] for i in ("$W_1$", "post", "$\\frac$", "block")
+    )
+    ax = figure.axes[0]
+    to_data = ax.transData.inverted()
+    # Beside the thin ones (above a lying wall, right of a post or an upright wall) ...
+    wall_box = to_data.transform(wall.get_window_extent())
+    assert wall_box[0, 1] >= 6.1 - 1e-9 and wall_box[0, 0] < 6 < wall_box[1, 0]
+    assert to_data.transform(post.get_window_extent())[0, 0] >= 9.6 - 1e-9
+    assert to_data.transform(upright.get_window_extent())[0, 0] >= 11.1 - 1e-9
+    # ... on a block that holds them; dark on a white halo, above the footprints and paths.
+    assert block.get_position() == pytest.approx((1.75, 1.0), abs=0.3)
+    for text in (wall, post, upright, block):
+        assert text.get_color() == "black" and text.get_path_effects()
+        assert text.get_zorder() > 8
+
+
+def test_ids_are_drawn_literally(room_plan, tmp_path: Path) -> None:
+    for figure in (fig.plot_plan(room_plan), fig.plot_prepares(room_plan)):
+        _assert_literal(figure)
+        shown = {t.get_text() for t in _texts(figure)}
+        assert any(text.endswith(fig.literal("$\\frac")) for text in shown)
+    fig.save_figure(fig.plot_plan(room_plan), tmp_path / "plan.png")
+    assert (tmp_path / "plan.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_prepares_tells_stop_and_flow_policies_apart(tmp_path: Path) -> None:
+    scenario = _room(tmp_path, "  - {id: T, type: stop, goal: [5, 3.2], heading: 90}\n")
+    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    assert not plan.removed
+    figure = fig.plot_prepares(plan)
+    labels = [t.get_text() for legend in figure.legends for t in legend.get_texts()]
+    assert "flow policy" in labels and "stop policy" in labels
+    groups = [c for c in figure.axes[0].collections if isinstance(c, PathCollection)]
+    sizes = sorted(len(c.get_offsets()) for c in groups)
+    kinds = [d.kind for d in plan.domains]
+    assert sizes == sorted([kinds.count("flow"), kinds.count("stop")])
+    paths = {tuple(map(tuple, c.get_paths()[0].vertices.round(3))) for c in groups}
+    assert len(paths) == 2  # two marker shapes
+    title = figure.axes[0].get_title()
+    assert "removed" not in title and title.startswith("prepares graph: 5 kept domains, ")
+
+
+def test_prepares_says_how_many_were_removed() -> None:
+    paper = load_scenario(*bundled_scenario("paper").paths)
+    plan = plan_navigation(paper.map, paper.policies, paper.robot)
+    title = fig.plot_prepares(plan).axes[0].get_title()
+    assert "(3 removed, not shown)" in title
+
+
+@pytest.mark.slow
+def test_paths_has_a_colour_key_and_names_each_policy_at_its_tip(room_run) -> None:
+    figure = fig.plot_paths(room_run)
+    _assert_literal(figure)
+    (key,) = [legend for legend in figure.legends if legend.get_title().get_text()]
+    assert key.get_title().get_text() == "active policy"
+    executed = room_run.execution.executed[0]
+    assert executed == IDS
+    assert [t.get_text() for t in key.get_texts()] == [fig.literal(i) for i in IDS]
+    colour = {
+        t.get_text(): tuple(line.get_color())
+        for t, line in zip(key.get_texts(), key.get_lines(), strict=True)
+    }
+    ax = figure.axes[0]
+    tips = {a.get_text(): a for a in ax.texts if a.get_text() in colour}
+    for pid in IDS:  # the first one included, at its domain's tip, in its colour
+        domain: Domain = room_run.plan.domain(pid)
+        assert tips[fig.literal(pid)].xy == pytest.approx(tuple(domain.goal_position))
+        assert tuple(tips[fig.literal(pid)].get_color()) == colour[fig.literal(pid)]
+    # The path's colours are the key's: each step in its active policy's colour.
+    (path,) = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_zorder() == 8]
+    sequence = room_run.execution.sequence
+    active = room_run.execution.policy[0, : int(room_run.execution.steps[0])][:-1]
+    expected = np.array([colour[fig.literal(sequence[k])] for k in active])
+    assert np.allclose(path.get_colors(), expected)
+    # Inner domains are visible: filled, in their policy's colour.
+    inner = [c for c in ax.collections if type(c).__name__ == "PolyCollection" and c.get_alpha()]
+    assert len(inner) == len(IDS)
+
+
+@pytest.mark.slow
+def test_positions_has_a_tracking_error_panel(room_run) -> None:
+    figure = fig.plot_positions(room_run)
+    top, middle, error = figure.axes
+    assert (top.get_ylabel(), middle.get_ylabel()) == ("x [m]", "y [m]")
+    assert error.get_ylabel() == "tracking error [m]" and error.get_xlabel() == "t [s]"
+    (line,) = [line for line in error.get_lines() if line.get_label() == "|p - p_des|"]
+    x_actual = top.get_lines()[0].get_ydata()
+    x_desired = top.get_lines()[1].get_ydata()
+    y_actual = middle.get_lines()[0].get_ydata()
+    y_desired = middle.get_lines()[1].get_ydata()
+    expected = np.hypot(x_actual - x_desired, y_actual - y_desired)
+    assert np.allclose(line.get_ydata(), expected) and expected.max() > 0
+
+
+@pytest.mark.slow
+def test_body_angles_draw_the_lean_limit(room_run) -> None:
+    figure = fig.plot_body_angles(room_run)
+    limit = np.degrees(room_run.robot.lean_limit)
+    for ax in figure.axes:
+        levels = sorted(
+            line.get_ydata()[0] for line in ax.get_lines() if line.get_linestyle() == ":"
+        )
+        assert levels == pytest.approx([-limit, limit])
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert f"lean limit ±{limit:g}°" in labels
