@@ -164,6 +164,11 @@ def _given(ctx: click.Context, name: str) -> bool:
     is_flag=True,
     help="Ignore the map's scenario section (its pushes, noise and model error).",
 )
+@click.option(
+    "--animate",
+    is_flag=True,
+    help="Also write run.gif (run.mp4 too when ffmpeg is on the PATH): the run from above.",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @click.pass_context
@@ -183,6 +188,7 @@ def simulate_command(
     model_error: float,
     look_ahead: float | None,
     no_scenario: bool,
+    animate: bool,
     no_plots: bool,
     quiet: bool,
 ) -> None:
@@ -191,15 +197,15 @@ def simulate_command(
     With no MAP and POLICIES, runs the bundled paper scenario. The disturbances are the map's
     `scenario` section (unless --no-scenario), each entry replaced by its option when one is
     given. Writes DIR/trajectory.csv, DIR/summary.json and the figures paths.png,
-    positions.png, body_angles.png and prepares.png, all or
+    positions.png, body_angles.png and prepares.png (with --animate, run.gif too), all or
     none of them. A run whose recording would need more than 1 GiB is refused up front.
     Exit 0 when the goal is reached, 1 for any other outcome, 2 on bad input.
 
-    Example (the moving-obstacle scenario, pushed at 20 s):
+    Example (the moving-obstacle scenario, pushed at 20 s, animated):
 
     \b
         ballbotnav simulate maps/moving.yaml maps/moving-policies.yaml \\
-            --push 20,20,0,0.5 -o out
+            --push 20,20,0,0.5 --animate -o out
     """
     from ballbotnav.execution.executor import ExecutionOptions
     from ballbotnav.execution.simulation import simulate, summary_document
@@ -226,7 +232,7 @@ def simulate_command(
         sim, map_path=map_path, policies_path=policies_path, seed=seed, wall_time=wall_time
     )
     with write_outputs(output) as out:
-        _write_outputs(out, sim, summary, every=every, plots=not no_plots)
+        _write_outputs(out, sim, summary, every=every, plots=not no_plots, animate=animate)
     if not quiet:
         _report(sim, summary, wall_time, output)
     if not sim.plan.success:
@@ -297,6 +303,7 @@ def _write_outputs(
     *,
     every: int,
     plots: bool,
+    animate: bool,
 ) -> None:
     """Stage the run's files: trajectory, summary, figures and the animation."""
     from ballbotnav.errors import BallbotnavError
@@ -317,6 +324,11 @@ def _write_outputs(
             out.write("paths.png", fig.png_bytes(fig.plot_paths(sim)))
             out.write("positions.png", fig.png_bytes(fig.plot_positions(sim)))
             out.write("body_angles.png", fig.png_bytes(fig.plot_body_angles(sim)))
+    if animate and sim.execution is not None:
+        from ballbotnav.viz.animation import animate_run
+
+        for name, data in animate_run(sim).items():
+            out.write(name, data)
 
 
 def _report(sim: Simulation, summary: dict[str, Any], wall_time: float, output: Path) -> None:

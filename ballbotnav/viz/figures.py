@@ -35,6 +35,8 @@ __all__ = [
     "COLORS",
     "draw_footprints",
     "draw_map",
+    "literal",
+    "map_figsize",
     "new_axes",
     "plot_body_angles",
     "plot_paths",
@@ -42,6 +44,7 @@ __all__ = [
     "plot_positions",
     "plot_prepares",
     "png_bytes",
+    "run_signals",
     "save_figure",
 ]
 
@@ -593,7 +596,7 @@ def _new_figure(rows: int, figsize: tuple[float, float]) -> tuple[Figure, list[A
     return figure, list(np.atleast_1d(axes))
 
 
-def _run_signals(sim: Simulation) -> dict[str, np.ndarray]:
+def run_signals(sim: Simulation) -> dict[str, np.ndarray]:
     """Per-step signals of the run: time, ball state, angles, references, active policy."""
     from ballbotnav.execution.executor import external_state
 
@@ -640,7 +643,7 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     """
     ax = new_axes(ax, bounds=sim.plan.map.bounds, extra_width=_LEGEND_WIDTH)
     draw_map(ax, sim.plan.map, robot_radius=sim.plan.robot_radius)
-    sig = _run_signals(sim)
+    sig = run_signals(sim)
     xy, pol = sig["ext"][:, :2], sig["policy"]
     colour = _draw_policies(ax, sim, xy, pol)
     replans = [t for t, kind, _ in sim.execution.events[0] if kind in ("replan", "recover", "wait")]
@@ -834,7 +837,7 @@ def _desired_and_actual(
     """Two stacked time plots (x and y components), desired dashed over actual, with the
     policy switches as vertical lines, and ``extra_rows`` empty axes below them."""
     figure, axes = _new_figure(2 + extra_rows, (8.0, 5.5 + 2.2 * extra_rows))
-    t = _run_signals(sim)["t"]
+    t = run_signals(sim)["t"]
     for k, (ax, name) in enumerate(zip(axes, names, strict=False)):
         ax.plot(t, actual[:, k], "-", color=COLORS["path"], linewidth=2.2, label=f"{name} actual")
         ax.plot(
@@ -858,7 +861,7 @@ def _desired_and_actual(
 def plot_positions(sim: Simulation) -> Figure:
     """Ball position x and y against time, desired and actual (paper Fig. 6), and under
     them the tracking error ``|p - p_des|``."""
-    sig = _run_signals(sim)
+    sig = run_signals(sim)
     actual, desired = sig["ext"][:, :2], sig["x_des"]
     figure, axes = _desired_and_actual(
         sim, desired, actual, ("x", "y"), "m", "Ball position", extra_rows=1
@@ -875,7 +878,7 @@ def plot_positions(sim: Simulation) -> Figure:
 def plot_body_angles(sim: Simulation) -> Figure:
     """Body lean angles phi_x and phi_y against time, desired and actual (paper Fig. 7),
     with the robot's lean limit (the largest lean the planners ask for) on either side."""
-    sig = _run_signals(sim)
+    sig = run_signals(sim)
     figure, axes = _desired_and_actual(
         sim,
         np.degrees(sig["phi_des"]),

@@ -17,48 +17,20 @@ from ballbotnav.io.scenario import load_scenario
 from ballbotnav.planning.plan import plan_navigation
 from ballbotnav.viz import figures as fig
 
-ROOM = """\
-name: room $12 \\times 8$
-bounds: [0, 0, 12, 8]
-start: {position: [3, 4]}
-goal: {position: [8.2, 4]}
-obstacles:
-  - {id: "$W_1$", polygon: [[3, 6], [9, 6], [9, 6.1], [3, 6.1]]}
-  - {id: post, circle: {center: [9.5, 2], radius: 0.1}}
-  - {id: "$\\\\frac$", polygon: [[11, 1], [11.1, 1], [11.1, 7], [11, 7]]}
-  - {id: block, polygon: [[1, 0.5], [2.5, 0.5], [2.5, 1.5], [1, 1.5]]}
-"""
-POLICIES = """\
-defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0, speed: 0.3,
-           goal_set: [0.05, 0.05]}
-policies:
-  - {id: "$F_1$", type: flow, goal: [4.2, 4], heading: 0}
-  - {id: F2, type: flow, goal: [5.7, 4], heading: 0}
-  - {id: "$\\\\frac", type: flow, goal: [7.2, 4], heading: 0}
-  - {id: S, type: stop, goal: [8.2, 4], heading: 0, cone_length: 0.5,
-     ellipsoid: [0.8, 0.5, 1.5, 1.0]}
-"""
-IDS = ["$F_1$", "F2", "$\\frac", "S"]
-
-
-def _room(tmp_path: Path, extra_policy: str = ""):
-    world, policies = tmp_path / "room.yaml", tmp_path / "room-policies.yaml"
-    world.write_text(ROOM)
-    policies.write_text(POLICIES + extra_policy)
-    return load_scenario(world, policies)
+ROOM_IDS = ["$F_1$", "F2", "$\\frac", "S"]
 
 
 @pytest.fixture(scope="module")
-def room_plan(tmp_path_factory: pytest.TempPathFactory):
-    scenario = _room(tmp_path_factory.mktemp("room"))
+def room_plan(tmp_path_factory: pytest.TempPathFactory, make_room):
+    scenario = make_room(tmp_path_factory.mktemp("room"))
     return plan_navigation(scenario.map, scenario.policies, scenario.robot)
 
 
 @pytest.fixture(scope="module")
-def room_run(tmp_path_factory: pytest.TempPathFactory):
+def room_run(tmp_path_factory: pytest.TempPathFactory, make_room):
     from ballbotnav.execution.simulation import simulate
 
-    sim = simulate(_room(tmp_path_factory.mktemp("run")))
+    sim = simulate(make_room(tmp_path_factory.mktemp("run")))
     assert sim.outcome == "reached"
     return sim
 
@@ -120,8 +92,8 @@ def test_ids_are_drawn_literally(room_plan, tmp_path: Path) -> None:
     assert (tmp_path / "plan.png").read_bytes().startswith(b"\x89PNG")
 
 
-def test_prepares_tells_stop_and_flow_policies_apart(tmp_path: Path) -> None:
-    scenario = _room(tmp_path, "  - {id: T, type: stop, goal: [5, 3.2], heading: 90}\n")
+def test_prepares_tells_stop_and_flow_policies_apart(tmp_path: Path, make_room) -> None:
+    scenario = make_room(tmp_path, "  - {id: T, type: stop, goal: [5, 3.2], heading: 90}\n")
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     assert not plan.removed
     figure = fig.plot_prepares(plan)
@@ -151,15 +123,15 @@ def test_paths_has_a_colour_key_and_names_each_policy_at_its_tip(room_run) -> No
     (key,) = [legend for legend in figure.legends if legend.get_title().get_text()]
     assert key.get_title().get_text() == "active policy"
     executed = room_run.execution.executed[0]
-    assert executed == IDS
-    assert [t.get_text() for t in key.get_texts()] == [fig.literal(i) for i in IDS]
+    assert executed == ROOM_IDS
+    assert [t.get_text() for t in key.get_texts()] == [fig.literal(i) for i in ROOM_IDS]
     colour = {
         t.get_text(): tuple(line.get_color())
         for t, line in zip(key.get_texts(), key.get_lines(), strict=True)
     }
     ax = figure.axes[0]
     tips = {a.get_text(): a for a in ax.texts if a.get_text() in colour}
-    for pid in IDS:  # the first one included, at its domain's tip, in its colour
+    for pid in ROOM_IDS:  # the first one included, at its domain's tip, in its colour
         domain: Domain = room_run.plan.domain(pid)
         assert tips[fig.literal(pid)].xy == pytest.approx(tuple(domain.goal_position))
         assert tuple(tips[fig.literal(pid)].get_color()) == colour[fig.literal(pid)]
@@ -171,7 +143,7 @@ def test_paths_has_a_colour_key_and_names_each_policy_at_its_tip(room_run) -> No
     assert np.allclose(path.get_colors(), expected)
     # Inner domains are visible: filled, in their policy's colour.
     inner = [c for c in ax.collections if type(c).__name__ == "PolyCollection" and c.get_alpha()]
-    assert len(inner) == len(IDS)
+    assert len(inner) == len(ROOM_IDS)
 
 
 @pytest.mark.slow
