@@ -705,21 +705,35 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
 def _draw_policies(
     ax: Axes, sim: Simulation, xy: np.ndarray, pol: np.ndarray
 ) -> dict[str, tuple[float, ...]]:
-    """Each planned or executed policy in its colour: footprints, id at the tip and the
+    """Each policy that was active in its colour: footprints, id at the tip and the
     stretch of the path ``xy`` it was active for (``pol``: index into the executed sequence
-    per step, -1 while station keeping). Returns the colour of each policy id."""
+    per step, -1 while station keeping); planned policies that never ran in grey. Returns
+    the colour of each policy that was active, in the order they ran."""
     from matplotlib.collections import LineCollection
 
     sequence = list(sim.execution.sequence)
     active = [sequence[k] for k in np.unique(pol) if k >= 0]
-    used = list(dict.fromkeys([*sim.plan.path, *sim.execution.executed[0], *active]))
-    palette = _policy_colors(len(used))
-    colour = {pid: palette[k] for k, pid in enumerate(used)}
-    for pid in used:
-        domain = sim.plan.domain(pid)
+    ran = list(dict.fromkeys([*sim.execution.executed[0], *active]))
+    palette = _policy_colors(len(ran))
+    colour = {pid: palette[k] for k, pid in enumerate(ran)}
+    unused = [pid for pid in dict.fromkeys(sim.plan.path) if pid not in colour]
+    if unused:
         draw_footprints(
-            ax, [domain], color=colour[pid], inner_alpha=0.18, outer_style="-", linewidth=0.7
+            ax,
+            [sim.plan.domain(pid) for pid in unused],
+            color=_HOLDING,
+            inner_alpha=0.1,
+            outer_style=":",
+            linewidth=0.7,
+            label="planned, not run",
         )
+    for pid in [*unused, *ran]:
+        domain = sim.plan.domain(pid)
+        tint = colour.get(pid, _HOLDING)
+        if pid in colour:
+            draw_footprints(
+                ax, [domain], color=tint, inner_alpha=0.18, outer_style="-", linewidth=0.7
+            )
         ax.annotate(
             literal(pid),
             domain.goal_position,
@@ -729,7 +743,7 @@ def _draw_policies(
             va="bottom",
             fontsize=7,
             fontweight="bold",
-            color=colour[pid],
+            color=tint,
             path_effects=_outlined(width=2.0),
             zorder=12,
         )
@@ -745,8 +759,13 @@ def _draw_policies(
     return colour
 
 
+_ENTRY_HEIGHT = 0.19
+"""Inches a legend entry takes at font size 8."""
+
+
 def _policy_key(ax: Axes, colour: dict[str, tuple[float, ...]], *, holding: bool) -> None:
-    """The colour key of the policies, beside the map, in the order they come."""
+    """The colour key of the policies, beside the map above the other legend, in the
+    order they ran; in as many columns as it takes for both to fit the figure's height."""
     from matplotlib.lines import Line2D
 
     handles = [Line2D([], [], color=c, linewidth=3) for c in colour.values()]
@@ -754,6 +773,9 @@ def _policy_key(ax: Axes, colour: dict[str, tuple[float, ...]], *, holding: bool
     if holding:
         handles.append(Line2D([], [], color=_HOLDING, linewidth=3))
         labels.append("station keeping")
+    others = len(ax.get_legend_handles_labels()[0])
+    room = ax.figure.get_figheight() - 0.6 - _ENTRY_HEIGHT * (others + 2)
+    rows = max(3, int(room / _ENTRY_HEIGHT))
     ax.figure.legend(
         handles,
         labels,
@@ -761,7 +783,7 @@ def _policy_key(ax: Axes, colour: dict[str, tuple[float, ...]], *, holding: bool
         fontsize=8,
         title="active policy",
         title_fontsize=8,
-        ncols=1 + len(labels) // 24,
+        ncols=-(-len(labels) // rows),
         framealpha=0.9,
     )
 
