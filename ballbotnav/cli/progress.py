@@ -6,6 +6,7 @@ planned duration; ``check-domains``: samples done against the total; ``place``: 
     with Progress(total=300.0, label="simulating", unit="s") as bar:
         ...
         bar.update_to(t, f"policy {pid}")      # absolute progress, e.g. simulated time
+        bar.finish("reached")                  # done early: fill the bar
     with Progress(total=25 * 200, label="checking", unit="samples") as bar:
         ...
         bar.advance(200, f"{domain_id}")       # relative progress
@@ -70,6 +71,7 @@ class Progress:
             raise ValueError(f"total must be > 0, got {total!r}")
         self.total, self.unit, self.delay = float(total), unit, delay
         self.done = 0.0
+        self._measured = 0.0  # the progress the rate is made of (finish() adds none)
         self.info = ""
         self.started = time.monotonic()
         self._shown = False
@@ -89,13 +91,20 @@ class Progress:
 
     def _describe(self, _item: Any) -> str:
         elapsed = time.monotonic() - self.started
-        rate = self.done / elapsed if elapsed > 0 else 0.0
+        rate = self._measured / elapsed if elapsed > 0 else 0.0
         unit = f" {self.unit}/s" if self.unit else "/s"
         return f"{rate:.3g}{unit}  {self.info}".rstrip()
 
     def update_to(self, done: float, info: str = "") -> None:
         """Progress is now ``done`` units (clipped to ``total``); ``info`` shown after it."""
+        self._advance_to(done)
+        self._measured = self.done
+        self._show(info)
+
+    def _advance_to(self, done: float) -> None:
         self.done = min(max(float(done), self.done), self.total)
+
+    def _show(self, info: str) -> None:
         self.info = info
         if not self.enabled or time.monotonic() - self.started < self.delay:
             return
@@ -109,6 +118,12 @@ class Progress:
     def advance(self, amount: float = 1.0, info: str = "") -> None:
         """``amount`` more units done."""
         self.update_to(self.done + amount, info)
+
+    def finish(self, info: str = "") -> None:
+        """The work is done (a run may end before its planned total): fill the bar, the rate
+        staying what it was."""
+        self._advance_to(self.total)
+        self._show(info)
 
     def close(self) -> None:
         """Finish the line (only when the bar was drawn)."""

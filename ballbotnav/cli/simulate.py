@@ -230,6 +230,7 @@ def simulate_command(
             seed=seed,
             progress=lambda t, policy: bar.update_to(t, f"policy {policy}"),
         )
+        bar.finish(sim.outcome)
     wall_time = time.perf_counter() - started
     summary = summary_document(
         sim, map_path=map_path, policies_path=policies_path, seed=seed, wall_time=wall_time

@@ -78,3 +78,15 @@ def test_progress_is_clipped_and_never_goes_back() -> None:
     assert bar.done == 10.0
     with pytest.raises(ValueError):
         Progress(0.0, "x")
+
+
+def test_finish_fills_the_bar_when_the_work_ends_early() -> None:
+    screen = Terminal()
+    with Progress(300.0, "simulating", unit="s", file=screen, delay=0.0) as bar:
+        time.sleep(0.01)
+        bar.update_to(43.4, "policy G1")
+        rate = bar._describe(None).split()[0]
+        bar.finish("reached")
+    last = screen.getvalue().rstrip("\n").split("\r")[-1]
+    assert "100%" in last and "reached" in last and bar.done == 300.0
+    assert float(bar._describe(None).split()[0]) <= float(rate)  # no jump in the rate
