@@ -19,8 +19,9 @@ __all__ = ["maps_command"]
 def maps_command(destination: str | None, force: bool) -> None:
     """List the bundled scenarios, or copy them to a directory for editing.
 
-    Each scenario is a map NAME.yaml with its policy placement NAME-policies.yaml; the
-    listing gives the paths to pass as MAP and POLICIES. --copy DIR writes them all to DIR
+    Each scenario is a map NAME.yaml, with its policy placement NAME-policies.yaml where
+    one is bundled; the listing gives the paths to pass as MAP and POLICIES (a map-only
+    scenario is for `ballbotnav place MAP`). --copy DIR writes them all to DIR
     (no file is overwritten without --force, and either all are copied or none is).
 
     Example:
@@ -38,10 +39,11 @@ def maps_command(destination: str | None, force: bool) -> None:
         width = max(len(s.name) for s in scenarios)
         for s in scenarios:
             click.echo(f"{s.name:<{width}}  {s.description}")
-            click.echo(f"{'':<{width}}  {s.map_path} {s.policies_path}")
+            policies = s.policies_path or "(map only: ballbotnav place it)"
+            click.echo(f"{'':<{width}}  {s.map_path} {policies}")
         return
     directory = check_output_dir(destination)
-    files = [path for s in scenarios for path in s.paths]
+    files = [path for s in scenarios for path in s.files]
     existing = [str(directory / p.name) for p in files if (directory / p.name).exists()]
     if existing and not force:
         raise InputError.single(

@@ -1,4 +1,6 @@
-"""The scenarios bundled with ballbotnav: ``maps/NAME.yaml`` with ``maps/NAME-policies.yaml``.
+"""The scenarios bundled with ballbotnav: ``maps/NAME.yaml``, with its policy placement
+``maps/NAME-policies.yaml`` where one is bundled (map-only scenarios are for ``ballbotnav
+place``).
 
 They are found through :func:`ballbotnav.io.files.data_path`, inside the installed package
 or at the top of a source checkout, so the library loads them from any working directory::
@@ -27,17 +29,32 @@ _SENTENCE = re.compile(r"(.+?(?<!Sec)(?<!Fig)(?<!Eq)(?<!e\.g)(?<!i\.e)[.!?])(\s|
 
 @dataclass(frozen=True)
 class BundledScenario:
-    """A bundled map and its policy placement, with the first sentence of the map's header."""
+    """A bundled map and its policy placement (None for a map-only scenario), with the first
+    sentence of the map's header."""
 
     name: str
     map_path: Path
-    policies_path: Path
+    policies_path: Path | None
     description: str
 
     @property
     def paths(self) -> tuple[Path, Path]:
-        """``(map, policies)``, the arguments of :func:`~ballbotnav.io.scenario.load_scenario`."""
+        """``(map, policies)``, the arguments of :func:`~ballbotnav.io.scenario.load_scenario`.
+
+        Raises
+        ------
+        InputError
+            For a map-only scenario (place policies on it first).
+        """
+        if self.policies_path is None:
+            message = "a map-only scenario: place policies on it first (ballbotnav place)"
+            raise InputError.single(self.name, "", message)
         return self.map_path, self.policies_path
+
+    @property
+    def files(self) -> tuple[Path, ...]:
+        """The scenario's bundled files."""
+        return (self.map_path,) if self.policies_path is None else self.paths
 
 
 def _description(path: Path) -> str:
@@ -59,16 +76,17 @@ def bundled_scenarios() -> list[BundledScenario]:
     """Every bundled scenario, by name."""
     directory = data_path("maps")
     scenarios = []
-    for policies in sorted(directory.glob(f"*{_POLICIES_SUFFIX}")):
-        name = policies.name.removesuffix(_POLICIES_SUFFIX)
-        world = directory / f"{name}.yaml"
-        if world.is_file():
-            scenarios.append(BundledScenario(name, world, policies, _description(world)))
+    for world in sorted(directory.glob("*.yaml")):
+        if world.name.endswith(_POLICIES_SUFFIX):
+            continue
+        policies = directory / f"{world.stem}{_POLICIES_SUFFIX}"
+        found = policies if policies.is_file() else None
+        scenarios.append(BundledScenario(world.stem, world, found, _description(world)))
     return scenarios
 
 
 def bundled_scenario(name: str) -> BundledScenario:
-    """The bundled scenario ``name`` (``"paper"``, ``"moving"``, ``"reroute"``).
+    """The bundled scenario ``name`` (e.g. ``"paper"``, ``"moving"``, ``"doorway"``).
 
     Raises
     ------

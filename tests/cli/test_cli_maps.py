@@ -13,6 +13,7 @@ from ballbotnav.io.bundled import bundled_scenario, bundled_scenarios
 from ballbotnav.io.files import data_path
 
 NAMES = ["moving", "paper", "reroute"]
+"""The bundled scenarios with a policy placement (the others are map-only)."""
 
 
 def run(*args: str):
@@ -23,20 +24,29 @@ def test_maps_lists_each_bundled_scenario_with_its_paths() -> None:
     result = run("maps")
     assert result.exit_code == 0
     lines = result.stdout.splitlines()
-    assert [line.split()[0] for line in lines[::2]] == NAMES
-    assert lines[2].startswith("paper    The scenario of the paper's Sec. V (Fig. 4a, 5):")
-    for name, paths in zip(NAMES, lines[1::2], strict=True):
-        world, policies = paths.split()
+    names = [line.split()[0] for line in lines[::2]]
+    maps = sorted(p.stem for p in data_path("maps").glob("*.yaml") if "-policies" not in p.name)
+    assert names == maps and set(NAMES) <= set(names)
+    listing = dict(zip(names, lines[1::2], strict=True))
+    assert lines[2 * names.index("paper")].split(None, 1)[1].startswith(
+        "The scenario of the paper's Sec. V (Fig. 4a, 5):"
+    )
+    for name, paths in listing.items():
+        world, policies = paths.split(None, 1)
         assert world == str(data_path("maps", f"{name}.yaml"))
-        assert policies == str(data_path("maps", f"{name}-policies.yaml"))
+        if name in NAMES:
+            assert policies == str(data_path("maps", f"{name}-policies.yaml"))
+        else:
+            assert policies == "(map only: ballbotnav place it)"
 
 
 def test_maps_copy_writes_every_file_for_editing(tmp_path: Path) -> None:
     target = tmp_path / "my-maps"
     result = run("maps", "--copy", str(target))
     assert result.exit_code == 0
-    assert result.stdout == f"copied 3 scenarios (6 files) to {target}/\n"
     bundled = sorted(data_path("maps").glob("*.yaml"))
+    count = len(bundled) - len(NAMES)
+    assert result.stdout == f"copied {count} scenarios ({len(bundled)} files) to {target}/\n"
     assert sorted(p.name for p in target.iterdir()) == [p.name for p in bundled]
     for path in bundled:
         assert (target / path.name).read_bytes() == path.read_bytes()
@@ -71,8 +81,10 @@ def test_the_library_loads_a_bundled_scenario_from_any_directory(
     from ballbotnav import load_scenario
 
     monkeypatch.chdir(tmp_path)
-    assert [s.name for s in bundled_scenarios()] == NAMES
+    assert [s.name for s in bundled_scenarios() if s.policies_path is not None] == NAMES
     scenario = load_scenario(*bundled_scenario("moving").paths)
     assert scenario.map.name == "moving" and len(scenario.policies) > 5
-    with pytest.raises(InputError, match=r"no bundled scenario of that name \(there are moving"):
+    with pytest.raises(InputError, match=r"no bundled scenario of that name \(there are closed"):
         bundled_scenario("nope")
+    with pytest.raises(InputError, match="map-only scenario"):
+        load_scenario(*bundled_scenario("doorway").paths)

@@ -206,9 +206,9 @@ def test_a_run_too_long_to_record_is_refused_up_front_with_its_cost(tmp_path: Pa
     assert "give a --duration of at most" in result.stderr
     assert not (tmp_path / "o").exists()
     robot = tmp_path / "fast.yaml"
-    robot.write_text("control: {rate: 100000}\n")
+    robot.write_text("control: {rate: 10000}\n")  # the schema's maximum
     result = run("simulate", "-o", str(tmp_path / "o"), "--robot", str(robot))
-    assert result.exit_code == 2 and "300 s at 100000 Hz is 3e+07 control steps" in result.stderr
+    assert result.exit_code == 2 and "300 s at 10000 Hz is 3e+06 control steps" in result.stderr
 
 
 def test_too_many_random_pushes_is_a_usage_error(tmp_path: Path) -> None:

@@ -206,7 +206,19 @@ def test_an_empty_path_names_its_argument(args, role):
     }
     result = CliRunner().invoke(cli, ["check-domains", *[paths.get(a, a) for a in args]])
     assert result.exit_code == 2
-    assert result.stderr == f"error: {role}: empty path: give a file name\n"
+    # The CLI refuses it as a usage error naming the argument, before reading any file; the
+    # library's own message is tested below.
+    assert f"Invalid value for '{role}': empty path" in result.stderr
+
+
+@pytest.mark.parametrize("role", ["MAP", "POLICIES", "--robot"])
+def test_the_library_names_an_empty_path_s_argument(role):
+    paths = [str(data_path("maps", "paper.yaml")), str(data_path("maps", "paper-policies.yaml"))]
+    paths.append(None)
+    paths[["MAP", "POLICIES", "--robot"].index(role)] = ""
+    with pytest.raises(InputError) as info:
+        load_scenario(*paths)
+    assert [str(p) for p in info.value.problems] == [f"{role}: empty path: give a file name"]
 
 
 def test_library_roles_are_the_callers_names():
