@@ -59,17 +59,19 @@ class PolicySpec:
     goal_set: tuple[float, float]
 
 
-def _speed(kind: str, item: dict[str, Any], merged: dict[str, Any]) -> float | str:
-    """The exit speed of a policy, or what is wrong with it."""
+def _speed(kind: str, item: dict[str, Any], default: float | None) -> float | str:
+    """The exit speed of a policy (``default``: the file's default speed, if any), or what is
+    wrong with it."""
     if kind == "stop":
         if item.get("speed", 0) != 0:
             return "a stop policy ends at rest: remove speed (or make it a flow policy)"
         return 0.0
-    if "speed" not in merged:
+    speed = item.get("speed", default)
+    if speed is None:
         return "missing: a flow policy needs an exit speed (here or in defaults)"
-    if merged["speed"] <= 0:
-        return f"a flow policy needs an exit speed > 0, got {merged['speed']!r}"
-    return float(merged["speed"])
+    if speed <= 0:
+        return f"a flow policy needs an exit speed > 0, got {speed!r}"
+    return float(speed)
 
 
 def _converted(key: str, value: Any) -> Any:
@@ -81,18 +83,19 @@ def _converted(key: str, value: Any) -> Any:
 
 def _build(item: dict[str, Any], speed: float, defaults: dict[str, Any]) -> PolicySpec:
     """The spec of a checked policy; ``defaults`` are already converted (and shared)."""
-    fields = {
-        k: (_converted(k, item[k]) if k in item else defaults[k])
-        for k in ("ellipsoid", "cone_length", "outer_scale", "goal_set")
-    }
     goal = item["goal"]
+    ellipsoid, cone_length = item.get("ellipsoid"), item.get("cone_length")
+    outer_scale, goal_set = item.get("outer_scale"), item.get("goal_set")
     return PolicySpec(
         id=item["id"],
         kind=item["type"],
         goal=(float(goal[0]), float(goal[1])),
         heading=float(item["heading"]),
         speed=speed,
-        **fields,
+        ellipsoid=defaults["ellipsoid"] if ellipsoid is None else tuple(map(float, ellipsoid)),
+        cone_length=defaults["cone_length"] if cone_length is None else float(cone_length),
+        outer_scale=defaults["outer_scale"] if outer_scale is None else float(outer_scale),
+        goal_set=defaults["goal_set"] if goal_set is None else tuple(map(float, goal_set)),
     )
 
 
@@ -134,7 +137,7 @@ def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
                 problems.append(Problem(source, f"{field}.{key}", message))
         if blocked(f"{field}.type") or blocked(f"{field}.speed"):
             continue
-        speed = _speed(item["type"], item, {**defaults, **item} if "speed" in defaults else item)
+        speed = _speed(item["type"], item, defaults.get("speed"))
         if isinstance(speed, str) and not ("speed" not in item and blocked("defaults.speed")):
             problems.append(Problem(source, f"{field}.speed", speed))
         if problems or blocked(field):
