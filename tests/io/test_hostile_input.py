@@ -7,6 +7,7 @@ import json
 import os
 import signal
 import textwrap
+import warnings
 from pathlib import Path
 
 import pytest
@@ -370,4 +371,21 @@ def test_bad_input_through_the_cli_is_exit_2_without_traceback(tmp_path):
     assert result.stderr.splitlines() == [
         f"error: {path}: bounds[2]: must be a finite number",
         f"error: {path}: name: duplicate key 'name'",
+    ]
+
+
+def test_finite_but_absurd_coordinates_are_refused_without_warnings(tmp_path):
+    """1e308 m is finite, but the geometry overflows on it (shapely warns): the schema bounds
+    every coordinate, length and time to 10^6."""
+    doc = json.loads(json.dumps(MAP))
+    doc["obstacles"][0]["circle"] = {"center": [1e308, 0], "radius": 1e308}
+    doc["scenario"]["pushes"][0]["t"] = 1e308
+    path = write(tmp_path, "m.json", json.dumps(doc))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        problems = problems_of(load_map_scenario, path)
+    assert [(field, message) for _, field, message in problems] == [
+        ("obstacles[0].circle.center[0]", "must be <= 1000000, got 1e+308"),
+        ("obstacles[0].circle.radius", "must be <= 1000000, got 1e+308"),
+        ("scenario.pushes[0].t", "must be <= 1000000, got 1e+308"),
     ]
