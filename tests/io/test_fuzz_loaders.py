@@ -160,7 +160,9 @@ def test_mutated_bundled_files_fail_only_as_input_errors(folder: Path, case):
     previous = signal.signal(signal.SIGALRM, _ring)
     signal.alarm(10)
     try:
-        _loader(name)(path)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # no stray RuntimeWarning either
+            _loader(name)(path)
     except InputError as exc:
         lines = [str(p) for p in exc.problems]
         assert lines, "an InputError names at least one problem"
