@@ -181,6 +181,12 @@ def test_the_bundled_files_load_the_same_as_json(tmp_path, path):
     as_json = tmp_path / f"{path.stem}.json"
     as_json.write_text(json.dumps(load_yaml(path)))
     assert load_yaml(as_json) == yaml.load(path.read_text(), Loader=yaml.CSafeLoader)
+    from ballbotnav.io.files import _checker
+
+    # The fast path is taken for the bundled files (else the predicate test proves little).
+    assert _checker("policies" if path.stem.endswith("-policies") else "map").accepts(
+        load_yaml(path)
+    )
     if path.stem.endswith("-policies"):
         assert loader(as_json) == loader(path)
     else:
@@ -227,3 +233,61 @@ def test_schema_valid_robot_files_load_or_are_refused_cleanly(tmp_path_factory, 
             load_robot(file)
         except InputError as exc:
             assert all(p.source == str(file) and "\n" not in p.message for p in exc.problems)
+
+
+@st.composite
+def _near_valid(draw):
+    """A bundled document with one node replaced by a plain value of another kind."""
+    choice = draw(st.sampled_from([*BUNDLED, "robot"]))
+    document = ROBOT if choice == "robot" else load_yaml(choice)
+    name = (
+        "robot"
+        if choice == "robot"
+        else ("policies" if choice.stem.endswith("-policies") else "map")
+    )
+    path = draw(st.sampled_from(list(_paths(document))))
+    value = draw(
+        st.one_of(
+            st.none(),
+            st.booleans(),
+            st.integers(-(10**7), 10**7),
+            st.floats(allow_nan=True, allow_infinity=True),
+            st.text(max_size=5),
+            st.lists(st.integers(-3, 3), max_size=5),
+            st.dictionaries(
+                st.sampled_from(["id", "type", "p", "x"]), st.integers(0, 2), max_size=2
+            ),
+        )
+    )
+    return name, _replace(document, path, value)
+
+
+@settings(max_examples=150, deadline=None)
+@given(case=_near_valid())
+def test_the_fast_predicate_accepts_only_what_jsonschema_accepts(case):
+    """The compiled predicate (validate's fast path) must never accept an invalid document:
+    whenever it says yes, jsonschema finds nothing and the document holds only finite
+    numbers."""
+    import math
+
+    import jsonschema
+
+    from ballbotnav.io.files import _checker, _registry, schema
+
+    name, document = case
+    if _checker(name).accepts(document):
+        validator = jsonschema.Draft202012Validator(schema(name), registry=_registry())
+        assert not list(validator.iter_errors(document))
+        numbers = [v for _, v in _leaves(document) if isinstance(v, float)]
+        assert all(math.isfinite(v) for v in numbers)
+
+
+def _leaves(node, path=()):
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from _leaves(value, (*path, key))
+    elif isinstance(node, list):
+        for index, value in enumerate(node):
+            yield from _leaves(value, (*path, index))
+    else:
+        yield path, node
