@@ -19,16 +19,17 @@ import reprlib
 import stat
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
-from typing import Any
-
-import jsonschema
-import referencing
+from typing import TYPE_CHECKING, Any
 
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.io.parsing import DuplicateKeys, parse_json, parse_yaml
 from ballbotnav.io.schema_predicate import Predicate, compile_predicate
+
+if TYPE_CHECKING:
+    import jsonschema
+    import referencing
 
 __all__ = [
     "atomic_write",
@@ -73,6 +74,8 @@ def schema(name: str) -> dict[str, Any]:
 @cache
 def _registry() -> referencing.Registry:
     """Every bundled schema under its ``$id``, so that schemas can ``$ref`` one another."""
+    import referencing
+
     resources = []
     for path in sorted(data_path("schemas").glob("*.schema.json")):
         with open(path, encoding="utf-8") as fh:
@@ -281,36 +284,43 @@ class _Schema:
     """A bundled schema ready to check documents: a fast predicate of validity, jsonschema for
     the messages, and the same pair for the items of each top-level list (a policy file's
     10^5 policies go through jsonschema one by one, and only those the predicate does not
-    accept)."""
+    accept). jsonschema is imported only for a document the predicate does not accept."""
 
     def __init__(self, name: str) -> None:
-        root = schema(name)
-        self.accepts = compile_predicate(root)
-        self.bulk: dict[str, tuple[Predicate, jsonschema.Draft202012Validator]] = {}
-        shape = copy.deepcopy(root)
-        shape["$id"] = root["$id"].replace(".schema.json", ".shape.schema.json")
-        for key, sub in root.get("properties", {}).items():
+        self.root = schema(name)
+        self.accepts = compile_predicate(self.root)
+        self.bulk: dict[str, Predicate] = {}
+        self.shape = copy.deepcopy(self.root)
+        self.shape["$id"] = self.root["$id"].replace(".schema.json", ".shape.schema.json")
+        for key, sub in self.root.get("properties", {}).items():
             if sub.get("type") == "array" and isinstance(sub.get("items"), dict):
-                item_schema = {"$ref": f"{root['$id']}#/properties/{key}/items"}
-                self.bulk[key] = (
-                    compile_predicate(sub["items"], root),
-                    jsonschema.Draft202012Validator(item_schema, registry=_registry()),
-                )
-                del shape["properties"][key]["items"]
-        self.whole = jsonschema.Draft202012Validator(root, registry=_registry())
-        self.shape = jsonschema.Draft202012Validator(shape, registry=_registry())
+                self.bulk[key] = compile_predicate(sub["items"], self.root)
+                del self.shape["properties"][key]["items"]
+
+    @cached_property
+    def validators(self) -> tuple[Any, Any, dict[str, Any]]:
+        """jsonschema validators of the whole schema, of its shape (the top-level lists'
+        items left out) and of each such list's items."""
+        import jsonschema
+
+        def make(document: dict[str, Any]) -> jsonschema.Draft202012Validator:
+            return jsonschema.Draft202012Validator(document, registry=_registry())
+
+        items = {k: make({"$ref": f"{self.root['$id']}#/properties/{k}/items"}) for k in self.bulk}
+        return make(self.root), make(self.shape), items
 
     def findings(self, document: Any) -> Iterator[tuple[tuple[str | int, ...], Any]]:
         """(path, scan message) and (path prefix, jsonschema error) of all not accepted."""
+        whole, shape, items_validator = self.validators
         if type(document) is not dict:
             yield from _scan(document)
-            yield from (((), e) for e in self.whole.iter_errors(document))
+            yield from (((), e) for e in whole.iter_errors(document))
             return
         bulk = {k: document[k] for k in self.bulk if type(document.get(k)) is list}
         yield from _scan({k: ([] if k in bulk else v) for k, v in document.items()})
-        yield from (((), e) for e in self.shape.iter_errors(document))
+        yield from (((), e) for e in shape.iter_errors(document))
         for key, items in bulk.items():
-            accepts, validator = self.bulk[key]
+            accepts, validator = self.bulk[key], items_validator[key]
             for index, item in enumerate(items):
                 if not accepts(item):
                     yield from _scan(item, (key, index))
