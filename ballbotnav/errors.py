@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 __all__ = [
     "BallbotnavError",
@@ -11,7 +12,10 @@ __all__ = [
     "NoPlanError",
     "PlanningError",
     "Problem",
+    "field_path",
 ]
+
+_LONGEST_KEY = 40  # characters of a key shown in a field path
 
 
 class BallbotnavError(Exception):
@@ -34,6 +38,23 @@ class Problem:
         if self.field:
             return f"{self.source}: {self.field}: {self.message}"
         return f"{self.source}: {self.message}"
+
+
+def field_path(parts: Iterable[Any]) -> str:
+    """Format a JSON path as the file formats document it: ``obstacles[2].polygon``.
+
+    A key longer than a few dozen characters is cut (``kkk...``): a field never quotes 100 kB.
+    """
+    out = ""
+    for part in parts:
+        if isinstance(part, int):
+            out += f"[{part}]"
+            continue
+        key = str(part)
+        if len(key) > _LONGEST_KEY:
+            key = key[: _LONGEST_KEY - 3] + "..."
+        out += f".{key}" if out else key
+    return out
 
 
 class InputError(BallbotnavError, ValueError):

@@ -23,7 +23,7 @@ from functools import cache, cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ballbotnav.errors import InputError, Problem
+from ballbotnav.errors import InputError, Problem, field_path
 from ballbotnav.io.parsing import DuplicateKeys, parse_json, parse_yaml
 from ballbotnav.io.schema_predicate import Predicate, compile_predicate
 
@@ -82,17 +82,6 @@ def _registry() -> referencing.Registry:
             document = json.load(fh)
         resources.append((document["$id"], referencing.Resource.from_contents(document)))
     return referencing.Registry().with_resources(resources)
-
-
-def field_path(parts: Iterable[str | int]) -> str:
-    """Format a JSON path as the file formats document it: ``obstacles[2].polygon``."""
-    out = ""
-    for part in parts:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += f".{part}" if out else str(part)
-    return out
 
 
 MAX_FILE_BYTES = 256 * 2**20

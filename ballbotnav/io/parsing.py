@@ -31,7 +31,7 @@ import yaml
 from yaml.constructor import SafeConstructor
 from yaml.nodes import ScalarNode
 
-from ballbotnav.errors import InputError, Problem
+from ballbotnav.errors import InputError, Problem, field_path
 
 __all__ = ["MAX_ALIAS_NODES", "MAX_DEPTH", "DuplicateKeys", "parse_json", "parse_yaml"]
 
@@ -139,8 +139,6 @@ class _Builder:
 
     def field(self, key: Any = None) -> str:
         """The field path of the node being read (``key``: a key being read in the top map)."""
-        from ballbotnav.io.files import field_path
-
         parts: list[str | int] = []
         for frame in self.stack:
             if frame[1]:

@@ -309,5 +309,3 @@ def check_plan(plan: Plan) -> list[DomainCheck]:
             )
         )
     return rows
-
-

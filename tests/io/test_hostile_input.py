@@ -389,3 +389,9 @@ def test_finite_but_absurd_coordinates_are_refused_without_warnings(tmp_path):
         ("obstacles[0].circle.radius", "must be <= 1000000, got 1e+308"),
         ("scenario.pushes[0].t", "must be <= 1000000, got 1e+308"),
     ]
+
+
+def test_a_huge_unknown_key_is_cut_in_the_field(tmp_path):
+    doc = {**MAP, "k" * 100_000: 1}
+    path = write(tmp_path, "m.json", json.dumps(doc))
+    assert problems_of(load_map, path) == [(str(path), "k" * 37 + "...", "unknown field")]
