@@ -206,6 +206,8 @@ def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
             return path, f"needs exactly one of {', '.join(keys)}"
     if validator == "minLength":
         return path, "must not be empty"
+    if validator == "maxLength":
+        return path, f"must be at most {value} characters, got {len(error.instance)}"
     return path, f"not accepted by the schema ({validator} {quote(value)})"
 
 

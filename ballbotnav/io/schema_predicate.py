@@ -117,9 +117,9 @@ class _Compiler:
             if not all(type(o) is str for o in options):
                 return _never  # 1 == True: only string enums are judged here
             tests.append(lambda v: type(v) is str and v in options)
-        if "minLength" in schema:
-            n = schema["minLength"]
-            tests.append(lambda v: type(v) is not str or len(v) >= n)
+        if "minLength" in schema or "maxLength" in schema:
+            shortest, longest = schema.get("minLength", 0), schema.get("maxLength", math.inf)
+            tests.append(lambda v: type(v) is not str or shortest <= len(v) <= longest)
         if "oneOf" in schema:
             # Exactly one must hold: only exact options ("required" alone) may be judged, as a
             # conservative "no" about one option could turn two into one.
@@ -221,6 +221,7 @@ _KEYWORDS = {
     "maximum",
     "exclusiveMaximum",
     "minLength",
+    "maxLength",
     "minItems",
     "maxItems",
     "items",

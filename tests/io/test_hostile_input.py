@@ -286,7 +286,11 @@ def test_messages_never_quote_a_huge_value(tmp_path):
     policies["policies"][1]["id"] = policies["policies"][0]["id"] = big
     path = write(tmp_path, "p.json", json.dumps(policies))
     problems = problems_of(load_policies, path)
-    assert {p[1] for p in problems} == {"policies[0].type", "policies[1].id"}
+    assert {(p[1], p[2][:20]) for p in problems} == {
+        ("policies[0].id", "must be at most 100 "),
+        ("policies[0].type", "must be one of flow,"),
+        ("policies[1].id", "must be at most 100 "),
+    }
     assert all(len(message) < 200 for _, _, message in problems)
     map_doc = {**MAP, "bounds": [0, 0, 10, big]}
     path = write(tmp_path, "m.json", json.dumps(map_doc))
