@@ -63,6 +63,7 @@ _IMPLICIT = _Resolver.yaml_implicit_resolvers
 _CONSTRUCTOR = SafeConstructor()
 _TAG = "tag:yaml.org,2002:"
 _MERGE = object()  # the value of a plain ``<<`` key
+_COLLECTION_TAGS = (None, "!", _TAG + "map", _TAG + "seq")
 
 
 def _finite_int(value: int) -> int | float:
@@ -303,10 +304,11 @@ def _run(builder: _Builder, text: str) -> None:
                 builder.scalar(event)
             elif kind in ends:
                 builder.end()
-            elif kind is mapping_start:
-                builder.start({}, True, event.anchor)
-            elif kind is sequence_start:
-                builder.start([], False, event.anchor)
+            elif kind is mapping_start or kind is sequence_start:
+                if event.tag not in _COLLECTION_TAGS:
+                    raise builder.refuse(f"unsupported YAML tag {event.tag[:40]}")
+                is_mapping = kind is mapping_start
+                builder.start({} if is_mapping else [], is_mapping, event.anchor)
             elif kind is alias_event:
                 builder.alias(event.anchor)
             elif kind is yaml.DocumentStartEvent:

@@ -399,3 +399,18 @@ def test_a_huge_unknown_key_is_cut_in_the_field(tmp_path):
     doc = {**MAP, "k" * 100_000: 1}
     path = write(tmp_path, "m.json", json.dumps(doc))
     assert problems_of(load_map, path) == [(str(path), "k" * 37 + "...", "unknown field")]
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("bounds: !!set {a, b}\n", "bounds"),
+        ("start: !!python/object:os.system {position: [1, 1]}\n", "start"),
+        ("start: {position: !!python/name:os.system [1, 1]}\n", "start.position"),
+        ("name: !!binary aGVsbG8=\n", "name"),
+    ],
+)
+def test_tags_other_than_the_standard_ones_are_refused(tmp_path, text, field):
+    path = write(tmp_path, "m.yaml", text)
+    ((source, got_field, message),) = problems_of(load_map, path)
+    assert (source, got_field) == (str(path), field) and message.startswith("unsupported YAML tag")
