@@ -31,7 +31,7 @@ import yaml
 from yaml.constructor import SafeConstructor
 from yaml.nodes import ScalarNode
 
-from ballbotnav.errors import InputError, Problem
+from ballbotnav.errors import InputError, Problem, field_path
 
 __all__ = ["MAX_ALIAS_NODES", "MAX_DEPTH", "DuplicateKeys", "parse_json", "parse_yaml"]
 
@@ -63,6 +63,7 @@ _IMPLICIT = _Resolver.yaml_implicit_resolvers
 _CONSTRUCTOR = SafeConstructor()
 _TAG = "tag:yaml.org,2002:"
 _MERGE = object()  # the value of a plain ``<<`` key
+_COLLECTION_TAGS = (None, "!", _TAG + "map", _TAG + "seq")
 
 
 def _finite_int(value: int) -> int | float:
@@ -139,8 +140,6 @@ class _Builder:
 
     def field(self, key: Any = None) -> str:
         """The field path of the node being read (``key``: a key being read in the top map)."""
-        from ballbotnav.io.files import field_path
-
         parts: list[str | int] = []
         for frame in self.stack:
             if frame[1]:
@@ -305,10 +304,11 @@ def _run(builder: _Builder, text: str) -> None:
                 builder.scalar(event)
             elif kind in ends:
                 builder.end()
-            elif kind is mapping_start:
-                builder.start({}, True, event.anchor)
-            elif kind is sequence_start:
-                builder.start([], False, event.anchor)
+            elif kind is mapping_start or kind is sequence_start:
+                if event.tag not in _COLLECTION_TAGS:
+                    raise builder.refuse(f"unsupported YAML tag {event.tag[:40]}")
+                is_mapping = kind is mapping_start
+                builder.start({} if is_mapping else [], is_mapping, event.anchor)
             elif kind is alias_event:
                 builder.alias(event.anchor)
             elif kind is yaml.DocumentStartEvent:

@@ -7,6 +7,7 @@ import json
 import os
 import signal
 import textwrap
+import warnings
 from pathlib import Path
 
 import pytest
@@ -297,7 +298,11 @@ def test_messages_never_quote_a_huge_value(tmp_path):
     policies["policies"][1]["id"] = policies["policies"][0]["id"] = big
     path = write(tmp_path, "p.json", json.dumps(policies))
     problems = problems_of(load_policies, path)
-    assert {p[1] for p in problems} == {"policies[0].type", "policies[1].id"}
+    assert {(p[1], p[2][:20]) for p in problems} == {
+        ("policies[0].id", "must be at most 100 "),
+        ("policies[0].type", "must be one of flow,"),
+        ("policies[1].id", "must be at most 100 "),
+    }
     assert all(len(message) < 200 for _, _, message in problems)
     map_doc = {**MAP, "bounds": [0, 0, 10, big]}
     path = write(tmp_path, "m.json", json.dumps(map_doc))
@@ -383,3 +388,41 @@ def test_bad_input_through_the_cli_is_exit_2_without_traceback(tmp_path):
         f"error: {path}: bounds[2]: must be a finite number",
         f"error: {path}: name: duplicate key 'name'",
     ]
+
+
+def test_finite_but_absurd_coordinates_are_refused_without_warnings(tmp_path):
+    """1e308 m is finite, but the geometry overflows on it (shapely warns): the schema bounds
+    every coordinate, length and time to 10^6."""
+    doc = json.loads(json.dumps(MAP))
+    doc["obstacles"][0]["circle"] = {"center": [1e308, 0], "radius": 1e308}
+    doc["scenario"]["pushes"][0]["t"] = 1e308
+    path = write(tmp_path, "m.json", json.dumps(doc))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        problems = problems_of(load_map_scenario, path)
+    assert [(field, message) for _, field, message in problems] == [
+        ("obstacles[0].circle.center[0]", "must be <= 1000000, got 1e+308"),
+        ("obstacles[0].circle.radius", "must be <= 1000000, got 1e+308"),
+        ("scenario.pushes[0].t", "must be <= 1000000, got 1e+308"),
+    ]
+
+
+def test_a_huge_unknown_key_is_cut_in_the_field(tmp_path):
+    doc = {**MAP, "k" * 100_000: 1}
+    path = write(tmp_path, "m.json", json.dumps(doc))
+    assert problems_of(load_map, path) == [(str(path), "k" * 37 + "...", "unknown field")]
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("bounds: !!set {a, b}\n", "bounds"),
+        ("start: !!python/object:os.system {position: [1, 1]}\n", "start"),
+        ("start: {position: !!python/name:os.system [1, 1]}\n", "start.position"),
+        ("name: !!binary aGVsbG8=\n", "name"),
+    ],
+)
+def test_tags_other_than_the_standard_ones_are_refused(tmp_path, text, field):
+    path = write(tmp_path, "m.yaml", text)
+    ((source, got_field, message),) = problems_of(load_map, path)
+    assert (source, got_field) == (str(path), field) and message.startswith("unsupported YAML tag")
