@@ -56,6 +56,9 @@ searched for minutes."""
 _PROFILE_STEP = 0.05
 """Spacing of the route points whose clearance gives the narrowest passage [m]."""
 
+_END = 0.5
+"""Length at each end of the route left out of the narrowest passage [m]."""
+
 
 class PlacementError(BallbotnavError):
     """No placement links the start to the goal: ``reason`` says why, ``where`` (x, y) where.
@@ -188,8 +191,10 @@ def _route(world: Map, space: FreeSpace, roadmap: Roadmap) -> Route:
 
 
 def _narrowest(space: FreeSpace, route: Route) -> tuple[float, tuple[float, float]]:
-    """The route's smallest clearance [m] and where it is."""
-    s = np.linspace(0.0, route.length, max(2, int(route.length / _PROFILE_STEP) + 1))
+    """The route's smallest clearance [m] and where it is, leaving out its first and last
+    :data:`_END` m: a start or goal near a wall is no passage (the chain search judges them)."""
+    lo, hi = (_END, route.length - _END) if route.length > 2 * _END else (0.0, route.length)
+    s = np.linspace(lo, hi, max(2, int((hi - lo) / _PROFILE_STEP) + 1))
     points = route.point(s)
     gap = space.clearance(points)
     k = int(np.argmin(gap))
@@ -225,6 +230,15 @@ def _chain(world: Map, space: FreeSpace, route: Route, top: float, floors) -> li
         gap = space.clearance(points)
         k = int(np.argmin(gap))
         where = (float(points[k, 0]), float(points[k, 1]))
+        if exc.s == 0.0:
+            start = world.start_position
+            raise PlacementError(
+                "start-blocked",
+                f"no start policy fits at the start {_point(start)}: the robot's disc keeps "
+                f"only {float(space.clearance(start)):.2f} m from the nearest obstacle or bound "
+                "there, too little for the smallest domain that holds it at rest",
+                (float(start[0]), float(start[1])),
+            ) from None
         if gap[k] < _need(top) + 0.02:
             raise _too_narrow(space, float(gap[k]), where, top) from None
         raise PlacementError(

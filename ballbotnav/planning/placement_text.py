@@ -52,7 +52,7 @@ def _header(report: PlacementReport) -> list[str]:
         "",
         f"Route: {r.route_length:.2f} m along the medial axis of the free space of the "
         f"robot's centre (radius {r.robot_radius:g} m),",
-        f"  pulled taut and rounded; narrowest passage {r.narrowest_width:.2f} m wide at "
+        f"  pulled taut and smoothed; narrowest passage {r.narrowest_width:.2f} m wide at "
         f"({x:.2f}, {y:.2f}).",
         f"Placed: {r.count} policies ({r.flows} flow, {r.stops} stop, the goal's included), "
         f"shapes scaled {r.scales[0]:g}-{r.scales[1]:g}",

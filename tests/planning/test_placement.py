@@ -203,3 +203,14 @@ def test_verification_measures_every_policy_and_says_so():
     assert report.samples == 8 and report.worst is not None and report.worst.samples == 8
     assert report.worst.rate >= 0.95 or report.rounds > 1
     assert f"({report.worst.converged}/8, {report.worst.id})" in placement.to_yaml()
+
+
+def test_a_start_too_close_to_a_wall_for_any_start_domain_is_said_so():
+    # 0.4 m from the west bound: the smallest start domain's outer cap reaches 0.26 m behind
+    # the start, and the disc and the spare need 0.235 m more.
+    world = box_map([], start=(0.4, 2.0))
+    with pytest.raises(PlacementError) as info:
+        place(world, verify=0)
+    assert info.value.reason == "start-blocked" and info.value.where == (0.4, 2.0)
+    assert "no start policy fits at the start (0.40, 2.00)" in str(info.value)
+    assert place(box_map([], start=(0.6, 2.0)), verify=0).report.count > 1
