@@ -337,22 +337,7 @@ def place(
     gap, where = _narrowest(space, path)
     if gap < _need(top):
         raise _too_narrow(space, gap, where, top)
-    floors: list[tuple[float, float, int]] = []
-    cache: dict = {}
-    chain = _named(_chain(world, space, path, top, floors))
-    verdicts: list[Verdict] = []
-    rounds = 0
-    while verify and rounds < ROUNDS:
-        rounds += 1
-        verdicts = _verify(chain, robot, verify, seed, cache)
-        more = _floors(chain, verdicts)
-        if not more or rounds == ROUNDS:
-            break
-        try:
-            chain = _named(_chain(world, space, path, top, floors + more))
-        except PlacementError:
-            break  # no smaller shapes fit there: report what failed
-        floors += more
+    chain, verdicts, rounds = _verified_chain(world, space, path, top, robot, verify, seed)
     report = _report(world, space, path, chain, verdicts, verify, rounds, seed, (gap, where))
     placement = Placement(tuple(k.spec for k in chain), report, space, roadmap, path)
     if report.unverified:
@@ -363,6 +348,36 @@ def place(
             None,
         )
     return placement
+
+
+def _verified_chain(
+    world: Map,
+    space: FreeSpace,
+    path: Route,
+    top: float,
+    robot: RobotParams,
+    samples: int,
+    seed: int,
+) -> tuple[list[Link], list[Verdict], int]:
+    """The chain, its verdicts and the rounds run: each round checks every policy and, where
+    some failed, places the chain again with smaller shapes there (at most :data:`ROUNDS`)."""
+    floors: list[tuple[float, float, int]] = []
+    cache: dict = {}
+    chain = _named(_chain(world, space, path, top, floors))
+    verdicts: list[Verdict] = []
+    rounds = 0
+    while samples and rounds < ROUNDS:
+        rounds += 1
+        verdicts = _verify(chain, robot, samples, seed, cache)
+        more = _floors(chain, verdicts)
+        if not more or rounds == ROUNDS:
+            break
+        try:
+            chain = _named(_chain(world, space, path, top, floors + more))
+        except PlacementError:
+            break  # no smaller shapes fit there: report what failed
+        floors += more
+    return chain, verdicts, rounds
 
 
 def _verdicts_text(verdicts: list[Verdict]) -> str:
