@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sys
 import time
-from types import TracebackType
+from contextlib import AbstractContextManager
 from typing import IO, Any
 
 import click
@@ -37,7 +37,7 @@ def _isatty(stream: IO[str]) -> bool:
         return False
 
 
-class Progress:
+class Progress(AbstractContextManager):
     """A ``click.progressbar`` counting ``total`` units (float), with the rate in units per
     second of wall time beside the percentage and the ETA.
 
@@ -131,13 +131,5 @@ class Progress:
             self._bar.__exit__(None, None, None)
             self._shown = False
 
-    def __enter__(self) -> Progress:
-        return self
-
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        error: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
+    def __exit__(self, *exc_info: object) -> None:
         self.close()
