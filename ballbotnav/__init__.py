@@ -39,6 +39,9 @@ _PUBLIC = {
     "PolicySpec": "ballbotnav.io.policies",
     "Scenario": "ballbotnav.io.scenario",
     "load_scenario": "ballbotnav.io.scenario",
+    "bundled_scenario": "ballbotnav.io.bundled",
+    "place": "ballbotnav.planning.placement",
+    "Placement": "ballbotnav.planning.placement",
     "load_map": "ballbotnav.io.maps",
     "load_policies": "ballbotnav.io.policies",
     "load_robot": "ballbotnav.io.robot",
@@ -65,6 +68,7 @@ __all__ = [
     "Map",
     "NoPlanError",
     "Obstacle",
+    "Placement",
     "Plan",
     "PolicySpec",
     "Push",
@@ -72,11 +76,13 @@ __all__ = [
     "Scenario",
     "Simulation",
     "__version__",
+    "bundled_scenario",
     "check_plan",
     "load_map",
     "load_policies",
     "load_robot",
     "load_scenario",
+    "place",
     "plan_navigation",
     "simulate",
 ]
@@ -90,10 +96,12 @@ if TYPE_CHECKING:
     from ballbotnav.execution.simulation import Simulation, simulate
     from ballbotnav.geometry.domains import Domain
     from ballbotnav.geometry.world import Map, Obstacle
+    from ballbotnav.io.bundled import bundled_scenario
     from ballbotnav.io.maps import load_map
     from ballbotnav.io.policies import PolicySpec, load_policies
     from ballbotnav.io.robot import load_robot
     from ballbotnav.io.scenario import Scenario, load_scenario
+    from ballbotnav.planning.placement import Placement, place
     from ballbotnav.planning.plan import Plan, check_plan, plan_navigation
 
 

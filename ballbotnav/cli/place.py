@@ -4,15 +4,22 @@ and a drawing of the placement."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from ballbotnav.cli.options import FiniteRange, robot_option, seed_option
-from ballbotnav.errors import BallbotnavError, InputError
-from ballbotnav.io.files import atomic_write
-from ballbotnav.io.maps import load_map
-from ballbotnav.io.robot import load_robot
-from ballbotnav.planning.placement import Placement, place
+from ballbotnav.cli.options import (
+    FiniteRange,
+    path_argument,
+    robot_option,
+    seed_option,
+    write_outputs,
+)
+
+if TYPE_CHECKING:
+    from ballbotnav.dynamics.params import RobotParams
+    from ballbotnav.geometry.world import Map
+    from ballbotnav.planning.placement import Placement
 
 __all__ = ["describe_placement", "place_command"]
 
@@ -34,8 +41,12 @@ def describe_placement(placement: Placement) -> list[str]:
     return lines
 
 
-def _load(map_path: str, robot_path: str | None):
+def _load(map_path: str, robot_path: str | None) -> tuple[Map, RobotParams]:
     """The map and robot, every problem in both reported at once."""
+    from ballbotnav.errors import InputError
+    from ballbotnav.io.maps import load_map
+    from ballbotnav.io.robot import load_robot
+
     problems = []
     world = robot = None
     try:
@@ -51,13 +62,33 @@ def _load(map_path: str, robot_path: str | None):
     return world, robot
 
 
+def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) -> Path | None:
+    """``-o FILE`` checked before any work: not empty, and its directory writable."""
+    from ballbotnav.errors import InputError
+    from ballbotnav.io.outputs import check_output_dir
+
+    if value is None:
+        return None
+    if not value.strip():
+        raise click.BadParameter("empty path", ctx=ctx, param=param)
+    path = Path(value)
+    if path.is_dir():
+        raise click.BadParameter(f"{value} is a directory: give a file name", ctx=ctx, param=param)
+    try:
+        check_output_dir(path.parent)
+    except InputError as exc:
+        raise click.BadParameter(exc.problems[0].message, ctx=ctx, param=param) from None
+    return path
+
+
 @click.command("place")
-@click.argument("map_path", metavar="MAP")
+@path_argument("map_path", "MAP")
 @click.option(
     "-o",
     "--output",
-    type=click.Path(dir_okay=False, path_type=Path),
+    metavar="FILE",
     default=None,
+    callback=_policy_file,
     help="Policy file to write [default: ./<map name>-policies.yaml].",
 )
 @robot_option
@@ -88,26 +119,28 @@ def place_command(
     """Place control policies from the map's start to its goal and write the policy file.
 
     Exit 0 when the placement links the start to the goal, 1 when none can (no file is
-    written; the reason and where are said on stderr), 2 on bad input.
+    written; the reason and where are said on stderr), 2 on bad input. The policy file and
+    its drawing are written together or not at all.
+
+    Example (then plan, simulate or check the placed file):
+
+    \b
+        ballbotnav place maps/doorway.yaml -o doorway-policies.yaml
+        ballbotnav simulate maps/doorway.yaml doorway-policies.yaml
     """
+    from ballbotnav.planning.placement import place
+
     world, robot = _load(map_path, robot_path)
     placement = place(world, robot, speed=speed, verify=verify, seed=seed)
     output = output or Path(f"{world.name}-policies.yaml")
-    text = placement.to_yaml()
-    figure = None
-    if not no_plots:
-        from ballbotnav.viz.placement import plot_placement
-
-        figure = plot_placement(placement)
     drawing = output.with_suffix(".png")
-    try:
-        atomic_write(output, text)
-        if figure is not None:
-            from ballbotnav.viz.figures import save_figure
+    with write_outputs(output.parent) as out:
+        out.write(output.name, placement.to_yaml())
+        if not no_plots:
+            from ballbotnav.viz.figures import png_bytes
+            from ballbotnav.viz.placement import plot_placement
 
-            save_figure(figure, drawing)
-    except OSError as exc:
-        raise BallbotnavError(f"cannot write {output}: {exc.strerror or exc}") from None
+            out.write(drawing.name, png_bytes(plot_placement(placement)))
     for line in describe_placement(placement):
         click.echo(line)
-    click.echo(f"wrote {output}" + ("" if figure is None else f", {drawing}"))
+    click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))

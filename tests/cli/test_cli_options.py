@@ -16,7 +16,7 @@ from ballbotnav.io.files import data_path
 
 MAP = str(data_path("maps", "paper.yaml"))
 POLICIES = str(data_path("maps", "paper-policies.yaml"))
-MINE = ("plan", "simulate", "maps")
+MINE = ("plan", "simulate", "maps", "place")
 
 
 def run(*args: str):

@@ -43,6 +43,8 @@ def _imports(args: list[str]) -> tuple[int, list[str]]:
         (["plan", "--help"], 0),
         (["simulate", "--help"], 0),
         (["maps", "--help"], 0),
+        (["place", "--help"], 0),
+        (["place", "", "--verify", "0"], 2),
         (["no-such-command"], 2),
         (["simulate", "--seed", "-1"], 2),
         (["simulate", "--every", "0"], 2),
