@@ -60,7 +60,10 @@ def test_simulate_outputs_are_the_pinned_ones(name: str, tmp_path: Path) -> None
     assert result.exit_code == 0, result.output
     summary = json.loads((tmp_path / "summary.json").read_text())
     summary.pop("wall_time")
-    _close(json.loads((PINNED / f"{name}-summary.json").read_text()), summary, name)
+    pinned_summary = json.loads((PINNED / f"{name}-summary.json").read_text())
+    for doc in (summary, pinned_summary):  # the checkout's place is no behaviour
+        doc["map"], doc["policies"] = Path(doc["map"]).name, Path(doc["policies"]).name
+    _close(pinned_summary, summary, name)
     pinned = _rows(PINNED / f"{name}-trajectory.csv")
     rows = _rows(tmp_path / "trajectory.csv")
     body = rows[1:]
