@@ -1,32 +1,74 @@
 """Checking a policy's domain by simulation: the asymptotic-convergence claim of Sec. IV-B.
 
 A policy's domain D is meant to be one from which the policy takes the robot to its goal set
-G without leaving the outer domain D'. :func:`check_convergence` tests it by Monte Carlo:
-states drawn uniformly in D (upright, at the sampled ball position and velocity) are run
-through the policy alone, as one batch of the hybrid executor, and each ends ``reached``
-(in G), ``lost`` (left D' first), ``fell`` or ``timeout``.
+G without leaving the outer domain D'. It is tested by Monte Carlo: states drawn uniformly in
+D are run through the policy alone, as one batch of the hybrid executor, and each ends
+``reached`` (in G), ``lost`` (left D' first), ``fell`` or ``timeout``.
+
+D is a projection of the robot's 8D state onto the ball's ``(x, y, vx, vy)``; a robot enters a
+domain with the lean and lean rate its previous policy left it with. So the samples also draw
+the shape state: the body's lean and lean rate uniform in a box per axis (``lean``), or
+upright and not rotating (``lean=None``), at the sampled ball position and velocity.
+
+:func:`verify_domains` is the whole check: exact confidence bounds and a verdict per policy
+(:mod:`ballbotnav.execution.statistics`), a fixed sample count or the sequential rule,
+blocks of samples run by an engine (:mod:`ballbotnav.execution.montecarlo`) and cached
+(:mod:`ballbotnav.io.cache`). :func:`check_convergence` checks one domain from one stream.
 """
 
 from __future__ import annotations
 
+import functools
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ballbotnav.control.policy import PolicyPlanner
 from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.executor import ExecutionOptions, execute, upright_states
+from ballbotnav.execution.montecarlo import Block, BlockResult, Engine, InProcessEngine
+from ballbotnav.execution.montecarlo import block_bounds as _block_bounds
+from ballbotnav.execution.statistics import SequentialRule, clopper_pearson, verdict
 from ballbotnav.geometry.domains import Domain
+from ballbotnav.io.cache import ResultCache, cache_key
 
-__all__ = ["ConvergenceCheck", "check_convergence"]
+__all__ = [
+    "DEFAULT_LEAN",
+    "DEFAULT_OPTIONS",
+    "ConvergenceCheck",
+    "check_convergence",
+    "run_block",
+    "sample_states",
+    "verify_domains",
+]
+
+DEFAULT_LEAN = (1.0, 2.0)
+"""Default half-widths of the sampled lean [deg] and lean rate [deg/s], per axis: about twice
+what the bundled paper run shows at its switches (at most 0.5 deg and 0.2 deg/s)."""
+
+DEFAULT_OPTIONS = ExecutionOptions(duration=60.0)
+"""A policy run alone gets 60 s of simulated time to reach its goal set."""
+
+Progress = Callable[[int, int], None]
+"""``progress(done, total)``: blocks of samples completed (cached ones included) so far."""
 
 
 @dataclass(frozen=True)
 class ConvergenceCheck:
-    """Monte Carlo result for one policy: how many of ``samples`` runs reached G
-    (``converged``), left D' first (``left_outer``) or fell; ``rate`` = converged / samples;
-    ``worst_time`` the longest time to reach G [s] (None if none did)."""
+    """Monte Carlo result for one policy.
+
+    ``converged`` of ``samples`` runs reached G, ``left_outer`` left D' first, ``fell`` fell;
+    ``rate`` = converged / samples; ``worst_time`` the longest time to reach G [s] (None if
+    none did). ``lower`` and ``upper`` are the exact one-sided bounds on the convergence
+    probability at confidence ``level`` (the stated confidence, or the per-look share of it
+    under the sequential rule); ``verdict`` is ``verified`` (lower >= the required rate),
+    ``refuted`` (upper < it) or ``undecided``.
+    """
 
     id: str
     samples: int
@@ -35,6 +77,35 @@ class ConvergenceCheck:
     fell: int
     rate: float
     worst_time: float | None
+    lower: float = 0.0
+    upper: float = 1.0
+    verdict: str = "undecided"
+    level: float = 0.95
+
+    @classmethod
+    def from_counts(
+        cls,
+        policy_id: str,
+        result: BlockResult,
+        *,
+        level: float,
+        min_rate: float,
+    ) -> ConvergenceCheck:
+        """The check of ``result``'s counts with bounds at confidence ``level``."""
+        lower, upper = (float(b) for b in clopper_pearson(result.converged, result.count, level))
+        return cls(
+            id=policy_id,
+            samples=result.count,
+            converged=result.converged,
+            left_outer=result.left_outer,
+            fell=result.fell,
+            rate=result.converged / result.count if result.count else 0.0,
+            worst_time=result.worst_time,
+            lower=lower,
+            upper=upper,
+            verdict=verdict(lower, upper, min_rate),
+            level=level,
+        )
 
     def to_document(self) -> dict[str, Any]:
         """The ``mc`` entry of ``schemas/check.schema.json``."""
@@ -44,8 +115,48 @@ class ConvergenceCheck:
             "left_outer": self.left_outer,
             "fell": self.fell,
             "rate": self.rate,
+            "lower": self.lower,
+            "upper": self.upper,
+            "verdict": self.verdict,
             "worst_time": self.worst_time,
         }
+
+
+def sample_states(
+    domain: Domain,
+    n: int,
+    rng: np.random.Generator,
+    ball_radius: float,
+    lean: tuple[float, float] | None,
+) -> NDArray[np.float64]:
+    """Robot states (n, 8) whose ball state is uniform in D.
+
+    ``lean = (a, b)`` [rad, rad/s]: the body's lean ``phi`` uniform in ``[-a, a]`` and its
+    rate in ``[-b, b]`` per axis, the ball angles chosen so that the ball's position and
+    velocity are the sampled ones (``x = r (theta + phi)``); None: upright, not rotating.
+    """
+    external = domain.sample(n, rng)
+    y = upright_states(external, ball_radius)
+    if lean is not None:
+        phi = rng.uniform(-lean[0], lean[0], size=(n, 2))
+        phi_rate = rng.uniform(-lean[1], lean[1], size=(n, 2))
+        y[:, 2:4], y[:, 0:2] = phi, y[:, 0:2] - phi
+        y[:, 6:8], y[:, 4:6] = phi_rate, y[:, 4:6] - phi_rate
+    return y
+
+
+def _counts(
+    bot: Ballbot, domain: Domain, states: NDArray[np.float64], **kwargs: Any
+) -> BlockResult:
+    run = execute(bot, [domain], states, **kwargs)
+    reached = run.outcome == "reached"
+    return BlockResult(
+        count=len(states),
+        converged=int(reached.sum()),
+        left_outer=int((run.outcome == "lost").sum()),
+        fell=int((run.outcome == "fell").sum()),
+        worst_time=float(run.end_time[reached].max()) if reached.any() else None,
+    )
 
 
 def check_convergence(
@@ -56,18 +167,162 @@ def check_convergence(
     *,
     options: ExecutionOptions | None = None,
     planner: PolicyPlanner | None = None,
+    lean: tuple[float, float] | None = None,
+    confidence: float = 0.95,
+    min_rate: float = 0.95,
 ) -> ConvergenceCheck:
-    """Run the policy of ``domain`` from ``samples`` states drawn uniformly in its D."""
-    options = options or ExecutionOptions(duration=60.0)
-    states = upright_states(domain.sample(samples, rng), bot.params.ball_radius)
-    run = execute(bot, [domain], states, options=options, planner=planner)
-    reached = run.outcome == "reached"
-    return ConvergenceCheck(
-        id=domain.id,
-        samples=samples,
-        converged=int(reached.sum()),
-        left_outer=int((run.outcome == "lost").sum()),
-        fell=int((run.outcome == "fell").sum()),
-        rate=float(reached.mean()) if samples else 0.0,
-        worst_time=float(run.end_time[reached].max()) if reached.any() else None,
+    """Run the policy of ``domain`` from ``samples`` states drawn from ``rng``, uniformly in
+    its D (upright by default; ``lean`` as in :func:`sample_states`), as one batch; bounds at
+    ``confidence`` and the verdict against ``min_rate``."""
+    states = sample_states(domain, samples, rng, bot.params.ball_radius, lean)
+    result = _counts(bot, domain, states, options=options or DEFAULT_OPTIONS, planner=planner)
+    return ConvergenceCheck.from_counts(domain.id, result, level=confidence, min_rate=min_rate)
+
+
+@functools.lru_cache(maxsize=4)
+def _robot(params: RobotParams) -> tuple[Ballbot, PolicyPlanner]:
+    """One model and planner per parameter set and process (a worker reuses them)."""
+    bot = Ballbot(params)
+    return bot, PolicyPlanner(bot)
+
+
+def run_block(block: Block) -> BlockResult:
+    """Run one block of samples: a pure function of the block's fields (a task)."""
+    bot, planner = _robot(block.params)
+    states = sample_states(
+        block.domain, block.count, block.rng(), block.params.ball_radius, block.lean
     )
+    return _counts(bot, block.domain, states, options=block.options, planner=planner)
+
+
+def _merge(results: Sequence[BlockResult]) -> BlockResult:
+    times = [r.worst_time for r in results if r.worst_time is not None]
+    return BlockResult(
+        count=sum(r.count for r in results),
+        converged=sum(r.converged for r in results),
+        left_outer=sum(r.left_outer for r in results),
+        fell=sum(r.fell for r in results),
+        worst_time=max(times) if times else None,
+    )
+
+
+class _Runner:
+    """Runs blocks through an engine, reading and filling the cache."""
+
+    def __init__(self, engine: Engine, cache: ResultCache | None, progress: Progress | None):
+        self.engine, self.cache, self.progress = engine, cache, progress
+        self.done = self.total = 0
+
+    def run(self, blocks: Sequence[Block]) -> list[BlockResult]:
+        self.total += len(blocks)
+        results: list[BlockResult | None] = [None] * len(blocks)
+        keys = [cache_key("convergence-block", b.key_fields()) for b in blocks]
+        for k, key in enumerate(keys):
+            results[k] = self._cached(key)
+            if results[k] is not None:
+                self._tick()
+        todo = [k for k, r in enumerate(results) if r is None]
+        for i, result in self.engine.run(run_block, [blocks[k] for k in todo]):
+            results[todo[i]] = result
+            if self.cache is not None:
+                self.cache.put(keys[todo[i]], result.to_document())
+            self._tick()
+        return [r for r in results if r is not None]
+
+    def _cached(self, key: str) -> BlockResult | None:
+        document = None if self.cache is None else self.cache.get(key)
+        if document is None:
+            return None
+        try:
+            return BlockResult.from_document(document)
+        except (KeyError, TypeError, ValueError):
+            return None
+
+    def _tick(self) -> None:
+        self.done += 1
+        if self.progress is not None:
+            self.progress(self.done, self.total)
+
+
+def verify_domains(
+    bot: Ballbot,
+    domains: Sequence[Domain],
+    *,
+    samples: int | None = None,
+    max_samples: int = 2000,
+    seed: int = 0,
+    confidence: float = 0.95,
+    min_rate: float = 0.95,
+    lean: tuple[float, float] | None = DEFAULT_LEAN,
+    options: ExecutionOptions | None = None,
+    engine: Engine | None = None,
+    cache: ResultCache | None = None,
+    progress: Progress | None = None,
+) -> list[ConvergenceCheck]:
+    """The Monte Carlo check of every domain, with exact bounds and a verdict each.
+
+    Parameters
+    ----------
+    samples : int or None
+        Samples per policy; None: the sequential rule
+        (:class:`~ballbotnav.execution.statistics.SequentialRule`) draws up to
+        ``max_samples`` until the policy is verified or refuted at ``confidence`` overall.
+    seed : int
+        Block ``k`` of policy ``p`` draws from a stream seeded from ``(seed, p's id, k)``.
+    confidence, min_rate : float
+        A policy is ``verified`` when its lower bound is at least ``min_rate``.
+    lean : (deg, deg/s) or None
+        Half-widths of the uniform lean and lean-rate box per axis; None: upright.
+    engine : Engine, optional
+        Where the blocks run (default in this process).
+    cache : ResultCache, optional
+        Blocks already computed are read from it; new ones stored in it.
+    progress : callable, optional
+        ``progress(done, total)`` after each block.
+
+    Returns
+    -------
+    list of ConvergenceCheck
+        One per domain, in order. The result is the same for any engine, any number of
+        workers and with or without a cache.
+    """
+    if samples is None:
+        rule = SequentialRule(confidence=confidence, min_rate=min_rate, max_samples=max_samples)
+    else:
+        rule = SequentialRule.fixed(samples, confidence, min_rate)
+    lean_rad = None if lean is None else (math.radians(lean[0]), math.radians(lean[1]))
+    bounds = _block_bounds(rule.schedule)
+    runner = _Runner(engine or InProcessEngine(), cache, progress)
+    blocks: list[list[BlockResult]] = [[] for _ in domains]
+    looks = {k: rule.schedule[0] for k in range(len(domains))} if bounds else {}
+    while looks:
+        todo = [
+            (
+                k,
+                Block(
+                    domains[k],
+                    b,
+                    stop - start,
+                    seed,
+                    lean_rad,
+                    bot.params,
+                    options or DEFAULT_OPTIONS,
+                ),
+            )
+            for k, target in looks.items()
+            for b, (start, stop) in enumerate(bounds)
+            if len(blocks[k]) <= b and stop <= target
+        ]
+        for (k, _), result in zip(todo, runner.run([b for _, b in todo]), strict=True):
+            blocks[k].append(result)
+        merged = {k: _merge(blocks[k]) for k in looks}
+        looks = {
+            k: nxt
+            for k in looks
+            if rule.decide(merged[k].converged, merged[k].count) == "undecided"
+            and (nxt := rule.next_look(merged[k].count)) is not None
+        }
+    return [
+        ConvergenceCheck.from_counts(d.id, _merge(r), level=rule.level, min_rate=min_rate)
+        for d, r in zip(domains, blocks, strict=True)
+    ]

@@ -1,0 +1,132 @@
+"""A directory of cached check results, keyed by a hash of everything that decides them.
+
+A result is stored under the SHA-256 of the canonical JSON of its inputs (for the Monte Carlo
+check: the policy's resolved fields, the robot parameters, the executor options, the seed and
+block of the samples, the sampled lean) together with the package version and a digest of the
+package's source, so that a changed program never reads a stale result. Each entry is one
+file, written atomically, holding its key, the result and a checksum of both: an entry that
+does not parse, holds another key or fails its checksum (a corrupt or partly written file)
+is reported as missing and recomputed, never trusted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+import logging
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import ballbotnav
+from ballbotnav.io.files import atomic_write
+
+__all__ = ["ResultCache", "cache_key", "default_cache_dir"]
+
+log = logging.getLogger(__name__)
+
+_FORMAT = 1
+
+
+def default_cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/ballbotnav`` (``~/.cache/ballbotnav`` without it)."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "ballbotnav"
+
+
+def _canonical(value: Any) -> Any:
+    """A JSON-able form of ``value``: dataclasses as dicts, arrays as lists, floats exact."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _canonical(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in sorted(value.items())}
+    if isinstance(value, list | tuple):
+        return [_canonical(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _canonical(value.tolist())
+    if isinstance(value, bool | int | str) or value is None:
+        return value
+    if isinstance(value, float | np.floating):
+        number = float(value)
+        # float.hex is exact; JSON has no inf/nan.
+        return number.hex() if not math.isfinite(number) else number
+    raise TypeError(f"cannot key on a {type(value).__name__}")
+
+
+@functools.cache
+def _source_digest() -> str:
+    """SHA-256 over the package's Python sources, in path order."""
+    root = Path(ballbotnav.__file__).parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def cache_key(kind: str, fields: Any) -> str:
+    """The key of a result of ``kind`` computed from ``fields``: a hex SHA-256."""
+    document = {
+        "format": _FORMAT,
+        "kind": kind,
+        "version": ballbotnav.__version__,
+        "source": _source_digest(),
+        "fields": _canonical(fields),
+    }
+    text = json.dumps(document, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _checksum(key: str, result: Any) -> str:
+    text = json.dumps([key, result], sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+class ResultCache:
+    """Cached results in ``directory`` (created on the first write)."""
+
+    def __init__(self, directory: str | os.PathLike[str]) -> None:
+        self.directory = Path(directory)
+        self.hits = 0
+        self.misses = 0
+
+    def _path(self, key: str) -> Path:
+        return self.directory / key[:2] / f"{key}.json"
+
+    def get(self, key: str) -> Any | None:
+        """The result stored under ``key``, or None when absent, unreadable or corrupt."""
+        path = self._path(key)
+        try:
+            entry = json.loads(path.read_text(encoding="utf-8"))
+            valid = (
+                isinstance(entry, dict)
+                and entry.get("key") == key
+                and entry.get("checksum") == _checksum(key, entry.get("result"))
+            )
+        except FileNotFoundError:
+            valid = False
+            entry = None
+        except (OSError, UnicodeDecodeError, ValueError, TypeError):
+            log.warning("cache: unreadable entry %s, recomputing", path)
+            valid = False
+        else:
+            if not valid:
+                log.warning("cache: corrupt entry %s, recomputing", path)
+        if not valid:
+            self.misses += 1
+            return None
+        self.hits += 1
+        return entry["result"]
+
+    def put(self, key: str, result: Any) -> None:
+        """Store ``result`` (JSON-able) under ``key``; a failed write only logs a warning."""
+        entry = {"key": key, "result": result, "checksum": _checksum(key, result)}
+        try:
+            atomic_write(self._path(key), json.dumps(entry, allow_nan=False))
+        except OSError as exc:
+            log.warning("cache: cannot write %s: %s", self._path(key), exc)
