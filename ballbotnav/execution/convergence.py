@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,9 +31,20 @@ from ballbotnav.control.policy import PolicyPlanner
 from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.executor import ExecutionOptions, execute, upright_states
-from ballbotnav.execution.montecarlo import Block, BlockResult, Engine, InProcessEngine
+from ballbotnav.execution.montecarlo import (
+    BLOCK_SIZE,
+    Block,
+    BlockResult,
+    Engine,
+    InProcessEngine,
+)
 from ballbotnav.execution.montecarlo import block_bounds as _block_bounds
-from ballbotnav.execution.statistics import SequentialRule, clopper_pearson, verdict
+from ballbotnav.execution.statistics import (
+    SequentialRule,
+    clopper_pearson,
+    sequence_certificate,
+    verdict,
+)
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.cache import ResultCache, cache_key
 
@@ -41,6 +52,8 @@ __all__ = [
     "DEFAULT_LEAN",
     "DEFAULT_OPTIONS",
     "ConvergenceCheck",
+    "SequenceCertificate",
+    "certify_sequence",
     "check_convergence",
     "run_block",
     "sample_states",
@@ -258,6 +271,7 @@ def verify_domains(
     engine: Engine | None = None,
     cache: ResultCache | None = None,
     progress: Progress | None = None,
+    block_size: int = BLOCK_SIZE,
 ) -> list[ConvergenceCheck]:
     """The Monte Carlo check of every domain, with exact bounds and a verdict each.
 
@@ -279,6 +293,8 @@ def verify_domains(
         Blocks already computed are read from it; new ones stored in it.
     progress : callable, optional
         ``progress(done, total)`` after each block.
+    block_size : int
+        Samples per task (part of what decides a result: blocks draw their own streams).
 
     Returns
     -------
@@ -291,7 +307,7 @@ def verify_domains(
     else:
         rule = SequentialRule.fixed(samples, confidence, min_rate)
     lean_rad = None if lean is None else (math.radians(lean[0]), math.radians(lean[1]))
-    bounds = _block_bounds(rule.schedule)
+    bounds = _block_bounds(rule.schedule, block_size)
     runner = _Runner(engine or InProcessEngine(), cache, progress)
     blocks: list[list[BlockResult]] = [[] for _ in domains]
     looks = {k: rule.schedule[0] for k in range(len(domains))} if bounds else {}
@@ -326,3 +342,32 @@ def verify_domains(
         ConvergenceCheck.from_counts(d.id, _merge(r), level=rule.level, min_rate=min_rate)
         for d, r in zip(domains, blocks, strict=True)
     ]
+
+
+@dataclass(frozen=True)
+class SequenceCertificate:
+    """A lower bound ``lower`` on the probability that every policy of ``path`` converges
+    from its domain, holding with probability ``confidence``
+    (:func:`~ballbotnav.execution.statistics.sequence_certificate`)."""
+
+    path: tuple[str, ...]
+    lower: float
+    confidence: float
+
+    def to_document(self) -> dict[str, Any]:
+        """The ``certificate`` entry of ``check.json`` and ``plan.json``."""
+        return {
+            "path": list(self.path),
+            "lower": self.lower,
+            "confidence": self.confidence,
+            "method": "union bound over the policies' Clopper-Pearson lower bounds",
+        }
+
+
+def certify_sequence(
+    path: Sequence[str], checks: Mapping[str, ConvergenceCheck], confidence: float
+) -> SequenceCertificate:
+    """The certificate of ``path`` from the checks of its policies (each must be in
+    ``checks``); ``confidence`` is the one the checks were run at."""
+    counts = [(checks[p].converged, checks[p].samples, checks[p].level) for p in path]
+    return SequenceCertificate(tuple(path), sequence_certificate(counts), confidence)

@@ -33,7 +33,7 @@ from ballbotnav.geometry.domains import (
 )
 from ballbotnav.geometry.world import Map
 
-__all__ = ["Screening", "prepares", "prepares_graph", "screen_domains"]
+__all__ = ["Screening", "candidate_pairs", "prepares", "prepares_graph", "screen_domains"]
 
 logger = logging.getLogger(__name__)
 
@@ -56,7 +56,9 @@ class Screening:
     clearance : float or None
         Distance from the outer footprint to the nearest static obstacle minus the robot
         radius [m]: the gap the robot's disc keeps anywhere in D'. Negative (at most by the
-        radius) when it collides; None when the map has no static obstacles.
+        radius) when it collides; for a domain that leaves the workspace bounds, at most minus
+        its overshoot (how far the grown footprint reaches beyond them). None when the map
+        has no static obstacles and the domain is inside the bounds.
     """
 
     id: str
@@ -88,12 +90,19 @@ def screen_domains(domains: Sequence[Domain], world: Map, robot_radius: float) -
     footprints = arrays.footprints(outer=True)
     xmin, ymin, xmax, ymax = world.bounds
     box = shapely.bounds(footprints).reshape(n, 4)
-    in_bounds = (
-        (box[:, 0] - robot_radius >= xmin)
-        & (box[:, 1] - robot_radius >= ymin)
-        & (box[:, 2] + robot_radius <= xmax)
-        & (box[:, 3] + robot_radius <= ymax)
+    # How far the grown footprint reaches beyond the bounds, on its worst side (<= 0 inside).
+    overshoot = np.max(
+        np.stack(
+            [
+                xmin - (box[:, 0] - robot_radius),
+                ymin - (box[:, 1] - robot_radius),
+                box[:, 2] + robot_radius - xmax,
+                box[:, 3] + robot_radius - ymax,
+            ]
+        ),
+        axis=0,
     )
+    in_bounds = overshoot <= 0.0
     collides: list[list[str]] = [[] for _ in range(n)]
     clearance: NDArray[np.float64] | None = None
     static = world.static_obstacles
@@ -107,12 +116,18 @@ def screen_domains(domains: Sequence[Domain], world: Map, robot_radius: float) -
         for k, o in sorted(zip(hit_domain.tolist(), hit_obstacle.tolist(), strict=True)):
             collides[k].append(static[o].id)
         clearance = _nearest_surface(tree, footprints, cores, inflation) - robot_radius
+    if not in_bounds.all():
+        # A domain that leaves the bounds shows its overshoot as a negative clearance.
+        base = np.full(n, np.inf) if clearance is None else clearance
+        clearance = np.where(in_bounds, base, np.minimum(base, -overshoot))
     screened = [
         Screening(
             id=arrays.ids[k],
             collides=tuple(collides[k]),
             in_bounds=bool(in_bounds[k]),
-            clearance=None if clearance is None else float(clearance[k]),
+            clearance=None
+            if clearance is None or not np.isfinite(clearance[k])
+            else float(clearance[k]),
         )
         for k in range(n)
     ]
@@ -173,6 +188,13 @@ def _nearest_surface(
 def prepares(first: Domain, second: Domain) -> bool:
     """Whether ``first`` prepares ``second``: ``G(first) ⊂ D(second)`` (Sec. IV-A)."""
     return bool(np.all(second.contains(first.goal_set_corners())))
+
+
+def candidate_pairs(domains: Sequence[Domain]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Index pairs (i, j) into ``domains`` whose goal set of i can reach D(j), sorted."""
+    if len(domains) < 2:
+        return np.empty(0, dtype=np.intp), np.empty(0, dtype=np.intp)
+    return _candidate_pairs(DomainArrays.from_domains(list(domains)))
 
 
 def _candidate_pairs(arrays: DomainArrays) -> tuple[NDArray[np.intp], NDArray[np.intp]]:

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
@@ -87,21 +88,23 @@ def _scenario(tmp_path: Path, extra_policy: str = "") -> tuple[Path, Path]:
     return world, policies
 
 
-def test_cli_reports_mc_per_kept_policy_and_fails_below_min_rate(tmp_path: Path) -> None:
+def test_cli_reports_mc_per_kept_policy_and_fails_unless_verified(tmp_path: Path) -> None:
     world, policies = _scenario(
         tmp_path,
         "  - {id: BIG, type: stop, goal: [3.5, 0], heading: 0, ellipsoid: [0.8, 0.5, 3.0, 3.0]}\n",
     )
     args = ["check-domains", str(world), str(policies), "--samples", "20", "--seed", "5"]
+    args += ["--no-cache"]
     result = CliRunner().invoke(cli, [*args, "--json", "--min-rate", "0.5"])
     document = json.loads(result.stdout)
     assert validate(document, "check", "check.json") == []
     mc = {d["id"]: d["mc"] for d in document["domains"]}
     assert set(mc) == {"A", "B", "BIG"}
     assert all(m["samples"] == 20 for m in mc.values())
-    assert mc["BIG"]["rate"] < 0.5
+    assert mc["BIG"]["rate"] < 0.5 and mc["BIG"]["verdict"] == "refuted"
+    assert mc["BIG"]["upper"] < 0.5
     assert result.exit_code == 1 and not document["ok"]
-    assert "BIG" in result.stderr and "fewer than 50%" in result.stderr
+    assert "BIG (refuted" in result.stderr and "at least 50%" in result.stderr
     # The table shows the same numbers; the run is reproducible.
     table = CliRunner().invoke(cli, [*args, "--min-rate", "0.5"])
     assert table.exit_code == 1
@@ -109,16 +112,26 @@ def test_cli_reports_mc_per_kept_policy_and_fails_below_min_rate(tmp_path: Path)
     assert f"{mc['BIG']['rate']:.3f}" in row
 
 
-def test_every_kept_paper_policy_converges_from_200_samples() -> None:
-    """Issue 4's acceptance: the Monte Carlo check of Sec. IV-B passes on the paper scenario,
-    and every policy's own counts add up."""
-    paper = [str(data_path("maps", "paper.yaml")), str(data_path("maps", "paper-policies.yaml"))]
-    result = CliRunner().invoke(cli, ["check-domains", *paper, "--samples", "200", "--json"])
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper", "moving", "reroute"])
+def test_every_kept_bundled_policy_is_verified(name: str) -> None:
+    """Issues 4 and 10: on each bundled placement, every kept policy is verified to converge
+    (lower bound >= 0.95 at 95 % confidence over the sequential rule's looks) from states
+    drawn in D with the default lean, and every policy's own counts add up."""
+    files = [
+        str(data_path("maps", f"{name}.yaml")),
+        str(data_path("maps", f"{name}-policies.yaml")),
+    ]
+    result = CliRunner().invoke(
+        cli, ["check-domains", *files, "--samples", "auto", "--json", "--no-cache"]
+    )
     document = json.loads(result.stdout)
+    assert document["sampling"]["lean"] == {"lean_deg": 1.0, "lean_rate_deg_s": 2.0}
     kept = [d for d in document["domains"] if not d["removed"]]
-    assert len(kept) >= 20
     for d in kept:
         mc = d["mc"]
-        assert mc["rate"] >= 0.95, d["id"]
-        assert mc["converged"] + mc["left_outer"] + mc["fell"] <= mc["samples"] == 200
+        assert mc["verdict"] == "verified", (d["id"], mc)
+        assert mc["lower"] >= 0.95
+        assert mc["converged"] + mc["left_outer"] + mc["fell"] <= mc["samples"]
+    assert document["certificate"]["path"] == document["path"]
     assert result.exit_code == 0 and document["ok"]

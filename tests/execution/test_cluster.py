@@ -1,0 +1,71 @@
+"""The dask.distributed engine gives the in-process results exactly: on a LocalCluster of 2
+worker processes, and when one worker is killed mid-run (its tasks are recomputed)."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.execution.convergence import verify_domains
+from ballbotnav.execution.montecarlo import DaskEngine
+from ballbotnav.geometry.domains import Domain
+
+pytest.importorskip("distributed")
+
+BOT = Ballbot(RobotParams.default())
+
+
+def _stop(pid: str, axes: tuple[float, ...], x: float) -> Domain:
+    return Domain(
+        id=pid,
+        kind="stop",
+        goal_position=np.array([x, 0.0]),
+        heading=math.radians(20),
+        speed=0.0,
+        semi_axes=np.array(axes),
+        cone_length=0.6,
+        outer_scale=1.25,
+        goal_set=(0.08, 0.08),
+    )
+
+
+DOMAINS = [_stop("A", (0.6, 0.4, 0.6, 0.45), 0.0), _stop("B", (0.8, 0.5, 1.5, 1.0), 3.0)]
+SETTINGS = {"samples": 12, "seed": 7, "block_size": 3}
+
+
+@pytest.mark.slow
+def test_the_in_process_engine_does_not_import_distributed() -> None:
+    code = (
+        "import sys, numpy as np\n"
+        "from ballbotnav.cli import cli\n"
+        "from ballbotnav.execution.convergence import verify_domains\n"
+        "assert 'distributed' not in sys.modules and 'dask' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=os.getcwd())
+
+
+@pytest.mark.slow
+def test_two_workers_and_a_killed_worker_give_the_in_process_result() -> None:
+    expected = verify_domains(BOT, DOMAINS, **SETTINGS)
+    with DaskEngine(workers=2) as engine:
+        assert verify_domains(BOT, DOMAINS, engine=engine, **SETTINGS) == expected
+        pids = engine.client.run(os.getpid)
+        assert len(pids) == 2
+        killed = []
+
+        def kill_one(done: int, total: int) -> None:
+            if done == 1 and not killed:
+                victim = next(iter(pids.values()))
+                os.kill(victim, signal.SIGKILL)
+                killed.append(victim)
+
+        again = verify_domains(BOT, DOMAINS, engine=engine, progress=kill_one, **SETTINGS)
+        assert killed
+        assert again == expected
