@@ -101,9 +101,20 @@ class Plan:
             raise ValueError("the plan succeeded")
         return NoPlanError(self.reason, f"no plan: {self.message}")
 
-    def to_document(self, map_path: str, policies_path: str) -> dict[str, Any]:
-        """The ``plan.json`` document (``schemas/plan.schema.json``)."""
-        return {
+    def to_document(
+        self,
+        map_path: str,
+        policies_path: str,
+        *,
+        certificate: Mapping[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """The ``plan.json`` document (``schemas/plan.schema.json``).
+
+        ``certificate``: when a Monte Carlo check of the sequence was run, its certificate
+        (:meth:`ballbotnav.execution.convergence.SequenceCertificate.to_document`), a lower
+        bound on the probability that every policy of the path converges.
+        """
+        document = {
             "map": map_path,
             "policies": policies_path,
             "robot_radius": self.robot_radius,
@@ -124,6 +135,9 @@ class Plan:
             "reason": self.reason,
             "message": self.message,
         }
+        if certificate is not None:
+            document["certificate"] = dict(certificate)
+        return document
 
 
 def _point(p: Sequence[float]) -> str:

@@ -26,7 +26,9 @@ from ballbotnav.execution.montecarlo import Block, InProcessEngine, block_bounds
 from ballbotnav.execution.statistics import clopper_pearson, sequence_certificate
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.cache import ResultCache
-from ballbotnav.io.files import validate
+from ballbotnav.io.files import data_path, validate
+from ballbotnav.io.scenario import load_scenario
+from ballbotnav.planning.plan import plan_navigation
 
 PARAMS = RobotParams.default()
 BOT = Ballbot(PARAMS)
@@ -155,6 +157,15 @@ def test_certificate_of_a_sequence() -> None:
     assert cert.lower == sequence_certificate(counts) == 0.0  # BIG fails
     alone = certify_sequence(["GOOD"], checks, 0.95)
     assert alone.lower == pytest.approx(checks["GOOD"].lower) and alone.path == ("GOOD",)
+    # It reaches plan.json when a check was run.
+    paper = load_scenario(
+        str(data_path("maps", "paper.yaml")), str(data_path("maps", "paper-policies.yaml"))
+    )
+    plan = plan_navigation(paper.map, paper.policies, paper.robot)
+    assert "certificate" not in plan.to_document("m", "p")
+    document = plan.to_document("m", "p", certificate=alone.to_document())
+    assert validate(document, "plan", "plan.json") == []
+    assert document["certificate"]["lower"] == alone.lower
 
 
 def _line(tmp_path: Path) -> list[str]:
