@@ -6,6 +6,12 @@
 #   behind its tip; E1 and the stop policy G have a_du 0.6 (the start at rest, a velocity
 #   0.35 m/s below E1's goal velocity, lies deep inside; a stop from the cone's base needs
 #   the room).
+#   G has outer_scale 2.0, as the paper placement's stop policies (converges in 0.948 of 2000
+#   leaning samples with 1.75).
+# Verified: `ballbotnav check-domains maps/moving.yaml maps/moving-policies.yaml --samples auto`
+#   verifies every policy (lower bound >= 0.95 at 95 % confidence, the body's lean sampled in
+#   +-1 deg, +-2 deg/s). Seed 0: E1..E7 0.956-0.971 after 400-800 samples, E8 and G 100 of 100;
+#   certificate of the sequence 0.55.
 #
 # The moving obstacle removes no domain (only static obstacles do): it blocks the domains
 # its sweep over the look-ahead horizon touches, for as long as it does. Every outer
@@ -26,4 +32,4 @@ policies:
   - {id: E6, type: flow, goal: [6.95, 0], heading: 0}
   - {id: E7, type: flow, goal: [8.1, 0], heading: 0}
   - {id: E8, type: flow, goal: [9.25, 0], heading: 0}
-  - {id: G, type: stop, goal: [10.4, 0], heading: 0, ellipsoid: [0.6, 0.4, 0.6, 0.45]}
+  - {id: G, type: stop, goal: [10.4, 0], heading: 0, ellipsoid: [0.6, 0.4, 0.6, 0.45], outer_scale: 2.0}

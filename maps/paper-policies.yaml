@@ -12,9 +12,18 @@
 #   0.35 m/s below their goal velocity; they have a_du 0.5 so that it lies well inside (gauge
 #   0.77, against 0.94 with 0.4). With 0.6 (gauge 0.67) they converge less (0.955-0.965).
 #
-# Shapes, measured with `check-domains --samples 200` (each policy run alone from states drawn
-# uniformly in D; a run converges when it reaches G without leaving D'). Every kept policy
-# converges in 0.965-1.0 of the samples.
+# Verified: `ballbotnav check-domains maps/paper.yaml maps/paper-policies.yaml --samples auto`
+# (states drawn uniformly in D with the body's lean in +-1 deg and lean rate in +-2 deg/s per
+# axis; a run converges when it reaches G without leaving D') verifies every kept policy: its
+# exact lower bound on the convergence probability is at least 0.95 at 95 % confidence over
+# the sequential rule's looks. Seed 0: the flow policies 0.953-0.971 after 100-800 samples
+# (rates 0.98-1.0), G1 and G2 100 of 100; the sequence's certificate is 0.27 (union bound).
+# - Stop policies have outer_scale 2.0: with 1.75 and the sampled lean G1 converges in 0.948
+#   of 2000 samples (undecided), with 2.0 in 200 of 200. Flow policies at 2.0 gain little
+#   (0.985 -> 0.98-1.0) and would crowd N5 (clearance 0.087 m), so they keep 1.75.
+#
+# Shapes, measured with `check-domains --samples 200 --upright` (before the lean was sampled).
+# Every kept policy converges in 0.965-1.0 of the samples.
 # - D' is D scaled by outer_scale about the axis point 1 m behind the tip, so it surrounds
 #   the cone too (at the tip it still admits 0.75 of D's widest cross-section). Below 1.75
 #   the rate drops (0.87 at 1.5): tracking errors near the tip leave D'.
@@ -45,7 +54,7 @@ policies:
   - {id: S10, type: flow, goal: [9.00, 6.66], heading: 60}
   - {id: S11, type: flow, goal: [9.49, 7.70], heading: 70}
   - {id: S12, type: flow, goal: [9.78, 8.81], heading: 80}
-  - {id: G1, type: stop, goal: [10, 10], heading: 80, ellipsoid: [0.6, 0.4, 0.6, 0.45]}
+  - {id: G1, type: stop, goal: [10, 10], heading: 80, ellipsoid: [0.6, 0.4, 0.6, 0.45], outer_scale: 2.0}
   - {id: N1, type: flow, goal: [0.21, 1.18], heading: 80, ellipsoid: [0.6, 0.4, 0.5, 0.45]}
   - {id: N2, type: flow, goal: [0.51, 2.29], heading: 70}
   - {id: N3, type: flow, goal: [0.99, 3.33], heading: 60}
@@ -58,6 +67,6 @@ policies:
   - {id: N10, type: flow, goal: [6.66, 9.00], heading: 30}
   - {id: N11, type: flow, goal: [7.70, 9.49], heading: 20}
   - {id: N12, type: flow, goal: [8.81, 9.78], heading: 10}
-  - {id: G2, type: stop, goal: [10, 10], heading: 10, ellipsoid: [0.6, 0.4, 0.6, 0.45]}
+  - {id: G2, type: stop, goal: [10, 10], heading: 10, ellipsoid: [0.6, 0.4, 0.6, 0.45], outer_scale: 2.0}
   - {id: D1, type: flow, goal: [6.30, 6.30], heading: 45}
   - {id: D2, type: flow, goal: [7.50, 7.50], heading: 45}
