@@ -44,9 +44,12 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-BLOCK_SIZE = 50
-"""Samples per task: large enough that one ``execute`` batch amortizes its per-step overhead,
-small enough that 2 workers share a 100-sample look of one policy."""
+BLOCK_SIZE = 400
+"""Most samples per task. Blocks are also cut at every look of the sequential rule (100, 200,
+400, 800, ...), so a look's new samples run as one ``execute`` batch where they fit: the
+executor's per-step overhead is shared by the whole batch (200 samples of a paper policy run
+in about 0.6 of the time as one batch as in blocks of 50), while a 2000-sample check of one
+policy still makes several tasks for the workers to share."""
 
 T = TypeVar("T")
 R = TypeVar("R")

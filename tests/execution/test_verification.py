@@ -101,15 +101,21 @@ def test_auto_stops_at_the_first_look_for_a_clear_failure() -> None:
 
 
 def test_blocks_are_cut_at_every_look() -> None:
-    assert block_bounds((100, 200)) == [(0, 50), (50, 100), (100, 150), (150, 200)]
+    assert block_bounds((100, 200)) == [(0, 100), (100, 200)]
+    assert block_bounds((100, 200), 50) == [(0, 50), (50, 100), (100, 150), (150, 200)]
     assert block_bounds((30,)) == [(0, 30)]
-    assert block_bounds((60, 130)) == [(0, 50), (50, 60), (60, 100), (100, 130)]
+    assert block_bounds((60, 130), 50) == [(0, 50), (50, 60), (60, 100), (100, 130)]
+    assert block_bounds((100, 200, 400, 800, 1600, 2000))[-3:] == [
+        (800, 1200),
+        (1200, 1600),
+        (1600, 2000),
+    ]
 
 
 @pytest.mark.slow
 def test_result_is_the_sum_of_its_blocks_whatever_else_is_checked() -> None:
-    alone = verify_domains(BOT, [MIDDLE], samples=60, seed=3)
-    together = verify_domains(BOT, [BIG, MIDDLE], samples=60, seed=3)
+    alone = verify_domains(BOT, [MIDDLE], samples=60, seed=3, block_size=50)
+    together = verify_domains(BOT, [BIG, MIDDLE], samples=60, seed=3, block_size=50)
     assert together[1] == alone[0]
     lean = (math.radians(DEFAULT_LEAN[0]), math.radians(DEFAULT_LEAN[1]))
     blocks = [
