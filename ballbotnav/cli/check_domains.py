@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -66,24 +67,18 @@ _MC_COLUMNS = (
 )
 
 
+@dataclass(frozen=True)
 class Verification:
     """The Monte Carlo settings of a run and its results (``mc`` by policy id)."""
 
-    def __init__(
-        self,
-        *,
-        samples: int | None,
-        max_samples: int,
-        seed: int,
-        confidence: float,
-        min_rate: float,
-        lean: tuple[float, float] | None,
-        mc: dict[str, ConvergenceCheck],
-        certificate: SequenceCertificate | None,
-    ) -> None:
-        self.samples, self.max_samples, self.seed = samples, max_samples, seed
-        self.confidence, self.min_rate, self.lean = confidence, min_rate, lean
-        self.mc, self.certificate = mc, certificate
+    samples: int | None
+    max_samples: int
+    seed: int
+    confidence: float
+    min_rate: float
+    lean: tuple[float, float] | None
+    mc: dict[str, ConvergenceCheck]
+    certificate: SequenceCertificate | None
 
     @property
     def rule(self) -> SequentialRule:
