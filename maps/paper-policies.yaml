@@ -16,8 +16,8 @@
 # (states drawn uniformly in D with the body's lean in +-1 deg and lean rate in +-2 deg/s per
 # axis; a run converges when it reaches G without leaving D') verifies every kept policy: its
 # exact lower bound on the convergence probability is at least 0.95 at 95 % confidence over
-# the sequential rule's looks. Seed 0: the flow policies 0.953-0.971 after 100-800 samples
-# (rates 0.98-1.0), G1 and G2 100 of 100; the sequence's certificate is 0.27 (union bound).
+# the sequential rule's looks. Seed 0: 7300 samples in all, 100-800 per policy (flow rates
+# 0.98-1.0); the sequence's certificate (union bound) is 0.31.
 # - Stop policies have outer_scale 2.0: with 1.75 and the sampled lean G1 converges in 0.948
 #   of 2000 samples (undecided), with 2.0 in 200 of 200. Flow policies at 2.0 gain little
 #   (0.985 -> 0.98-1.0) and would crowd N5 (clearance 0.087 m), so they keep 1.75.

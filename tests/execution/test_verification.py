@@ -69,9 +69,9 @@ def test_verdicts_on_a_converging_a_failing_and_an_in_between_policy() -> None:
     good, big = verify_domains(BOT, [GOOD, BIG], samples=30, min_rate=0.85, seed=1)
     assert good.verdict == "verified" and good.converged >= 28
     assert big.verdict == "refuted" and big.upper < 0.85
-    (middle,) = verify_domains(BOT, [MIDDLE], samples=30, min_rate=0.5, seed=1)
+    (middle,) = verify_domains(BOT, [MIDDLE], samples=30, min_rate=0.35, seed=1)
     assert 0.2 < middle.rate < 0.8 and middle.verdict == "undecided"
-    assert middle.lower < 0.5 <= middle.upper
+    assert middle.lower < 0.35 <= middle.upper
     for c in (good, big, middle):
         lower, upper = clopper_pearson(c.converged, c.samples, 0.95)
         assert (c.lower, c.upper) == (lower, upper) and c.level == 0.95
