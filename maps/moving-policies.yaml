@@ -10,8 +10,8 @@
 #   leaning samples with 1.75).
 # Verified: `ballbotnav check-domains maps/moving.yaml maps/moving-policies.yaml --samples auto`
 #   verifies every policy (lower bound >= 0.95 at 95 % confidence, the body's lean sampled in
-#   +-1 deg, +-2 deg/s). Seed 0: E1..E7 0.956-0.971 after 400-800 samples, E8 and G 100 of 100;
-#   certificate of the sequence 0.55.
+#   +-1 deg, +-2 deg/s). Seed 0: lower bounds 0.953-0.966 after 100-800 samples (G 100 of
+#   100); certificate of the sequence 0.55.
 #
 # The moving obstacle removes no domain (only static obstacles do): it blocks the domains
 # its sweep over the look-ahead horizon touches, for as long as it does. Every outer
