@@ -206,6 +206,8 @@ class DaskEngine:
             raise ClusterError(
                 "a cluster needs dask's 'distributed' (pip install 'ballbotnav[cluster]')"
             ) from exc
+        # The scheduler of a LocalCluster runs here and logs every start at INFO.
+        logging.getLogger("distributed").setLevel(logging.WARNING)
         try:
             if self.scheduler is not None:
                 self.client = Client(self.scheduler, timeout="10s")
