@@ -10,9 +10,9 @@
 #   not the other.
 # Verified: `ballbotnav check-domains maps/reroute.yaml maps/reroute-policies.yaml --samples auto`
 #   verifies every policy (lower bound >= 0.95 at 95 % confidence, the body's lean sampled in
-#   +-1 deg, +-2 deg/s). Seed 0: the flow policies 0.953-0.967 after 100-800 samples, GU and GL
+#   +-1 deg, +-2 deg/s). Seed 0: the flow policies 0.953-0.971 after 100-800 samples, GU and GL
 #   100 of 100 with outer_scale 2.0 (as the paper placement's stop policies); certificate of
-#   the sequence 0.51.
+#   the sequence 0.50.
 defaults:
   ellipsoid: [0.6, 0.4, 0.4, 0.45]      # a_u, a_v [m], a_du, a_dv [m/s]
   cone_length: 1.0                      # h [m]
