@@ -20,7 +20,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 import shapely
 
-from ballbotnav.control.policy import PolicyPlanner
 from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
@@ -111,6 +110,8 @@ class PlacementReport:
         Monte Carlo samples per policy (0: not verified).
     worst : Verdict or None
         The verdict with the lowest rate.
+    verdicts : tuple of Verdict
+        Every policy's verdict after the last round (empty when not verified).
     unverified : tuple of str
         Policies that failed their check after the last round.
     rounds : int
@@ -130,6 +131,7 @@ class PlacementReport:
     min_clearance: float | None
     samples: int
     worst: Verdict | None
+    verdicts: tuple[Verdict, ...]
     unverified: tuple[str, ...]
     rounds: int
     seed: int
@@ -265,15 +267,14 @@ def _named(chain: list[Link]) -> list[Link]:
 def _verify(
     chain: list[Link], robot: RobotParams, samples: int, seed: int, cache: dict
 ) -> list[Verdict]:
-    """The verdict of every policy of the chain (reusing those of identical policies at the
-    same index, whose streams are the same)."""
+    """The verdict of every policy of the chain (reusing those of identical policies, whose
+    streams are the same)."""
     bot = Ballbot(robot)
-    planner = PolicyPlanner(bot)
     verdicts = []
-    for index, link in enumerate(chain):
-        key = (index, link.spec)
+    for link in chain:
+        key = link.spec
         if key not in cache:
-            cache[key] = verdict(bot, planner, link.domain, index, samples, seed)
+            cache[key] = verdict(bot, link.domain, samples, seed)
             logger.info("verified %s: %d of %d", link.spec.id, cache[key].converged, samples)
         verdicts.append(cache[key])
     return verdicts
@@ -405,6 +406,7 @@ def _report(world, space, path, chain, verdicts, samples, rounds, seed, narrowes
         min_clearance=min(clearances) if clearances else None,
         samples=samples,
         worst=min(verdicts, key=lambda v: (v.rate, v.id)) if verdicts else None,
+        verdicts=tuple(verdicts),
         unverified=tuple(v.id for v in verdicts if not v.passed),
         rounds=rounds,
         seed=seed,

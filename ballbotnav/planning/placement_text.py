@@ -70,12 +70,19 @@ def _header(report: PlacementReport) -> list[str]:
         return lines
     w = r.worst
     lines.append(
-        f"Verified: each policy run alone from {r.samples} states drawn uniformly in its D "
-        f"(seed {r.seed}, `check-domains --samples {r.samples} --seed {r.seed}`),"
+        f"Checked: each policy run alone from {r.samples} states drawn uniformly in its D, "
+        f"leaning up to 1 deg and 2 deg/s"
     )
     lines.append(
-        f"  {r.rounds} round(s); worst rate {w.rate:.3f} ({w.converged}/{w.samples}, {w.id})"
-        + (f"; NOT verified: {', '.join(r.unverified)}." if r.unverified else ".")
+        f"  (seed {r.seed}, `check-domains --samples {r.samples} --seed {r.seed}`), "
+        f"{r.rounds} round(s); worst rate {w.rate:.3f} ({w.converged}/{w.samples}, {w.id})"
+        + (f"; FAILED: {', '.join(r.unverified)}." if r.unverified else ".")
+    )
+    counts = {s: sum(v.status == s for v in r.verdicts) for s in ("verified", "undecided")}
+    lines.append(
+        f"  At 95 % confidence against a rate of 0.95 (exact bounds): {counts['verified']} "
+        f"verified, {counts['undecided']} undecided at {r.samples} samples (worst lower bound "
+        f"{min(v.lower for v in r.verdicts):.3f}); `check-domains --samples auto` decides them."
     )
     return lines
 

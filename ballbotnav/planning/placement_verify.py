@@ -1,20 +1,22 @@
 """Verifying placed policies by simulation: the Monte Carlo check of ``check-domains``.
 
-Each policy runs alone from ``samples`` states drawn uniformly in its inner domain D, from
-the stream ``[seed, index in the file]`` that ``ballbotnav check-domains --samples N --seed
-S`` uses, so the written file's check reproduces these numbers. :func:`verdict` is the one
-place that decides whether a policy passes.
+Each policy runs alone from ``samples`` states drawn uniformly in its inner domain D, the
+body leaning as it may arrive (the default lean box of ``check-domains``), from the streams
+``check-domains --samples N --seed S`` draws for a policy of that id, so the written file's
+check reproduces these numbers. :func:`verdict` is the one place that decides whether a
+policy passes: its exact (Clopper-Pearson) bounds at 95 % confidence against a rate of
+:data:`MIN_RATE` say ``verified``, ``refuted`` or ``undecided``; a policy passes unless it
+is refuted or converged in fewer than :data:`MIN_RATE` of its runs. A passed policy that is
+still undecided at ``samples`` runs is reported as such (``check-domains --samples auto``
+decides it).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from ballbotnav.control.policy import PolicyPlanner
 from ballbotnav.dynamics.model import Ballbot
-from ballbotnav.execution.convergence import check_convergence
+from ballbotnav.execution.convergence import verify_domains
 from ballbotnav.geometry.domains import Domain
 
 __all__ = ["MIN_RATE", "Verdict", "verdict"]
@@ -25,12 +27,16 @@ MIN_RATE = 0.95
 
 @dataclass(frozen=True)
 class Verdict:
-    """Whether a policy passed, with the measured ``converged`` of ``samples`` runs."""
+    """Whether a policy passed, with the measured ``converged`` of ``samples`` runs, the
+    exact one-sided bounds of its rate and the check's verdict on them."""
 
     id: str
     passed: bool
     converged: int
     samples: int
+    lower: float = 0.0
+    upper: float = 1.0
+    status: str = "undecided"
 
     @property
     def rate(self) -> float:
@@ -38,21 +44,16 @@ class Verdict:
         return self.converged / self.samples if self.samples else 0.0
 
 
-def verdict(
-    bot: Ballbot,
-    planner: PolicyPlanner,
-    domain: Domain,
-    index: int,
-    samples: int,
-    seed: int,
-) -> Verdict:
-    """Run the Monte Carlo check of ``domain`` (the ``index``-th policy of the file) and
-    judge it: it passes when at least :data:`MIN_RATE` of the runs converge."""
-    rng = np.random.default_rng([seed, index])
-    check = check_convergence(bot, domain, samples, rng, planner=planner)
+def verdict(bot: Ballbot, domain: Domain, samples: int, seed: int) -> Verdict:
+    """Run the Monte Carlo check of ``domain`` (drawn from the streams of its id) and judge
+    it (see the module notes)."""
+    (check,) = verify_domains(bot, [domain], samples=samples, seed=seed, min_rate=MIN_RATE)
     return Verdict(
         id=domain.id,
-        passed=check.rate >= MIN_RATE,
+        passed=check.verdict != "refuted" and check.rate >= MIN_RATE,
         converged=check.converged,
         samples=check.samples,
+        lower=check.lower,
+        upper=check.upper,
+        status=check.verdict,
     )

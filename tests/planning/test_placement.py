@@ -159,7 +159,7 @@ def _fail_first_round(failing: str):
 
     first_shape = {}
 
-    def fake(bot, planner, domain, index, samples, seed):
+    def fake(bot, domain, samples, seed):
         shape = (domain.cone_length, tuple(domain.semi_axes))
         first_shape.setdefault(domain.id, shape)
         passed = not (domain.id == failing and shape == first_shape[domain.id])
@@ -187,7 +187,7 @@ def test_a_policy_that_never_passes_is_reported(monkeypatch):
     from ballbotnav.planning import placement as module
     from ballbotnav.planning import placement_verify
 
-    def never(bot, planner, domain, index, samples, seed):
+    def never(bot, domain, samples, seed):
         return placement_verify.Verdict(domain.id, domain.id != "G", samples, samples)
 
     monkeypatch.setattr(module, "verdict", never)
@@ -203,6 +203,16 @@ def test_verification_measures_every_policy_and_says_so():
     assert report.samples == 8 and report.worst is not None and report.worst.samples == 8
     assert report.worst.rate >= 0.95 or report.rounds > 1
     assert f"({report.worst.converged}/8, {report.worst.id})" in placement.to_yaml()
+    # The numbers are check-domains' own: the same streams, bounds and verdicts.
+    from ballbotnav.dynamics.model import Ballbot
+    from ballbotnav.dynamics.params import RobotParams
+    from ballbotnav.execution.convergence import verify_domains
+
+    domains = [Domain.from_policy(p) for p in placement.policies]
+    checks = verify_domains(Ballbot(RobotParams.default()), domains, samples=8, seed=1)
+    assert [(c.id, c.converged, c.lower, c.verdict) for c in checks] == [
+        (v.id, v.converged, v.lower, v.status) for v in report.verdicts
+    ]
 
 
 def test_a_start_too_close_to_a_wall_for_any_start_domain_is_said_so():
