@@ -1,274 +1,37 @@
 """``ballbotnav check-domains MAP POLICIES``: per-policy diagnosis of a placement: static (links,
 collisions, coverage, why a link is missing) and, with ``--samples``, verified by Monte Carlo
-simulation of each kept policy with confidence bounds."""
+simulation of each kept policy with confidence bounds. The report itself is
+:mod:`ballbotnav.io.check_report`; the library is imported when the command runs."""
 
 from __future__ import annotations
 
 import json
 import math
-import sys
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from ballbotnav.cli.options import (
     FiniteRange,
-    ProgressLine,
     robot_option,
     scenario_arguments,
     seed_option,
 )
-from ballbotnav.dynamics.model import Ballbot
-from ballbotnav.errors import BallbotnavError
-from ballbotnav.execution.convergence import (
-    DEFAULT_LEAN,
-    ConvergenceCheck,
-    SequenceCertificate,
-    certify_sequence,
-    verify_domains,
-)
-from ballbotnav.execution.montecarlo import DaskEngine, Engine, InProcessEngine
-from ballbotnav.execution.statistics import SequentialRule
-from ballbotnav.io.cache import ResultCache, default_cache_dir
-from ballbotnav.io.scenario import load_scenario
-from ballbotnav.planning.diagnosis import LinkDiagnosis, why_not
-from ballbotnav.planning.plan import DomainCheck, Plan, check_plan, plan_navigation
 
-__all__ = ["MAX_SAMPLES", "Verification", "check_document", "check_domains_command", "check_table"]
+if TYPE_CHECKING:
+    from ballbotnav.dynamics.model import Ballbot
+    from ballbotnav.io.check_report import Verification
+    from ballbotnav.planning.plan import Plan
+
+__all__ = ["DEFAULT_LEAN_TEXT", "MAX_SAMPLES", "check_domains_command"]
 
 MAX_SAMPLES = 100_000
 """Most samples per policy a run may ask for: at about 10 ms a sample here, 100 000 samples
 of 25 policies already take a working week."""
 _SECONDS_PER_SAMPLE = 0.01
-
-_COLUMNS = (
-    "id",
-    "type",
-    "removed",
-    "by",
-    "clearance",
-    "prepares",
-    "prepared_by",
-    "reachable",
-    "reaches_goal",
-)
-_MC_COLUMNS = (
-    "samples",
-    "converged",
-    "left_outer",
-    "fell",
-    "rate",
-    "lower",
-    "upper",
-    "verdict",
-    "worst_time",
-)
-
-
-@dataclass(frozen=True)
-class Verification:
-    """The Monte Carlo settings of a run and its results (``mc`` by policy id)."""
-
-    samples: int | None
-    max_samples: int
-    seed: int
-    confidence: float
-    min_rate: float
-    lean: tuple[float, float] | None
-    mc: dict[str, ConvergenceCheck]
-    certificate: SequenceCertificate | None
-
-    @property
-    def rule(self) -> SequentialRule:
-        if self.samples is None:
-            return SequentialRule(self.confidence, self.min_rate, self.max_samples)
-        return SequentialRule.fixed(self.samples, self.confidence, self.min_rate)
-
-    def to_document(self) -> dict[str, Any]:
-        return {
-            "samples": "auto" if self.samples is None else self.samples,
-            "max_samples": self.max_samples if self.samples is None else self.samples,
-            "seed": self.seed,
-            "confidence": self.confidence,
-            "level": self.rule.level,
-            "looks": list(self.rule.schedule),
-            "min_rate": self.min_rate,
-            "lean": None
-            if self.lean is None
-            else {"lean_deg": self.lean[0], "lean_rate_deg_s": self.lean[1]},
-        }
-
-    def describe(self) -> str:
-        if self.samples is None:
-            how = (
-                f"--samples auto: looks at {', '.join(map(str, self.rule.schedule))} samples, "
-                f"bounds at {self.rule.level:.4f} per look for {self.confidence:g} overall"
-            )
-        else:
-            how = f"{self.samples} samples per policy, bounds at confidence {self.confidence:g}"
-        shape = (
-            "upright"
-            if self.lean is None
-            else f"lean uniform in ±{self.lean[0]:g}° and ±{self.lean[1]:g}°/s per axis"
-        )
-        return (
-            f"Monte Carlo: {how}; {shape}; seed {self.seed}; verified: lower >= {self.min_rate:g}"
-        )
-
-
-def _yes(flag: bool) -> str:
-    return "yes" if flag else "no"
-
-
-def _mc_cells(mc: ConvergenceCheck | None) -> tuple[str, ...]:
-    if mc is None:
-        return ("-",) * len(_MC_COLUMNS)
-    worst = "-" if mc.worst_time is None else f"{mc.worst_time:.1f}"
-    return (
-        str(mc.samples),
-        str(mc.converged),
-        str(mc.left_outer),
-        str(mc.fell),
-        f"{mc.rate:.3f}",
-        f"{mc.lower:.3f}",
-        f"{mc.upper:.3f}",
-        mc.verdict,
-        worst,
-    )
-
-
-def _why_not_lines(diagnoses: list[LinkDiagnosis]) -> list[str]:
-    if not diagnoses:
-        return []
-    lines = ["", "why not (worst corner of G(from) in D(to), the term it breaks, the change):"]
-    lines += [
-        f"  {d.source} -> {d.target} ({d.distance:.2f} m): gauge {d.gauge:.3f}, {d.term}; "
-        f"{d.change}"
-        for d in diagnoses
-    ]
-    return lines
-
-
-def check_table(
-    plan: Plan,
-    rows: list[DomainCheck],
-    verification: Verification | None = None,
-    diagnoses: list[LinkDiagnosis] | None = None,
-) -> list[str]:
-    """The readable report: one table row per policy (with the Monte Carlo columns after a
-    check), then the start, goal, sequence, its certificate and the missing links."""
-    mc = verification.mc if verification is not None else None
-    cells = [
-        (
-            r.id,
-            r.kind,
-            _yes(r.removed),
-            ", ".join([*r.collides, *([] if r.in_bounds else ["bounds"])]) or "-",
-            "-" if r.clearance is None else f"{r.clearance:.3f}",
-            str(r.prepares),
-            str(r.prepared_by),
-            _yes(r.reachable),
-            _yes(r.reaches_goal),
-            *(_mc_cells(mc.get(r.id)) if mc is not None else ()),
-        )
-        for r in rows
-    ]
-    header = (*_COLUMNS, *(_MC_COLUMNS if mc is not None else ()))
-    widths = [max(len(c) for c in column) for column in zip(header, *cells, strict=False)]
-    lines = [
-        "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip()
-        for row in [header, *cells]
-    ]
-    start = ", ".join(plan.start_domains) or "NOT COVERED"
-    goal = ", ".join(plan.goal_domains) or "NOT COVERED"
-    lines.append("")
-    if verification is not None:
-        lines.append(verification.describe())
-    lines.append(f"start covered by: {start}")
-    lines.append(f"goal covered by:  {goal}")
-    if plan.success:
-        lines.append(f"sequence: {' -> '.join(plan.path)} (cost {plan.cost:.2f} m)")
-    else:
-        lines.append(f"sequence: none ({plan.message})")
-    certificate = verification.certificate if verification is not None else None
-    if certificate is not None:
-        lines.append(
-            f"certificate: P(every policy of the sequence converges) >= {certificate.lower:.3f} "
-            f"at {certificate.confidence:g} confidence"
-        )
-    return lines + _why_not_lines(diagnoses or [])
-
-
-def check_document(
-    plan: Plan,
-    rows: list[DomainCheck],
-    map_path: str,
-    policies_path: str,
-    *,
-    strict: bool,
-    verification: Verification | None = None,
-    diagnoses: list[LinkDiagnosis] | None = None,
-) -> dict:
-    """The ``--json`` document (``schemas/check.schema.json``)."""
-    domains = [r.to_document() for r in rows]
-    if verification is not None:
-        for entry in domains:
-            result = verification.mc.get(entry["id"])
-            entry["mc"] = None if result is None else result.to_document()
-    certificate = verification.certificate if verification is not None else None
-    return {
-        "map": map_path,
-        "policies": policies_path,
-        "robot_radius": plan.robot_radius,
-        "strict": strict,
-        "domains": domains,
-        "start_domains": list(plan.start_domains),
-        "goal_domains": list(plan.goal_domains),
-        "path_exists": plan.success,
-        "path": list(plan.path),
-        "reason": plan.reason,
-        "min_rate": verification.min_rate if verification is not None else None,
-        "sampling": verification.to_document() if verification is not None else None,
-        "certificate": None if certificate is None else certificate.to_document(),
-        "why_not": [d.to_document() for d in diagnoses or []],
-        "ok": not _failures(plan, rows, strict=strict, verification=verification),
-    }
-
-
-def _failures(
-    plan: Plan,
-    rows: list[DomainCheck],
-    *,
-    strict: bool,
-    verification: Verification | None = None,
-) -> list[str]:
-    """Why the check fails, in words (empty when it passes)."""
-    failures = [] if plan.success else [f"no plan: {plan.message}"]
-    if verification is not None:
-        weak = [
-            f"{c.id} ({c.verdict}, {c.converged}/{c.samples}, lower {c.lower:.3f})"
-            for c in verification.mc.values()
-            if c.verdict != "verified"
-        ]
-        if weak:
-            failures.append(
-                f"{len(weak)} policies not verified to converge in at least "
-                f"{verification.min_rate:.0%} of runs at {verification.confidence:g} "
-                "confidence: " + ", ".join(weak)
-            )
-    if strict:
-        removed = [r.id for r in rows if r.removed]
-        useless = [r.id for r in rows if r.useless]
-        if removed:
-            failures.append(f"--strict: {len(removed)} domains removed ({', '.join(removed)})")
-        if useless:
-            failures.append(
-                f"--strict: {len(useless)} kept domains lie on no chain from the start to the "
-                f"goal ({', '.join(useless)})"
-            )
-    return failures
+DEFAULT_LEAN_TEXT = "1,2"
+"""``execution.convergence.DEFAULT_LEAN`` as the help shows it (without importing it)."""
 
 
 class _Samples(click.ParamType):
@@ -350,15 +113,15 @@ make the link.
 
 Exit 0 when a sequence exists (with --strict: and no domain is removed or useless) and
 every sampled policy is verified, 1 otherwise, 2 on bad input.
-"""
 
-_EXAMPLE = """\b
 Example (verify every kept policy, sampling until each is decided, on 2 local workers):
-  ballbotnav check-domains maps/paper.yaml maps/paper-policies.yaml --samples auto --workers 2
+
+\b
+    ballbotnav check-domains maps/paper.yaml maps/paper-policies.yaml --samples auto --workers 2
 """
 
 
-@click.command("check-domains", help=_HELP, epilog=_EXAMPLE)
+@click.command("check-domains", help=_HELP)
 @scenario_arguments
 @robot_option
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON document instead.")
@@ -406,8 +169,8 @@ Example (verify every kept policy, sampling until each is decided, on 2 local wo
     "--lean",
     type=_Lean(),
     default=None,
-    help=f"Half-widths of the sampled body lean [deg] and lean rate [deg/s] per axis "
-    f"[default: {DEFAULT_LEAN[0]:g},{DEFAULT_LEAN[1]:g}].",
+    help="Half-widths of the sampled body lean [deg] and lean rate [deg/s] per axis "
+    f"[default: {DEFAULT_LEAN_TEXT}].",
 )
 @click.option("--upright", is_flag=True, help="Sample upright, not rotating bodies.")
 @click.option(
@@ -449,6 +212,16 @@ def check_domains_command(
     cache_dir: Path | None,
     no_cache: bool,
 ) -> None:
+    from ballbotnav.dynamics.model import Ballbot
+    from ballbotnav.errors import BallbotnavError
+    from ballbotnav.execution.convergence import DEFAULT_LEAN
+    from ballbotnav.execution.montecarlo import DaskEngine, Engine, InProcessEngine
+    from ballbotnav.io.cache import ResultCache, default_cache_dir
+    from ballbotnav.io.check_report import check_document, check_failures, check_table
+    from ballbotnav.io.scenario import load_scenario
+    from ballbotnav.planning.diagnosis import why_not
+    from ballbotnav.planning.plan import check_plan, plan_navigation
+
     if upright and lean is not None:
         raise click.UsageError("--upright and --lean exclude each other")
     if workers is not None and scheduler is not None:
@@ -497,28 +270,26 @@ def check_domains_command(
     else:
         for line in check_table(plan, rows, verification, diagnoses):
             click.echo(line)
-    failures = _failures(plan, rows, strict=strict, verification=verification)
+    failures = check_failures(plan, rows, strict=strict, verification=verification)
     if failures:
         raise BallbotnavError("; ".join(failures))
 
 
 def _verify(plan: Plan, bot: Ballbot, *, engine: Any, **settings: Any) -> Verification:
-    """The Monte Carlo check of every kept policy, with a progress line over the blocks."""
+    """The Monte Carlo check of every kept policy, with a progress bar over the blocks."""
+    from ballbotnav.cli.progress import Progress
+    from ballbotnav.execution.convergence import certify_sequence, verify_domains
+    from ballbotnav.io.check_report import Verification
+
     kept = [d for d in plan.domains if d.id in plan.graph]
-    progress = ProgressLine(enabled=sys.stderr.isatty())
-    try:
-        with engine:
-            checks = verify_domains(
-                bot,
-                kept,
-                engine=engine,
-                progress=lambda done, total: progress.show(
-                    f"verifying domains: {done}/{total} blocks of samples"
-                ),
-                **settings,
-            )
-    finally:
-        progress.close()
+    with Progress(len(kept), "verifying", unit="policies") as bar, engine:
+        checks = verify_domains(
+            bot,
+            kept,
+            engine=engine,
+            progress=lambda done, total: bar.update_to(done * len(kept) / max(total, 1)),
+            **settings,
+        )
     mc = {c.id: c for c in checks}
     certificate = certify_sequence(plan.path, mc, settings["confidence"]) if plan.success else None
     keep = ("samples", "max_samples", "seed", "confidence", "min_rate", "lean")

@@ -30,7 +30,8 @@ ALL: tuple[Entry, ...] = (
     Entry(
         "check-domains",
         "ballbotnav.cli.check_domains:check_domains_command",
-        "Check a policy placement: collisions, prepares links, coverage of start and goal.",
+        "Check a policy placement: collisions, prepares links, coverage of start and goal, "
+        "why links are missing, and (with --samples) whether each kept policy converges.",
     ),
     Entry(
         "simulate",

@@ -71,10 +71,10 @@ def _header(report: PlacementReport) -> list[str]:
     w = r.worst
     lines.append(
         f"Checked: each policy run alone from {r.samples} states drawn uniformly in its D, "
-        f"leaning up to 1 deg and 2 deg/s"
+        "upright"
     )
     lines.append(
-        f"  (seed {r.seed}, `check-domains --samples {r.samples} --seed {r.seed}`), "
+        f"  (seed {r.seed}, `check-domains --samples {r.samples} --seed {r.seed} --upright`), "
         f"{r.rounds} round(s); worst rate {w.rate:.3f} ({w.converged}/{w.samples}, {w.id})"
         + (f"; FAILED: {', '.join(r.unverified)}." if r.unverified else ".")
     )

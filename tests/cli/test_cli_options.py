@@ -16,7 +16,7 @@ from ballbotnav.io.files import data_path
 
 MAP = str(data_path("maps", "paper.yaml"))
 POLICIES = str(data_path("maps", "paper-policies.yaml"))
-MINE = ("plan", "simulate", "maps", "place")
+MINE = ("plan", "simulate", "maps", "place", "check-domains")
 
 
 def run(*args: str):
@@ -214,3 +214,10 @@ def test_a_run_too_long_to_record_is_refused_up_front_with_its_cost(tmp_path: Pa
 def test_too_many_random_pushes_is_a_usage_error(tmp_path: Path) -> None:
     result = run("simulate", "-o", str(tmp_path / "o"), "--random-pushes", "1001")
     assert result.exit_code == 2 and "'--random-pushes': 1001 is more than 1000" in result.stderr
+
+
+def test_check_domains_help_shows_the_library_s_default_lean() -> None:
+    from ballbotnav.cli.check_domains import DEFAULT_LEAN_TEXT
+    from ballbotnav.execution.convergence import DEFAULT_LEAN
+
+    assert f"{DEFAULT_LEAN[0]:g},{DEFAULT_LEAN[1]:g}" == DEFAULT_LEAN_TEXT

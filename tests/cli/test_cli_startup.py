@@ -44,6 +44,8 @@ def _imports(args: list[str]) -> tuple[int, list[str]]:
         (["simulate", "--help"], 0),
         (["maps", "--help"], 0),
         (["place", "--help"], 0),
+        (["check-domains", "--help"], 0),
+        (["check-domains", "m.yaml", "p.yaml", "--samples", "-1"], 2),
         (["place", "", "--verify", "0"], 2),
         (["no-such-command"], 2),
         (["simulate", "--seed", "-1"], 2),

@@ -209,7 +209,8 @@ def test_verification_measures_every_policy_and_says_so():
     from ballbotnav.execution.convergence import verify_domains
 
     domains = [Domain.from_policy(p) for p in placement.policies]
-    checks = verify_domains(Ballbot(RobotParams.default()), domains, samples=8, seed=1)
+    bot = Ballbot(RobotParams.default())
+    checks = verify_domains(bot, domains, samples=8, seed=1, lean=None)
     assert [(c.id, c.converged, c.lower, c.verdict) for c in checks] == [
         (v.id, v.converged, v.lower, v.status) for v in report.verdicts
     ]
