@@ -1,67 +1,93 @@
-"""Speed of the main job: ``ballbotnav simulate`` on the paper scenario (figures included) and
-the Monte Carlo check of every kept paper policy.
+"""Speed of the main job (issue 11): ``simulate`` on the paper scenario in-process against
+MuJoCo stepping the same robot from a Python loop, the whole ``simulate --no-plots`` command,
+and the Monte Carlo check of every kept paper policy.
 
-Targets (issue 4): simulate under 10 s wall, the Monte Carlo check at 200 samples under 60 s.
-The machine is shared, so each timing is also given against a baseline measured in the same
-run: the model alone stepping the same number of states open loop (``Ballbot.step``), which
-is the floor any simulation of this length must pay.
+Targets: simulate in-process at most 4x MuJoCo's time for the same number of control steps
+(MuJoCo's ``mj_step`` from a Python loop that sets the drive torque each step, the least a
+Python-driven simulation of this robot pays); ``python -m ballbotnav simulate --no-plots``
+under 2 s wall; the Monte Carlo check (25 policies x 200 samples) under 8 s. Everything is
+measured in this one run (best of a few repetitions for the short ones: the machine is
+shared); nothing here is asserted.
 
 Run: ``python benchmarks/bench_simulate.py [SAMPLES]``.
 """
 
 from __future__ import annotations
 
-import json
 import logging
+import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
-from click.testing import CliRunner
 
-from ballbotnav.cli import cli
 from ballbotnav.control.policy import PolicyPlanner
 from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.execution.convergence import check_convergence
+from ballbotnav.execution.simulation import simulate
 from ballbotnav.io.files import data_path
 from ballbotnav.io.scenario import load_scenario
 from ballbotnav.planning.plan import plan_navigation
+from ballbotnav.testing.mujoco_model import BALL, BODY, drive_torque, mjcf
+
+_REPEAT = 3
 
 
-def _open_loop_seconds(bot: Ballbot, states: int, steps: int) -> float:
-    """Wall time of the bare model stepping ``states`` robots ``steps`` times in one call."""
-    q, qd = np.zeros((states, 4)), np.zeros((states, 4))
-    bot.step(q[:1], qd[:1], np.zeros(2))  # compile
-    start = time.perf_counter()
-    bot.step(q, qd, np.zeros(2), steps=steps)
-    return time.perf_counter() - start
+def _best(run, repeat: int = _REPEAT) -> float:
+    """Shortest wall time [s] of ``repeat`` calls of ``run()``."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def _mujoco_seconds(params, steps: int) -> float:
+    """Wall time of MuJoCo stepping the robot ``steps`` control steps from a Python loop,
+    setting the drive torque pair each step."""
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(mjcf(params, params.control_dt, yaw="held"))
+    data = mujoco.MjData(model)
+    ball, body = model.body(BALL).id, model.body(BODY).id
+    torque = drive_torque(np.array([0.01, -0.01]), 0.0)
+
+    def run() -> None:
+        mujoco.mj_resetData(model, data)
+        for _ in range(steps):
+            data.xfrc_applied[ball, 3:] = torque
+            data.xfrc_applied[body, 3:] = -torque
+            mujoco.mj_step(model, data)
+
+    return _best(run)
+
+
+def _cli_seconds() -> float:
+    """Wall time of the whole ``python -m ballbotnav simulate --no-plots`` command."""
+    with tempfile.TemporaryDirectory() as out:
+        command = [sys.executable, "-m", "ballbotnav", "simulate", "-o", out, "-q", "--no-plots"]
+        subprocess.run(command, check=True)  # warm the compiled caches
+        return _best(lambda: subprocess.run(command, check=True))
 
 
 def main() -> None:
     samples = int(sys.argv[1]) if len(sys.argv) > 1 else 200
     logging.disable(logging.WARNING)
-    paper, policies = (
-        str(data_path("maps", "paper.yaml")),
-        str(data_path("maps", "paper-policies.yaml")),
+    scenario = load_scenario(
+        data_path("maps", "paper.yaml"), data_path("maps", "paper-policies.yaml")
     )
-    scenario = load_scenario(paper, policies)
-    bot = Ballbot(scenario.robot)
-    CliRunner().invoke(cli, ["simulate", "-o", tempfile.mkdtemp(), "-q", "--no-plots"])  # warm up
-
-    with tempfile.TemporaryDirectory() as out:
-        start = time.perf_counter()
-        result = CliRunner().invoke(cli, ["simulate", "-o", out, "-q"])
-        wall = time.perf_counter() - start
-        summary = (Path(out) / "summary.json").read_text()
-    steps = json.loads(summary)["steps"]
-    floor = _open_loop_seconds(bot, 1, steps)
+    sim = simulate(scenario)  # compile
+    steps = int(sim.execution.steps[0])
+    ours = _best(lambda: simulate(scenario))
+    theirs = _mujoco_seconds(scenario.robot, steps)
     print(
-        f"simulate (paper, with figures): {wall:6.2f} s wall, exit {result.exit_code}, "
-        f"{steps} steps; target 10 s -> {wall / 10:.2f} of budget; "
-        f"{wall / floor:.0f}x the bare model's {floor:.3f} s"
+        f"simulate (paper, in-process, recording): {ours:6.3f} s for {steps} steps; "
+        f"MuJoCo from a Python loop {theirs:6.3f} s -> {ours / theirs:.2f}x (target <= 4x)"
     )
+    cli = _cli_seconds()
+    print(f"python -m ballbotnav simulate --no-plots: {cli:6.2f} s wall (target < 2 s)")
 
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     # Seeded like the CLI: a stream per policy, by its index in the file.
@@ -70,6 +96,7 @@ def main() -> None:
         for i, (d, s) in enumerate(zip(plan.domains, plan.screening, strict=True))
         if not s.removed
     ]
+    bot = Ballbot(scenario.robot)
     planner = PolicyPlanner(bot)
     start = time.perf_counter()
     checks = [
@@ -78,13 +105,9 @@ def main() -> None:
     ]
     wall = time.perf_counter() - start
     rates = [c.rate for c in checks]
-    # Baseline: the bare model stepping every batch for as long as its slowest converged run.
-    longest = [round((c.worst_time or 0.0) / bot.params.control_dt) for c in checks]
-    floor = sum(_open_loop_seconds(bot, samples, max(n, 1)) for n in longest)
     print(
-        f"monte carlo ({len(kept)} policies x {samples} samples): {wall:6.2f} s wall; "
-        f"target 60 s -> {wall / 60:.2f} of budget; min rate {min(rates):.3f}; "
-        f"{wall / floor:.0f}x the bare model stepping the same states"
+        f"monte carlo ({len(kept)} policies x {samples} samples): {wall:6.2f} s wall "
+        f"(target < 8 s); min rate {min(rates):.3f}"
     )
 
 

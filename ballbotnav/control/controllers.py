@@ -31,7 +31,15 @@ from numba import njit
 from ballbotnav.control.bezier import BezierTrajectory, power_basis
 from ballbotnav.dynamics.model import Ballbot, rk4_into
 
-__all__ = ["ClosedLoopState", "Reference", "StepLog", "run_closed_loop"]
+__all__ = [
+    "ClosedLoopState",
+    "Reference",
+    "StepLog",
+    "control_gains",
+    "control_torque",
+    "record_step",
+    "run_closed_loop",
+]
 
 
 @dataclass(frozen=True)
@@ -159,11 +167,47 @@ def _reference(c, T, tr, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def control_torque(
+    r, gains, tau_limit, dt, y, noise, integ, coef, T, tr, K, ref, tau, phi_des
+):  # pragma: no cover - compiled
+    """One control step's torque ``tau`` (2,) of one robot in state ``y`` (8,) measured with
+    ``noise`` (8,), ``tr`` s into its reference ``(coef, T, K)`` (Eqs. 14-15); updates the
+    balancing integrator ``integ`` (2,) and writes the reference (4, 2) and ``phi_des``."""
+    bp, bi, bd, gp, gd = gains[0], gains[1], gains[2], gains[3], gains[4]
+    _reference(coef, T, tr, ref)
+    for d in range(2):
+        phi_p = (K[d, 0] * ref[2, 0] + K[d, 1] * ref[2, 1]) / r
+        dphi_p = (K[d, 0] * ref[3, 0] + K[d, 1] * ref[3, 1]) / r
+        # The controller sees the measured state: the true one plus sensor noise.
+        th, ph = y[d] + noise[d], y[2 + d] + noise[2 + d]
+        dth, dph = y[4 + d] + noise[4 + d], y[6 + d] + noise[6 + d]
+        xb = r * (th + ph)
+        vb = r * (dth + dph)
+        phi_des[d] = phi_p + gp * (xb - ref[0, d]) + gd * (vb - ref[1, d])
+        err = ph - phi_des[d]
+        integ[d] += err * dt
+        u = bp * err + bi * integ[d] + bd * (dph - dphi_p)
+        if tau_limit > 0.0:
+            u = min(max(u, -tau_limit), tau_limit)
+        tau[d] = u
+
+
+@njit(cache=True)
+def record_step(y, tau, phi_des, ref, ly, lu):  # pragma: no cover - compiled
+    """Write one step's state ``y`` to ``ly`` (8,) and its torque, desired lean and desired
+    ball position and velocity to ``lu`` (8,) (the layout of :class:`StepLog`)."""
+    for i in range(8):
+        ly[i] = y[i]
+    lu[0], lu[1] = tau[0], tau[1]
+    lu[2], lu[3] = phi_des[0], phi_des[1]
+    lu[4], lu[5] = ref[0, 0], ref[0, 1]
+    lu[6], lu[7] = ref[1, 0], ref[1, 1]
+
+
+@njit(cache=True)
 def _closed_loop(
     p, fr, gains, tau_limit, dt, y, integ, t, coef, dur, t0, K, force, noise, run, steps, ly, lu
 ):  # pragma: no cover - compiled
-    r = p[0]
-    bp, bi, bd, gp, gd = gains[0], gains[1], gains[2], gains[3], gains[4]
     record = ly.shape[1] > 0
     ref = np.empty((4, 2))
     tau = np.empty(2)
@@ -173,31 +217,20 @@ def _closed_loop(
             continue
         cur = y[n]
         for step in range(steps):
-            _reference(coef[n], dur[n], t[n] - t0[n], ref)
-            for d in range(2):
-                phi_p = (K[n, d, 0] * ref[2, 0] + K[n, d, 1] * ref[2, 1]) / r
-                dphi_p = (K[n, d, 0] * ref[3, 0] + K[n, d, 1] * ref[3, 1]) / r
-                # The controller sees the measured state: the true one plus sensor noise.
-                th, ph = cur[d] + noise[n, d], cur[2 + d] + noise[n, 2 + d]
-                dth, dph = cur[4 + d] + noise[n, 4 + d], cur[6 + d] + noise[n, 6 + d]
-                xb = r * (th + ph)
-                vb = r * (dth + dph)
-                phi_des[d] = phi_p + gp * (xb - ref[0, d]) + gd * (vb - ref[1, d])
-                err = ph - phi_des[d]
-                integ[n, d] += err * dt
-                u = bp * err + bi * integ[n, d] + bd * (dph - dphi_p)
-                if tau_limit > 0.0:
-                    u = min(max(u, -tau_limit), tau_limit)
-                tau[d] = u
+            control_torque(
+                p[0], gains, tau_limit, dt, cur, noise[n], integ[n], coef[n], dur[n],
+                t[n] - t0[n], K[n], ref, tau, phi_des,
+            )  # fmt: skip
             if record:
-                for i in range(8):
-                    ly[n, step, i] = cur[i]
-                lu[n, step, 0], lu[n, step, 1] = tau[0], tau[1]
-                lu[n, step, 2], lu[n, step, 3] = phi_des[0], phi_des[1]
-                lu[n, step, 4], lu[n, step, 5] = ref[0, 0], ref[0, 1]
-                lu[n, step, 6], lu[n, step, 7] = ref[1, 0], ref[1, 1]
+                record_step(cur, tau, phi_des, ref, ly[n, step], lu[n, step])
             rk4_into(p, fr, cur, tau, force[n], dt, cur)
             t[n] += dt
+
+
+def control_gains(bot: Ballbot) -> np.ndarray:
+    """The controller gains ``[beta_p, beta_i, beta_d, gamma_p, gamma_d]`` of a robot."""
+    g = bot.params.gains
+    return np.array([g.balance_p, g.balance_i, g.balance_d, g.track_p, g.track_d])
 
 
 def run_closed_loop(
@@ -223,9 +256,8 @@ def run_closed_loop(
     per-step signals are returned as a :class:`StepLog` (NaN for masked robots).
     """
     rp = (gains_of or bot).params
-    g = rp.gains
     B = state.y.shape[0]
-    gains = np.array([g.balance_p, g.balance_i, g.balance_d, g.track_p, g.track_d])
+    gains = control_gains(gains_of or bot)
     force = (
         np.zeros((B, 4))
         if force is None

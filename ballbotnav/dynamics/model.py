@@ -35,7 +35,16 @@ from numba import njit
 from ballbotnav.dynamics import _generated as gen
 from ballbotnav.dynamics.params import RobotParams
 
-__all__ = ["Ballbot", "PlanarBallbot", "RobotParams", "ball_position", "ball_velocity"]
+__all__ = [
+    "Ballbot",
+    "PlanarBallbot",
+    "RobotParams",
+    "ball_position",
+    "ball_velocity",
+    "external_state",
+    "push_force_into",
+    "upright_states",
+]
 
 _COULOMB_WIDTH = 0.05  # rad/s
 
@@ -49,6 +58,32 @@ def ball_position(q: np.ndarray, r: float) -> np.ndarray:
 def ball_velocity(qd: np.ndarray, r: float) -> np.ndarray:
     """Ball-centre velocity ``r (dtheta + dphi)`` [m/s], shape (..., 2)."""
     return ball_position(qd, r)
+
+
+def external_state(y: np.ndarray, r: float) -> np.ndarray:
+    """Ball position and velocity ``[x, y, vx, vy]`` (..., 4) of robot states ``y`` (..., 8)."""
+    return np.concatenate([ball_position(y[..., :4], r), ball_velocity(y[..., 4:], r)], axis=-1)
+
+
+def upright_states(external: np.ndarray, r: float) -> np.ndarray:
+    """Robot states (N, 8), upright and not rotating, at ball states ``[x, y, vx, vy]`` (N, 4):
+    the inverse of :func:`external_state` for an upright body."""
+    external = np.atleast_2d(np.asarray(external, float))
+    y = np.zeros((external.shape[0], 8))
+    y[:, 0:2] = external[:, 0:2] / r
+    y[:, 4:6] = external[:, 2:4] / r
+    return y
+
+
+@njit(cache=True)
+def push_force_into(r, l, q, fx, fy, out):  # pragma: no cover - compiled
+    """Generalized force (4,) of a horizontal force ``(fx, fy)`` [N] on the body's centre of
+    mass at configuration ``q``: ``J(q)^T F`` (see :meth:`Ballbot.push_force`)."""
+    cx, sx, cy, sy = math.cos(q[2]), math.sin(q[2]), math.cos(q[3]), math.sin(q[3])
+    out[0] = r * fx
+    out[1] = r * fy
+    out[2] = (r + l * cx * cy) * fx
+    out[3] = -l * sx * sy * fx + (r + l * cy) * fy
 
 
 @njit(cache=True)

@@ -5,8 +5,10 @@ one furthest along the sequence whose inner domain D contains the robot's extern
 ``(x, y, vx, vy)``. On activation a policy plans, online from the entering state, a Bezier
 trajectory to its goal state and the matching optimal shape trajectories
 (:class:`~ballbotnav.control.policy.PolicyPlanner`); the PD tracking and PID balancing
-controllers track them (:func:`~ballbotnav.control.controllers.run_closed_loop`) until the
-state enters the next domain of the sequence.
+controllers track them until the state enters a further domain of the sequence. The robots'
+modes and their transitions are the state machine of :mod:`ballbotnav.execution.modes`; the
+500 Hz loop runs compiled (:mod:`ballbotnav.execution.loop`) and returns to Python only at
+events: an activation to plan, a robot to replan, a look at the moving obstacles.
 
 A policy is only as convergent as the trajectories it plans: the Bezier duration must keep
 every planned state that is not yet in the goal set G inside D' less a margin (a fraction
@@ -15,7 +17,9 @@ stop policy's cone the admissible speed shrinks in proportion to the distance, s
 constraint, not the Sec. IV-C objective, usually sets the duration there.
 
 Each robot's run ends with an outcome: ``reached`` (the target is met under the final policy),
-``fell`` (lean beyond the limit), ``collision`` (the robot's disc touches an obstacle, a moving
+``fell`` (lean beyond the limit), ``diverged`` (the integration left the physical range: the
+model's parameters are not meaningful; the run ends at the last physical state),
+``collision`` (the robot's disc touches an obstacle, a moving
 one where it is at the robot's time), ``lost`` (the state left D' and G of the active policy
 and no domain of the sequence contains it) or ``timeout``.
 
@@ -41,21 +45,28 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import shapely
 
-from ballbotnav.control.controllers import ClosedLoopState, Reference, StepLog, run_closed_loop
+from ballbotnav.control.controllers import Reference, StepLog, control_gains
 from ballbotnav.control.policy import PolicyPlanner, goal_boundary
-from ballbotnav.dynamics.model import Ballbot, ball_position, ball_velocity
-from ballbotnav.execution.disturbances import Push, SensorNoise, push_forces
+from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
+from ballbotnav.errors import InputError, Problem
+from ballbotnav.execution import loop
+from ballbotnav.execution.disturbances import Push, SensorNoise
+from ballbotnav.execution.events import Event, Recover, Replan, Switch, Wait
+from ballbotnav.execution.modes import Action, Ask, Mode, Outcome, Trigger, transition
 from ballbotnav.geometry.domains import (
     Domain,
     DomainArrays,
-    inside_local,
+    in_goal_local,
     outer_excess_local,
     to_local,
 )
-from ballbotnav.geometry.world import Obstacle
+from ballbotnav.geometry.world import MapTarget, Obstacle, ObstacleGeometry
 
 __all__ = [
+    "MAX_RECORDED_STEPS",
+    "MAX_ROBOT_STEPS",
     "OUTCOMES",
+    "BlockingReplanner",
     "Execution",
     "ExecutionOptions",
     "MapTarget",
@@ -67,9 +78,14 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-OUTCOMES = ("reached", "timeout", "fell", "collision", "lost", "no-plan")
-_RUNNING = ""
+OUTCOMES = ("reached", "timeout", "fell", "collision", "lost", "diverged", "no-plan")
+MAX_RECORDED_STEPS = 2_000_000
+"""Most control steps a recorded run may take (136 bytes each: about 270 MB)."""
+MAX_ROBOT_STEPS = 1_000_000_000
+"""Most robot control steps (robots x steps) a run may take: about a quarter of an hour."""
+_RECORD_BYTES = 136  # per recorded step: state, torque, desired lean, reference, policy
 _PROGRESS_EVERY = 250  # steps between progress reports
+_CHUNK = 512  # steps of sensor noise drawn at once (and most steps per compiled call)
 _TRACK_SAMPLES = 16  # points of a planned stop checked against moving obstacles
 _WAIT_MARGIN = 0.1
 """Gap [m] a waiting robot's disc keeps from a moving obstacle's track: the robot follows a
@@ -116,43 +132,19 @@ class ExecutionOptions:
     look_period: float = 0.1
 
 
-@dataclass(frozen=True)
-class MapTarget:
-    """The navigation goal: the ball within ``tolerance`` [m] of ``position``."""
-
-    position: np.ndarray
-    tolerance: float
-
-
-def external_state(y: np.ndarray, r: float) -> np.ndarray:
-    """Ball position and velocity ``[x, y, vx, vy]`` (..., 4) of robot states ``y`` (..., 8)."""
-    return np.concatenate([ball_position(y[..., :4], r), ball_velocity(y[..., 4:], r)], axis=-1)
-
-
-def upright_states(external: np.ndarray, r: float) -> np.ndarray:
-    """Robot states (N, 8), upright and not rotating, at ball states ``[x, y, vx, vy]`` (N, 4):
-    the inverse of :func:`external_state` for an upright body."""
-    external = np.atleast_2d(np.asarray(external, float))
-    y = np.zeros((external.shape[0], 8))
-    y[:, 0:2] = external[:, 0:2] / r
-    y[:, 4:6] = external[:, 2:4] / r
-    return y
-
-
 @dataclass
 class Execution:
     """The result of running a batch of robots (B of them) through a policy sequence.
 
-    ``outcome`` (B,) strings from :data:`OUTCOMES`; ``end_time`` (B,) [s]; ``executed`` the
-    policy ids each robot activated, in order; ``switches`` per robot ``(t, from, to)`` with
-    ``from`` None at the start (or after station keeping). With recording, ``log`` holds the
-    per-step signals (B, n, ...) and ``policy`` (B, n) the index into ``sequence`` (the domains
-    the robots could use) of the policy active at each step (-1 while station keeping or once
-    the run has ended); ``steps`` (B,) counts each robot's recorded steps. ``replans`` (B,)
-    counts new paths; ``events`` per robot ``(t, kind, detail)`` with kind ``replan`` (detail:
-    the new path, ids joined by `` -> ``), ``recover`` (station keeping began) or ``wait``
-    (no unblocked path: station keeping until one opens; detail: the blocked domains, ids
-    joined by ``, ``).
+    ``outcome`` (B,) strings from :data:`OUTCOMES`; ``end_time`` (B,) [s], a whole number of
+    control steps; ``executed`` the policy ids each robot activated, in order; ``switches``
+    per robot :class:`~ballbotnav.execution.events.Switch` records ``(t, source, target)``
+    with ``source`` None at the start (or after station keeping). With recording, ``log``
+    holds the per-step signals (B, n, ...) and ``policy`` (B, n) the index into ``sequence``
+    (the domains the robots could use) of the policy active at each step (-1 while station
+    keeping or once the run has ended); ``steps`` (B,) counts each robot's steps (for a
+    diverged run, the step that diverged). ``replans`` (B,) counts new paths; ``events`` per
+    robot the typed records of :mod:`ballbotnav.execution.events` (replan, recover, wait).
     """
 
     sequence: tuple[str, ...]
@@ -160,75 +152,13 @@ class Execution:
     end_time: np.ndarray
     final_state: np.ndarray
     executed: list[list[str]]
-    switches: list[list[tuple[float, str | None, str]]]
+    switches: list[list[Switch]]
     steps: np.ndarray
     log: StepLog | None = None
     policy: np.ndarray | None = None
     max_lean: np.ndarray = field(default_factory=lambda: np.zeros(0))
     replans: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    events: list[list[tuple[float, str, str]]] = field(default_factory=list)
-
-
-class _Sequence:
-    """The geometry of a policy sequence as arrays, for batched membership tests.
-
-    Per-robot queries take states of shape (B, ..., 4) and the index (B,) of one policy of the
-    sequence per robot.
-    """
-
-    def __init__(self, domains: Sequence[Domain]) -> None:
-        self.domains = tuple(domains)
-        self.ids = tuple(d.id for d in self.domains)
-        self.arrays = DomainArrays.from_domains(self.domains)
-
-    @staticmethod
-    def _rows(values: np.ndarray, idx: np.ndarray, ndim: int) -> np.ndarray:
-        """``values[idx]`` shaped to broadcast against states (B, ..., 4) of ``ndim`` dims."""
-        v = values[idx]
-        return v.reshape(len(idx), *([1] * (ndim - 2)), *v.shape[1:])
-
-    def _local(self, ext: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        a, n = self.arrays, ext.ndim
-        return to_local(
-            ext,
-            self._rows(a.goal_position, idx, n),
-            self._rows(a.goal_velocity, idx, n),
-            self._rows(a.heading, idx, n),
-        )
-
-    def excess(self, ext: np.ndarray, idx: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        """How far states lie outside D' of their robot's policy, less the fraction ``margin``
-        of the gap between D and D' (``margin`` 1 is D itself), in units of D's gauge:
-        ``<= 0`` inside."""
-        return self._excess_local(self._local(ext, idx), idx, margin)
-
-    def in_goal(self, ext: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """Whether states are in the goal set G of their robot's policy."""
-        return self._goal_local(self._local(ext, idx), idx)
-
-    def classify(self, ext: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, ...]:
-        """For robot states (B, 4): membership (B, S) in every inner domain D, and whether each
-        robot is in D' and in G of its policy ``idx`` (B,), from one change of frame."""
-        a = self.arrays
-        local = to_local(ext[:, None, :], a.goal_position, a.goal_velocity, a.heading)
-        inside = inside_local(local, a.semi_axes, a.cone_length)
-        own = local[np.arange(len(idx)), idx]
-        return inside, self._excess_local(own, idx, 0.0) <= 0.0, self._goal_local(own, idx)
-
-    def _excess_local(self, local: np.ndarray, idx: np.ndarray, margin: float) -> np.ndarray:
-        a, n = self.arrays, local.ndim
-        return outer_excess_local(
-            local,
-            self._rows(a.semi_axes, idx, n),
-            self._rows(a.cone_length, idx, n),
-            self._rows(a.outer_scale, idx, n),
-            margin,
-        )
-
-    def _goal_local(self, local: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        local = np.abs(local)
-        eps = self._rows(self.arrays.goal_set, idx, local.ndim)
-        return (local[..., :2] <= eps[..., :1]).all(-1) & (local[..., 2:] <= eps[..., 1:]).all(-1)
+    events: list[list[Event]] = field(default_factory=list)
 
 
 class Replanner(Protocol):
@@ -267,7 +197,7 @@ def execute(
     start: np.ndarray,
     *,
     target: MapTarget | None = None,
-    obstacles: Sequence[shapely.Geometry] = (),
+    obstacles: Sequence[Obstacle | shapely.Geometry] = (),
     moving_obstacles: Sequence[Obstacle] = (),
     robot_radius: float | None = None,
     options: ExecutionOptions | None = None,
@@ -289,7 +219,8 @@ def execute(
         tolerance and slower than ``options.reach_speed``. Without a target, reaching the goal
         set G of the final policy counts (the convergence test of Sec. IV-B).
     obstacles, robot_radius
-        Static obstacles and the robot's disc radius [m] for collision detection.
+        Static obstacles (:class:`~ballbotnav.geometry.world.Obstacle`, circles kept exact, or
+        shapely polygons) and the robot's disc radius [m] for collision detection.
     moving_obstacles : sequence of Obstacle
         Obstacles moving at their velocity, for collision detection at each step's time and,
         with a replanner and ``options.look_ahead``, for blocking domains (see the module
@@ -315,361 +246,490 @@ def execute(
         and controllers use (model error).
     sensor_noise, rng : SensorNoise, numpy.random.Generator, optional
         Noise on the state that the controllers and the switching see, drawn from ``rng``.
+
+    Raises
+    ------
+    InputError
+        When the run would take more steps than :data:`MAX_ROBOT_STEPS`, or record more than
+        :data:`MAX_RECORDED_STEPS` (``duration`` against the robot's ``control.rate``).
     """
     options = options or ExecutionOptions()
-    planner = planner or PolicyPlanner(bot)
-    plant = plant or bot
     if sensor_noise is not None and rng is None:
         raise ValueError("sensor noise needs a random generator")
-    rp = bot.params
-    r, dt = rp.ball_radius, rp.control_dt
-    radius = rp.body_radius if robot_radius is None else robot_radius
-    universe = tuple(replanner.domains) if replanner is not None else tuple(sequence)
-    seq = _Sequence(universe)
-    position = {d.id: i for i, d in enumerate(universe)}
-    y0 = np.ascontiguousarray(np.atleast_2d(np.asarray(start, float)))
-    B = y0.shape[0]
-    if pushes is not None and len(pushes) != B:
-        raise ValueError(f"pushes must list the pushes of each of the {B} robots")
-    state = ClosedLoopState(y0.copy(), np.zeros((B, 2)), np.zeros(B))
-    obstacle_union = shapely.union_all(list(obstacles)) if len(obstacles) else None
-    if obstacle_union is not None:
-        shapely.prepare(obstacle_union)
-    moving = tuple(moving_obstacles)
-    blocker = replanner if moving and isinstance(replanner, BlockingReplanner) else None
-    horizon = options.look_ahead
-    look_every = max(1, round(options.look_period / dt))
+    start = np.ascontiguousarray(np.atleast_2d(np.asarray(start, float)))
+    if pushes is not None and len(pushes) != len(start):
+        raise ValueError(f"pushes must list the pushes of each of the {len(start)} robots")
+    _check_cost(bot, options.duration, len(start), record)
+    run = _Run(
+        bot,
+        sequence,
+        start,
+        _World(target, (*obstacles, *moving_obstacles), tuple(moving_obstacles), robot_radius),
+        options,
+        planner or PolicyPlanner(bot),
+        replanner,
+        _Disturbance(pushes, plant or bot, sensor_noise, rng),
+    )
+    run.start()
+    run.loop(record, progress)
+    return run.result(record)
 
-    # Each robot follows its own path: indices into the domains, -1 past its end.
-    paths = np.full((B, len(universe)), -1)
-    paths[:, : len(sequence)] = [position[d.id] for d in sequence]
-    outcome = np.full(B, _RUNNING, dtype=object)
-    end_time = np.full(B, np.nan)
-    active = np.full(B, -1)  # position along the robot's path
-    dom = np.zeros(B, dtype=int)  # the domain of the active policy (0 while none is)
-    last = np.full(B, len(sequence) - 1)  # position of the final policy of each path
-    recovering = np.zeros(B, dtype=bool)
-    waiting = np.zeros(B, dtype=bool)  # station keeping until an unblocked path opens
-    blocked = np.zeros(len(universe), dtype=bool)  # domains blocked by moving obstacles
-    returned = np.zeros(B, dtype=bool)  # sent to a domain's rest point since the last plan
-    hold_until = np.zeros(B)  # end of the station-keeping trajectory
-    retry_at = np.zeros(B)  # a robot that found nowhere safe to wait asks again from then
-    seen_goal = np.zeros(B, dtype=bool)  # the active policy's goal set has been reached
-    executed: list[list[str]] = [[] for _ in range(B)]
-    switches: list[list[tuple[float, str | None, str]]] = [[] for _ in range(B)]
-    events: list[list[tuple[float, str, str]]] = [[] for _ in range(B)]
-    replans = np.zeros(B, dtype=int)
-    max_lean = np.zeros(B)
-    measured = state.y
-    ext = external_state(measured, r)
-    # Until a robot's first activation its reference holds it where it is.
-    reference = Reference.hold(ext[:, :2], planner.k_hat)
 
-    def activate(rows: np.ndarray, steps_along: np.ndarray) -> None:
-        nonlocal reference
-        new = paths[rows, steps_along]
-        goal = goal_boundary(seq.arrays.goal_position[new], seq.arrays.goal_velocity[new])
+def _check_cost(bot: Ballbot, duration: float, robots: int, record: bool) -> None:
+    """Refuse up front a run that would take too long or record too much (issue: a
+    ``duration`` of years, or a ``control.rate`` at its maximum)."""
+    rate = bot.params.control_rate
+    steps = math.ceil(duration * rate)
+    cost = f"{duration:g} s at {rate:g} Hz is {steps:.3g} control steps"
+    if steps * robots > MAX_ROBOT_STEPS:
+        total = f"{cost} for each of {robots} robots" if robots > 1 else cost
+        raise InputError([Problem("execution", "duration", f"{total}, more than the "
+                                  f"{MAX_ROBOT_STEPS:.0e} a run may take: shorten the duration "
+                                  "or lower control.rate")])  # fmt: skip
+    if record and steps * robots > MAX_RECORDED_STEPS:
+        size = steps * robots * _RECORD_BYTES / 1e6
+        raise InputError([Problem("execution", "duration", f"{cost} ({size:.3g} MB recorded), "
+                                  f"more than the {MAX_RECORDED_STEPS:.0e} a recorded run may "
+                                  "take: shorten the duration or lower control.rate")])  # fmt: skip
 
-        def strays(derivs: np.ndarray) -> np.ndarray:
-            ext = np.concatenate([derivs[..., 0, :], derivs[..., 1, :]], axis=-1)
-            idx = np.broadcast_to(new[:, None], ext.shape[:2]).reshape(-1)
-            flat = ext.reshape(-1, *ext.shape[2:])
-            out = np.where(
-                seq.in_goal(flat, idx),
-                0.0,
-                np.maximum(seq.excess(flat, idx, options.plan_margin), 0.0),
-            )
-            return out.max(axis=-1).reshape(ext.shape[:2])
 
-        ref, feasible = planner.plan(measured[rows], goal, state.t[rows], constraint=strays)
+@dataclass(frozen=True)
+class _World:
+    """What the robots navigate: the target, every obstacle (static and moving) and the
+    moving ones alone, the robot's radius (None: its body radius)."""
+
+    target: MapTarget | None
+    obstacles: tuple[Obstacle | shapely.Geometry, ...]
+    moving: tuple[Obstacle, ...]
+    radius: float | None
+
+
+@dataclass(frozen=True)
+class _Disturbance:
+    """Pushes per robot (or None), the simulated robot and the sensor noise from ``rng``."""
+
+    pushes: Sequence[Sequence[Push]] | None
+    plant: Ballbot
+    noise: SensorNoise | None
+    rng: np.random.Generator | None
+
+    def push_table(self, robots: int) -> np.ndarray:
+        """The pushes as (B, M, 4) rows ``[t, fx, fy, duration]`` (zero forces past each
+        robot's own)."""
+        pushes = self.pushes or [[] for _ in range(robots)]
+        table = np.zeros((robots, max([1, *(len(p) for p in pushes)]), 4))
+        for b, robot_pushes in enumerate(pushes):
+            for i, p in enumerate(robot_pushes):
+                table[b, i] = (p.t, p.fx, p.fy, p.duration)
+        return table
+
+    def noise_chunk(self, robots: int) -> np.ndarray:
+        """The sensor noise of the next :data:`_CHUNK` steps (chunk, B, 8): drawn in order,
+        so the stream is the one that steps drawing ``SensorNoise.sample`` each would give."""
+        if self.noise is None:
+            return np.zeros((_CHUNK, robots, 8))
+        return np.stack([self.noise.sample(self.rng, robots) for _ in range(_CHUNK)])
+
+
+class _Run:
+    """One execution: the batch's state (:class:`~ballbotnav.execution.loop.Robots`) and the
+    Python side of the state machine (activation, replanning, waiting, looking)."""
+
+    def __init__(
+        self,
+        bot: Ballbot,
+        sequence: Sequence[Domain],
+        start: np.ndarray,
+        world: _World,
+        options: ExecutionOptions,
+        planner: PolicyPlanner,
+        replanner: Replanner | None,
+        disturbance: _Disturbance,
+    ) -> None:
+        self.options, self.planner, self.replanner = options, planner, replanner
+        self.disturbance = disturbance
+        rp = bot.params
+        self.r = rp.ball_radius
+        self.radius = rp.body_radius if world.radius is None else world.radius
+        universe = tuple(replanner.domains) if replanner is not None else tuple(sequence)
+        # The replanner's arrays are the kept domains': built once for the run.
+        self.arrays = getattr(replanner, "arrays", None) or DomainArrays.from_domains(universe)
+        self.ids = tuple(d.id for d in universe)
+        self.world = world
+        self.geometry = ObstacleGeometry.from_obstacles(world.obstacles)
+        moving = bool(world.moving)
+        self.blocker = replanner if moving and isinstance(replanner, BlockingReplanner) else None
+        self.blocked = np.zeros(len(universe), dtype=bool)
+        self.rob = self._robots(start, [self.ids.index(d.id) for d in sequence])
+        target = world.target
+        self.limits = loop.Limits(
+            options.fall_lean,
+            options.reach_speed,
+            np.array([-1.0, -1.0, -1.0])
+            if target is None
+            else np.array([*np.asarray(target.position, float), target.tolerance]),
+            float(self.radius),
+        )
+        plant = disturbance.plant
+        self.plant = loop.Plant(
+            plant.p, plant.friction, control_gains(bot), rp.torque_limit or 0.0,
+            float(rp.control_rate), self.r, rp.com_height,
+        )  # fmt: skip
+        B = len(start)
+        self.executed: list[list[str]] = [[] for _ in range(B)]
+        self.switches: list[list[Switch]] = [[] for _ in range(B)]
+        self.events: list[list[Event]] = [[] for _ in range(B)]
+        self.replans = np.zeros(B, dtype=int)
+        self.returned = np.zeros(B, dtype=bool)  # sent to a rest point since the last plan
+
+    def _robots(self, start: np.ndarray, sequence: list[int]) -> loop.Robots:
+        """The batch at rest at its start, its reference holding it where it is."""
+        B, S = len(start), len(self.ids)
+        ext = external_state(start, self.r)
+        hold = Reference.hold(ext[:, :2], self.planner.k_hat)
+        paths = np.full((B, S), -1, dtype=np.int64)
+        paths[:, : len(sequence)] = sequence
+        return loop.Robots(
+            y=start.copy(), integ=np.zeros((B, 2)), t=np.zeros(B),
+            steps=np.zeros(B, dtype=np.int64), coef=hold.coefficients.copy(),
+            dur=hold.duration.copy(), t0=hold.start.copy(), K=hold.gain.copy(), paths=paths,
+            active=np.full(B, -1, dtype=np.int64), dom=np.zeros(B, dtype=np.int64),
+            last=np.full(B, len(sequence) - 1, dtype=np.int64),
+            mode=np.full(B, Mode.HOLDING, dtype=np.int8), seen=np.zeros(B, dtype=bool),
+            hold_until=np.zeros(B), retry_at=np.zeros(B),
+            outcome=np.full(B, Outcome.RUNNING, dtype=np.int8), end_time=np.full(B, np.nan),
+            max_lean=np.zeros(B), trigger=np.zeros(B, dtype=np.int8),
+            nxt=np.zeros(B, dtype=np.int64), meas=start.copy(), ext=ext, true=ext.copy(),
+        )  # fmt: skip
+
+    # -- references ----------------------------------------------------------------------
+
+    def _reference(self, rows: np.ndarray) -> Reference:
+        rob = self.rob
+        return Reference(rob.coef[rows], rob.dur[rows], rob.t0[rows], rob.K[rows])
+
+    def _set_reference(self, rows: np.ndarray, ref: Reference) -> None:
+        rob = self.rob
+        rob.coef[rows], rob.dur[rows] = ref.coefficients, ref.duration
+        rob.t0[rows], rob.K[rows] = ref.start, ref.gain
+
+    def _stop_reference(self, rows: np.ndarray, where: np.ndarray | None = None) -> Reference:
+        """Station-keeping references: balance to a stop where the robot is, or at ``where``
+        (rows, 2)."""
+        y, t = self.rob.y[rows], self.rob.t[rows]
+        here = external_state(y, self.r)[:, :2] if where is None else where
+        return self.planner.plan(y, goal_boundary(here, 0.0), t)[0]
+
+    # -- activation (Sec. IV-E) ----------------------------------------------------------
+
+    def activate(self, rows: np.ndarray, along: np.ndarray) -> None:
+        """Activate the policies at positions ``along`` of the rows' paths: plan, from the
+        measured entering state, the trajectory to the policy's goal inside D'."""
+        rob, a = self.rob, self.arrays
+        new = rob.paths[rows, along]
+        goal = goal_boundary(a.goal_position[new], a.goal_velocity[new])
+        ref, feasible = self.planner.plan(
+            rob.meas[rows], goal, rob.t[rows], constraint=self._strays(new)
+        )
         if not feasible.all():
             log.warning(
                 "%d of %d activations: no duration keeps the plan inside D' (%s); "
                 "tracking the plan that strays least",
                 (~feasible).sum(),
                 len(rows),
-                ", ".join(sorted({seq.ids[j] for j in new[~feasible]})),
+                ", ".join(sorted({self.ids[j] for j in new[~feasible]})),
             )
-        for b, j in zip(rows, new, strict=True):
-            prev = seq.ids[dom[b]] if active[b] >= 0 and not recovering[b] else None
-            switches[b].append((float(state.t[b]), prev, seq.ids[j]))
-            executed[b].append(seq.ids[j])
-        reference = reference.replace_rows(rows, ref)
-        active[rows], dom[rows] = steps_along, new
-        recovering[rows] = False
-        seen_goal[rows] = False
+        for b, j in zip(rows.tolist(), new.tolist(), strict=True):
+            following = rob.active[b] >= 0 and rob.mode[b] == Mode.FOLLOWING
+            source = self.ids[rob.dom[b]] if following else None
+            self.switches[b].append(Switch(float(rob.t[b]), source, self.ids[j]))
+            self.executed[b].append(self.ids[j])
+        self._set_reference(rows, ref)
+        rob.active[rows], rob.dom[rows] = along, new
+        rob.mode[rows] = Mode.FOLLOWING
+        rob.seen[rows] = False
 
-    def stop_reference(rows: np.ndarray, where: np.ndarray | None = None) -> Reference:
-        """Station-keeping references: balance to a stop where the robot is, or at ``where``
-        (rows, 2)."""
-        here = external_state(state.y[rows], r)[:, :2] if where is None else where
-        return planner.plan(state.y[rows], goal_boundary(here, 0.0), state.t[rows])[0]
+    def _strays(self, new: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        """The planner's constraint for activations of domains ``new``: how far sampled
+        planned states, until they reach G, stray beyond D' less the plan margin."""
+        a, margin = self.arrays, self.options.plan_margin
 
-    def hold(rows: np.ndarray, ref: Reference, *, kind: str = "recover", detail: str = "") -> None:
-        """Follow the station-keeping references ``ref`` (see :func:`stop_reference`) from now
-        on; recorded as an event of ``kind``."""
-        nonlocal reference
-        reference = reference.replace_rows(rows, ref)
-        recovering[rows] = True
-        hold_until[rows] = state.t[rows] + ref.duration
-        for b in rows:
-            events[b].append((float(state.t[b]), kind, detail))
+        def strays(derivs: np.ndarray) -> np.ndarray:
+            ext = np.concatenate([derivs[..., 0, :], derivs[..., 1, :]], axis=-1)
 
-    def in_track(points: np.ndarray, b: int) -> bool:
+            def rows(values: np.ndarray) -> np.ndarray:
+                # One domain per robot, broadcast over its candidates and samples.
+                v = values[new]
+                return v.reshape(len(new), *([1] * (ext.ndim - 2)), *v.shape[1:])
+
+            local = to_local(ext, rows(a.goal_position), rows(a.goal_velocity), rows(a.heading))
+            excess = outer_excess_local(
+                local, rows(a.semi_axes), rows(a.cone_length), rows(a.outer_scale), margin
+            )
+            out = np.where(in_goal_local(local, rows(a.goal_set)), 0.0, np.maximum(excess, 0.0))
+            return out.max(axis=-1)
+
+        return strays
+
+    # -- station keeping and waiting -----------------------------------------------------
+
+    def _hold(self, b: int, ref: Reference, event: Event, mode: Mode = Mode.RECOVERING) -> None:
+        """Follow the station-keeping reference ``ref`` of robot b from now on."""
+        rob, one = self.rob, np.array([b])
+        self._set_reference(one, ref)
+        rob.mode[b] = mode
+        rob.hold_until[b] = rob.t[b] + ref.duration[0]
+        self.events[b].append(event)
+
+    def _in_track(self, points: np.ndarray, b: int) -> bool:
         """Whether a moving obstacle will ever, from robot b's time on, come within reach of
         the robot's disc at any of the positions (n, 2)."""
-        reach = radius + _WAIT_MARGIN
-        return any(o.comes_within(points, float(state.t[b]), reach).any() for o in moving)
+        reach, t = self.radius + _WAIT_MARGIN, float(self.rob.t[b])
+        return any(o.comes_within(points, t, reach).any() for o in self.world.moving)
 
-    def in_the_way(rows: np.ndarray, ref: Reference) -> np.ndarray:
-        """Whether a moving obstacle will ever touch the robot's disc anywhere along the
-        planned stops ``ref`` of ``rows`` (a waiting robot stays until the path is clear)."""
-        track = ref.positions(np.linspace(0.0, 1.0, _TRACK_SAMPLES))
-        return np.array([in_track(track[k], int(b)) for k, b in enumerate(rows)])
+    def _in_the_way(self, b: int, ref: Reference) -> bool:
+        """Whether a moving obstacle will ever touch the robot's disc along the planned stop
+        ``ref`` of robot b (a waiting robot stays until the path is clear)."""
+        return self._in_track(ref.positions(np.linspace(0.0, 1.0, _TRACK_SAMPLES))[0], b)
 
-    def clear_of(b: int) -> Callable[[np.ndarray], bool] | None:
-        """A test that the end of a track (n, 2) lies off every moving obstacle's track from
-        robot b's time on, or None without moving obstacles. Only the end counts: a robot
-        already in an obstacle's track must be able to leave it."""
-        return (lambda track: not in_track(track[-1:], b)) if moving else None
+    def _rest_stop(self, b: int) -> Reference | None:
+        """Station keeping for robot b at the nearest rest point (off every moving obstacle's
+        track, if there are any; only the end counts, a robot already in a track must be able
+        to leave it), or None if there is none."""
+        if self.replanner is None:
+            return None
+        clear = (lambda track: not self._in_track(track[-1:], b)) if self.world.moving else None
+        rest = self.replanner.rest_point(self.rob.ext[b], clear=clear)
+        return None if rest is None else self._stop_reference(np.array([b]), np.array([rest]))
 
-    def rest_stop(one: np.ndarray) -> Reference | None:
-        """Station keeping for robot ``one`` at the nearest rest point (off every moving
-        obstacle's track, if there are any), or None if there is none."""
-        b = int(one[0])
-        rest = None if replanner is None else replanner.rest_point(ext[b], clear=clear_of(b))
-        return None if rest is None else stop_reference(one, np.asarray(rest, float)[None])
-
-    def wait(one: np.ndarray, *, may_follow: bool) -> None:
+    def _wait(self, b: int, *, may_follow: bool) -> None:
         """Start waiting for a path to open, station keeping where the robot stops. If a
         moving obstacle will pass there, a robot on its way (``may_follow``) carries on along
         its path, which may clear the track in time; one already stopping waits at the
         nearest rest point clear of the track; with neither, it looks again next period."""
-        b = int(one[0])
-        current = reference.take(one)
-        ref: Reference | None = current
+        rob = self.rob
+        stopping = rob.mode[b] in (Mode.RECOVERING, Mode.WAITING)
+        ref: Reference | None = self._reference(np.array([b]))
         # A robot already stopping keeps its station keeping unless an obstacle will pass there.
-        if not recovering[b] or in_the_way(one, current)[0]:
-            here = stop_reference(one)
-            ref = here
-            if in_the_way(one, here)[0]:
-                if may_follow and not recovering[b]:
+        if not stopping or self._in_the_way(b, ref):
+            ref = self._stop_reference(np.array([b]))
+            if self._in_the_way(b, ref):
+                if may_follow and not stopping:
                     return
-                ref = rest_stop(one)
+                ref = self._rest_stop(b)
         if ref is None:
-            retry_at[b] = state.t[b] + options.look_period
+            rob.retry_at[b] = rob.t[b] + self.options.look_period
             return
-        waiting[b] = True
-        detail = ", ".join(seq.ids[i] for i in np.flatnonzero(blocked))
-        hold(one, ref, kind="wait", detail=detail)
+        blocked = tuple(self.ids[i] for i in np.flatnonzero(self.blocked))
+        self._hold(b, ref, Wait(float(rob.t[b]), blocked), Mode.WAITING)
 
-    def replan(rows: np.ndarray, ext: np.ndarray, *, when_none: str) -> None:
-        """New paths for ``rows`` from their states. Without one: when the blocking by moving
-        obstacles is why, wait; otherwise as ``when_none`` says: "hold" (the robot strayed:
-        station keeping), "settled" (it has stopped: go to a domain's rest point once, else
-        lost), "follow" (a look found its path blocked; it does not wait where a moving
-        obstacle will pass) or "lost"."""
-        for b in rows:
-            if replanner is None:
+    # -- replanning (Sec. IV-D) ----------------------------------------------------------
+
+    def replan(self, rows: np.ndarray, ask: Ask) -> None:
+        """New paths for ``rows`` from their measured states; without one, what
+        :func:`~ballbotnav.execution.modes.transition` says."""
+        rob = self.rob
+        for b in rows.tolist():
+            if self.replanner is None:
                 # Without a replanner a run is the convergence test of one sequence: leaving
                 # it ends the run (Sec. IV-B: reach G without leaving D').
-                outcome[b], end_time[b] = "lost", float(state.t[b])
+                self._end(b, Outcome.LOST)
                 continue
-            path = replanner.replan(ext[b])
-            if path:
-                paths[b] = -1
-                paths[b, : len(path)] = path
-                active[b], last[b] = -1, len(path) - 1
-                replans[b] += 1
-                returned[b] = waiting[b] = False
-                events[b].append(
-                    (float(state.t[b]), "replan", " -> ".join(seq.ids[i] for i in path))
-                )
-                activate(np.array([b]), np.array([0]))
-                continue
-            # A waiting robot is judged where it will stand, at rest at the end of its
-            # station keeping: on the way there its state may leave every domain for a while.
-            probe = ext[b]
-            if waiting[b]:
-                stop = reference.take(np.array([b])).positions(np.array([1.0]))[0, 0]
-                probe = np.r_[stop, 0.0, 0.0]
-            if blocker is not None and blocked.any() and blocker.blocked_only(probe):
-                # A path opens once the obstacle has passed: wait for it.
-                if not waiting[b]:
-                    wait(np.array([b]), may_follow=when_none == "follow")
-                continue
-            if waiting[b]:
-                # The blocking no longer explains why no domain leads on from here: the robot
-                # is stopping, and once settled the recovery below takes over.
-                log.debug("robot %d stops waiting at %.3f s (%s)", b, state.t[b], when_none)
-                waiting[b] = False
-                continue
-            if when_none == "hold" and not recovering[b]:
-                one = np.array([b])
-                # Pushed into a moving obstacle's track, it stops beside it if it can.
-                here = stop_reference(one)
-                hold(one, (rest_stop(one) or here) if in_the_way(one, here)[0] else here)
-                continue
-            one = np.array([b])
-            ref = rest_stop(one) if when_none == "settled" and not returned[b] else None
-            if ref is not None:
-                returned[b] = True
-                hold(one, ref)
-            else:
-                outcome[b], end_time[b] = "lost", float(state.t[b])
-
-    def look(running: np.ndarray, blocker: BlockingReplanner, horizon: float) -> None:
-        """Update the blocking; replan robots whose remaining path holds a blocked domain,
-        and retry for the waiting ones."""
-        nonlocal blocked
-        if blocker.block(float(state.t[running].max()), horizon):
-            blocked = np.asarray(blocker.blocked, dtype=bool)
-        ahead = (np.arange(paths.shape[1]) >= active[:, None]) & (paths >= 0)
-        on_path = (blocked[np.maximum(paths, 0)] & ahead).any(axis=1)
-        rows = np.flatnonzero(running & ((~recovering & on_path) | waiting))
-        if rows.size:
-            replan(rows, ext, when_none="follow")
-
-    first = _furthest(_along(seq.classify(ext, dom)[0], paths), active)
-    covered = first >= 0
-    if covered.any():
-        activate(np.flatnonzero(covered), first[covered])
-    if (~covered).any():
-        replan(np.flatnonzero(~covered), ext, when_none="lost")
-
-    n_max = math.ceil(options.duration / dt)
-    logs: list[StepLog] = []
-    policy_log: list[np.ndarray] = []
-    steps = np.zeros(B, dtype=int)
-    for k in range(n_max):
-        running = outcome == _RUNNING
-        if not running.any():
-            break
-        if progress is not None and k % _PROGRESS_EVERY == 0:
-            progress(float(state.t.max()), seq.ids[dom[0]])
-        if blocker is not None and horizon is not None and k % look_every == 0:
-            look(running, blocker, horizon)
-        if record:
-            policy_log.append(np.where(running & ~recovering, dom, -1))
-        force = None
-        if pushes is not None:
-            force = bot.push_force(state.y[:, :4], push_forces(pushes, state.t))
-        noise = None if sensor_noise is None else sensor_noise.sample(rng, B)
-        step = run_closed_loop(
-            plant,
-            state,
-            reference,
-            1,
-            force=force,
-            noise=noise,
-            mask=running,
-            record=record,
-            gains_of=bot,
-        )
-        if record:
-            logs.append(step)
-        steps[running] += 1
-        true_ext = external_state(state.y, r)
-        # Switching and replanning go by what the robot measures; outcomes by the truth.
-        measured = state.y if noise is None else state.y + noise
-        ext = external_state(measured, r)
-        lean = np.hypot(state.y[:, 2], state.y[:, 3])
-        max_lean = np.where(running, np.maximum(max_lean, lean), max_lean)
-
-        inside, in_outer, in_goal = seq.classify(ext, dom)
-        on_path = _along(inside, paths)
-        nxt = _furthest(on_path, np.where(recovering, -1, active))
-        moving_on = running & ~recovering & (nxt > active)
-        if moving_on.any():
-            rows = np.flatnonzero(moving_on)
-            activate(rows, nxt[rows])
-            inside, in_outer, in_goal = seq.classify(ext, dom)
-            on_path = _along(inside, paths)
-
-        ended = np.full(B, _RUNNING, dtype=object)
-        final = (active == last) & ~recovering
-        if target is not None:
-            near = np.linalg.norm(true_ext[:, :2] - target.position, axis=1) <= target.tolerance
-            slow = np.linalg.norm(true_ext[:, 2:], axis=1) < options.reach_speed
-            # Station keeping that ends at rest within the tolerance has arrived too: near the
-            # tip of the final cone no domain may contain a robot that stopped slightly aside.
-            arrived = (final | recovering) & near & slow
-        else:
-            arrived = final & (in_goal if noise is None else seq.in_goal(true_ext, dom))
-        ended[arrived] = "reached"
-        hit = np.zeros(B, dtype=bool)
-        if obstacle_union is not None:
-            hit |= shapely.distance(obstacle_union, shapely.points(true_ext[:, :2])) < radius
-        for obstacle in moving:
-            hit |= obstacle.distance(true_ext[:, :2], state.t) < radius
-        ended[hit] = "collision"
-        # A state that is no longer finite has diverged: the robot is down.
-        ended[(lean > options.fall_lean) | ~np.isfinite(state.y).all(axis=1)] = "fell"
-        finished = running & (ended != _RUNNING)
-        outcome[finished] = ended[finished]
-        end_time[finished] = state.t[finished]
-
-        seen_goal |= in_goal
-        # A final policy whose goal set was reached is finishing: drifting out of its narrow
-        # tip is not leaving it (the run ends lost only before G is reached).
-        astray = (
-            running
-            & ~finished
-            & ~recovering
-            & ~(in_outer | in_goal)
-            & ~on_path.any(axis=1)
-            & ~(seen_goal & (active == last))
-        )
-        if astray.any():
-            replan(np.flatnonzero(astray), ext, when_none="hold")
-        settled = (
-            running
-            & ~finished
-            & recovering
-            & (np.linalg.norm(ext[:, 2:], axis=1) < options.reach_speed)
-            & (state.t >= np.maximum(hold_until, retry_at))
-        )
-        if target is not None:
-            # Station keeping within the goal tolerance goes on until the robot is at rest.
-            settled &= ~near
-        # A waiting robot retries when it looks; it has not settled anywhere.
-        settled &= ~waiting
-        if settled.any():
-            replan(np.flatnonzero(settled), ext, when_none="settled")
-    still = outcome == _RUNNING
-    outcome[still], end_time[still] = "timeout", state.t[still]
-
-    result = Execution(
-        sequence=seq.ids,
-        outcome=outcome.astype(str),
-        end_time=end_time,
-        final_state=state.y.copy(),
-        executed=executed,
-        switches=switches,
-        steps=steps,
-        max_lean=max_lean,
-        replans=replans,
-        events=events,
-    )
-    if record and logs:
-        result.log = StepLog(
-            *(
-                np.concatenate([getattr(s, f) for s in logs], axis=1)
-                for f in ("y", "tau", "phi_des", "x_des", "v_des")
+            path = self.replanner.replan(rob.ext[b])
+            mode = Mode(rob.mode[b])
+            action = transition(
+                mode,
+                ask,
+                path=bool(path),
+                blocking_explains=not path and self._blocking_explains(b),
+                returned=bool(self.returned[b]),
             )
+            self._apply(b, action, ask, path)
+
+    def _blocking_explains(self, b: int) -> bool:
+        """Whether moving obstacles' blocking is why robot b has no path. A waiting robot is
+        judged where it will stand, at rest at the end of its station keeping: on the way
+        there its state may leave every domain for a while."""
+        if self.blocker is None or not self.blocked.any():
+            return False
+        probe = self.rob.ext[b]
+        if self.rob.mode[b] == Mode.WAITING:
+            stop = self._reference(np.array([b])).positions(np.array([1.0]))[0, 0]
+            probe = np.r_[stop, 0.0, 0.0]
+        return self.blocker.blocked_only(probe)
+
+    def _apply(self, b: int, action: Action, ask: Ask, path: list[int] | None) -> None:
+        """Carry out a transition of robot b."""
+        rob, one, t = self.rob, np.array([b]), float(self.rob.t[b])
+        if action is Action.FOLLOW:
+            rob.paths[b] = -1
+            rob.paths[b, : len(path)] = path
+            rob.active[b], rob.last[b] = -1, len(path) - 1
+            rob.mode[b] = Mode.HOLDING
+            self.replans[b] += 1
+            self.returned[b] = False
+            self.events[b].append(Replan(t, tuple(self.ids[i] for i in path)))
+            self.activate(one, np.array([0]))
+        elif action is Action.WAIT:
+            self._wait(b, may_follow=ask is Ask.LOOK)
+        elif action is Action.STOP_WAITING:
+            # The blocking no longer explains why no domain leads on from here: the robot
+            # is stopping, and once settled the recovery takes over.
+            log.debug("robot %d stops waiting at %.3f s (%s)", b, t, ask.value)
+            rob.mode[b] = Mode.RECOVERING
+        elif action is Action.HOLD:
+            # Pushed into a moving obstacle's track, it stops beside it if it can.
+            here = self._stop_reference(one)
+            ref = (self._rest_stop(b) or here) if self._in_the_way(b, here) else here
+            self._hold(b, ref, Recover(t))
+        elif action is Action.GO_TO_REST and (ref := self._rest_stop(b)) is not None:
+            self.returned[b] = True
+            self._hold(b, ref, Recover(t))
+        elif action is not Action.KEEP:
+            self._end(b, Outcome.LOST)
+
+    def _end(self, b: int, outcome: Outcome) -> None:
+        rob = self.rob
+        rob.outcome[b], rob.end_time[b], rob.mode[b] = outcome, rob.t[b], Mode.DONE
+
+    def look(self) -> None:
+        """Update the blocking by moving obstacles; replan the robots whose remaining path
+        holds a blocked domain, and retry for the waiting ones."""
+        rob = self.rob
+        running = rob.outcome == Outcome.RUNNING
+        if self.blocker.block(float(rob.t[running].max()), self.options.look_ahead):
+            self.blocked = np.asarray(self.blocker.blocked, dtype=bool)
+        ahead = (np.arange(rob.paths.shape[1]) >= rob.active[:, None]) & (rob.paths >= 0)
+        on_path = (self.blocked[np.maximum(rob.paths, 0)] & ahead).any(axis=1)
+        following = (rob.mode != Mode.RECOVERING) & (rob.mode != Mode.WAITING)
+        rows = np.flatnonzero(running & ((following & on_path) | (rob.mode == Mode.WAITING)))
+        if rows.size:
+            self.replan(rows, Ask.LOOK)
+
+    # -- the run -------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Activate, for each robot, the furthest policy of its sequence containing its start;
+        a robot outside every one asks for a path."""
+        rob, table = self.rob, self.arrays.table
+        first = np.array(
+            [loop.furthest(table, rob, b, *rob.ext[b]) for b in range(len(rob.y))], dtype=int
         )
-        result.policy = np.stack(policy_log, axis=1)
-    return result
+        covered = first >= 0
+        if covered.any():
+            self.activate(np.flatnonzero(covered), first[covered])
+        if (~covered).any():
+            self.replan(np.flatnonzero(~covered), Ask.START)
+
+    def loop(self, record: bool, progress: Progress | None) -> None:
+        """Advance the batch in the compiled loop, handling its triggers, the looks and the
+        progress reports between its calls, until every run has ended or time is up."""
+        rob, B = self.rob, len(self.rob.y)
+        n_max = math.ceil(self.options.duration / self.options_dt)
+        look_every = max(1, round(self.options.look_period / self.options_dt))
+        looking = self.blocker is not None and self.options.look_ahead is not None
+        pushes = self.disturbance.push_table(B)
+        obstacles = self.geometry.arrays
+        self.recording = _Recording(B, n_max if record else 0)
+        k, noise_k0, noise = 0, 0, self.disturbance.noise_chunk(B)
+        while k < n_max and (rob.outcome == Outcome.RUNNING).any():
+            if progress is not None and k % _PROGRESS_EVERY == 0:
+                progress(float(rob.t.max()), self.ids[rob.dom[0]])
+            if looking and k % look_every == 0:
+                self.look()
+            if k >= noise_k0 + _CHUNK:
+                noise_k0, noise = k, self.disturbance.noise_chunk(B)
+            stop = min(n_max, noise_k0 + _CHUNK, _next(k, look_every) if looking else n_max)
+            if progress is not None:
+                stop = min(stop, _next(k, _PROGRESS_EVERY))
+            rec = self.recording.reserve(stop)
+            k = loop.advance(
+                self.plant, self.arrays.table, rob, self.limits, obstacles, pushes, noise,
+                noise_k0, rec, k, stop,
+            )  # fmt: skip
+            self._triggered()
+        self.n_steps = k
+        still = rob.outcome == Outcome.RUNNING
+        rob.outcome[still], rob.end_time[still] = Outcome.TIMEOUT, rob.t[still]
+
+    @property
+    def options_dt(self) -> float:
+        return 1.0 / self.plant.rate
+
+    def _triggered(self) -> None:
+        """Handle the triggers of the last step, in the order of the step's tests: the
+        activations, then the strays, then the settled robots (each resumed in the compiled
+        tests after its handling)."""
+        rob, table = self.rob, self.arrays.table
+        obstacles = self.geometry.arrays
+        entered = np.flatnonzero(rob.trigger == Trigger.ENTERED)
+        if entered.size:
+            self.activate(entered, rob.nxt[entered])
+            for b in entered.tolist():
+                loop.conclude(table, rob, self.limits, obstacles, b, 1)
+        strayed = np.flatnonzero(rob.trigger == Trigger.STRAYED)
+        if strayed.size:
+            self.replan(strayed, Ask.STRAYED)
+            for b in strayed.tolist():
+                if rob.outcome[b] == Outcome.RUNNING:
+                    loop.conclude(table, rob, self.limits, obstacles, b, 2)
+        settled = np.flatnonzero(rob.trigger == Trigger.SETTLED)
+        if settled.size:
+            self.replan(settled, Ask.SETTLED)
+        rob.trigger[:] = Trigger.NONE
+
+    def result(self, record: bool) -> Execution:
+        """The execution's result."""
+        rob = self.rob
+        result = Execution(
+            sequence=self.ids,
+            outcome=np.array([Outcome(o).label for o in rob.outcome]),
+            end_time=rob.end_time.copy(),
+            final_state=rob.y.copy(),
+            executed=self.executed,
+            switches=self.switches,
+            steps=rob.steps.copy(),
+            max_lean=rob.max_lean.copy(),
+            replans=self.replans,
+            events=self.events,
+        )
+        if record and self.n_steps:
+            result.log, result.policy = self.recording.signals(self.n_steps)
+        return result
 
 
-def _along(inside: np.ndarray, paths: np.ndarray) -> np.ndarray:
-    """(B, L): whether each robot's state lies in the domains of its path, in path order."""
-    return inside[np.arange(len(paths))[:, None], np.maximum(paths, 0)] & (paths >= 0)
+def _next(k: int, period: int) -> int:
+    """The first multiple of ``period`` after step ``k``."""
+    return (k // period + 1) * period
 
 
-def _furthest(inside: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """Position of the furthest domain along each path containing the state, if it lies
-    beyond the active one; else the active position."""
-    S = inside.shape[1]
-    ranks = np.where(inside, np.arange(S)[None, :], -1).max(axis=1)
-    return np.where(ranks > active, ranks, active)
+class _Recording:
+    """The recorded signals, preallocated and grown as the run goes (never past its
+    longest possible length)."""
+
+    _FIRST = 4096  # steps allocated at first
+
+    def __init__(self, robots: int, longest: int) -> None:
+        self.robots, self.longest = robots, longest
+        self.arrays = self._empty(min(longest, self._FIRST))
+
+    def _empty(self, n: int) -> loop.Recording:
+        B = self.robots
+        return loop.Recording(
+            np.full((B, n, 8), np.nan), np.full((B, n, 8), np.nan), np.full((B, n), -1)
+        )
+
+    def reserve(self, steps: int) -> loop.Recording:
+        """The arrays, with room for ``steps`` steps if recording."""
+        have = self.arrays.y.shape[1]
+        if self.longest and steps > have:
+            grown = self._empty(min(self.longest, max(steps, 2 * have)))
+            for new, old in zip(grown, self.arrays, strict=True):
+                new[:, :have] = old
+            self.arrays = grown
+        return self.arrays
+
+    def signals(self, n: int) -> tuple[StepLog, np.ndarray]:
+        """The log and the policy indices of the first ``n`` steps."""
+        y, u, policy = (a[:, :n] for a in self.arrays)
+        return StepLog(y, u[..., 0:2], u[..., 2:4], u[..., 4:6], u[..., 6:8]), policy

@@ -49,14 +49,15 @@ class GraphReplanner:
     def __init__(self, plan: Plan) -> None:
         self.domains: tuple[Domain, ...] = tuple(d for d in plan.domains if d.id in plan.graph)
         self._index = {d.id: i for i, d in enumerate(self.domains)}
-        self._arrays = DomainArrays.from_domains(self.domains)
+        # The kept domains' arrays, built once: the executor tests membership on them too.
+        self.arrays = DomainArrays.from_domains(self.domains)
         self._graph: nx.DiGraph = plan.graph
         self._search = DStarLite(plan.graph, {}, plan.goal_domains)
         # The same graph never blocked: whether a path exists but for the blocking.
         self._free = DStarLite(plan.graph, {}, plan.goal_domains)
-        self._obstacles = shapely.union_all([o.shape for o in plan.map.static_obstacles])
+        self._static = plan.map.static_obstacles
         self._moving = plan.map.moving_obstacles
-        self._footprints = shapely.STRtree(self._arrays.footprints(outer=True))
+        self._footprints = shapely.STRtree(self.arrays.footprints(outer=True))
         self._blocked = np.zeros(len(self.domains), dtype=bool)
         self._radius = plan.robot_radius
         xmin, ymin, xmax, ymax = plan.map.bounds
@@ -114,7 +115,7 @@ class GraphReplanner:
         self, search: DStarLite, external: np.ndarray, blocked: NDArray[np.bool_]
     ) -> list[int] | None:
         external = np.asarray(external, float)
-        inside = self._arrays.contains(external) & ~blocked
+        inside = self.arrays.contains(external) & ~blocked
         starts = {
             d.id: math.dist(external[:2], d.goal_position)
             for d, covered in zip(self.domains, inside, strict=True)
@@ -137,12 +138,16 @@ class GraphReplanner:
         and, with ``clear``, whose line (as points (n, 2)) passes ``clear``; or None."""
         here = np.asarray(external, float)[:2]
         for k in np.argsort(np.linalg.norm(self._rest - here, axis=1), kind="stable"):
-            track = shapely.LineString([here, self._rest[k]]).buffer(self._radius)
-            if not self._bounds.contains(track) or track.intersects(self._obstacles):
+            line = shapely.LineString([here, self._rest[k]])
+            if not self._bounds.contains(line.buffer(self._radius)) or self._hits(line):
                 continue
             if clear is None or clear(np.linspace(here, self._rest[k], _LINE_SAMPLES)):
                 return self._rest[k].copy()
         return None
+
+    def _hits(self, line: shapely.LineString) -> bool:
+        """Whether the robot's disc along ``line`` touches a static obstacle (circles exact)."""
+        return any(o.clearance(line) < self._radius for o in self._static)
 
 
 def _rest_point(domain: Domain) -> np.ndarray | None:

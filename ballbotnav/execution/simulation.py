@@ -13,20 +13,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import shapely
 
-from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise, perturb_robot
-from ballbotnav.execution.executor import (
-    Execution,
-    ExecutionOptions,
-    MapTarget,
-    Progress,
-    execute,
-    external_state,
-    upright_states,
-)
+from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress, execute
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.io.scenario import Scenario
 from ballbotnav.planning.plan import Plan, plan_navigation
@@ -101,8 +92,8 @@ def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: 
         Ballbot(scenario.robot),
         plan.sequence,
         starts,
-        target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
-        obstacles=[o.shape for o in world.static_obstacles],
+        target=world.target,
+        obstacles=world.static_obstacles,
         moving_obstacles=world.moving_obstacles,
         robot_radius=plan.robot_radius,
         replanner=GraphReplanner(plan),
@@ -201,11 +192,10 @@ def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None
     # detected) ends the last one.
     y = np.concatenate([ex.log.y[0, :n], ex.final_state[:1]])
     xy = external_state(y, sim.robot.ball_radius)[:, :2]
-    times = np.arange(n + 1) * sim.robot.control_dt
+    times = np.arange(n + 1) / sim.robot.control_rate
     gaps = [obstacle.distance(xy, times).min() for obstacle in moving]
     if static:
-        union = shapely.union_all([o.shape for o in static])
-        gaps.append(shapely.distance(union, shapely.points(xy)).min())
+        gaps.append(world.static_geometry.distance(xy).min())
     return float(min(gaps) - sim.plan.robot_radius)
 
 
@@ -216,13 +206,9 @@ def _events(sim: Simulation) -> list[dict[str, Any]]:
         for p in sim.pushes
     ]
     ex = sim.execution
-    # The executor's event details: a replan's new path, a wait's blocked domains.
-    details = {"replan": ("path", " -> "), "wait": ("blocked", ", ")}
     if ex is not None:
-        events += [{"t": t, "kind": "switch", "from": a, "to": b} for t, a, b in ex.switches[0]]
-        for t, kind, detail in ex.events[0]:
-            key, separator = details.get(kind, ("", ""))
-            events.append({"t": t, "kind": kind, **({key: detail.split(separator)} if key else {})})
+        events += [{**s.to_document(), "kind": "switch"} for s in ex.switches[0]]
+        events += [e.to_document() for e in ex.events[0]]
     order = {"push": 0, "recover": 1, "wait": 2, "replan": 3, "switch": 4}
     return sorted(events, key=lambda e: (e["t"], order[e["kind"]]))
 
@@ -255,7 +241,7 @@ def summary_document(
         rest = {
             "time_to_goal": float(ex.end_time[0]) if sim.outcome == "reached" else None,
             "executed": ex.executed[0],
-            "switches": [{"t": t, "from": a, "to": b} for t, a, b in ex.switches[0]],
+            "switches": [s.to_document() for s in ex.switches[0]],
             "duration": float(ex.end_time[0]),
             "steps": int(ex.steps[0]),
             "max_lean_deg": math.degrees(float(ex.max_lean[0])),

@@ -27,9 +27,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from functools import cached_property
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:
@@ -41,10 +43,15 @@ __all__ = [
     "FOOTPRINT_SEGMENTS",
     "Domain",
     "DomainArrays",
+    "DomainTable",
     "footprint_coords",
     "from_local",
+    "gauge_kernel",
     "gauge_local",
     "goal_set_corners",
+    "in_goal_kernel",
+    "in_goal_local",
+    "inside_kernel",
     "inside_local",
     "outer_excess_local",
     "scale_about_reference",
@@ -91,12 +98,68 @@ def to_local(
     )
 
 
-def _cross_section(local: NDArray[np.float64], axes: NDArray[np.float64]) -> NDArray[np.float64]:
-    return (
-        (local[..., 1] / axes[..., 1]) ** 2
-        + (local[..., 2] / axes[..., 2]) ** 2
-        + (local[..., 3] / axes[..., 3]) ** 2
-    )
+@njit(cache=True)
+def inside_kernel(l0, l1, l2, l3, a0, a1, a2, a3, h):  # pragma: no cover - compiled
+    """Whether one local state lies in the ice-cream hypercone (see :func:`inside_local`)."""
+    d = -l0
+    c = (l1 / a1) * (l1 / a1) + (l2 / a2) * (l2 / a2) + (l3 / a3) * (l3 / a3)
+    cone = d <= h and c <= (d / h) * (d / h)
+    cap = d > h and ((d - h) / a0) * ((d - h) / a0) + c <= 1.0
+    return d >= 0.0 and (cone or cap)
+
+
+@njit(cache=True)
+def gauge_kernel(l0, l1, l2, l3, a0, a1, a2, a3, h):  # pragma: no cover - compiled
+    """The gauge of one local state (see :func:`gauge_local`)."""
+    e = -l0 - h
+    q2 = (l1 / a1) * (l1 / a1) + (l2 / a2) * (l2 / a2) + (l3 / a3) * (l3 / a3)
+    if e >= 0.0:
+        return math.sqrt((e / a0) * (e / a0) + q2)
+    return math.sqrt(q2) - e / h
+
+
+@njit(cache=True)
+def in_goal_kernel(l0, l1, l2, l3, eps_p, eps_v):  # pragma: no cover - compiled
+    """Whether one local state lies in the goal-set box (see :func:`in_goal_local`)."""
+    return abs(l0) <= eps_p and abs(l1) <= eps_p and abs(l2) <= eps_v and abs(l3) <= eps_v
+
+
+@njit(cache=True)
+def _inside_rows(local, axes, h, out):  # pragma: no cover - compiled
+    for n in range(local.shape[0]):
+        s, a = local[n], axes[n]
+        out[n] = inside_kernel(s[0], s[1], s[2], s[3], a[0], a[1], a[2], a[3], h[n])
+
+
+@njit(cache=True)
+def _gauge_rows(local, axes, h, out):  # pragma: no cover - compiled
+    for n in range(local.shape[0]):
+        s, a = local[n], axes[n]
+        out[n] = gauge_kernel(s[0], s[1], s[2], s[3], a[0], a[1], a[2], a[3], h[n])
+
+
+@njit(cache=True)
+def _in_goal_rows(local, eps, out):  # pragma: no cover - compiled
+    for n in range(local.shape[0]):
+        s = local[n]
+        out[n] = in_goal_kernel(s[0], s[1], s[2], s[3], eps[n, 0], eps[n, 1])
+
+
+def _rows(local: ArrayLike, per_row: ArrayLike, scalar: ArrayLike | None = None) -> tuple:
+    """Local states (..., 4), per-state parameters (..., m) and optional (...) broadcast
+    together and flattened into rows for a compiled kernel; and the result's shape."""
+    local = np.asarray(local, dtype=float)
+    per_row = np.asarray(per_row, dtype=float)
+    shape = np.broadcast_shapes(local.shape[:-1], per_row.shape[:-1])
+    if scalar is not None:
+        scalar = np.asarray(scalar, dtype=float)
+        shape = np.broadcast_shapes(shape, scalar.shape)
+        scalar = np.ascontiguousarray(np.broadcast_to(scalar, shape)).reshape(-1)
+    flat = [
+        np.ascontiguousarray(np.broadcast_to(a, (*shape, a.shape[-1]))).reshape(-1, a.shape[-1])
+        for a in (local, per_row)
+    ]
+    return (*flat, scalar), shape
 
 
 def inside_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> NDArray[np.bool_]:
@@ -114,16 +177,13 @@ def inside_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> N
     Returns
     -------
     ndarray of bool, shape (...)
-        ``d >= 0`` and either ``d <= h, c <= (d/h)^2`` or ``d > h, ((d-h)/a_u)^2 + c <= 1``.
+        ``d >= 0`` and either ``d <= h, c <= (d/h)^2`` or ``d > h, ((d-h)/a_u)^2 + c <= 1``,
+        with ``d = -d_u`` and ``c = (d_w/a_v)^2 + (d_vu/a_du)^2 + (d_vw/a_dv)^2``.
     """
-    local = np.asarray(local, dtype=float)
-    axes = np.asarray(axes, dtype=float)
-    h = np.asarray(cone_length, dtype=float)
-    d = -local[..., 0]
-    c = _cross_section(local, axes)
-    cone = (d <= h) & (c <= (d / h) ** 2)
-    cap = (d > h) & (((d - h) / axes[..., 0]) ** 2 + c <= 1.0)
-    return (d >= 0.0) & (cone | cap)
+    (rows, axes_rows, h), shape = _rows(local, axes, cone_length)
+    out = np.empty(len(rows), dtype=bool)
+    _inside_rows(rows, axes_rows, h, out)
+    return out.reshape(shape)
 
 
 def gauge_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> NDArray[np.float64]:
@@ -140,14 +200,20 @@ def gauge_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> ND
     The gauge is continuous, positively homogeneous about the reference point, equal to 1 on
     the boundary, and ``gauge <= 1`` exactly where :func:`inside_local` holds.
     """
-    local = np.asarray(local, dtype=float)
-    axes = np.asarray(axes, dtype=float)
-    h = np.asarray(cone_length, dtype=float)
-    e = -local[..., 0] - h
-    q2 = _cross_section(local, axes)
-    cap = np.sqrt((e / axes[..., 0]) ** 2 + q2)
-    cone = np.sqrt(q2) - e / h
-    return np.where(e >= 0.0, cap, cone)
+    (rows, axes_rows, h), shape = _rows(local, axes, cone_length)
+    out = np.empty(len(rows))
+    _gauge_rows(rows, axes_rows, h, out)
+    return out.reshape(shape)
+
+
+def in_goal_local(local: ArrayLike, goal_set: ArrayLike) -> NDArray[np.bool_]:
+    """Whether local states (..., 4) lie in the goal set G, the box ``|d_u|, |d_w| <= eps_p``,
+    ``|d_vu|, |d_vw| <= eps_v`` about the tip state; ``goal_set`` (..., 2) is ``[eps_p,
+    eps_v]``."""
+    (rows, eps, _), shape = _rows(local, goal_set)
+    out = np.empty(len(rows), dtype=bool)
+    _in_goal_rows(rows, eps, out)
+    return out.reshape(shape)
 
 
 def outer_excess_local(
@@ -312,14 +378,7 @@ class Domain:
 
     def in_goal_set(self, states: ArrayLike) -> NDArray[np.bool_]:
         """Whether states ``(..., 4)`` lie in the goal set G, the box about the tip state."""
-        local = np.abs(self.local(states))
-        eps_p, eps_v = self.goal_set
-        return (
-            (local[..., 0] <= eps_p)
-            & (local[..., 1] <= eps_p)
-            & (local[..., 2] <= eps_v)
-            & (local[..., 3] <= eps_v)
-        )
+        return in_goal_local(self.local(states), self.goal_set)
 
     def goal_set_corners(self) -> NDArray[np.float64]:
         """The 16 corner states of G, shape (16, 4); G ⊂ D(other) iff all 16 are in D."""
@@ -443,6 +502,20 @@ class DomainArrays:
     def __len__(self) -> int:
         return len(self.ids)
 
+    @cached_property
+    def table(self) -> DomainTable:
+        """The arrays the compiled kernels take (:func:`local_kernel`), built once."""
+        return DomainTable(
+            np.ascontiguousarray(self.goal_position),
+            np.ascontiguousarray(self.goal_velocity),
+            np.cos(self.heading),
+            np.sin(self.heading),
+            np.ascontiguousarray(self.semi_axes),
+            np.ascontiguousarray(self.cone_length),
+            np.ascontiguousarray(self.outer_scale),
+            np.ascontiguousarray(self.goal_set),
+        )
+
     def take(self, index: NDArray[np.intp]) -> DomainArrays:
         """The rows ``index``, in that order."""
         return DomainArrays(
@@ -474,3 +547,45 @@ class DomainArrays:
     def reach(self) -> NDArray[np.float64]:
         """Largest distance from each tip to a position in its inner domain D [m]."""
         return np.hypot(self.cone_length + self.semi_axes[:, 0], self.semi_axes[:, 1])
+
+
+class DomainTable(NamedTuple):
+    """Domains' parameters as the compiled kernels take them (see :attr:`DomainArrays.table`):
+    the heading as its cosine and sine, computed once."""
+
+    goal_position: NDArray[np.float64]
+    goal_velocity: NDArray[np.float64]
+    cos: NDArray[np.float64]
+    sin: NDArray[np.float64]
+    semi_axes: NDArray[np.float64]
+    cone_length: NDArray[np.float64]
+    outer_scale: NDArray[np.float64]
+    goal_set: NDArray[np.float64]
+
+
+@njit(cache=True)
+def local_kernel(table, k, x, y, vx, vy):  # pragma: no cover - compiled
+    """One state ``(x, y, vx, vy)`` in the frame of domain ``k`` (see :func:`to_local`)."""
+    c, s = table.cos[k], table.sin[k]
+    dx, dy = x - table.goal_position[k, 0], y - table.goal_position[k, 1]
+    dvx, dvy = vx - table.goal_velocity[k, 0], vy - table.goal_velocity[k, 1]
+    return dx * c + dy * s, -dx * s + dy * c, dvx * c + dvy * s, -dvx * s + dvy * c
+
+
+@njit(cache=True)
+def inside_domain(table, k, x, y, vx, vy):  # pragma: no cover - compiled
+    """Whether one state lies in the inner domain D of domain ``k``."""
+    l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
+    a = table.semi_axes[k]
+    return inside_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], table.cone_length[k])
+
+
+@njit(cache=True)
+def outer_and_goal(table, k, x, y, vx, vy):  # pragma: no cover - compiled
+    """Whether one state lies in D' and in G of domain ``k``."""
+    l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
+    a, h = table.semi_axes[k], table.cone_length[k]
+    limit = 1.0 + (1.0 - 0.0) * (table.outer_scale[k] - 1.0)
+    outer = gauge_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], h) - limit <= 0.0
+    eps = table.goal_set[k]
+    return outer, in_goal_kernel(l0, l1, l2, l3, eps[0], eps[1])

@@ -4,18 +4,27 @@ constant velocity), the start state and the goal (paper Sec. V)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["DEFAULT_GOAL_TOLERANCE", "Map", "Obstacle"]
+__all__ = ["DEFAULT_GOAL_TOLERANCE", "Map", "MapTarget", "Obstacle", "ObstacleGeometry"]
 
 DEFAULT_GOAL_TOLERANCE = 0.05
 """Default ``goal.tolerance`` [m]."""
 
 
+@dataclass(frozen=True)
+class MapTarget:
+    """The navigation goal: the ball within ``tolerance`` [m] of ``position``."""
+
+    position: np.ndarray
+    tolerance: float
 
 
 @dataclass(frozen=True)
@@ -90,6 +99,11 @@ class Obstacle:
         rays = shapely.linestrings(np.stack([points, back], axis=-2))
         return shapely.distance(core, rays) - self.inflation < reach
 
+    def clearance(self, geometry: shapely.Geometry) -> float:
+        """Distance [m] from a geometry to the obstacle at t = 0 (0 if they meet); exact for
+        circles."""
+        return max(float(shapely.distance(self.core, geometry)) - self.inflation, 0.0)
+
     def distance(self, points: ArrayLike, t: ArrayLike = 0.0) -> NDArray[np.float64]:
         """Distance [m] from points (..., 2) to the obstacle where it is at times ``t``
         (broadcast against ``points[..., 0]``); 0 inside it. Exact for circles."""
@@ -100,6 +114,92 @@ class Obstacle:
         return np.maximum(gap, 0.0)
 
 
+@dataclass(frozen=True, eq=False)
+class ObstacleGeometry:
+    """Obstacles as arrays, exactly: circles as centre and radius, polygons by their edges.
+
+    ``circles`` (C, 5) rows ``[cx, cy, radius, vx, vy]``; ``edges`` (E, 4) rows ``[x0, y0,
+    x1, y1]`` of every polygon's exterior ring, polygon k owning rows ``starts[k]`` to
+    ``starts[k + 1]``; ``polygon_velocity`` (P, 2). Positions are at t = 0; each obstacle
+    translates at its velocity. :func:`obstacle_distance` is the distance from a point to
+    the nearest of them, for the compiled executor and the clearance of a recorded run alike.
+    """
+
+    circles: NDArray[np.float64]
+    edges: NDArray[np.float64]
+    starts: NDArray[np.int64]
+    polygon_velocity: NDArray[np.float64]
+
+    @classmethod
+    def from_obstacles(cls, obstacles: Sequence[Obstacle | shapely.Geometry]) -> ObstacleGeometry:
+        """The geometry of obstacles (or of plain shapely polygons, static)."""
+        circles, rings, velocity = [], [], []
+        for o in obstacles:
+            if isinstance(o, Obstacle) and o.kind == "circle":
+                circles.append([o.core.x, o.core.y, o.inflation, *o.velocity])
+                continue
+            polygon = o.core if isinstance(o, Obstacle) else o
+            xy = np.asarray(polygon.exterior.coords, dtype=float)
+            rings.append(np.concatenate([xy[:-1], xy[1:]], axis=1))
+            velocity.append(o.velocity if isinstance(o, Obstacle) else (0.0, 0.0))
+        starts = np.cumsum([0, *(len(r) for r in rings)]).astype(np.int64)
+        return cls(
+            np.array(circles, dtype=float).reshape(-1, 5),
+            np.concatenate(rings).reshape(-1, 4) if rings else np.zeros((0, 4)),
+            starts,
+            np.array(velocity, dtype=float).reshape(-1, 2),
+        )
+
+    @property
+    def arrays(self) -> tuple[NDArray[np.float64], ...]:
+        """The arrays :func:`obstacle_distance` takes."""
+        return self.circles, self.edges, self.starts, self.polygon_velocity
+
+    def distance(self, points: ArrayLike, t: ArrayLike = 0.0) -> NDArray[np.float64]:
+        """Distance [m] from points (N, 2) to the nearest obstacle at times ``t`` (N,); 0
+        inside one, inf without obstacles."""
+        points = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
+        times = np.ascontiguousarray(np.broadcast_to(t, points.shape[:1]), dtype=float)
+        out = np.empty(len(points))
+        _distances(*self.arrays, points, times, out)
+        return out
+
+
+@njit(cache=True)
+def obstacle_distance(circles, edges, starts, velocity, x, y, t):  # pragma: no cover
+    """Distance from the point ``(x, y)`` to the nearest obstacle at time ``t`` (0 inside)."""
+    best = np.inf
+    for c in range(circles.shape[0]):
+        cx, cy = circles[c, 0] + circles[c, 3] * t, circles[c, 1] + circles[c, 4] * t
+        best = min(best, max(math.hypot(x - cx, y - cy) - circles[c, 2], 0.0))
+    for k in range(starts.shape[0] - 1):
+        # The polygon moving forward is the point moving back.
+        px, py = x - velocity[k, 0] * t, y - velocity[k, 1] * t
+        inside = False
+        for e in range(starts[k], starts[k + 1]):
+            x0, y0, x1, y1 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+            if (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
+                inside = not inside
+            best = min(best, _segment_distance(px, py, x0, y0, x1, y1))
+        if inside:
+            return 0.0
+    return best
+
+
+@njit(cache=True)
+def _segment_distance(px, py, x0, y0, x1, y1):  # pragma: no cover - compiled
+    dx, dy = x1 - x0, y1 - y0
+    length2 = dx * dx + dy * dy
+    s = 0.0 if length2 == 0.0 else min(max(((px - x0) * dx + (py - y0) * dy) / length2, 0.0), 1.0)
+    return math.hypot(px - (x0 + s * dx), py - (y0 + s * dy))
+
+
+@njit(cache=True)
+def _distances(circles, edges, starts, velocity, points, times, out):  # pragma: no cover
+    for n in range(points.shape[0]):
+        out[n] = obstacle_distance(
+            circles, edges, starts, velocity, points[n, 0], points[n, 1], times[n]
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,11 +247,19 @@ class Map:
         """The obstacles that move, in file order."""
         return tuple(o for o in self.obstacles if o.moving)
 
+    @cached_property
+    def static_geometry(self) -> ObstacleGeometry:
+        """The static obstacles' exact geometry, built once."""
+        return ObstacleGeometry.from_obstacles(self.static_obstacles)
+
+    @property
+    def target(self) -> MapTarget:
+        """The navigation goal: the goal position within the goal tolerance."""
+        return MapTarget(np.asarray(self.goal_position, float), self.goal_tolerance)
+
     def obstacle(self, obstacle_id: str) -> Obstacle:
         """The obstacle with this id (KeyError if none)."""
         for obstacle in self.obstacles:
             if obstacle.id == obstacle_id:
                 return obstacle
         raise KeyError(obstacle_id)
-
-

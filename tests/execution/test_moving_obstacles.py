@@ -22,6 +22,7 @@ from ballbotnav.cli import cli
 from ballbotnav.dynamics.model import RobotParams
 from ballbotnav.errors import NoPlanError
 from ballbotnav.execution.disturbances import Disturbances, Push
+from ballbotnav.execution.events import Replan, Wait
 from ballbotnav.execution.executor import ExecutionOptions, MapTarget, execute, external_state
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.simulation import min_clearance, simulate
@@ -320,7 +321,7 @@ def test_a_robot_does_not_wait_in_the_obstacle_s_track() -> None:
     assert sim.outcome == "reached"
     assert min_clearance(sim, moving_only=True) > 0.0
     ex = sim.execution
-    wait = next(t for t, kind, _ in ex.events[0] if kind == "wait")
+    wait = next(e.t for e in ex.events[0] if isinstance(e, Wait))
     k = round(wait / PARAMS.control_dt)
     x = external_state(ex.log.y[0, k], R)[0]
     assert x > 5.0 + 0.4 + PARAMS.body_radius
@@ -352,10 +353,10 @@ def test_a_robot_pushed_into_the_track_waits_off_it() -> None:
     sim = simulate(Scenario(world, scenario.policies, scenario.robot), disturbances=push)
     assert sim.outcome == "reached"
     assert min_clearance(sim, moving_only=True) > 0.1
-    kinds = [kind for _, kind, _ in sim.execution.events[0]]
+    kinds = [e.kind for e in sim.execution.events[0]]
     assert kinds.index("recover") < kinds.index("wait") < kinds.index("replan")
     # Where it waited, the obstacle never comes within the robot radius.
-    wait = next(t for t, kind, _ in sim.execution.events[0] if kind == "wait")
+    wait = next(e.t for e in sim.execution.events[0] if isinstance(e, Wait))
     k = round(wait / PARAMS.control_dt)
     rest = external_state(sim.execution.log.y[0, k:], R)[:, :2]
     assert not late.comes_within(rest[:1], wait, PARAMS.body_radius)[0]
@@ -392,8 +393,8 @@ def test_the_reroute_scenario_takes_the_other_route() -> None:
     sim = simulate(scenario)
     assert sim.plan.path[0] == "U1" and sim.plan.path[-1] == "GU"
     assert sim.outcome == "reached"
-    replans = [detail for _, kind, detail in sim.execution.events[0] if kind == "replan"]
-    assert replans and replans[0].split(" -> ")[-1] == "GL"
+    replans = [e.path for e in sim.execution.events[0] if isinstance(e, Replan)]
+    assert replans and replans[0][-1] == "GL"
     assert sim.execution.executed[0][-1] == "GL"
     assert not {"U4", "U5", "U6", "U7", "U8"} & set(sim.execution.executed[0])
     assert min_clearance(sim, moving_only=True) > 1.0

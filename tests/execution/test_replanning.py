@@ -74,7 +74,7 @@ def test_a_push_that_throws_the_robot_off_its_path_is_recovered() -> None:
     start = upright_states(SCENARIO.map.start_state, R)
     run = execute_plan(SCENARIO, PLAN, start, pushes=[[Push(20.0, 60.0, 0.0, 0.5)]])
     assert run.outcome[0] == "reached"
-    kinds = [kind for _, kind, _ in run.events[0]]
+    kinds = [e.kind for e in run.events[0]]
     assert "recover" in kinds
     final = external_state(run.final_state[0], R)
     assert math.dist(final[:2], SCENARIO.map.goal_position) <= SCENARIO.map.goal_tolerance
@@ -115,13 +115,13 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
     push = [[Push(0.5, 0.0, 30.0, 3.0)]]
     run = execute(bot, [small], start, pushes=push, replanner=OnlyThisDomain())
     assert run.outcome[0] == "lost"
-    kinds = [kind for _, kind, _ in run.events[0]]
+    kinds = [e.kind for e in run.events[0]]
     assert "recover" in kinds and kinds[-1] == "recover"
-    assert run.end_time[0] > run.events[0][-1][0] + 0.5
+    assert run.end_time[0] > run.events[0][-1].t + 0.5
     final = external_state(run.final_state[0], R)
     assert np.linalg.norm(final[2:]) < 0.02 and not small.contains(final)
     plain = execute(bot, [small], start, pushes=push)
-    assert plain.outcome[0] == "lost" and plain.end_time[0] < run.events[0][0][0] + 0.1
+    assert plain.outcome[0] == "lost" and plain.end_time[0] < run.events[0][0].t + 0.1
     assert plain.events[0] == []
 
 
@@ -129,7 +129,7 @@ def test_simulate_replans_and_records_it() -> None:
     pushes = (Push(20.0, 40.0, 0.0, 0.5), Push(30.0, 0.0, 50.0, 0.5))
     sim = simulate(SCENARIO, disturbances=Disturbances(pushes=pushes))
     assert sim.outcome == "reached"
-    events = [kind for _, kind, _ in sim.execution.events[0]]
+    events = [e.kind for e in sim.execution.events[0]]
     assert "recover" in events or "replan" in events
 
 

@@ -1,0 +1,43 @@
+"""The hybrid controller's state machine: what a robot does with the answer to a request for a
+path (Sec. IV-D/E and the recovery and waiting rules), one transition at a time."""
+
+from __future__ import annotations
+
+import pytest
+
+from ballbotnav.execution.modes import Action, Ask, Mode, transition
+
+
+def _after(mode: Mode, ask: Ask, *, path=False, blocking=False, returned=False) -> Action:
+    return transition(mode, ask, path=path, blocking_explains=blocking, returned=returned)
+
+
+@pytest.mark.parametrize("mode", list(Mode))
+@pytest.mark.parametrize("ask", list(Ask))
+def test_a_path_is_always_followed(mode: Mode, ask: Ask) -> None:
+    assert _after(mode, ask, path=True, blocking=True, returned=True) is Action.FOLLOW
+
+
+def test_a_robot_thrown_off_its_path_stops_where_it_is() -> None:
+    assert _after(Mode.FOLLOWING, Ask.STRAYED) is Action.HOLD
+
+
+def test_a_settled_robot_goes_to_a_rest_point_once_then_is_lost() -> None:
+    assert _after(Mode.RECOVERING, Ask.SETTLED) is Action.GO_TO_REST
+    assert _after(Mode.RECOVERING, Ask.SETTLED, returned=True) is Action.LOST
+
+
+def test_blocking_makes_a_robot_wait_and_keeps_a_waiting_one_waiting() -> None:
+    for ask in (Ask.LOOK, Ask.STRAYED, Ask.SETTLED):
+        assert _after(Mode.FOLLOWING, ask, blocking=True) is Action.WAIT
+    assert _after(Mode.RECOVERING, Ask.SETTLED, blocking=True) is Action.WAIT
+    assert _after(Mode.WAITING, Ask.LOOK, blocking=True) is Action.KEEP
+
+
+def test_a_wait_the_blocking_no_longer_explains_ends_in_station_keeping() -> None:
+    assert _after(Mode.WAITING, Ask.LOOK) is Action.STOP_WAITING
+
+
+def test_no_path_at_the_start_or_at_a_look_is_lost() -> None:
+    assert _after(Mode.HOLDING, Ask.START) is Action.LOST
+    assert _after(Mode.FOLLOWING, Ask.LOOK) is Action.LOST
