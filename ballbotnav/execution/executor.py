@@ -53,13 +53,7 @@ from ballbotnav.execution import loop
 from ballbotnav.execution.disturbances import Push, SensorNoise
 from ballbotnav.execution.events import Event, Recover, Replan, Switch, Wait
 from ballbotnav.execution.modes import Action, Ask, Mode, Outcome, Trigger, transition
-from ballbotnav.geometry.domains import (
-    Domain,
-    DomainArrays,
-    in_goal_local,
-    outer_excess_local,
-    to_local,
-)
+from ballbotnav.geometry.domains import Domain, DomainArrays
 from ballbotnav.geometry.world import MapTarget, Obstacle, ObstacleGeometry
 
 __all__ = [
@@ -452,22 +446,12 @@ class _Run:
     def _strays(self, new: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         """The planner's constraint for activations of domains ``new``: how far sampled
         planned states, until they reach G, stray beyond D' less the plan margin."""
-        a, margin = self.arrays, self.options.plan_margin
+        table, margin = self.arrays.table, self.options.plan_margin
 
         def strays(derivs: np.ndarray) -> np.ndarray:
-            ext = np.concatenate([derivs[..., 0, :], derivs[..., 1, :]], axis=-1)
-
-            def rows(values: np.ndarray) -> np.ndarray:
-                # One domain per robot, broadcast over its candidates and samples.
-                v = values[new]
-                return v.reshape(len(new), *([1] * (ext.ndim - 2)), *v.shape[1:])
-
-            local = to_local(ext, rows(a.goal_position), rows(a.goal_velocity), rows(a.heading))
-            excess = outer_excess_local(
-                local, rows(a.semi_axes), rows(a.cone_length), rows(a.outer_scale), margin
-            )
-            out = np.where(in_goal_local(local, rows(a.goal_set)), 0.0, np.maximum(excess, 0.0))
-            return out.max(axis=-1)
+            out = np.empty(derivs.shape[:2])
+            loop.strays(table, new, np.ascontiguousarray(derivs), margin, out)
+            return out
 
         return strays
 

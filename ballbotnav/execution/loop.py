@@ -22,10 +22,26 @@ from numpy.typing import NDArray
 
 from ballbotnav.control.controllers import control_torque, record_step
 from ballbotnav.dynamics.model import push_force_into, rk4_into
-from ballbotnav.geometry.domains import inside_domain, outer_and_goal
+from ballbotnav.geometry.domains import (
+    gauge_kernel,
+    in_goal_kernel,
+    inside_domain,
+    local_kernel,
+    outer_and_goal,
+)
 from ballbotnav.geometry.world import obstacle_distance
 
-__all__ = ["MAX_RATE", "Limits", "Plant", "Recording", "Robots", "advance", "conclude", "furthest"]
+__all__ = [
+    "MAX_RATE",
+    "Limits",
+    "Plant",
+    "Recording",
+    "Robots",
+    "advance",
+    "conclude",
+    "furthest",
+    "strays",
+]
 
 MAX_RATE = 1.0e3
 """Largest angular rate [rad/s] of a physical state: beyond it (100 m/s for a 0.1 m ball)
@@ -137,7 +153,7 @@ def advance(
     return k_stop
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _step(plant, rob, lim, pushes, noise, rec, k, b, record, work):  # pragma: no cover
     """One control step of robot b; a state that left the physical range ends it
     ``diverged`` at the state before the step."""
@@ -176,7 +192,7 @@ def _step(plant, rob, lim, pushes, noise, rec, k, b, record, work):  # pragma: n
     rob.ext[b, 2], rob.ext[b, 3] = r * (m[4] + m[6]), r * (m[5] + m[7])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _physical(y, lean):  # pragma: no cover - compiled
     """Whether a state is one the model means: finite, leaning less than horizontal, its
     rates below :data:`MAX_RATE`."""
@@ -189,7 +205,7 @@ def _physical(y, lean):  # pragma: no cover - compiled
     return lean < 0.5 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def conclude(table, rob, lim, obstacles, b, phase):  # pragma: no cover - compiled
     """The tests at the end of robot b's step from ``phase`` on (0: switching, 1: outcomes
     and straying, 2: settling); sets and returns the first trigger raised (0 if none)."""
@@ -227,7 +243,7 @@ def conclude(table, rob, lim, obstacles, b, phase):  # pragma: no cover - compil
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def furthest(table, rob, b, x, y, vx, vy):  # pragma: no cover - compiled
     """The furthest position along robot b's path whose D contains the state, or -1."""
     best = -1
@@ -240,7 +256,7 @@ def furthest(table, rob, b, x, y, vx, vy):  # pragma: no cover - compiled
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ended(table, rob, lim, obstacles, b, near):  # pragma: no cover - compiled
     """Whether robot b's run ends here (reached, collision or fell, the later ones
     overriding), recording its outcome."""
@@ -265,3 +281,28 @@ def _ended(table, rob, lim, obstacles, b, near):  # pragma: no cover - compiled
         return False
     rob.outcome[b], rob.end_time[b], rob.mode[b] = outcome, rob.t[b], _DONE
     return True
+
+
+@njit(cache=True)
+def strays(table, new, derivs, margin, out):  # pragma: no cover - compiled
+    """How far planned trajectories stray beyond D' less the plan margin before they reach
+    G: ``derivs`` (B, nT, ns, >= 2, 2) sampled positions and velocities of robot b's nT
+    candidates in domain ``new[b]``, the largest excess over the samples not in G (0 if
+    none) written to ``out`` (B, nT); NaN if a sample is not finite."""
+    for b in range(derivs.shape[0]):
+        k = new[b]
+        a, h, eps = table.semi_axes[k], table.cone_length[k], table.goal_set[k]
+        limit = 1.0 + (1.0 - margin) * (table.outer_scale[k] - 1.0)
+        for c in range(derivs.shape[1]):
+            worst = 0.0
+            for n in range(derivs.shape[2]):
+                p, v = derivs[b, c, n, 0], derivs[b, c, n, 1]
+                l0, l1, l2, l3 = local_kernel(table, k, p[0], p[1], v[0], v[1])
+                if in_goal_kernel(l0, l1, l2, l3, eps[0], eps[1]):
+                    continue
+                excess = gauge_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], h) - limit
+                if math.isnan(excess):
+                    worst = math.nan
+                    break
+                worst = max(worst, excess)
+            out[b, c] = worst

@@ -563,7 +563,7 @@ class DomainTable(NamedTuple):
     goal_set: NDArray[np.float64]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def local_kernel(table, k, x, y, vx, vy):  # pragma: no cover - compiled
     """One state ``(x, y, vx, vy)`` in the frame of domain ``k`` (see :func:`to_local`)."""
     c, s = table.cos[k], table.sin[k]
@@ -572,7 +572,7 @@ def local_kernel(table, k, x, y, vx, vy):  # pragma: no cover - compiled
     return dx * c + dy * s, -dx * s + dy * c, dvx * c + dvy * s, -dvx * s + dvy * c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def inside_domain(table, k, x, y, vx, vy):  # pragma: no cover - compiled
     """Whether one state lies in the inner domain D of domain ``k``."""
     l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
@@ -580,7 +580,7 @@ def inside_domain(table, k, x, y, vx, vy):  # pragma: no cover - compiled
     return inside_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], table.cone_length[k])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def outer_and_goal(table, k, x, y, vx, vy):  # pragma: no cover - compiled
     """Whether one state lies in D' and in G of domain ``k``."""
     l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
