@@ -137,8 +137,10 @@ class Execution:
     holds the per-step signals (B, n, ...) and ``policy`` (B, n) the index into ``sequence``
     (the domains the robots could use) of the policy active at each step (-1 while station
     keeping or once the run has ended); ``steps`` (B,) counts each robot's steps (for a
-    diverged run, the step that diverged). ``replans`` (B,) counts new paths; ``events`` per
-    robot the typed records of :mod:`ballbotnav.execution.events` (replan, recover, wait).
+    diverged run, the step that diverged); the log's row ``steps[b]`` is robot b's final
+    state, with the torques the controller would command there. ``replans`` (B,) counts
+    new paths; ``events`` per robot the typed records of :mod:`ballbotnav.execution.events`
+    (replan, recover, wait).
     """
 
     sequence: tuple[str, ...]
@@ -614,7 +616,8 @@ class _Run:
         looking = self.blocker is not None and self.options.look_ahead is not None
         pushes = self.disturbance.push_table(B)
         obstacles = self.geometry.arrays
-        self.recording = _Recording(B, n_max if record else 0)
+        # One row more than steps: the final state.
+        self.recording = _Recording(B, n_max + 1 if record else 0)
         k, noise_k0, noise = 0, 0, self.disturbance.noise_chunk(B)
         while k < n_max and (rob.outcome == Outcome.RUNNING).any():
             if progress is not None and k % _PROGRESS_EVERY == 0:
@@ -677,8 +680,11 @@ class _Run:
             replans=self.replans,
             events=self.events,
         )
-        if record and self.n_steps:
-            result.log, result.policy = self.recording.signals(self.n_steps)
+        if record:
+            rec = self.recording.reserve(self.n_steps + 1)
+            for b in range(len(rob.y)):
+                loop.final_row(self.plant, rob, rec, b)
+            result.log, result.policy = self.recording.signals(self.n_steps + 1)
         return result
 
 

@@ -180,7 +180,8 @@ def _step(plant, rob, lim, pushes, noise, rec, k, b, record, work):  # pragma: n
         rob.outcome[b], rob.end_time[b], rob.mode[b] = _DIVERGED, rob.t[b], _DONE
         return
     rob.steps[b] += 1
-    rob.t[b] += 1.0 / plant.rate
+    # Time counts whole steps: no rounding error piles up over a long run.
+    rob.t[b] = rob.steps[b] / plant.rate
     rob.max_lean[b] = max(rob.max_lean[b], lean)
     r = plant.r
     m = rob.meas[b]
@@ -306,3 +307,19 @@ def strays(table, new, derivs, margin, out):  # pragma: no cover - compiled
                     break
                 worst = max(worst, excess)
             out[b, c] = worst
+
+
+@njit(cache=True)
+def final_row(plant, rob, rec, b):  # pragma: no cover - compiled
+    """Record robot b's final state as the row after its last step, with what the
+    controller would command there (its integrator left as it is) and the last policy."""
+    k = rob.steps[b]
+    ref, tau, phi_des = np.empty((4, 2)), np.empty(2), np.empty(2)
+    y = rob.y[b]
+    control_torque(
+        plant.p[0], plant.gains, plant.tau_limit, 1.0 / plant.rate, y, np.zeros(8),
+        rob.integ[b].copy(), rob.coef[b], rob.dur[b], rob.t[b] - rob.t0[b], rob.K[b], ref,
+        tau, phi_des,
+    )  # fmt: skip
+    record_step(y, tau, phi_des, ref, rec.y[b, k], rec.u[b, k])
+    rec.policy[b, k] = rec.policy[b, k - 1] if k > 0 else -1

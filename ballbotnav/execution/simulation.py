@@ -74,12 +74,22 @@ class Simulation:
 
     @property
     def outcome(self) -> str:
-        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost`` or ``no-plan``."""
+        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost``, ``diverged`` or
+        ``no-plan``."""
         return "no-plan" if self.execution is None else str(self.execution.outcome[0])
 
     @property
     def robot(self) -> RobotParams:
         return self.scenario.robot
+
+    @property
+    def applied_pushes(self) -> tuple[Push, ...]:
+        """The pushes that acted on the robot: those starting before its last step did."""
+        ex = self.execution
+        if ex is None or not ex.steps[0]:
+            return ()
+        last = (int(ex.steps[0]) - 1) / self.robot.control_rate
+        return tuple(p for p in self.pushes if p.t <= last)
 
 
 def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: Any) -> Execution:
@@ -154,20 +164,21 @@ def simulate(
 
 
 def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:
-    """Header and rows of ``trajectory.csv``: one row per control step (every ``every``-th).
+    """Header and rows of ``trajectory.csv``: one row per control step (every ``every``-th)
+    and the final state (the one ``summary.json`` reports) last.
 
     ``x, y, vx, vy`` are the ball centre's; ``tau_*`` the torque applied over the step that
-    starts at ``t``; ``policy`` the id of the active policy, empty while station keeping.
+    starts at ``t`` (at the final state, what the controller would command); ``policy`` the
+    id of the active policy, empty while station keeping.
     """
     ex = sim.execution
     if ex is None or ex.log is None:
         return TRAJECTORY_COLUMNS, []
     n = int(ex.steps[0])
-    dt = sim.robot.control_dt
-    keep = np.arange(0, n, every)
+    keep = np.unique(np.r_[np.arange(0, n + 1, every), n])
     y = ex.log.y[0, keep]
     ext = external_state(y, sim.robot.ball_radius)
-    t = keep * dt
+    t = keep / sim.robot.control_rate
     numbers = np.concatenate(
         [t[:, None], ext, y, ex.log.tau[0, keep], ex.log.phi_des[0, keep]], axis=1
     ).tolist()
@@ -203,7 +214,7 @@ def _events(sim: Simulation) -> list[dict[str, Any]]:
     """Pushes, policy switches, replans, recoveries and waits of the run, in time order."""
     events: list[dict[str, Any]] = [
         {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
-        for p in sim.pushes
+        for p in sim.applied_pushes
     ]
     ex = sim.execution
     if ex is not None:
@@ -255,7 +266,7 @@ def summary_document(
         "executed": rest["executed"],
         "switches": rest["switches"],
         "replans": int(ex.replans[0]) if ex is not None else 0,
-        "pushes": [p.to_document() for p in sim.pushes],
+        "pushes": [p.to_document() for p in sim.applied_pushes],
         "sensor_noise": None if sim.sensor_noise is None else sim.sensor_noise.to_document(),
         "model_error": None
         if not sim.model_error

@@ -64,7 +64,11 @@ def test_paper_trajectory_is_clear_of_obstacles_and_consistent(
     assert tuple(header[:18]) == TRAJECTORY_COLUMNS[:18]
     data = np.array([[float(v) for v in row[:17]] for row in rows])
     summary = json.loads((out / "summary.json").read_text())
-    assert len(rows) == summary["steps"]
+    # One row per step and the final state, the one summary.json reports, last.
+    assert len(rows) == summary["steps"] + 1
+    final = summary["final_state"]
+    assert data[-1, 1:5].tolist() == [final[k] for k in ("x", "y", "vx", "vy")]
+    assert data[-1, 0] == summary["duration"]
     np.testing.assert_allclose(np.diff(data[:, 0]), summary["control_dt"], rtol=1e-9)
     r = PARAMS.ball_radius
     np.testing.assert_allclose(data[:, 1:3], r * (data[:, 5:7] + data[:, 7:9]), atol=1e-12)
@@ -210,7 +214,8 @@ def test_every_keeps_every_nth_step(tmp_path: Path) -> None:
     )
     _, rows_full = _read_csv(full / "trajectory.csv")
     _, rows_sparse = _read_csv(sparse / "trajectory.csv")
-    assert rows_sparse == rows_full[::10]
+    # Every tenth step, and the final state last.
+    assert rows_sparse == rows_full[:-1][::10] + rows_full[-1:]
 
 
 def test_timeout_exits_1_with_the_outcome(tmp_path: Path) -> None:
