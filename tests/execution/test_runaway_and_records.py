@@ -1,0 +1,114 @@
+"""Runs that must end sanely (issue 12: diverged models, runaway durations) and the records a
+run leaves (typed events, whole-step times, only the pushes applied)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from test_executor import BOT, PARAMS, _chain, _start
+
+from ballbotnav.cli import cli
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.errors import InputError
+from ballbotnav.execution.disturbances import Disturbances, Push
+from ballbotnav.execution.events import Replan
+from ballbotnav.execution.executor import ExecutionOptions, MapTarget, execute
+from ballbotnav.execution.simulation import simulate, summary_document
+from ballbotnav.io.files import data_path
+from ballbotnav.io.scenario import load_scenario
+
+MAPS = Path(__file__).parents[2] / "maps"
+
+
+def _summary(sim) -> dict:
+    return summary_document(sim, map_path="m", policies_path="p", seed=0, wall_time=0.0)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        dataclasses.replace(PARAMS, gains=dataclasses.replace(PARAMS.gains, balance_p=1e12)),
+        dataclasses.replace(PARAMS, friction=True, viscous_friction=1e9),
+    ],
+    ids=["balance gain 1e12", "friction 1e9"],
+)
+def test_a_meaningless_model_diverges_at_a_step_with_a_physical_final_state(params) -> None:
+    seq = _chain()
+    bot = Ballbot(params)
+    run = execute(bot, seq, _start((-0.2, 0.0)), target=MapTarget(seq[-1].goal_position, 0.05))
+    assert run.outcome[0] == "diverged"
+    # It is caught at once, not after the lean has grown to 1e16 degrees.
+    assert run.steps[0] < 50 and run.end_time[0] == run.steps[0] * params.control_dt
+    assert np.isfinite(run.final_state).all()
+    assert np.abs(run.final_state[0, 2:4]).max() < np.radians(30)
+
+
+def test_the_default_robot_does_not_diverge_when_it_falls() -> None:
+    """A real fall (leaning 29.9 deg and tipping at 3 rad/s, the ball at rest) is 'fell'."""
+    stop = _chain()[-1]
+    start = _start((4.4, 0.1))
+    start[0, 2], start[0, 6] = np.radians(29.9), 3.0
+    start[0, 0] -= start[0, 2]
+    start[0, 4] -= start[0, 6]
+    run = execute(BOT, [stop], start)
+    assert run.outcome[0] == "fell" and run.steps[0] < 10
+
+
+def test_a_run_of_years_or_gigabytes_is_refused_up_front() -> None:
+    seq = _chain()
+    with pytest.raises(InputError) as err:
+        execute(BOT, seq, _start((-0.2, 0.0)), options=ExecutionOptions(duration=1e9))
+    (problem,) = err.value.problems
+    assert problem.field == "duration" and "5e+11 control steps" in problem.message
+    fast = Ballbot(dataclasses.replace(PARAMS, control_rate=100000.0))
+    with pytest.raises(InputError, match=r"3e\+07 control steps \(4\.08e\+03 MB recorded\)"):
+        execute(fast, seq, _start((-0.2, 0.0)), record=True)
+
+
+def test_simulate_duration_1e9_exits_2_without_output(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    result = CliRunner().invoke(cli, ["simulate", "--duration", "1e9", "-o", str(out), "-q"])
+    assert result.exit_code == 2
+    assert "duration" in result.output and "control steps" in result.output
+    assert not (out / "summary.json").exists()
+
+
+SCENARIO = load_scenario(data_path("maps", "paper.yaml"), data_path("maps", "paper-policies.yaml"))
+
+
+def test_summary_lists_only_the_pushes_applied_and_times_are_whole_steps() -> None:
+    late = Push(1000.0, 20.0, 0.0, 0.5)
+    sim = simulate(SCENARIO, disturbances=Disturbances(pushes=(Push(5.0, 20.0, 0.0, 0.5), late)))
+    summary = _summary(sim)
+    assert sim.outcome == "reached" and summary["duration"] < 1000.0
+    assert summary["pushes"] == [{"t": 5.0, "fx": 20.0, "fy": 0.0, "duration": 0.5}]
+    assert [e["t"] for e in summary["events"] if e["kind"] == "push"] == [5.0]
+    rate = SCENARIO.robot.control_rate
+    for t in [summary["duration"], *(e["t"] for e in summary["events"])]:
+        # A whole number of steps, printed as such (43.434, not 43.43400000000712).
+        assert t == round(t * rate) / rate
+        assert len(repr(t)) <= 8
+
+
+def test_policy_ids_with_separators_survive_into_summary_json(tmp_path: Path) -> None:
+    """Events carry ids as tuples: an id containing ', ' or ' -> ' comes out whole."""
+    text = (MAPS / "paper-policies.yaml").read_text()
+    odd = re.sub(r"\{id: (\w+),", r'{id: "\1, a -> b",', text)
+    policies = tmp_path / "odd-policies.yaml"
+    policies.write_text(odd)
+    scenario = load_scenario(MAPS / "paper.yaml", policies)
+    ids = {p.id for p in scenario.policies}
+    assert "S1, a -> b" in ids
+    sim = simulate(scenario, disturbances=Disturbances(pushes=(Push(20.0, 60.0, 0.0, 0.5),)))
+    replans = [e for e in sim.execution.events[0] if isinstance(e, Replan)]
+    assert replans and all(set(e.path) <= ids for e in replans)
+    document = json.loads(json.dumps(_summary(sim)))
+    paths = [e["path"] for e in document["events"] if e["kind"] == "replan"]
+    assert paths == [list(e.path) for e in replans]
+    assert set(document["executed"]) <= ids
