@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
+from ballbotnav.dynamics.model import upright_states
 from ballbotnav.execution.disturbances import random_pushes
-from ballbotnav.execution.executor import upright_states
 from ballbotnav.execution.simulation import execute_plan
 from ballbotnav.io.files import data_path
 from ballbotnav.io.scenario import load_scenario

@@ -6,8 +6,10 @@ Targets: simulate in-process at most 4x MuJoCo's time for the same number of con
 (MuJoCo's ``mj_step`` from a Python loop that sets the drive torque each step, the least a
 Python-driven simulation of this robot pays); ``python -m ballbotnav simulate --no-plots``
 under 2 s wall; the Monte Carlo check (25 policies x 200 samples) under 8 s. Everything is
-measured in this one run (best of a few repetitions for the short ones: the machine is
-shared); nothing here is asserted.
+measured in this one run (best of a few repetitions for the short ones). The machine is
+shared, so each time is given as wall and CPU time (this process's, or the command's); the
+ratio against MuJoCo uses CPU time, which other users' load does not inflate. Nothing here
+is asserted.
 
 Run: ``python benchmarks/bench_simulate.py [SAMPLES]``.
 """
@@ -15,6 +17,7 @@ Run: ``python benchmarks/bench_simulate.py [SAMPLES]``.
 from __future__ import annotations
 
 import logging
+import resource
 import subprocess
 import sys
 import tempfile
@@ -34,17 +37,22 @@ from ballbotnav.testing.mujoco_model import BALL, BODY, drive_torque, mjcf
 _REPEAT = 3
 
 
-def _best(run, repeat: int = _REPEAT) -> float:
-    """Shortest wall time [s] of ``repeat`` calls of ``run()``."""
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _best(run, repeat: int = _REPEAT, cpu=time.process_time) -> tuple[float, float]:
+    """Shortest wall and CPU times [s] of ``repeat`` calls of ``run()``."""
     times = []
     for _ in range(repeat):
-        start = time.perf_counter()
+        wall, used = time.perf_counter(), cpu()
         run()
-        times.append(time.perf_counter() - start)
-    return min(times)
+        times.append((time.perf_counter() - wall, cpu() - used))
+    return min(t[0] for t in times), min(t[1] for t in times)
 
 
-def _mujoco_seconds(params, steps: int) -> float:
+def _mujoco_seconds(params, steps: int) -> tuple[float, float]:
     """Wall time of MuJoCo stepping the robot ``steps`` control steps from a Python loop,
     setting the drive torque pair each step."""
     import mujoco
@@ -64,12 +72,12 @@ def _mujoco_seconds(params, steps: int) -> float:
     return _best(run)
 
 
-def _cli_seconds() -> float:
-    """Wall time of the whole ``python -m ballbotnav simulate --no-plots`` command."""
+def _cli_seconds() -> tuple[float, float]:
+    """Wall and CPU time of the whole ``python -m ballbotnav simulate --no-plots`` command."""
     with tempfile.TemporaryDirectory() as out:
         command = [sys.executable, "-m", "ballbotnav", "simulate", "-o", out, "-q", "--no-plots"]
         subprocess.run(command, check=True)  # warm the compiled caches
-        return _best(lambda: subprocess.run(command, check=True))
+        return _best(lambda: subprocess.run(command, check=True), cpu=_children_cpu)
 
 
 def main() -> None:
@@ -83,11 +91,15 @@ def main() -> None:
     ours = _best(lambda: simulate(scenario))
     theirs = _mujoco_seconds(scenario.robot, steps)
     print(
-        f"simulate (paper, in-process, recording): {ours:6.3f} s for {steps} steps; "
-        f"MuJoCo from a Python loop {theirs:6.3f} s -> {ours / theirs:.2f}x (target <= 4x)"
+        f"simulate (paper, in-process, recording), {steps} steps: {ours[0]:.3f} s wall, "
+        f"{ours[1]:.3f} s CPU; MuJoCo from a Python loop {theirs[0]:.3f} s wall, "
+        f"{theirs[1]:.3f} s CPU -> {ours[1] / theirs[1]:.2f}x its CPU time (target <= 4x)"
     )
     cli = _cli_seconds()
-    print(f"python -m ballbotnav simulate --no-plots: {cli:6.2f} s wall (target < 2 s)")
+    print(
+        f"python -m ballbotnav simulate --no-plots: {cli[0]:.2f} s wall, {cli[1]:.2f} s CPU "
+        "(target < 2 s)"
+    )
 
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     # Seeded like the CLI: a stream per policy, by its index in the file.
@@ -98,16 +110,16 @@ def main() -> None:
     ]
     bot = Ballbot(scenario.robot)
     planner = PolicyPlanner(bot)
-    start = time.perf_counter()
+    start, used = time.perf_counter(), time.process_time()
     checks = [
         check_convergence(bot, domain, samples, np.random.default_rng([0, index]), planner=planner)
         for index, domain in kept
     ]
-    wall = time.perf_counter() - start
+    wall, used = time.perf_counter() - start, time.process_time() - used
     rates = [c.rate for c in checks]
     print(
-        f"monte carlo ({len(kept)} policies x {samples} samples): {wall:6.2f} s wall "
-        f"(target < 8 s); min rate {min(rates):.3f}"
+        f"monte carlo ({len(kept)} policies x {samples} samples): {wall:.2f} s wall, "
+        f"{used:.2f} s CPU (target < 8 s); min rate {min(rates):.3f}"
     )
 
 

@@ -211,43 +211,37 @@ def execute(
     Parameters
     ----------
     target : MapTarget, optional
-        The navigation goal; a robot has ``reached`` it under the final policy when within its
-        tolerance and slower than ``options.reach_speed``. Without a target, reaching the goal
-        set G of the final policy counts (the convergence test of Sec. IV-B).
-    obstacles, robot_radius
-        Static obstacles (:class:`~ballbotnav.geometry.world.Obstacle`, circles kept exact, or
-        shapely polygons) and the robot's disc radius [m] for collision detection.
-    moving_obstacles : sequence of Obstacle
-        Obstacles moving at their velocity, for collision detection at each step's time and,
-        with a replanner and ``options.look_ahead``, for blocking domains (see the module
-        notes).
+        The navigation goal: ``reached`` under the final policy within its tolerance and
+        slower than ``options.reach_speed``. Without one, reaching G of the final policy
+        counts (the convergence test of Sec. IV-B).
+    obstacles, moving_obstacles, robot_radius
+        Static obstacles (:class:`~ballbotnav.geometry.world.Obstacle`, or shapely
+        polygons), obstacles moving at their velocity (collisions at each step's time and,
+        with a replanner and ``options.look_ahead``, blocking: see the module notes) and the
+        robot's disc radius [m].
     record : bool
         Keep the per-step signals (for trajectories and figures).
     progress : callable, optional
         Called every few hundred steps with the simulated time and the first robot's policy.
     pushes : sequence of sequences of Push, optional
-        ``pushes[b]``: the horizontal pushes on robot b's body, applied as generalized forces
-        held over each control step.
+        ``pushes[b]``: the pushes on robot b's body (generalized forces held over each step).
     replanner : Replanner, optional
-        Without one, a robot that leaves D' and G of its active policy while no domain of its
-        path contains it is ``lost``. With one, it asks for a new path from its state
-        (Sec. IV-D); if there is none, balance to a stop
-        where it is (station keeping) and ask again from there; if still none, move to the
-        replanner's nearest rest point and ask once more, and only then end ``lost``. With
-        moving obstacles and a :class:`BlockingReplanner`, no path because of the blocking
-        means waiting instead (see the module notes).
-        ``sequence`` must then be made of ``replanner.domains``.
+        Without one, leaving D' and G of the active policy outside every domain of the path
+        is ``lost``. With one, the robot asks for a new path (Sec. IV-D); without one it
+        stops where it is and asks again, then from the nearest rest point, and only then
+        is ``lost`` (waiting instead when moving obstacles' blocking is why, with a
+        :class:`BlockingReplanner`). ``sequence`` must be made of ``replanner.domains``.
     plant : Ballbot, optional
-        The simulated robot when it differs from ``bot``, the nominal model that the planners
-        and controllers use (model error).
+        The simulated robot when it differs from ``bot``, the nominal model of the planners
+        and controllers (model error).
     sensor_noise, rng : SensorNoise, numpy.random.Generator, optional
-        Noise on the state that the controllers and the switching see, drawn from ``rng``.
+        Noise on the state the controllers and the switching see, drawn from ``rng``.
 
     Raises
     ------
     InputError
-        When the run would take more steps than :data:`MAX_ROBOT_STEPS`, or record more than
-        :data:`MAX_RECORDED_STEPS` (``duration`` against the robot's ``control.rate``).
+        On ``duration``, when the run would take over :data:`MAX_ROBOT_STEPS` or record over
+        :data:`MAX_RECORDED_STEPS` steps.
     """
     options = options or ExecutionOptions()
     if sensor_noise is not None and rng is None:

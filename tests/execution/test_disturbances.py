@@ -11,8 +11,8 @@ import pytest
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
+from ballbotnav.dynamics.model import external_state, upright_states
 from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
-from ballbotnav.execution.executor import external_state, upright_states
 from ballbotnav.execution.simulation import execute_plan
 from ballbotnav.io.files import data_path, validate
 from ballbotnav.io.scenario import load_scenario

@@ -19,14 +19,14 @@ from click.testing import CliRunner
 from test_executor import BOT, _chain, _start
 
 from ballbotnav.cli import cli
-from ballbotnav.dynamics.model import RobotParams
+from ballbotnav.dynamics.model import RobotParams, external_state
 from ballbotnav.errors import NoPlanError
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan, Wait
-from ballbotnav.execution.executor import ExecutionOptions, MapTarget, execute, external_state
+from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.simulation import min_clearance, simulate
-from ballbotnav.geometry.world import Obstacle
+from ballbotnav.geometry.world import MapTarget, Obstacle
 from ballbotnav.io.files import data_path, load_yaml, validate
 from ballbotnav.io.maps import load_map, map_from_document
 from ballbotnav.io.policies import load_policies

@@ -9,9 +9,9 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.execution.disturbances import Disturbances, Push
-from ballbotnav.execution.executor import execute, external_state, upright_states
+from ballbotnav.execution.executor import execute
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.simulation import execute_plan, simulate
 from ballbotnav.geometry.domains import Domain

@@ -18,8 +18,9 @@ from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.errors import InputError
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan
-from ballbotnav.execution.executor import ExecutionOptions, MapTarget, execute
+from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.execution.simulation import simulate, summary_document
+from ballbotnav.geometry.world import MapTarget
 from ballbotnav.io.files import data_path
 from ballbotnav.io.scenario import load_scenario
 
