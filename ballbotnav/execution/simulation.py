@@ -13,20 +13,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import shapely
 
-from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise, perturb_robot
-from ballbotnav.execution.executor import (
-    Execution,
-    ExecutionOptions,
-    MapTarget,
-    Progress,
-    execute,
-    external_state,
-    upright_states,
-)
+from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress, execute
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.io.scenario import Scenario
 from ballbotnav.planning.plan import Plan, plan_navigation
@@ -83,12 +74,22 @@ class Simulation:
 
     @property
     def outcome(self) -> str:
-        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost`` or ``no-plan``."""
+        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost``, ``diverged`` or
+        ``no-plan``."""
         return "no-plan" if self.execution is None else str(self.execution.outcome[0])
 
     @property
     def robot(self) -> RobotParams:
         return self.scenario.robot
+
+    @property
+    def applied_pushes(self) -> tuple[Push, ...]:
+        """The pushes that acted on the robot: those starting before its last step did."""
+        ex = self.execution
+        if ex is None or not ex.steps[0]:
+            return ()
+        last = (int(ex.steps[0]) - 1) / self.robot.control_rate
+        return tuple(p for p in self.pushes if p.t <= last)
 
 
 def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: Any) -> Execution:
@@ -101,8 +102,8 @@ def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: 
         Ballbot(scenario.robot),
         plan.sequence,
         starts,
-        target=MapTarget(np.asarray(world.goal_position, float), world.goal_tolerance),
-        obstacles=[o.shape for o in world.static_obstacles],
+        target=world.target,
+        obstacles=world.static_obstacles,
         moving_obstacles=world.moving_obstacles,
         robot_radius=plan.robot_radius,
         replanner=GraphReplanner(plan),
@@ -163,20 +164,21 @@ def simulate(
 
 
 def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:
-    """Header and rows of ``trajectory.csv``: one row per control step (every ``every``-th).
+    """Header and rows of ``trajectory.csv``: one row per control step (every ``every``-th)
+    and the final state (the one ``summary.json`` reports) last.
 
     ``x, y, vx, vy`` are the ball centre's; ``tau_*`` the torque applied over the step that
-    starts at ``t``; ``policy`` the id of the active policy, empty while station keeping.
+    starts at ``t`` (at the final state, what the controller would command); ``policy`` the
+    id of the active policy, empty while station keeping.
     """
     ex = sim.execution
     if ex is None or ex.log is None:
         return TRAJECTORY_COLUMNS, []
     n = int(ex.steps[0])
-    dt = sim.robot.control_dt
-    keep = np.arange(0, n, every)
+    keep = np.unique(np.r_[np.arange(0, n + 1, every), n])
     y = ex.log.y[0, keep]
     ext = external_state(y, sim.robot.ball_radius)
-    t = keep * dt
+    t = keep / sim.robot.control_rate
     numbers = np.concatenate(
         [t[:, None], ext, y, ex.log.tau[0, keep], ex.log.phi_des[0, keep]], axis=1
     ).tolist()
@@ -201,11 +203,10 @@ def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None
     # detected) ends the last one.
     y = np.concatenate([ex.log.y[0, :n], ex.final_state[:1]])
     xy = external_state(y, sim.robot.ball_radius)[:, :2]
-    times = np.arange(n + 1) * sim.robot.control_dt
+    times = np.arange(n + 1) / sim.robot.control_rate
     gaps = [obstacle.distance(xy, times).min() for obstacle in moving]
     if static:
-        union = shapely.union_all([o.shape for o in static])
-        gaps.append(shapely.distance(union, shapely.points(xy)).min())
+        gaps.append(world.static_geometry.distance(xy).min())
     return float(min(gaps) - sim.plan.robot_radius)
 
 
@@ -213,16 +214,12 @@ def _events(sim: Simulation) -> list[dict[str, Any]]:
     """Pushes, policy switches, replans, recoveries and waits of the run, in time order."""
     events: list[dict[str, Any]] = [
         {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
-        for p in sim.pushes
+        for p in sim.applied_pushes
     ]
     ex = sim.execution
-    # The executor's event details: a replan's new path, a wait's blocked domains.
-    details = {"replan": ("path", " -> "), "wait": ("blocked", ", ")}
     if ex is not None:
-        events += [{"t": t, "kind": "switch", "from": a, "to": b} for t, a, b in ex.switches[0]]
-        for t, kind, detail in ex.events[0]:
-            key, separator = details.get(kind, ("", ""))
-            events.append({"t": t, "kind": kind, **({key: detail.split(separator)} if key else {})})
+        events += [{**s.to_document(), "kind": "switch"} for s in ex.switches[0]]
+        events += [e.to_document() for e in ex.events[0]]
     order = {"push": 0, "recover": 1, "wait": 2, "replan": 3, "switch": 4}
     return sorted(events, key=lambda e: (e["t"], order[e["kind"]]))
 
@@ -255,7 +252,7 @@ def summary_document(
         rest = {
             "time_to_goal": float(ex.end_time[0]) if sim.outcome == "reached" else None,
             "executed": ex.executed[0],
-            "switches": [{"t": t, "from": a, "to": b} for t, a, b in ex.switches[0]],
+            "switches": [s.to_document() for s in ex.switches[0]],
             "duration": float(ex.end_time[0]),
             "steps": int(ex.steps[0]),
             "max_lean_deg": math.degrees(float(ex.max_lean[0])),
@@ -269,7 +266,7 @@ def summary_document(
         "executed": rest["executed"],
         "switches": rest["switches"],
         "replans": int(ex.replans[0]) if ex is not None else 0,
-        "pushes": [p.to_document() for p in sim.pushes],
+        "pushes": [p.to_document() for p in sim.applied_pushes],
         "sensor_noise": None if sim.sensor_noise is None else sim.sensor_noise.to_document(),
         "model_error": None
         if not sim.model_error
