@@ -185,7 +185,8 @@ def _step(plant, rob, lim, pushes, noise, rec, k, b, record, work):  # pragma: n
     rob.max_lean[b] = max(rob.max_lean[b], lean)
     r = plant.r
     m = rob.meas[b]
-    m[:] = y + noise
+    for i in range(8):
+        m[i] = y[i] + noise[i]
     rob.true[b, 0], rob.true[b, 1] = r * (y[0] + y[2]), r * (y[1] + y[3])
     rob.true[b, 2], rob.true[b, 3] = r * (y[4] + y[6]), r * (y[5] + y[7])
     # Switching and replanning go by what the robot measures; outcomes by the truth.

@@ -576,16 +576,15 @@ def local_kernel(table, k, x, y, vx, vy):  # pragma: no cover - compiled
 def inside_domain(table, k, x, y, vx, vy):  # pragma: no cover - compiled
     """Whether one state lies in the inner domain D of domain ``k``."""
     l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
-    a = table.semi_axes[k]
-    return inside_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], table.cone_length[k])
+    a = table.semi_axes
+    return inside_kernel(l0, l1, l2, l3, a[k, 0], a[k, 1], a[k, 2], a[k, 3], table.cone_length[k])
 
 
 @njit(cache=True, inline="always")
 def outer_and_goal(table, k, x, y, vx, vy):  # pragma: no cover - compiled
     """Whether one state lies in D' and in G of domain ``k``."""
     l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
-    a, h = table.semi_axes[k], table.cone_length[k]
-    limit = 1.0 + (1.0 - 0.0) * (table.outer_scale[k] - 1.0)
-    outer = gauge_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], h) - limit <= 0.0
-    eps = table.goal_set[k]
-    return outer, in_goal_kernel(l0, l1, l2, l3, eps[0], eps[1])
+    a, h, eps = table.semi_axes, table.cone_length[k], table.goal_set
+    limit = 1.0 + (table.outer_scale[k] - 1.0)
+    outer = gauge_kernel(l0, l1, l2, l3, a[k, 0], a[k, 1], a[k, 2], a[k, 3], h) - limit <= 0.0
+    return outer, in_goal_kernel(l0, l1, l2, l3, eps[k, 0], eps[k, 1])
