@@ -1,0 +1,448 @@
+"""Peer comparison (issue 9): OMPL's control-based planners against ballbotnav's place + plan on
+the same maps, the motions of both executed on the 3D ballbot.
+
+OMPL plans for the ballbot as a 4D double integrator (:mod:`peer_ompl`: ``|a|`` bounded by
+the lean limit, ``|v|`` by ``--speed``, the robot's disc clear of static obstacles and inside
+the bounds). Its piecewise-constant-acceleration path is resampled to a smooth reference --
+knots every ``--knot`` seconds with the exact position and velocity, the acceleration averaged
+over the knot interval, degree-7 Bezier segments between knots, and the library's Bezier stop
+from the last knot to the goal at rest -- and tracked by the PD tracking and PID balancing
+controllers (Eqs. 14-15) with the optimal shape trajectories (Eq. 11), with no replanning.
+Ours is the hybrid executor with replanning on the plan of the map's policies: the bundled
+hand placement where there is one, and ``place(...)`` once the placement module exists.
+
+Per map and method, ``--runs`` seeded runs measure the time to a first solution (median), the
+success of the executed motion (goal reached within its tolerance below 2 cm/s, no collision
+with a static obstacle or the bounds, no fall) and the success under one push per run
+(10-40 N for 0.5 s, random direction, at a random 10-90 % of the unpushed motion's
+duration; run i gets the same push draw for every method). A run whose planner found no
+solution within ``--time-limit`` fails both. Ours is the same-run baseline of the times
+(the ``x ours`` column).
+
+Run: ``python benchmarks/bench_peers.py [--runs 10] [--time-limit 30] [--maps ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import statistics
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import shapely
+from peer_ompl import PLANNERS, DoubleIntegrator, PeerPath, solve
+
+from ballbotnav.control.bezier import (
+    BezierTrajectory,
+    control_points,
+    plan_trajectories,
+    sampled_derivatives,
+)
+from ballbotnav.control.controllers import ClosedLoopState, Reference, run_closed_loop
+from ballbotnav.control.policy import goal_boundary
+from ballbotnav.control.shape_planner import ShapePlanner
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
+from ballbotnav.execution.executor import ExecutionOptions, external_state, upright_states
+from ballbotnav.execution.simulation import execute_plan
+from ballbotnav.geometry.world import Map
+from ballbotnav.io.files import data_path
+from ballbotnav.io.maps import load_map, map_from_document
+from ballbotnav.io.policies import PolicySpec, load_policies
+from ballbotnav.io.scenario import Scenario
+from ballbotnav.planning.plan import plan_navigation
+
+MAPS = ("paper", "doorway", "corridor", "uturn")
+"""The bundled maps compared (those that exist)."""
+PUSH_FORCE = (10.0, 40.0)
+PUSH_WINDOW = (0.1, 0.9)
+"""When the push starts, as a fraction of the unpushed motion's duration."""
+SETTLE = 30.0
+"""Time [s] a tracked OMPL motion has after its reference ends to come to rest at the goal."""
+_CHUNK = 25
+"""Control steps per closed-loop call between checks (50 ms at 500 Hz)."""
+_FIT_SAMPLES = 81
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How an executed motion ended (``reached``, ``collision``, ``fell``, ``lost``,
+    ``timeout`` or ``no-plan``), when [s], and the least gap [m] between the robot's disc
+    and a static obstacle or the bounds on the way."""
+
+    outcome: str
+    time: float
+    clearance: float = float("nan")
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the table: a method on a map over its runs."""
+
+    map: str
+    method: str
+    times: list[float]
+    solved: int
+    unpushed: list[Outcome]
+    pushed: list[Outcome]
+    note: str = ""
+
+
+# --- OMPL's path as a reference for our controllers ---------------------------------------
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A reference made of segments: segment i (row i of ``reference``) is tracked from
+    control step ``starts[i]`` on; the last one ends at rest at the goal by step ``end``."""
+
+    reference: Reference
+    starts: np.ndarray
+    end: int
+
+
+def _shape_gains(bot: Ballbot, traj: BezierTrajectory) -> np.ndarray:
+    """The optimal shape gain ``K_qx`` (Eq. 11) of each trajectory, as a policy fits it."""
+    shape = ShapePlanner(bot)
+    s = np.linspace(0.0, 1.0, _FIT_SAMPLES)
+    d = sampled_derivatives(traj.points, traj.duration, s, order=4) / bot.params.ball_radius
+    return shape.optimal_gain(d[..., 2, :], d[..., 3, :], d[..., 4, :], shape.k_hat())
+
+
+def smooth_reference(path: PeerPath, world: Map, bot: Ballbot, knot: float) -> Schedule:
+    """OMPL's path resampled to a smooth reference (see the module notes)."""
+    rp = bot.params
+    dt = rp.control_dt
+    n = int(path.duration // knot)
+    t = np.arange(n + 1) * knot
+    p, v = path.at(t)
+    v_after, v_before = path.at(t + knot / 2)[1], path.at(t - knot / 2)[1]
+    a = (v_after - v_before) / knot
+    a[0] = 0.0  # the robot starts upright
+    j = np.zeros_like(a)
+    j[1:-1] = (a[2:] - a[:-2]) / (2 * knot)
+    knots = np.stack([p, v, a, j], axis=1)  # (n+1, 4, 2)
+    points = control_points(knots[:-1], knots[1:], np.full(n, knot))
+    k_hat = ShapePlanner(bot).k_hat()
+    stop, _ = plan_trajectories(
+        knots[-1:],
+        goal_boundary(world.goal_position, np.zeros(2)),
+        lean_of_acceleration=k_hat / rp.ball_radius,
+        lean_limit=rp.lean_limit,
+    )
+    traj = BezierTrajectory(
+        np.concatenate([points, stop.points]),
+        np.concatenate([np.full(n, knot), stop.duration]),
+    )
+    starts = np.round(t / dt).astype(int)
+    end = int(starts[-1] + np.ceil(stop.duration[0] / dt))
+    reference = Reference.from_trajectory(traj, starts * dt, _shape_gains(bot, traj))
+    return Schedule(reference, starts, end)
+
+
+# --- judging an executed motion -------------------------------------------------------------
+
+
+def clearance(
+    xy: np.ndarray, world: Map, obstacles: shapely.Geometry | None, radius: float
+) -> float:
+    """The least gap [m] between the robot's disc at positions (n, 2) and a static obstacle
+    (as the executor measures it) or the bounds; negative when they overlap."""
+    xmin, ymin, xmax, ymax = world.bounds
+    x, y = xy[:, 0], xy[:, 1]
+    gap = np.minimum.reduce([x - xmin, xmax - x, y - ymin, ymax - y])
+    if obstacles is not None:
+        gap = np.minimum(gap, shapely.distance(obstacles, shapely.points(xy)))
+    return float(gap.min() - radius)
+
+
+def track(
+    bot: Ballbot,
+    schedule: Schedule,
+    world: Map,
+    radius: float,
+    pushes: Sequence[Push] = (),
+    options: ExecutionOptions | None = None,
+) -> Outcome:
+    """Track a schedule from the map's start, upright, with no replanning: the outcome."""
+    options = options or ExecutionOptions()
+    rp = bot.params
+    r, dt = rp.ball_radius, rp.control_dt
+    y0 = upright_states(world.start_state, r)
+    state = ClosedLoopState.at_rest(y0[:, :4], y0[:, 4:])
+    static = world.static_obstacles
+    obstacles = shapely.union_all([o.shape for o in static]) if static else None
+    cuts = {int(s) for s in schedule.starts}
+    for p in pushes:
+        cuts |= {int(np.ceil(p.t / dt)), int(np.ceil((p.t + p.duration) / dt))}
+    cut = np.array(sorted(cuts))
+    limit = schedule.end + round(SETTLE / dt)
+    k, least = 0, np.inf
+    while k < limit:
+        seg = int(np.searchsorted(schedule.starts, k, side="right") - 1)
+        later = cut[cut > k]
+        n = min(_CHUNK, limit - k, int(later[0]) - k if len(later) else _CHUNK)
+        force = bot.push_force(state.y[:, :4], push_forces([list(pushes)], state.t))
+        log = run_closed_loop(
+            bot, state, schedule.reference.take([seg]), n, force=force, record=True
+        )
+        k += n
+        y = np.concatenate([log.y[0], state.y])
+        if (np.hypot(y[:, 2], y[:, 3]) > options.fall_lean).any() or not np.isfinite(y).all():
+            return Outcome("fell", k * dt, least)
+        least = min(least, clearance(external_state(y, r)[:, :2], world, obstacles, radius))
+        if least < 0.0:
+            return Outcome("collision", k * dt, least)
+        ext = external_state(state.y[0], r)
+        near = np.linalg.norm(ext[:2] - world.goal_position) <= world.goal_tolerance
+        if k >= schedule.end and near and np.linalg.norm(ext[2:]) < options.reach_speed:
+            return Outcome("reached", k * dt, least)
+    return Outcome("timeout", k * dt, least)
+
+
+# --- the runs -------------------------------------------------------------------------------
+
+
+def push_draws(runs: int, seed: int) -> list[Push]:
+    """Run i's push, its start time a fraction of the motion (scaled by :func:`scaled`)."""
+    return [
+        random_pushes(1, PUSH_FORCE, PUSH_WINDOW, np.random.default_rng([seed, i]))[0]
+        for i in range(runs)
+    ]
+
+
+def scaled(push: Push, duration: float) -> Push:
+    """The push at its fraction of a motion lasting ``duration`` [s]."""
+    return Push(push.t * duration, push.fx, push.fy, push.duration)
+
+
+def robot_radius(world: Map, robot: RobotParams) -> float:
+    return world.robot_radius if world.robot_radius is not None else robot.body_radius
+
+
+def run_ompl(
+    world: Map,
+    robot: RobotParams,
+    planner: str,
+    args: argparse.Namespace,
+    draws: Sequence[Push],
+) -> Row:
+    """``args.runs`` seeded OMPL searches, each tracked unpushed and pushed."""
+    bot = Ballbot(robot)
+    radius = robot_radius(world, robot)
+    model = DoubleIntegrator.of_robot(robot, args.speed)
+    times, unpushed, pushed, solved = [], [], [], 0
+    for i in range(args.runs):
+        path = solve(world, radius, model, planner, args.seed + i, args.time_limit)
+        times.append(path.time)
+        if not path.solved:
+            unpushed.append(Outcome("no-plan", 0.0))
+            pushed.append(Outcome("no-plan", 0.0))
+            continue
+        solved += 1
+        schedule = smooth_reference(path, world, bot, args.knot)
+        unpushed.append(track(bot, schedule, world, radius))
+        motion = schedule.end * robot.control_dt
+        pushed.append(track(bot, schedule, world, radius, [scaled(draws[i], motion)]))
+    return Row(world.name, f"OMPL control.{planner}", times, solved, unpushed, pushed)
+
+
+PolicySource = Callable[[int], tuple[PolicySpec, ...]]
+
+
+def run_ours(
+    world: Map,
+    robot: RobotParams,
+    method: str,
+    source: PolicySource,
+    args: argparse.Namespace,
+    draws: Sequence[Push],
+) -> Row:
+    """Ours: the time to a first solution (policies from ``source(seed)`` and the plan) of
+    each seeded run; the motion of seed ``args.seed``'s plan executed with replanning,
+    unpushed and under each run's push (one batch)."""
+    times = []
+    for i in range(args.runs):
+        began = time.perf_counter()
+        policies = source(args.seed + i)
+        plan = plan_navigation(world, policies, robot)
+        times.append(time.perf_counter() - began)
+    policies = source(args.seed)
+    plan = plan_navigation(world, policies, robot)
+    runs = args.runs
+    if not plan.success:
+        none = [Outcome("no-plan", 0.0)] * runs
+        return Row(world.name, method, times, 0, none, none, plan.message or "")
+    scenario = Scenario(map=world, policies=policies, robot=robot)
+    y0 = upright_states(world.start_state, robot.ball_radius)
+    base = _judged(scenario, plan, y0, None)[0]
+    duration = base.time if base.outcome == "reached" else 60.0
+    pushes = [[scaled(d, duration)] for d in draws]
+    pushed = _judged(scenario, plan, np.repeat(y0, runs, 0), pushes)
+    note = "unpushed motion deterministic: 1 run"
+    return Row(world.name, method, times, runs, [base], pushed, note)
+
+
+def _judged(scenario: Scenario, plan, starts: np.ndarray, pushes) -> list[Outcome]:
+    """The executor's outcomes, with the same bounds check as :func:`track`."""
+    ex = execute_plan(scenario, plan, starts, pushes=pushes, record=True)
+    world, r = scenario.map, scenario.robot.ball_radius
+    static = world.static_obstacles
+    obstacles = shapely.union_all([o.shape for o in static]) if static else None
+    out = []
+    for b in range(len(starts)):
+        y = np.concatenate([ex.log.y[b, : int(ex.steps[b])], ex.final_state[b : b + 1]])
+        least = clearance(external_state(y, r)[:, :2], world, obstacles, plan.robot_radius)
+        # The executor does not check the bounds (its domains keep inside them): judged here.
+        outcome = "collision" if least < 0.0 else str(ex.outcome[b])
+        out.append(Outcome(outcome, float(ex.end_time[b]), least))
+    return out
+
+
+# --- maps and policy sources ----------------------------------------------------------------
+
+
+def generated_doorway() -> Map:
+    """Two rooms joined by a 1.2 m doorway (used until ``maps/doorway.yaml`` is bundled)."""
+    doc = {
+        "name": "gen-doorway",
+        "bounds": [0, 0, 10, 6],
+        "start": {"position": [1.2, 1.2], "velocity": [0, 0]},
+        "goal": {"position": [8.8, 4.8], "tolerance": 0.05},
+        "obstacles": [
+            {"id": "wall-south", "polygon": [[4.8, 0], [5.2, 0], [5.2, 2.4], [4.8, 2.4]]},
+            {"id": "wall-north", "polygon": [[4.8, 3.6], [5.2, 3.6], [5.2, 6], [4.8, 6]]},
+        ],
+    }
+    return map_from_document(doc, "<generated doorway>")
+
+
+def _placer() -> Callable[..., object] | None:
+    try:
+        from ballbotnav.planning.placement import place
+    except ImportError:
+        return None
+    return place
+
+
+def ours_sources(
+    world: Map, robot: RobotParams, args: argparse.Namespace
+) -> list[tuple[str, PolicySource]]:
+    """The policy sources compared on a map: its bundled hand placement, if any, and
+    ``place(...)`` when the placement module exists (timed without verification; the
+    executed placement is verified with ``--verify``)."""
+    sources: list[tuple[str, PolicySource]] = []
+    hand = data_path("maps", f"{world.name}-policies.yaml")
+    if Path(hand).exists():
+        fixed = load_policies(hand)
+        sources.append(("ballbotnav hand-placed + plan", lambda seed: fixed))
+    place = _placer()
+    if place is not None:
+        verified: dict[int, tuple[PolicySpec, ...]] = {}
+
+        def placed(seed: int) -> tuple[PolicySpec, ...]:
+            if seed == args.seed:
+                if seed not in verified:
+                    began = time.perf_counter()
+                    verified[seed] = place(world, robot, verify=args.verify, seed=seed).policies
+                    print(
+                        f"  place --verify {args.verify} on {world.name}: "
+                        f"{time.perf_counter() - began:.1f} s"
+                    )
+                return verified[seed]
+            return place(world, robot, verify=0, seed=seed).policies
+
+        sources.append(("ballbotnav place + plan", placed))
+    return sources
+
+
+def load_maps(names: Sequence[str]) -> list[Map]:
+    maps = [
+        load_map(data_path("maps", f"{n}.yaml"))
+        for n in names
+        if Path(data_path("maps", f"{n}.yaml")).exists()
+    ]
+    if not any(m.name != "paper" for m in maps):
+        maps.append(generated_doorway())
+    return maps
+
+
+# --- the table ------------------------------------------------------------------------------
+
+
+def _share(outcomes: list[Outcome], runs: int) -> str:
+    ok = sum(o.outcome == "reached" for o in outcomes)
+    fails = Counter(o.outcome for o in outcomes if o.outcome != "reached")
+    why = ", ".join(f"{n} {k}" for k, n in sorted(fails.items()))
+    return f"{ok}/{len(outcomes)}" + (f" ({why})" if why else "")
+
+
+def table(rows: list[Row], args: argparse.Namespace) -> str:
+    """The markdown table of the rows."""
+    head = (
+        "| map | method | solved | first solution, median (range) [s] | x ours "
+        "| executed: reached | motion [s] | least gap [m] | pushed: reached |\n"
+        "|---|---|---|---|---|---|---|---|---|"
+    )
+    lines = [head]
+    baseline: dict[str, float] = {}
+    for row in rows:
+        med = statistics.median(row.times)
+        if row.method.startswith("ballbotnav"):
+            baseline.setdefault(row.map, med)
+        ratio = f"{med / baseline[row.map]:.1f}" if row.map in baseline else "-"
+        reached = [o.time for o in row.unpushed if o.outcome == "reached"]
+        motion = f"{statistics.median(reached):.1f}" if reached else "-"
+        gaps = [o.clearance for o in row.unpushed if np.isfinite(o.clearance)]
+        gap = f"{min(gaps):.3f}" if gaps else "-"
+        lines.append(
+            f"| {row.map} | {row.method} | {row.solved}/{len(row.times)} "
+            f"| {med:.3g} ({min(row.times):.3g}-{max(row.times):.3g}) | {ratio} "
+            f"| {_share(row.unpushed, args.runs)} | {motion} | {gap} "
+            f"| {_share(row.pushed, args.runs)} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--time-limit", type=float, default=30.0, help="per OMPL search [s]")
+    parser.add_argument("--speed", type=float, default=0.5, help="OMPL's speed bound [m/s]")
+    parser.add_argument("--knot", type=float, default=0.5, help="reference knot spacing [s]")
+    parser.add_argument("--verify", type=int, default=100, help="place(verify=N) executed")
+    parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--maps", default=",".join(MAPS))
+    args = parser.parse_args()
+    logging.disable(logging.WARNING)
+    robot = RobotParams.default()
+    model = DoubleIntegrator.of_robot(robot, args.speed)
+    print(
+        f"double integrator: |a| <= {model.accel:.3f} m/s^2 (lean limit "
+        f"{np.degrees(robot.lean_limit):g} deg), |v| <= {model.speed:g} m/s; "
+        f"{args.runs} runs from seed {args.seed}, OMPL time limit {args.time_limit:g} s"
+    )
+    rows: list[Row] = []
+    began = time.perf_counter()
+    for world in load_maps(args.maps.split(",")):
+        draws = push_draws(args.runs, args.seed)
+        for method, source in ours_sources(world, robot, args):
+            rows.append(run_ours(world, robot, method, source, args, draws))
+            print(table(rows[-1:], args).splitlines()[-1], flush=True)
+        for planner in args.planners.split(","):
+            rows.append(run_ompl(world, robot, planner, args, draws))
+            print(table([*rows], args).splitlines()[-1], flush=True)
+    print()
+    print(table(rows, args))
+    print(f"\nwall {time.perf_counter() - began:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,197 @@
+"""OMPL's control-based planners on the ballbot modelled as a 4D double integrator, for
+``benchmarks/bench_peers.py`` (needs the ``bench`` extra: ``ompl==2.0.1``).
+
+The state is the ball's ``(x, y, vx, vy)``, the control its acceleration. The bounds come from
+the robot: a ballbot accelerates by leaning, and the steady lean that holds a ball
+acceleration ``a`` is ``K_hat a / r`` (Eq. 12-13, :meth:`ShapePlanner.k_hat`), the same map and
+lean limit that ballbotnav's Bezier planner keeps to (``plan_trajectories``). So
+``|a| <= lean_limit / ||K_hat / r||``: 0.735 m/s^2 for the default robot at 5 degrees (a point
+mass would get ``g tan 5 deg = 0.858``; the ballbot's ball and body inertia need more lean for
+the same acceleration). The speed bound is an option. A state is valid when the robot's disc
+(the map's ``robot_radius``, else the body radius) is clear of every static obstacle and
+inside the bounds (shapely, on the free space of the disc's centre), and the speed is within
+its bound.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from ompl import base as ob
+from ompl import control as oc
+from ompl import util as ou
+
+from ballbotnav.control.shape_planner import ShapePlanner
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.geometry.world import Map
+
+__all__ = ["PLANNERS", "DoubleIntegrator", "PeerPath", "free_space", "solve"]
+
+PLANNERS = ("RRT", "EST", "KPIECE1")
+"""The control planners that ``ompl==2.0.1``'s Python bindings construct (``SST`` and
+``PDST`` are bound without a constructor; the Syclop planners need a decomposition)."""
+
+PROPAGATION_STEP = 0.1
+"""OMPL's propagation step [s]; a control lasts 1 to ``MAX_CONTROL_STEPS`` steps."""
+MAX_CONTROL_STEPS = 10
+GOAL_THRESHOLD = 0.3
+"""Distance in (x, y, vx, vy) [m, m/s] from the goal at rest that ends a search."""
+_CHORD_MARGIN = 1e-3
+"""Grows the robot's disc [m] to cover the chords of shapely's buffered circles."""
+_CELL = 1.0
+"""KPIECE1/EST projection cell [m] on (x, y)."""
+
+
+@dataclass(frozen=True)
+class DoubleIntegrator:
+    """Bounds of the ballbot as a double integrator: ``|a| <= accel`` [m/s^2], ``|v| <= speed``
+    [m/s]."""
+
+    accel: float
+    speed: float
+
+    @classmethod
+    def of_robot(cls, robot: RobotParams, speed: float) -> DoubleIntegrator:
+        """The acceleration the robot's lean limit allows in steady lean (Eq. 12-13)."""
+        lean_per_accel = ShapePlanner(Ballbot(robot)).k_hat() / robot.ball_radius
+        return cls(robot.lean_limit / float(np.linalg.norm(lean_per_accel, 2)), speed)
+
+
+def free_space(world: Map, radius: float) -> shapely.Geometry:
+    """Where the centre of a disc of ``radius`` [m] is clear of the static obstacles and inside
+    the bounds (prepared for fast point queries)."""
+    grown = [o.core.buffer(o.inflation + radius, quad_segs=32) for o in world.static_obstacles]
+    free = shapely.box(*world.bounds).buffer(-radius, join_style="mitre")
+    if grown:
+        free = free.difference(shapely.union_all(grown))
+    shapely.prepare(free)
+    return free
+
+
+@dataclass(frozen=True)
+class PeerPath:
+    """One OMPL search: its planner and seed, the time it took [s], whether it found an exact
+    solution, and the solution as the double integrator's piecewise-constant controls:
+    ``states`` (n+1, 4) at the control switches, ``accel`` (n, 2) [m/s^2], ``durations`` (n,)
+    [s] (empty without a solution)."""
+
+    planner: str
+    seed: int
+    time: float
+    solved: bool
+    states: np.ndarray
+    accel: np.ndarray
+    durations: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """The motion's duration [s]."""
+        return float(self.durations.sum())
+
+    def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Exact positions and velocities (nt, 2) at times ``t`` (nt,), clipped to the path:
+        at rest before it starts, at its final state after it ends."""
+        t = np.clip(np.asarray(t, float), 0.0, self.duration)
+        starts = np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])
+        i = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
+        tau = (t - starts[i])[:, None]
+        p0, v0, a = self.states[i, :2], self.states[i, 2:], self.accel[i]
+        return p0 + v0 * tau + 0.5 * a * tau**2, v0 + a * tau
+
+
+def _space(world: Map, model: DoubleIntegrator) -> ob.RealVectorStateSpace:
+    space = ob.RealVectorStateSpace(4)
+    bounds = ob.RealVectorBounds(4)
+    xmin, ymin, xmax, ymax = world.bounds
+    limits = ((xmin, xmax), (ymin, ymax), (-model.speed, model.speed), (-model.speed, model.speed))
+    for i, (lo, hi) in enumerate(limits):
+        bounds.setLow(i, float(lo))
+        bounds.setHigh(i, float(hi))
+    space.setBounds(bounds)
+    space.registerDefaultProjection(
+        ob.RealVectorOrthogonalProjectionEvaluator(space, [_CELL, _CELL], [0, 1])
+    )
+    return space
+
+
+def _setup(world: Map, radius: float, model: DoubleIntegrator) -> oc.SimpleSetup:
+    space = _space(world, model)
+    controls = oc.RealVectorControlSpace(space, 2)
+    cbounds = ob.RealVectorBounds(2)
+    # Polar controls: magnitude and direction, so that |a| <= accel exactly.
+    cbounds.setLow(0, 0.0)
+    cbounds.setHigh(0, model.accel)
+    cbounds.setLow(1, -math.pi)
+    cbounds.setHigh(1, math.pi)
+    controls.setBounds(cbounds)
+    ss = oc.SimpleSetup(controls)
+    free = free_space(world, radius + _CHORD_MARGIN)
+    vmax2 = model.speed**2
+
+    def valid(s: ob.State) -> bool:
+        return bool(s[2] * s[2] + s[3] * s[3] <= vmax2 and shapely.contains_xy(free, s[0], s[1]))
+
+    def propagate(s: ob.State, u: oc.Control, dt: float, out: ob.State) -> None:
+        ax, ay = u[0] * math.cos(u[1]), u[0] * math.sin(u[1])
+        out[0] = s[0] + s[2] * dt + 0.5 * ax * dt * dt
+        out[1] = s[1] + s[3] * dt + 0.5 * ay * dt * dt
+        out[2] = s[2] + ax * dt
+        out[3] = s[3] + ay * dt
+
+    ss.setStateValidityChecker(valid)
+    ss.setStatePropagator(propagate)
+    si = ss.getSpaceInformation()
+    si.setPropagationStepSize(PROPAGATION_STEP)
+    si.setMinMaxControlDuration(1, MAX_CONTROL_STEPS)
+    start, goal = space.allocState(), space.allocState()
+    for i, v in enumerate(world.start_state):
+        start[i] = float(v)
+    for i, v in enumerate((*world.goal_position, 0.0, 0.0)):
+        goal[i] = float(v)
+    ss.setStartAndGoalStates(start, goal, GOAL_THRESHOLD)
+    return ss
+
+
+def solve(
+    world: Map,
+    radius: float,
+    model: DoubleIntegrator,
+    planner: str,
+    seed: int,
+    time_limit: float,
+) -> PeerPath:
+    """Search with OMPL's control planner ``planner`` (seeded) until its first exact solution
+    or ``time_limit`` [s]; the time counts the search alone (not the set-up)."""
+    ou.setLogLevel(ou.LOG_NONE)
+    # OMPL warns that reseeding after the first draw is not deterministic; it is for the
+    # planner and samplers allocated afterwards, which is all a search uses (checked: the
+    # same seed gives the same path in one process).
+    ou.RNG.setSeed(int(seed))
+    ss = _setup(world, radius, model)
+    si = ss.getSpaceInformation()
+    search = getattr(oc, planner)(si)
+    ss.setPlanner(search)
+    ss.setup()
+    pdef = ss.getProblemDefinition()
+    stop = ob.plannerOrTerminationCondition(
+        ob.timedPlannerTerminationCondition(time_limit),
+        ob.exactSolnPlannerTerminationCondition(pdef),
+    )
+    began = time.perf_counter()
+    search.solve(stop)
+    elapsed = time.perf_counter() - began
+    solved = bool(pdef.hasExactSolution())
+    if not solved:
+        empty = np.zeros((0, 2))
+        return PeerPath(planner, seed, elapsed, False, np.zeros((0, 4)), empty, np.zeros(0))
+    path = ss.getSolutionPath()
+    states = np.array([[s[i] for i in range(4)] for s in path.getStates()])
+    polar = np.array([[u[0], u[1]] for u in path.getControls()])
+    accel = polar[:, :1] * np.stack([np.cos(polar[:, 1]), np.sin(polar[:, 1])], axis=1)
+    durations = np.asarray(path.getControlDurations(), float)
+    return PeerPath(planner, seed, elapsed, True, states, accel, durations)
