@@ -25,6 +25,7 @@ Run: ``python benchmarks/bench_peers.py [--runs 10] [--time-limit 30] [--maps ..
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import statistics
 import time
@@ -35,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-from peer_ompl import PLANNERS, DoubleIntegrator, PeerPath, solve
+from peer_ompl import CELL, PLANNERS, DoubleIntegrator, PeerPath, solve
 
 from ballbotnav.control.bezier import (
     BezierTrajectory,
@@ -48,6 +49,7 @@ from ballbotnav.control.policy import goal_boundary
 from ballbotnav.control.shape_planner import ShapePlanner
 from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.errors import BallbotnavError
 from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
 from ballbotnav.execution.executor import ExecutionOptions, external_state, upright_states
 from ballbotnav.execution.simulation import execute_plan
@@ -239,7 +241,7 @@ def run_ompl(
     model = DoubleIntegrator.of_robot(robot, args.speed)
     times, unpushed, pushed, solved = [], [], [], 0
     for i in range(args.runs):
-        path = solve(world, radius, model, planner, args.seed + i, args.time_limit)
+        path = solve(world, radius, model, planner, args.seed + i, args.time_limit, cell=args.cell)
         times.append(path.time)
         if not path.solved:
             unpushed.append(Outcome("no-plan", 0.0))
@@ -267,26 +269,29 @@ def run_ours(
     """Ours: the time to a first solution (policies from ``source(seed)`` and the plan) of
     each seeded run; the motion of seed ``args.seed``'s plan executed with replanning,
     unpushed and under each run's push (one batch)."""
-    times = []
-    for i in range(args.runs):
+    times, runs, solved = [], args.runs, 0
+    for i in range(runs):
         began = time.perf_counter()
-        policies = source(args.seed + i)
-        plan = plan_navigation(world, policies, robot)
+        # A placement that cannot link the start to the goal raises; the run is unsolved.
+        with contextlib.suppress(BallbotnavError):
+            solved += plan_navigation(world, source(args.seed + i), robot).success
         times.append(time.perf_counter() - began)
-    policies = source(args.seed)
+    try:
+        policies = source(args.seed)
+    except BallbotnavError as exc:
+        none = [Outcome("no-plan", 0.0)] * runs
+        return Row(world.name, method, times, solved, none, none, str(exc))
     plan = plan_navigation(world, policies, robot)
-    runs = args.runs
     if not plan.success:
         none = [Outcome("no-plan", 0.0)] * runs
-        return Row(world.name, method, times, 0, none, none, plan.message or "")
+        return Row(world.name, method, times, solved, none, none, plan.message or "")
     scenario = Scenario(map=world, policies=policies, robot=robot)
     y0 = upright_states(world.start_state, robot.ball_radius)
     base = _judged(scenario, plan, y0, None)[0]
     duration = base.time if base.outcome == "reached" else 60.0
     pushes = [[scaled(d, duration)] for d in draws]
     pushed = _judged(scenario, plan, np.repeat(y0, runs, 0), pushes)
-    note = "unpushed motion deterministic: 1 run"
-    return Row(world.name, method, times, runs, [base], pushed, note)
+    return Row(world.name, method, times, solved, [base], pushed)
 
 
 def _judged(scenario: Scenario, plan, starts: np.ndarray, pushes) -> list[Outcome]:
@@ -363,14 +368,24 @@ def ours_sources(
 
 
 def load_maps(names: Sequence[str]) -> list[Map]:
-    maps = [
-        load_map(data_path("maps", f"{n}.yaml"))
-        for n in names
-        if Path(data_path("maps", f"{n}.yaml")).exists()
-    ]
-    if not any(m.name != "paper" for m in maps):
-        maps.append(generated_doorway())
+    """The bundled maps of these names (a missing one is skipped, with a note) and, for the
+    name ``gen-doorway``, :func:`generated_doorway`."""
+    maps = []
+    for name in names:
+        path = Path(data_path("maps", f"{name}.yaml"))
+        if name == "gen-doorway":
+            maps.append(generated_doorway())
+        elif path.exists():
+            maps.append(load_map(path))
+        else:
+            print(f"note: no bundled map {name!r}, skipped")
     return maps
+
+
+def default_maps() -> str:
+    """The bundled maps, or the paper map and a generated doorway until the new maps exist."""
+    present = [n for n in MAPS if Path(data_path("maps", f"{n}.yaml")).exists()]
+    return ",".join(present if len(present) > 1 else ["paper", "gen-doorway"])
 
 
 # --- the table ------------------------------------------------------------------------------
@@ -416,10 +431,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--time-limit", type=float, default=30.0, help="per OMPL search [s]")
     parser.add_argument("--speed", type=float, default=0.5, help="OMPL's speed bound [m/s]")
+    parser.add_argument("--cell", type=float, default=CELL, help="KPIECE1/EST grid [m]")
     parser.add_argument("--knot", type=float, default=0.5, help="reference knot spacing [s]")
     parser.add_argument("--verify", type=int, default=100, help="place(verify=N) executed")
     parser.add_argument("--planners", default=",".join(PLANNERS))
-    parser.add_argument("--maps", default=",".join(MAPS))
+    parser.add_argument("--maps", default=default_maps(), help="comma-separated names")
     args = parser.parse_args()
     logging.disable(logging.WARNING)
     robot = RobotParams.default()
@@ -441,6 +457,9 @@ def main() -> None:
             print(table([*rows], args).splitlines()[-1], flush=True)
     print()
     print(table(rows, args))
+    for row in rows:
+        if row.note:
+            print(f"{row.map}, {row.method}: {row.note}")
     print(f"\nwall {time.perf_counter() - began:.0f} s")
 
 

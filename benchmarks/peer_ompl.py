@@ -30,7 +30,7 @@ from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.geometry.world import Map
 
-__all__ = ["PLANNERS", "DoubleIntegrator", "PeerPath", "free_space", "solve"]
+__all__ = ["CELL", "PLANNERS", "DoubleIntegrator", "PeerPath", "free_space", "solve"]
 
 PLANNERS = ("RRT", "EST", "KPIECE1")
 """The control planners that ``ompl==2.0.1``'s Python bindings construct (``SST`` and
@@ -41,10 +41,12 @@ PROPAGATION_STEP = 0.1
 MAX_CONTROL_STEPS = 10
 GOAL_THRESHOLD = 0.3
 """Distance in (x, y, vx, vy) [m, m/s] from the goal at rest that ends a search."""
+CELL = 0.25
+"""KPIECE1's and EST's projection cell [m] on (x, y). Their first-solution time depends
+strongly on it: on the paper map both time out at 30 s with the cells OMPL infers (7 cm), and
+KPIECE1 takes about 36 s with 1 m cells, 1.5 s with 2 m ones and 0.5 s with 0.25 m ones."""
 _CHORD_MARGIN = 1e-3
 """Grows the robot's disc [m] to cover the chords of shapely's buffered circles."""
-_CELL = 1.0
-"""KPIECE1/EST projection cell [m] on (x, y)."""
 
 
 @dataclass(frozen=True)
@@ -104,7 +106,7 @@ class PeerPath:
         return p0 + v0 * tau + 0.5 * a * tau**2, v0 + a * tau
 
 
-def _space(world: Map, model: DoubleIntegrator) -> ob.RealVectorStateSpace:
+def _space(world: Map, model: DoubleIntegrator, cell: float) -> ob.RealVectorStateSpace:
     space = ob.RealVectorStateSpace(4)
     bounds = ob.RealVectorBounds(4)
     xmin, ymin, xmax, ymax = world.bounds
@@ -114,13 +116,13 @@ def _space(world: Map, model: DoubleIntegrator) -> ob.RealVectorStateSpace:
         bounds.setHigh(i, float(hi))
     space.setBounds(bounds)
     space.registerDefaultProjection(
-        ob.RealVectorOrthogonalProjectionEvaluator(space, [_CELL, _CELL], [0, 1])
+        ob.RealVectorOrthogonalProjectionEvaluator(space, [cell, cell], [0, 1])
     )
     return space
 
 
-def _setup(world: Map, radius: float, model: DoubleIntegrator) -> oc.SimpleSetup:
-    space = _space(world, model)
+def _setup(world: Map, radius: float, model: DoubleIntegrator, cell: float) -> oc.SimpleSetup:
+    space = _space(world, model, cell)
     controls = oc.RealVectorControlSpace(space, 2)
     cbounds = ob.RealVectorBounds(2)
     # Polar controls: magnitude and direction, so that |a| <= accel exactly.
@@ -164,15 +166,18 @@ def solve(
     planner: str,
     seed: int,
     time_limit: float,
+    *,
+    cell: float = CELL,
 ) -> PeerPath:
     """Search with OMPL's control planner ``planner`` (seeded) until its first exact solution
-    or ``time_limit`` [s]; the time counts the search alone (not the set-up)."""
+    or ``time_limit`` [s]; the time counts the search alone (not the set-up). ``cell`` [m]:
+    the projection grid of KPIECE1 and EST."""
     ou.setLogLevel(ou.LOG_NONE)
     # OMPL warns that reseeding after the first draw is not deterministic; it is for the
     # planner and samplers allocated afterwards, which is all a search uses (checked: the
     # same seed gives the same path in one process).
     ou.RNG.setSeed(int(seed))
-    ss = _setup(world, radius, model)
+    ss = _setup(world, radius, model, cell)
     si = ss.getSpaceInformation()
     search = getattr(oc, planner)(si)
     ss.setPlanner(search)
