@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 from peer_ompl import CELL, PLANNERS, DoubleIntegrator, PeerPath, solve
+from scipy.stats import beta
 
 from ballbotnav.control.bezier import (
     BezierTrajectory,
@@ -70,6 +71,8 @@ SETTLE = 30.0
 _CHUNK = 25
 """Control steps per closed-loop call between checks (50 ms at 500 Hz)."""
 _FIT_SAMPLES = 81
+HAND, PLACED = "ballbotnav hand-placed + plan", "ballbotnav place + plan"
+"""Ours with the map's bundled policy file, and with the placement from the bare map."""
 
 
 @dataclass(frozen=True)
@@ -255,32 +258,43 @@ def run_ompl(
     return Row(world.name, f"OMPL control.{planner}", times, solved, unpushed, pushed)
 
 
-PolicySource = Callable[[int], tuple[PolicySpec, ...]]
+Policies = tuple[PolicySpec, ...]
+
+
+@dataclass(frozen=True)
+class PolicySource:
+    """Where ours gets its policies: ``first(seed)`` those timed to a first solution,
+    ``deployed()`` those executed (for ``place``, verified)."""
+
+    method: str
+    first: Callable[[int], Policies]
+    deployed: Callable[[], Policies]
 
 
 def run_ours(
     world: Map,
     robot: RobotParams,
-    method: str,
     source: PolicySource,
     args: argparse.Namespace,
     draws: Sequence[Push],
 ) -> Row:
-    """Ours: the time to a first solution (policies from ``source(seed)`` and the plan) of
-    each seeded run; the motion of seed ``args.seed``'s plan executed with replanning,
-    unpushed and under each run's push (one batch)."""
-    times, runs, solved = [], args.runs, 0
+    """Ours: the time to a first solution (``source.first(seed)`` and the plan) of each
+    seeded run; the plan of the deployed policies executed with replanning, unpushed and
+    under each run's push (one batch)."""
+    times, runs, solved, method = [], args.runs, 0, source.method
     for i in range(runs):
         began = time.perf_counter()
         # A placement that cannot link the start to the goal raises; the run is unsolved.
         with contextlib.suppress(BallbotnavError):
-            solved += plan_navigation(world, source(args.seed + i), robot).success
+            solved += plan_navigation(world, source.first(args.seed + i), robot).success
         times.append(time.perf_counter() - began)
+    began = time.perf_counter()
     try:
-        policies = source(args.seed)
+        policies = source.deployed()
     except BallbotnavError as exc:
         none = [Outcome("no-plan", 0.0)] * runs
         return Row(world.name, method, times, solved, none, none, str(exc))
+    deployed = time.perf_counter() - began
     plan = plan_navigation(world, policies, robot)
     if not plan.success:
         none = [Outcome("no-plan", 0.0)] * runs
@@ -291,7 +305,8 @@ def run_ours(
     duration = base.time if base.outcome == "reached" else 60.0
     pushes = [[scaled(d, duration)] for d in draws]
     pushed = _judged(scenario, plan, np.repeat(y0, runs, 0), pushes)
-    return Row(world.name, method, times, solved, [base], pushed)
+    note = f"deployed policies in {deployed:.1f} s" if deployed > 0.05 else ""
+    return Row(world.name, method, times, solved, [base], pushed, note)
 
 
 def _judged(scenario: Scenario, plan, starts: np.ndarray, pushes) -> list[Outcome]:
@@ -336,34 +351,24 @@ def _placer() -> Callable[..., object] | None:
     return place
 
 
-def ours_sources(
-    world: Map, robot: RobotParams, args: argparse.Namespace
-) -> list[tuple[str, PolicySource]]:
+def ours_sources(world: Map, robot: RobotParams, args: argparse.Namespace) -> list[PolicySource]:
     """The policy sources compared on a map: its bundled hand placement, if any, and
-    ``place(...)`` when the placement module exists (timed without verification; the
-    executed placement is verified with ``--verify``)."""
-    sources: list[tuple[str, PolicySource]] = []
-    hand = data_path("maps", f"{world.name}-policies.yaml")
-    if Path(hand).exists():
+    ``place(...)`` when the placement module exists (timed without verification, deployed
+    with ``verify=args.verify`` and seed ``args.seed``)."""
+    sources = []
+    hand = Path(data_path("maps", f"{world.name}-policies.yaml"))
+    if hand.exists():
         fixed = load_policies(hand)
-        sources.append(("ballbotnav hand-placed + plan", lambda seed: fixed))
+        sources.append(PolicySource(HAND, lambda _: fixed, lambda: fixed))
     place = _placer()
     if place is not None:
-        verified: dict[int, tuple[PolicySpec, ...]] = {}
-
-        def placed(seed: int) -> tuple[PolicySpec, ...]:
-            if seed == args.seed:
-                if seed not in verified:
-                    began = time.perf_counter()
-                    verified[seed] = place(world, robot, verify=args.verify, seed=seed).policies
-                    print(
-                        f"  place --verify {args.verify} on {world.name}: "
-                        f"{time.perf_counter() - began:.1f} s"
-                    )
-                return verified[seed]
-            return place(world, robot, verify=0, seed=seed).policies
-
-        sources.append(("ballbotnav place + plan", placed))
+        sources.append(
+            PolicySource(
+                PLACED,
+                lambda seed: place(world, robot, verify=0, seed=seed).policies,
+                lambda: place(world, robot, verify=args.verify, seed=args.seed).policies,
+            )
+        )
     return sources
 
 
@@ -391,14 +396,25 @@ def default_maps() -> str:
 # --- the table ------------------------------------------------------------------------------
 
 
-def _share(outcomes: list[Outcome], runs: int) -> str:
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """The exact two-sided ``level`` confidence interval of a rate of ``k`` in ``n``."""
+    tail = (1.0 - level) / 2
+    lo = beta.ppf(tail, k, n - k + 1) if k > 0 else 0.0
+    hi = beta.ppf(1.0 - tail, k + 1, n - k) if k < n else 1.0
+    return float(lo), float(hi)
+
+
+def _share(outcomes: list[Outcome]) -> str:
+    """``k/n [lo-hi %]`` reached, with the 95 % interval and the failures by kind."""
+    n = len(outcomes)
     ok = sum(o.outcome == "reached" for o in outcomes)
+    lo, hi = clopper_pearson(ok, n)
     fails = Counter(o.outcome for o in outcomes if o.outcome != "reached")
-    why = ", ".join(f"{n} {k}" for k, n in sorted(fails.items()))
-    return f"{ok}/{len(outcomes)}" + (f" ({why})" if why else "")
+    why = ", ".join(f"{c} {kind}" for kind, c in sorted(fails.items()))
+    return f"{ok}/{n} [{lo:.0%}-{hi:.0%}]" + (f" ({why})" if why else "")
 
 
-def table(rows: list[Row], args: argparse.Namespace) -> str:
+def table(rows: list[Row]) -> str:
     """The markdown table of the rows."""
     head = (
         "| map | method | solved | first solution, median (range) [s] | x ours "
@@ -406,11 +422,14 @@ def table(rows: list[Row], args: argparse.Namespace) -> str:
         "|---|---|---|---|---|---|---|---|---|"
     )
     lines = [head]
+    # The baseline of a map's times: ours from the bare map (place + plan), else the plan of
+    # the hand placement.
     baseline: dict[str, float] = {}
+    for row in sorted(rows, key=lambda r: r.method != PLACED):
+        if row.method in (PLACED, HAND):
+            baseline.setdefault(row.map, statistics.median(row.times))
     for row in rows:
         med = statistics.median(row.times)
-        if row.method.startswith("ballbotnav"):
-            baseline.setdefault(row.map, med)
         ratio = f"{med / baseline[row.map]:.1f}" if row.map in baseline else "-"
         reached = [o.time for o in row.unpushed if o.outcome == "reached"]
         motion = f"{statistics.median(reached):.1f}" if reached else "-"
@@ -419,8 +438,8 @@ def table(rows: list[Row], args: argparse.Namespace) -> str:
         lines.append(
             f"| {row.map} | {row.method} | {row.solved}/{len(row.times)} "
             f"| {med:.3g} ({min(row.times):.3g}-{max(row.times):.3g}) | {ratio} "
-            f"| {_share(row.unpushed, args.runs)} | {motion} | {gap} "
-            f"| {_share(row.pushed, args.runs)} |"
+            f"| {_share(row.unpushed)} | {motion} | {gap} "
+            f"| {_share(row.pushed)} |"
         )
     return "\n".join(lines)
 
@@ -449,14 +468,14 @@ def main() -> None:
     began = time.perf_counter()
     for world in load_maps(args.maps.split(",")):
         draws = push_draws(args.runs, args.seed)
-        for method, source in ours_sources(world, robot, args):
-            rows.append(run_ours(world, robot, method, source, args, draws))
-            print(table(rows[-1:], args).splitlines()[-1], flush=True)
+        for source in ours_sources(world, robot, args):
+            rows.append(run_ours(world, robot, source, args, draws))
+            print(table(rows).splitlines()[-1], flush=True)
         for planner in args.planners.split(","):
             rows.append(run_ompl(world, robot, planner, args, draws))
-            print(table([*rows], args).splitlines()[-1], flush=True)
+            print(table(rows).splitlines()[-1], flush=True)
     print()
-    print(table(rows, args))
+    print(table(rows))
     for row in rows:
         if row.note:
             print(f"{row.map}, {row.method}: {row.note}")
