@@ -235,10 +235,12 @@ def run_ompl(
     world: Map,
     robot: RobotParams,
     planner: str,
+    margin: float,
     args: argparse.Namespace,
     draws: Sequence[Push],
 ) -> Row:
-    """``args.runs`` seeded OMPL searches, each tracked unpushed and pushed."""
+    """``args.runs`` seeded OMPL searches for the robot's disc grown by ``margin`` [m], each
+    tracked unpushed and pushed (and judged with the true disc)."""
     bot = Ballbot(robot)
     radius = robot_radius(world, robot)
     model = DoubleIntegrator.of_robot(robot, args.speed)
@@ -255,7 +257,8 @@ def run_ompl(
         unpushed.append(track(bot, schedule, world, radius))
         motion = schedule.end * robot.control_dt
         pushed.append(track(bot, schedule, world, radius, [scaled(draws[i], motion)]))
-    return Row(world.name, f"OMPL control.{planner}", times, solved, unpushed, pushed)
+    method = f"OMPL control.{planner}" + (f", disc +{margin * 100:g} cm" if margin else "")
+    return Row(world.name, method, times, solved, unpushed, pushed)
 
 
 Policies = tuple[PolicySpec, ...]
@@ -430,7 +433,7 @@ def table(rows: list[Row]) -> str:
             baseline.setdefault(row.map, statistics.median(row.times))
     for row in rows:
         med = statistics.median(row.times)
-        ratio = f"{med / baseline[row.map]:.1f}" if row.map in baseline else "-"
+        ratio = f"{med / baseline[row.map]:.2g}" if row.map in baseline else "-"
         reached = [o.time for o in row.unpushed if o.outcome == "reached"]
         motion = f"{statistics.median(reached):.1f}" if reached else "-"
         gaps = [o.clearance for o in row.unpushed if np.isfinite(o.clearance)]
@@ -454,6 +457,11 @@ def main() -> None:
     parser.add_argument("--knot", type=float, default=0.5, help="reference knot spacing [s]")
     parser.add_argument("--verify", type=int, default=100, help="place(verify=N) executed")
     parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument(
+        "--margins",
+        default="0,0.05",
+        help="clearances [m] OMPL keeps beyond the robot's disc (0.05: the placement's spare)",
+    )
     parser.add_argument("--maps", default=default_maps(), help="comma-separated names")
     args = parser.parse_args()
     logging.disable(logging.WARNING)
@@ -471,9 +479,10 @@ def main() -> None:
         for source in ours_sources(world, robot, args):
             rows.append(run_ours(world, robot, source, args, draws))
             print(table(rows).splitlines()[-1], flush=True)
-        for planner in args.planners.split(","):
-            rows.append(run_ompl(world, robot, planner, args, draws))
-            print(table(rows).splitlines()[-1], flush=True)
+        for margin in (float(m) for m in args.margins.split(",")):
+            for planner in args.planners.split(","):
+                rows.append(run_ompl(world, robot, planner, margin, args, draws))
+                print(table(rows).splitlines()[-1], flush=True)
     print()
     print(table(rows))
     for row in rows:
