@@ -246,7 +246,9 @@ def run_ompl(
     model = DoubleIntegrator.of_robot(robot, args.speed)
     times, unpushed, pushed, solved = [], [], [], 0
     for i in range(args.runs):
-        path = solve(world, radius, model, planner, args.seed + i, args.time_limit, cell=args.cell)
+        # Run i's OMPL seed is seed + i + 1: OMPL ignores a seed of 0.
+        seed = args.seed + i + 1
+        path = solve(world, radius + margin, model, planner, seed, args.time_limit, cell=args.cell)
         times.append(path.time)
         if not path.solved:
             unpushed.append(Outcome("no-plan", 0.0))

@@ -172,6 +172,8 @@ def solve(
     """Search with OMPL's control planner ``planner`` (seeded) until its first exact solution
     or ``time_limit`` [s]; the time counts the search alone (not the set-up). ``cell`` [m]:
     the projection grid of KPIECE1 and EST."""
+    if seed < 1:
+        raise ValueError(f"OMPL seeds start at 1 (it ignores 0), got {seed}")
     ou.setLogLevel(ou.LOG_NONE)
     # OMPL warns that reseeding after the first draw is not deterministic; it is for the
     # planner and samplers allocated afterwards, which is all a search uses (checked: the
