@@ -1,0 +1,90 @@
+"""``ballbotnav maps``: the bundled scenarios, listed and copied; loadable from anywhere."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from ballbotnav.cli import cli
+from ballbotnav.errors import InputError
+from ballbotnav.io.bundled import bundled_scenario, bundled_scenarios
+from ballbotnav.io.files import data_path
+
+NAMES = ["moving", "paper", "reroute"]
+"""The bundled scenarios with a policy placement (the others are map-only)."""
+
+
+def run(*args: str):
+    return CliRunner().invoke(cli, list(args))
+
+
+def test_maps_lists_each_bundled_scenario_with_its_paths() -> None:
+    result = run("maps")
+    assert result.exit_code == 0
+    lines = result.stdout.splitlines()
+    names = [line.split()[0] for line in lines[::2]]
+    maps = sorted(p.stem for p in data_path("maps").glob("*.yaml") if "-policies" not in p.name)
+    assert names == maps and set(NAMES) <= set(names)
+    listing = dict(zip(names, lines[1::2], strict=True))
+    assert lines[2 * names.index("paper")].split(None, 1)[1].startswith(
+        "The scenario of the paper's Sec. V (Fig. 4a, 5):"
+    )
+    for name, paths in listing.items():
+        world, policies = paths.split(None, 1)
+        assert world == str(data_path("maps", f"{name}.yaml"))
+        if name in NAMES:
+            assert policies == str(data_path("maps", f"{name}-policies.yaml"))
+        else:
+            assert policies == "(map only: ballbotnav place it)"
+
+
+def test_maps_copy_writes_every_file_for_editing(tmp_path: Path) -> None:
+    target = tmp_path / "my-maps"
+    result = run("maps", "--copy", str(target))
+    assert result.exit_code == 0
+    bundled = sorted(data_path("maps").glob("*.yaml"))
+    count = len(bundled) - len(NAMES)
+    assert result.stdout == f"copied {count} scenarios ({len(bundled)} files) to {target}/\n"
+    assert sorted(p.name for p in target.iterdir()) == [p.name for p in bundled]
+    for path in bundled:
+        assert (target / path.name).read_bytes() == path.read_bytes()
+    # The copies are the scenario: plan runs on them.
+    plan = run(
+        "plan", str(target / "paper.yaml"), str(target / "paper-policies.yaml"),
+        "-o", str(tmp_path / "o"), "--no-plots",
+    )  # fmt: skip
+    assert plan.exit_code == 0
+
+
+def test_maps_copy_refuses_to_overwrite_without_force(tmp_path: Path) -> None:
+    (tmp_path / "paper.yaml").write_text("my edits\n")
+    result = run("maps", "--copy", str(tmp_path))
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"error: {tmp_path}: would overwrite {tmp_path / 'paper.yaml'}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["paper.yaml"]  # nothing copied
+    assert (tmp_path / "paper.yaml").read_text() == "my edits\n"
+    assert run("maps", "--copy", str(tmp_path), "--force").exit_code == 0
+    assert (tmp_path / "paper.yaml").read_bytes() == data_path("maps", "paper.yaml").read_bytes()
+
+
+def test_maps_copy_into_a_file_is_bad_input(tmp_path: Path) -> None:
+    (tmp_path / "f").write_text("")
+    result = run("maps", "--copy", str(tmp_path / "f"))
+    assert result.exit_code == 2 and "not a directory" in result.stderr
+
+
+def test_the_library_loads_a_bundled_scenario_from_any_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ballbotnav import load_scenario
+
+    monkeypatch.chdir(tmp_path)
+    assert [s.name for s in bundled_scenarios() if s.policies_path is not None] == NAMES
+    scenario = load_scenario(*bundled_scenario("moving").paths)
+    assert scenario.map.name == "moving" and len(scenario.policies) > 5
+    with pytest.raises(InputError, match=r"no bundled scenario of that name \(there are closed"):
+        bundled_scenario("nope")
+    with pytest.raises(InputError, match="map-only scenario"):
+        load_scenario(*bundled_scenario("doorway").paths)
