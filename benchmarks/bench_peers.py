@@ -8,8 +8,8 @@ knots every ``--knot`` seconds with the exact position and velocity, the acceler
 over the knot interval, degree-7 Bezier segments between knots, and the library's Bezier stop
 from the last knot to the goal at rest -- and tracked by the PD tracking and PID balancing
 controllers (Eqs. 14-15) with the optimal shape trajectories (Eq. 11), with no replanning.
-Ours is the hybrid executor with replanning on the plan of the map's policies: the bundled
-hand placement where there is one, and ``place(...)`` once the placement module exists.
+Ours is the hybrid executor with replanning on the plan of the map's policies: ``place(...)``
+from the bare map, and the bundled hand placement where there is one.
 
 Per map and method, ``--runs`` seeded runs measure the time to a first solution (median), the
 success of the executed motion (goal reached within its tolerance below 2 cm/s, no collision
@@ -56,10 +56,11 @@ from ballbotnav.execution.executor import ExecutionOptions, external_state, upri
 from ballbotnav.execution.simulation import execute_plan
 from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import data_path
-from ballbotnav.io.maps import load_map, map_from_document
+from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import PolicySpec, load_policies
 from ballbotnav.io.scenario import Scenario
-from ballbotnav.planning.plan import plan_navigation
+from ballbotnav.planning.placement import place
+from ballbotnav.planning.plan import Plan, plan_navigation
 
 MAPS = ("paper", "doorway", "corridor", "uturn")
 """The bundled maps compared (those that exist)."""
@@ -228,6 +229,7 @@ def scaled(push: Push, duration: float) -> Push:
 
 
 def robot_radius(world: Map, robot: RobotParams) -> float:
+    """The disc radius [m] that ``plan`` filters with: the map's, else the body's."""
     return world.robot_radius if world.robot_radius is not None else robot.body_radius
 
 
@@ -314,8 +316,14 @@ def run_ours(
     return Row(world.name, method, times, solved, [base], pushed, note)
 
 
-def _judged(scenario: Scenario, plan, starts: np.ndarray, pushes) -> list[Outcome]:
-    """The executor's outcomes, with the same bounds check as :func:`track`."""
+def _judged(
+    scenario: Scenario,
+    plan: Plan,
+    starts: np.ndarray,
+    pushes: Sequence[Sequence[Push]] | None,
+) -> list[Outcome]:
+    """The executor's outcomes from ``starts`` (B, 8), with the same clearance judging as
+    :func:`track`."""
     ex = execute_plan(scenario, plan, starts, pushes=pushes, record=True)
     world, r = scenario.map, scenario.robot.ball_radius
     static = world.static_obstacles
@@ -333,69 +341,35 @@ def _judged(scenario: Scenario, plan, starts: np.ndarray, pushes) -> list[Outcom
 # --- maps and policy sources ----------------------------------------------------------------
 
 
-def generated_doorway() -> Map:
-    """Two rooms joined by a 1.2 m doorway (used until ``maps/doorway.yaml`` is bundled)."""
-    doc = {
-        "name": "gen-doorway",
-        "bounds": [0, 0, 10, 6],
-        "start": {"position": [1.2, 1.2], "velocity": [0, 0]},
-        "goal": {"position": [8.8, 4.8], "tolerance": 0.05},
-        "obstacles": [
-            {"id": "wall-south", "polygon": [[4.8, 0], [5.2, 0], [5.2, 2.4], [4.8, 2.4]]},
-            {"id": "wall-north", "polygon": [[4.8, 3.6], [5.2, 3.6], [5.2, 6], [4.8, 6]]},
-        ],
-    }
-    return map_from_document(doc, "<generated doorway>")
-
-
-def _placer() -> Callable[..., object] | None:
-    try:
-        from ballbotnav.planning.placement import place
-    except ImportError:
-        return None
-    return place
-
-
 def ours_sources(world: Map, robot: RobotParams, args: argparse.Namespace) -> list[PolicySource]:
     """The policy sources compared on a map: its bundled hand placement, if any, and
-    ``place(...)`` when the placement module exists (timed without verification, deployed
-    with ``verify=args.verify`` and seed ``args.seed``)."""
+    ``place(...)`` (timed without verification, deployed with ``verify=args.verify`` and seed
+    ``args.seed``)."""
     sources = []
     hand = Path(data_path("maps", f"{world.name}-policies.yaml"))
     if hand.exists():
         fixed = load_policies(hand)
         sources.append(PolicySource(HAND, lambda _: fixed, lambda: fixed))
-    place = _placer()
-    if place is not None:
-        sources.append(
-            PolicySource(
-                PLACED,
-                lambda seed: place(world, robot, verify=0, seed=seed).policies,
-                lambda: place(world, robot, verify=args.verify, seed=args.seed).policies,
-            )
+    sources.append(
+        PolicySource(
+            PLACED,
+            lambda seed: place(world, robot, verify=0, seed=seed).policies,
+            lambda: place(world, robot, verify=args.verify, seed=args.seed).policies,
         )
+    )
     return sources
 
 
 def load_maps(names: Sequence[str]) -> list[Map]:
-    """The bundled maps of these names (a missing one is skipped, with a note) and, for the
-    name ``gen-doorway``, :func:`generated_doorway`."""
+    """The bundled maps of these names (a missing one is skipped, with a note)."""
     maps = []
     for name in names:
         path = Path(data_path("maps", f"{name}.yaml"))
-        if name == "gen-doorway":
-            maps.append(generated_doorway())
-        elif path.exists():
+        if path.exists():
             maps.append(load_map(path))
         else:
             print(f"note: no bundled map {name!r}, skipped")
     return maps
-
-
-def default_maps() -> str:
-    """The bundled maps, or the paper map and a generated doorway until the new maps exist."""
-    present = [n for n in MAPS if Path(data_path("maps", f"{n}.yaml")).exists()]
-    return ",".join(present if len(present) > 1 else ["paper", "gen-doorway"])
 
 
 # --- the table ------------------------------------------------------------------------------
@@ -464,7 +438,7 @@ def main() -> None:
         default="0,0.05",
         help="clearances [m] OMPL keeps beyond the robot's disc (0.05: the placement's spare)",
     )
-    parser.add_argument("--maps", default=default_maps(), help="comma-separated names")
+    parser.add_argument("--maps", default=",".join(MAPS), help="comma-separated names")
     args = parser.parse_args()
     logging.disable(logging.WARNING)
     robot = RobotParams.default()
