@@ -3,7 +3,8 @@
 A policy's domain D is meant to be one from which the policy takes the robot to its goal set
 G without leaving the outer domain D'. It is tested by Monte Carlo: states drawn uniformly in
 D are run through the policy alone, as one batch of the hybrid executor, and each ends
-``reached`` (in G), ``lost`` (left D' first), ``fell`` or ``timeout``.
+``reached`` (in G), ``lost`` (left D' first), ``fell``, ``diverged`` (the model's state
+became meaningless) or ``timeout``.
 
 D is a projection of the robot's 8D state onto the ball's ``(x, y, vx, vy)``; a robot enters a
 domain with the lean and lean rate its previous policy left it with. So the samples also draw
@@ -28,9 +29,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ballbotnav.control.policy import PolicyPlanner
-from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.model import Ballbot, upright_states
 from ballbotnav.dynamics.params import RobotParams
-from ballbotnav.execution.executor import ExecutionOptions, execute, upright_states
+from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.execution.montecarlo import (
     BLOCK_SIZE,
     Block,
@@ -75,7 +76,8 @@ Progress = Callable[[int, int], None]
 class ConvergenceCheck:
     """Monte Carlo result for one policy.
 
-    ``converged`` of ``samples`` runs reached G, ``left_outer`` left D' first, ``fell`` fell;
+    ``converged`` of ``samples`` runs reached G, ``left_outer`` left D' first, ``fell`` fell
+    (or diverged);
     ``rate`` = converged / samples; ``worst_time`` the longest time to reach G [s] (None if
     none did). ``lower`` and ``upper`` are the exact one-sided bounds on the convergence
     probability at confidence ``level`` (the stated confidence, or the per-look share of it
@@ -167,7 +169,7 @@ def _counts(
         count=len(states),
         converged=int(reached.sum()),
         left_outer=int((run.outcome == "lost").sum()),
-        fell=int((run.outcome == "fell").sum()),
+        fell=int(np.isin(run.outcome, ("fell", "diverged")).sum()),
         worst_time=float(run.end_time[reached].max()) if reached.any() else None,
     )
 

@@ -11,9 +11,9 @@ import pytest
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
-from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state, upright_states
 from ballbotnav.execution.convergence import check_convergence
-from ballbotnav.execution.executor import execute, external_state, upright_states
+from ballbotnav.execution.executor import execute
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.files import data_path, validate
 
@@ -135,3 +135,16 @@ def test_every_kept_bundled_policy_is_verified(name: str) -> None:
         assert mc["converged"] + mc["left_outer"] + mc["fell"] <= mc["samples"]
     assert document["certificate"]["path"] == document["path"]
     assert result.exit_code == 0 and document["ok"]
+
+
+def test_a_diverging_model_counts_as_fallen_not_converged() -> None:
+    """Runs whose model diverges (a 1e12 balance gain) are failures of the check."""
+    import dataclasses
+
+    params = RobotParams.default()
+    wild = dataclasses.replace(params, gains=dataclasses.replace(params.gains, balance_p=1e12))
+    domain = _stop((0.6, 0.4, 0.6, 0.45), 1.0)
+    check = check_convergence(Ballbot(wild), domain, 6, np.random.default_rng(0))
+    # Each run ends diverged (counted as fallen) or, a step before, out of D'.
+    assert check.converged == 0 and check.fell >= 1 and check.fell + check.left_outer == 6
+    assert check.upper < 0.95
