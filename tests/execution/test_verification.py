@@ -216,7 +216,8 @@ def test_help_explains_the_columns_and_ends_with_an_example() -> None:
     text = CliRunner().invoke(cli, ["check-domains", "--help"]).stdout
     for column in ("clearance", "prepared_by", "left_outer", "lower, upper", "verdict"):
         assert column in text
-    assert text.rstrip().splitlines()[-1].strip().startswith("ballbotnav check-domains")
+    description = text.split("\nOptions:")[0].rstrip()
+    assert description.splitlines()[-1].strip().startswith("ballbotnav check-domains")
 
 
 @pytest.mark.slow
