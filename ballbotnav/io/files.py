@@ -297,8 +297,10 @@ class _Schema:
         def make(document: dict[str, Any]) -> jsonschema.Draft202012Validator:
             return jsonschema.Draft202012Validator(document, registry=_registry())
 
-        items = {k: make({"$ref": f"{self.root['$id']}#/properties/{k}/items"}) for k in self.bulk}
-        return make(self.root), make(self.shape), items
+        whole = make(self.root)
+        # The items' subschema evaluated in the root's resolver: its #/$defs refs resolve there.
+        items = {k: whole.evolve(schema=self.root["properties"][k]["items"]) for k in self.bulk}
+        return whole, make(self.shape), items
 
     def findings(self, document: Any) -> Iterator[tuple[tuple[str | int, ...], Any]]:
         """(path, scan message) and (path prefix, jsonschema error) of all not accepted."""
@@ -365,6 +367,11 @@ def validate(document: Any, schema_name: str, source: str) -> list[Problem]:
     return sorted(problems.values(), key=lambda p: (_natural(p.field), p.message))
 
 
+def _enclosing(field: str) -> list[str]:
+    """The fields around a field: ``a``, ``a.b`` and ``a.b[2]`` for ``a.b[2].c``."""
+    return [field[:i] for i, char in enumerate(field) if char in ".[" and i > 0]
+
+
 def blocked_by(problems: Iterable[Problem]) -> Callable[..., bool]:
     """A test of whether a field already has a problem, itself or a field around it.
 
@@ -376,13 +383,15 @@ def blocked_by(problems: Iterable[Problem]) -> Callable[..., bool]:
     fields = {p.field for p in problems}
     if not fields:
         return lambda field, *, inner=True: False
+    # Sets, not scans: a file with 10^5 bad policies is asked about 10^5 fields.
+    enclosing = {a for f in fields for a in _enclosing(f)}
 
     def blocked(field: str, *, inner: bool = True) -> bool:
         if "" in fields or field in fields:
             return True
-        around = any(field.startswith((f + ".", f + "[")) for f in fields)
-        inside = inner and any(f.startswith((field + ".", field + "[")) for f in fields)
-        return around or inside
+        if any(a in fields for a in _enclosing(field)):
+            return True
+        return inner and field in enclosing
 
     return blocked
 
