@@ -124,3 +124,5 @@ class RobotParams:
                 },
             },
         }
+
+

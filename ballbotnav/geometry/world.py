@@ -16,6 +16,8 @@ DEFAULT_GOAL_TOLERANCE = 0.05
 """Default ``goal.tolerance`` [m]."""
 
 
+
+
 @dataclass(frozen=True)
 class Obstacle:
     """An obstacle: a simple polygon, or a circle kept exact as a centre and a radius.
@@ -98,6 +100,8 @@ class Obstacle:
         return np.maximum(gap, 0.0)
 
 
+
+
 @dataclass(frozen=True, eq=False)
 class Map:
     """A navigation problem's workspace (validated; see :func:`~ballbotnav.io.maps.load_map`).
@@ -149,3 +153,5 @@ class Map:
             if obstacle.id == obstacle_id:
                 return obstacle
         raise KeyError(obstacle_id)
+
+

@@ -309,3 +309,5 @@ def check_plan(plan: Plan) -> list[DomainCheck]:
             )
         )
     return rows
+
+
