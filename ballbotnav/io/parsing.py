@@ -63,6 +63,7 @@ _IMPLICIT = _Resolver.yaml_implicit_resolvers
 _CONSTRUCTOR = SafeConstructor()
 _TAG = "tag:yaml.org,2002:"
 _MERGE = object()  # the value of a plain ``<<`` key
+_SIMPLE_NUMBER = re.compile(r"-?(?:0|[1-9][0-9]{0,17})(\.[0-9]+)?\Z")
 _COLLECTION_TAGS = (None, "!", _TAG + "map", _TAG + "seq")
 
 
@@ -110,6 +111,9 @@ _SCALARS = {
 
 def _plain(text: str) -> Any:
     """The value of a plain (unquoted, untagged) scalar."""
+    simple = _SIMPLE_NUMBER.match(text)
+    if simple:  # the bulk of a generated file, read as the YAML 1.1 rules below read it
+        return float(text) if simple.group(1) else int(text)
     for tag, regexp in _IMPLICIT.get(text[:1], []) if text else _IMPLICIT.get("", []):
         if regexp.match(text):
             return _SCALARS[tag](text)
