@@ -323,3 +323,5 @@ def check_plan(plan: Plan) -> list[DomainCheck]:
             )
         )
     return rows
+
+
