@@ -48,11 +48,11 @@ from ballbotnav.control.bezier import (
 from ballbotnav.control.controllers import ClosedLoopState, Reference, run_closed_loop
 from ballbotnav.control.policy import goal_boundary
 from ballbotnav.control.shape_planner import ShapePlanner
-from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
 from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
-from ballbotnav.execution.executor import ExecutionOptions, external_state, upright_states
+from ballbotnav.execution.executor import ExecutionOptions
 from ballbotnav.execution.simulation import execute_plan
 from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import data_path

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple
 
@@ -35,10 +34,6 @@ class Event:
 
     def to_document(self) -> dict[str, Any]:
         return {"t": self.t, "kind": self.kind}
-
-    def __iter__(self) -> Iterator[Any]:
-        # Unpacks as ``(t, kind, ids)``, as the figures read events.
-        return iter((self.t, self.kind, self.ids))
 
 
 @dataclass(frozen=True)

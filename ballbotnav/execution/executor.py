@@ -63,10 +63,8 @@ __all__ = [
     "BlockingReplanner",
     "Execution",
     "ExecutionOptions",
-    "MapTarget",
     "Replanner",
     "execute",
-    "external_state",
     "upright_states",
 ]
 

@@ -598,7 +598,7 @@ def _new_figure(rows: int, figsize: tuple[float, float]) -> tuple[Figure, list[A
 
 def run_signals(sim: Simulation) -> dict[str, np.ndarray]:
     """Per-step signals of the run: time, ball state, angles, references, active policy."""
-    from ballbotnav.execution.executor import external_state
+    from ballbotnav.dynamics.model import external_state
 
     ex = sim.execution
     n = int(ex.steps[0])
@@ -625,8 +625,8 @@ def _policy_colors(count: int) -> list[tuple[float, ...]]:
 
 
 def _mark_switches(ax: Axes, sim: Simulation) -> None:
-    for t, _, _ in sim.execution.switches[0][1:]:
-        ax.axvline(t, color="#bbbbbb", linewidth=0.6, zorder=0)
+    for switch in sim.execution.switches[0][1:]:
+        ax.axvline(switch.t, color="#bbbbbb", linewidth=0.6, zorder=0)
 
 
 def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
@@ -646,14 +646,14 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     sig = run_signals(sim)
     xy, pol = sig["ext"][:, :2], sig["policy"]
     colour = _draw_policies(ax, sim, xy, pol)
-    replans = [t for t, kind, _ in sim.execution.events[0] if kind in ("replan", "recover", "wait")]
+    replans = [e.t for e in sim.execution.events[0] if e.kind in ("replan", "recover", "wait")]
     # A moving obstacle is drawn where it was when the robot replanned or waited, so that the
     # two can be matched by their time labels; evenly over the run if it never did.
     snapshots = replans or list(np.linspace(0.0, sig["t"][-1], _MOVING_SNAPSHOTS + 1)[1:])
     for obstacle in sim.plan.map.moving_obstacles:
         _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots)
     dt = sim.robot.control_dt
-    switches = [min(round(t / dt), len(xy) - 1) for t, _, _ in sim.execution.switches[0][1:]]
+    switches = [min(round(s.t / dt), len(xy) - 1) for s in sim.execution.switches[0][1:]]
     if switches:
         ax.plot(*xy[switches].T, "o", color="black", markersize=3.5, zorder=9, label="switch")
     ax.plot(*xy[-1], "X", color="black", markersize=8, zorder=10, label="end")

@@ -11,9 +11,9 @@ import pytest
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
-from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state, upright_states
 from ballbotnav.execution.convergence import check_convergence
-from ballbotnav.execution.executor import execute, external_state, upright_states
+from ballbotnav.execution.executor import execute
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.files import data_path, validate
 

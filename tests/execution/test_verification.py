@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
-from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state
 from ballbotnav.execution.convergence import (
     DEFAULT_LEAN,
     DEFAULT_OPTIONS,
@@ -21,7 +21,6 @@ from ballbotnav.execution.convergence import (
     sample_states,
     verify_domains,
 )
-from ballbotnav.execution.executor import external_state
 from ballbotnav.execution.montecarlo import Block, InProcessEngine, block_bounds
 from ballbotnav.execution.statistics import clopper_pearson, sequence_certificate
 from ballbotnav.geometry.domains import Domain
