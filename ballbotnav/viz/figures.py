@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from ballbotnav.execution.disturbances import Push
     from ballbotnav.execution.simulation import Simulation
     from ballbotnav.geometry.domains import Domain
     from ballbotnav.geometry.world import Map, Obstacle
@@ -166,9 +167,21 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
     way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
     robot's disc is drawn at the start.
     """
-    from matplotlib.patches import Circle, Polygon, Rectangle
+    _draw_bounds(ax, world.bounds)
+    for obstacle in world.obstacles:
+        _draw_obstacle(ax, obstacle)
+        if obstacle.moving:
+            _draw_motion_arrow(ax, obstacle)
+        _label_obstacle(ax, obstacle, world.bounds)
+    _draw_start_and_goal(ax, world, robot_radius)
+    _frame_map(ax, world.bounds)
 
-    xmin, ymin, xmax, ymax = world.bounds
+
+def _draw_bounds(ax: Axes, bounds: Sequence[float]) -> None:
+    """The workspace's outline."""
+    from matplotlib.patches import Rectangle
+
+    xmin, ymin, xmax, ymax = bounds
     ax.add_patch(
         Rectangle(
             (xmin, ymin),
@@ -180,89 +193,74 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
             zorder=1,
         )
     )
-    for obstacle in world.obstacles:
-        xy = np.asarray(obstacle.shape.exterior.coords)
-        moving = obstacle.moving
-        ax.add_patch(
-            Polygon(
-                xy,
-                closed=True,
-                facecolor=COLORS["moving" if moving else "obstacle"],
-                edgecolor="black",
-                linestyle="--" if moving else "-",
-                alpha=0.45 if moving else 1.0,
-                linewidth=0.8,
-                zorder=3,
-                label=literal(f"{obstacle.id} at t = 0 (arrow: {_MOVING_ARROW:g} s of motion)")
-                if moving
-                else None,
-            )
-        )
-        centre = obstacle.shape.representative_point()
-        if moving:
-            base = np.array([centre.x, centre.y])
-            tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
-            ax.annotate(
-                "",
-                tip,
-                xytext=base,
-                arrowprops={"arrowstyle": "-|>", "color": COLORS["moving"], "lw": 1.5},
-                zorder=4,
-            )
-            ax.annotate(
-                f"{np.hypot(*obstacle.velocity):.2g} m/s",
-                (base + tip) / 2,
-                xytext=(6, 0),
-                textcoords="offset points",
-                color=COLORS["moving"],
-                fontsize=8,
-                va="center",
-                zorder=4,
-            )
-        _label_obstacle(ax, obstacle, world.bounds)
-    sx, sy = world.start_position
-    gx, gy = world.goal_position
-    if robot_radius:
-        ax.add_patch(
-            Circle(
-                (sx, sy),
-                robot_radius,
-                facecolor=COLORS["start"],
-                alpha=0.35,
-                edgecolor="none",
-                zorder=5,
-            )
-        )
-    ax.plot(
-        sx,
-        sy,
-        "o",
-        color=COLORS["start"],
-        markersize=8,
-        markeredgecolor="black",
-        zorder=9,
-        label="start",
-    )
+
+
+def _draw_obstacle(ax: Axes, obstacle: Obstacle) -> None:
+    """An obstacle's polygon: solid, or faint and dashed (and in the legend) if it moves,
+    where it is at t = 0."""
+    from matplotlib.patches import Polygon
+
+    moving = obstacle.moving
+    label = f"{obstacle.id} at t = 0 (arrow: {_MOVING_ARROW:g} s of motion)"
     ax.add_patch(
-        Circle(
-            (gx, gy),
-            max(world.goal_tolerance, 0.05),
-            fill=False,
-            edgecolor=COLORS["goal"],
-            linewidth=1.0,
-            zorder=5,
+        Polygon(
+            np.asarray(obstacle.shape.exterior.coords),
+            closed=True,
+            facecolor=COLORS["moving" if moving else "obstacle"],
+            edgecolor="black",
+            linestyle="--" if moving else "-",
+            alpha=0.45 if moving else 1.0,
+            linewidth=0.8,
+            zorder=3,
+            label=literal(label) if moving else None,
         )
     )
-    ax.plot(
-        gx,
-        gy,
-        "*",
-        color=COLORS["goal"],
-        markersize=15,
-        markeredgecolor="black",
-        zorder=9,
-        label="goal",
+
+
+def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> None:
+    """A moving obstacle's way: an arrow from its centre along :data:`_MOVING_ARROW` seconds
+    of its velocity, labelled with its speed."""
+    centre = obstacle.shape.representative_point()
+    base = np.array([centre.x, centre.y])
+    tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
+    ax.annotate(
+        "",
+        tip,
+        xytext=base,
+        arrowprops={"arrowstyle": "-|>", "color": COLORS["moving"], "lw": 1.5},
+        zorder=4,
     )
+    ax.annotate(
+        f"{np.hypot(*obstacle.velocity):.2g} m/s",
+        (base + tip) / 2,
+        xytext=(6, 0),
+        textcoords="offset points",
+        color=COLORS["moving"],
+        fontsize=8,
+        va="center",
+        zorder=4,
+    )
+
+
+def _draw_start_and_goal(ax: Axes, world: Map, robot_radius: float | None) -> None:
+    """The start (a dot, with the robot's disc when ``robot_radius`` is given) and the goal
+    (a star in its tolerance circle)."""
+    from matplotlib.patches import Circle
+
+    start, goal = tuple(world.start_position), tuple(world.goal_position)
+    if robot_radius:
+        disc = {"facecolor": COLORS["start"], "alpha": 0.35, "edgecolor": "none", "zorder": 5}
+        ax.add_patch(Circle(start, robot_radius, **disc))
+    marker = {"markeredgecolor": "black", "zorder": 9}
+    ax.plot(*start, "o", color=COLORS["start"], markersize=8, label="start", **marker)
+    ring = {"fill": False, "edgecolor": COLORS["goal"], "linewidth": 1.0, "zorder": 5}
+    ax.add_patch(Circle(goal, max(world.goal_tolerance, 0.05), **ring))
+    ax.plot(*goal, "*", color=COLORS["goal"], markersize=15, label="goal", **marker)
+
+
+def _frame_map(ax: Axes, bounds: Sequence[float]) -> None:
+    """Limits a little beyond the map's bounds, equal aspect, axis labels in metres."""
+    xmin, ymin, xmax, ymax = bounds
     margin = 0.02 * max(xmax - xmin, ymax - ymin)
     ax.set_xlim(xmin - margin, xmax + margin)
     ax.set_ylim(ymin - margin, ymax + margin)
@@ -382,8 +380,20 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
     """
     ax = new_axes(ax, bounds=plan.map.bounds, extra_width=_LEGEND_WIDTH)
     draw_map(ax, plan.map, robot_radius=plan.robot_radius)
-    on_path = set(plan.path)
-    removed = set(plan.removed)
+    _draw_plan_domains(ax, plan)
+    _draw_route(ax, plan)
+    if len(plan.domains) <= _LABELS_UP_TO:
+        _label_off_path(ax, plan)
+    _legend_beside(ax)
+    ax.set_title(literal(f"{plan.map.name}: {_plan_summary(plan)}"), fontsize=10)
+    _fit_legends(ax, plan.map.bounds)
+    return ax.figure
+
+
+def _draw_plan_domains(ax: Axes, plan: Plan) -> None:
+    """Every domain's footprints and goal: kept ones grey-blue, removed ones red and dotted,
+    the planned sequence blue and above them."""
+    on_path, removed = set(plan.path), set(plan.removed)
     kept = [d for d in plan.domains if d.id not in removed and d.id not in on_path]
     dropped = [d for d in plan.domains if d.id in removed]
     sequence = list(plan.sequence)
@@ -408,46 +418,55 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
     )
     _tips(ax, kept + dropped, COLORS["edge"], zorder=6)
     _tips(ax, sequence, COLORS["path"], zorder=7)
-    if sequence:
-        route = np.array([plan.map.start_position] + [d.goal_position for d in sequence])
-        ax.plot(
-            route[:, 0], route[:, 1], "-", color=COLORS["path"], linewidth=1.5, alpha=0.8, zorder=8
+
+
+def _draw_route(ax: Axes, plan: Plan) -> None:
+    """The planned sequence as a line from the start through its goals, each goal numbered
+    in execution order and named."""
+    sequence = list(plan.sequence)
+    if not sequence:
+        return
+    route = np.array([plan.map.start_position] + [d.goal_position for d in sequence])
+    ax.plot(route[:, 0], route[:, 1], "-", color=COLORS["path"], linewidth=1.5, alpha=0.8, zorder=8)
+    for k, d in enumerate(sequence, start=1):
+        ax.annotate(
+            literal(f"{k} {d.id}"),
+            d.goal_position,
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=8,
+            color=COLORS["path"],
+            fontweight="bold",
+            path_effects=_outlined(width=2.0),
+            zorder=10,
         )
-        for k, d in enumerate(sequence, start=1):
+
+
+def _label_off_path(ax: Axes, plan: Plan) -> None:
+    """The ids of the domains off the planned path beside their goals (removed ones red)."""
+    on_path, removed = set(plan.path), set(plan.removed)
+    for d in plan.domains:
+        if d.id not in on_path:
             ax.annotate(
-                literal(f"{k} {d.id}"),
+                literal(d.id),
                 d.goal_position,
-                xytext=(4, 4),
+                xytext=(4, -10),
                 textcoords="offset points",
-                fontsize=8,
-                color=COLORS["path"],
-                fontweight="bold",
-                path_effects=_outlined(width=2.0),
+                fontsize=7,
+                color=COLORS["removed"] if d.id in removed else "#555555",
                 zorder=10,
             )
-    if len(plan.domains) <= _LABELS_UP_TO:
-        for d in plan.domains:
-            if d.id not in on_path:
-                ax.annotate(
-                    literal(d.id),
-                    d.goal_position,
-                    xytext=(4, -10),
-                    textcoords="offset points",
-                    fontsize=7,
-                    color=COLORS["removed"] if d.id in removed else "#555555",
-                    zorder=10,
-                )
-    _legend_beside(ax)
-    if plan.success:
-        summary = (
-            f"{len(plan.path)} policies, cost {plan.cost:.2f} m"
-            f" — {len(removed)} of {len(plan.domains)} domains removed"
-        )
-    else:
-        summary = f"no plan ({plan.reason})"
-    ax.set_title(literal(f"{plan.map.name}: {summary}"), fontsize=10)
-    _fit_legends(ax, plan.map.bounds)
-    return ax.figure
+
+
+def _plan_summary(plan: Plan) -> str:
+    """The plan in a few words, for the title: its length, cost and removed domains, or why
+    there is none."""
+    if not plan.success:
+        return f"no plan ({plan.reason})"
+    return (
+        f"{len(plan.path)} policies, cost {plan.cost:.2f} m"
+        f" — {len(set(plan.removed))} of {len(plan.domains)} domains removed"
+    )
 
 
 def _spread(graph: nx.DiGraph, radius: float = 0.3) -> dict[Hashable, np.ndarray]:
@@ -535,39 +554,15 @@ def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
     squares; start domains are green, goal domains orange, the planned path's links and
     nodes blue.
     """
-    from matplotlib.collections import LineCollection
-
     ax = new_axes(ax, bounds=plan.map.bounds, extra_width=_LEGEND_WIDTH)
     graph = plan.graph
     position = _spread(graph)
-    path_edges = list(itertools.pairwise(plan.path))
     for obstacle in plan.map.obstacles:
         xy = np.asarray(obstacle.shape.exterior.coords)
         ax.fill(xy[:, 0], xy[:, 1], color=COLORS["obstacle"], alpha=0.15, zorder=0)
-    on_route = set(path_edges)
-    edges = [(a, b) for a, b in graph.edges if (a, b) not in on_route]
-    if len(edges) <= _ARROWS_UP_TO:
-        for a, b in edges:
-            _arrow(ax, position[a], position[b], color=COLORS["edge"], width=0.7, zorder=1)
-    else:
-        ax.add_collection(
-            LineCollection(
-                [(position[a], position[b]) for a, b in edges],
-                colors=COLORS["edge"],
-                linewidths=0.3,
-                zorder=1,
-            )
-        )
-    for a, b in path_edges:
-        _arrow(ax, position[a], position[b], color=COLORS["path"], width=2.0, zorder=3)
+    _prepares_links(ax, plan, position)
     _prepares_nodes(ax, plan, position)
-    ax.plot([], [], "o", color="white", markeredgecolor="black", label="flow policy")
-    ax.plot([], [], "s", color="white", markeredgecolor="black", label="stop policy")
-    ax.plot([], [], "o", color=COLORS["start"], markeredgecolor="black", label="start domain")
-    ax.plot([], [], "o", color=COLORS["goal"], markeredgecolor="black", label="goal domain")
-    ax.plot([], [], "o", color=COLORS["path"], markeredgecolor="black", label="on the path")
-    ax.plot([], [], "-", color=COLORS["path"], linewidth=2, label="planned path")
-    ax.plot([], [], "-", color=COLORS["edge"], label="i prepares j (i → j)")
+    _prepares_key(ax)
     _legend_beside(ax)
     xmin, ymin, xmax, ymax = plan.map.bounds
     ax.set_xlim(xmin, xmax)
@@ -583,6 +578,44 @@ def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
     )
     _fit_legends(ax, plan.map.bounds)
     return ax.figure
+
+
+def _prepares_links(ax: Axes, plan: Plan, position: dict[Hashable, np.ndarray]) -> None:
+    """The graph's links: grey arrows (plain lines when there are too many for arrows),
+    the planned path's links thick and blue above them."""
+    from matplotlib.collections import LineCollection
+
+    path_edges = list(itertools.pairwise(plan.path))
+    on_route = set(path_edges)
+    edges = [(a, b) for a, b in plan.graph.edges if (a, b) not in on_route]
+    if len(edges) <= _ARROWS_UP_TO:
+        for a, b in edges:
+            _arrow(ax, position[a], position[b], color=COLORS["edge"], width=0.7, zorder=1)
+    else:
+        ax.add_collection(
+            LineCollection(
+                [(position[a], position[b]) for a, b in edges],
+                colors=COLORS["edge"],
+                linewidths=0.3,
+                zorder=1,
+            )
+        )
+    for a, b in path_edges:
+        _arrow(ax, position[a], position[b], color=COLORS["path"], width=2.0, zorder=3)
+
+
+def _prepares_key(ax: Axes) -> None:
+    """Legend entries for the graph's markers and links (artists that draw nothing)."""
+    for marker, color, label in (
+        ("o", "white", "flow policy"),
+        ("s", "white", "stop policy"),
+        ("o", COLORS["start"], "start domain"),
+        ("o", COLORS["goal"], "goal domain"),
+        ("o", COLORS["path"], "on the path"),
+    ):
+        ax.plot([], [], marker, color=color, markeredgecolor="black", label=label)
+    ax.plot([], [], "-", color=COLORS["path"], linewidth=2, label="planned path")
+    ax.plot([], [], "-", color=COLORS["edge"], label="i prepares j (i → j)")
 
 
 def _new_figure(rows: int, figsize: tuple[float, float]) -> tuple[Figure, list[Axes]]:
@@ -653,42 +686,12 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     for obstacle in sim.plan.map.moving_obstacles:
         _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots)
     dt = sim.robot.control_dt
-    switches = [min(round(s.t / dt), len(xy) - 1) for s in sim.execution.switches[0][1:]]
+    switches = [_step_at(s.t, xy, dt) for s in sim.execution.switches[0][1:]]
     if switches:
         ax.plot(*xy[switches].T, "o", color="black", markersize=3.5, zorder=9, label="switch")
     ax.plot(*xy[-1], "X", color="black", markersize=8, zorder=10, label="end")
-    for n, push in enumerate(sim.pushes):
-        k = min(round(push.t / dt), len(xy) - 1)
-        ax.annotate(
-            "",
-            xy[k],
-            xytext=xy[k] - 0.02 * np.array([push.fx, push.fy]),
-            arrowprops={"arrowstyle": "-|>", "color": COLORS["removed"], "lw": 1.5},
-            zorder=11,
-        )
-        ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
-    for n, t in enumerate(replans):
-        k = min(round(t / dt), len(xy) - 1)
-        ax.plot(
-            *xy[k],
-            "D",
-            color=COLORS["removed"],
-            markersize=7,
-            markeredgecolor="black",
-            zorder=11,
-            label="replan / recover / wait" if n == 0 else None,
-        )
-        ax.annotate(
-            f"{t:.1f} s",
-            xy[k],
-            xytext=(0, -8 - 8 * (n % 2)),
-            textcoords="offset points",
-            ha="center",
-            va="top",
-            fontsize=7,
-            color=COLORS["removed"],
-            zorder=11,
-        )
+    _draw_pushes(ax, sim.pushes, xy, dt)
+    _draw_replans(ax, replans, xy, dt)
     _legend_beside(ax, loc="outside right lower")
     _policy_key(ax, colour, holding=bool((pol < 0).any()))
     summary = sim.outcome
@@ -700,6 +703,55 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     )
     _fit_legends(ax, sim.plan.map.bounds)
     return ax.figure
+
+
+def _step_at(t: float, xy: np.ndarray, dt: float) -> int:
+    """The index into a run's positions ``xy`` (recorded every ``dt`` [s]) at time ``t``
+    [s]: the last one for a time past the end."""
+    return min(round(t / dt), len(xy) - 1)
+
+
+def _draw_pushes(ax: Axes, pushes: Sequence[Push], xy: np.ndarray, dt: float) -> None:
+    """Each push as a red arrow (1 cm per 0.5 N) ending where the ball (at ``xy``, every
+    ``dt`` [s]) was when it began."""
+    for n, push in enumerate(pushes):
+        where = xy[_step_at(push.t, xy, dt)]
+        ax.annotate(
+            "",
+            where,
+            xytext=where - 0.02 * np.array([push.fx, push.fy]),
+            arrowprops={"arrowstyle": "-|>", "color": COLORS["removed"], "lw": 1.5},
+            zorder=11,
+        )
+        ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
+
+
+def _draw_replans(ax: Axes, times: Sequence[float], xy: np.ndarray, dt: float) -> None:
+    """Red diamonds where the ball (at ``xy``, every ``dt`` [s]) was when the robot
+    replanned, recovered or began to wait, with the time below them (alternately lower, so
+    that close ones stay apart)."""
+    for n, t in enumerate(times):
+        where = xy[_step_at(t, xy, dt)]
+        ax.plot(
+            *where,
+            "D",
+            color=COLORS["removed"],
+            markersize=7,
+            markeredgecolor="black",
+            zorder=11,
+            label="replan / recover / wait" if n == 0 else None,
+        )
+        ax.annotate(
+            f"{t:.1f} s",
+            where,
+            xytext=(0, -8 - 8 * (n % 2)),
+            textcoords="offset points",
+            ha="center",
+            va="top",
+            fontsize=7,
+            color=COLORS["removed"],
+            zorder=11,
+        )
 
 
 def _draw_policies(
