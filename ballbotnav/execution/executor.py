@@ -47,7 +47,7 @@ import shapely
 
 from ballbotnav.control.controllers import Reference, StepLog, control_gains
 from ballbotnav.control.policy import PolicyPlanner, goal_boundary
-from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
+from ballbotnav.dynamics.model import Ballbot, external_state
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.execution import loop
 from ballbotnav.execution.disturbances import Push, SensorNoise
@@ -65,7 +65,6 @@ __all__ = [
     "ExecutionOptions",
     "Replanner",
     "execute",
-    "upright_states",
 ]
 
 log = logging.getLogger(__name__)
