@@ -1,0 +1,120 @@
+"""The hybrid controller's switching rule (Sec. IV-E), through the executor's public results.
+
+The active policy is the one *furthest along* the sequence whose inner domain D contains the
+robot's state, not merely the next one: a state that lies in several later domains at once
+jumps to the furthest. The expectations come from :meth:`Domain.contains`, evaluated on the
+recorded states, not from the executor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.execution.executor import (
+    ExecutionOptions,
+    MapTarget,
+    execute,
+    external_state,
+    upright_states,
+)
+from ballbotnav.geometry.domains import Domain
+
+PARAMS = RobotParams.default()
+BOT = Ballbot(PARAMS)
+R, DT = PARAMS.ball_radius, PARAMS.control_dt
+# A stop domain along +x: at rest on its axis, D reaches h + a_u = 1.3 m behind the tip.
+AXES = (0.8, 0.5, 1.5, 1.0)
+CONE = 0.5
+BRIEF = ExecutionOptions(duration=0.1)
+
+
+def _stop(pid: str, x: float, **changes: float) -> Domain:
+    domain = Domain(
+        id=pid,
+        kind="stop",
+        goal_position=np.array([x, 0.0]),
+        heading=0.0,
+        speed=0.0,
+        semi_axes=np.array(AXES),
+        cone_length=CONE,
+        outer_scale=1.25,
+        goal_set=(0.05, 0.05),
+    )
+    return dataclasses.replace(domain, **changes)
+
+
+def _at_rest(*xs: float) -> np.ndarray:
+    return upright_states(np.array([[x, 0.0, 0.0, 0.0] for x in xs]), R)
+
+
+def _first_policies(result) -> list[str]:
+    return [executed[0] for executed in result.executed]
+
+
+def test_a_start_in_several_domains_activates_the_furthest_along() -> None:
+    seq = [_stop("S1", 1.0), _stop("S2", 1.5), _stop("S3", 2.0)]
+    # At rest on the axis: x = 0.8 lies in all three D, 0.5 in S1 and S2, 0.0 in S1 only.
+    starts = _at_rest(0.8, 0.5, 0.0)
+    ext = external_state(starts, R)
+    inside = np.array([[d.contains(e) for d in seq] for e in ext])
+    assert inside.tolist() == [[True, True, True], [True, True, False], [True, False, False]]
+    result = execute(BOT, seq, starts, options=BRIEF)
+    assert _first_policies(result) == ["S3", "S2", "S1"]
+    assert [s[0] for s in result.switches] == [
+        (0.0, None, "S3"),
+        (0.0, None, "S2"),
+        (0.0, None, "S1"),
+    ]
+
+
+def test_the_furthest_along_is_by_sequence_order_not_by_geometry() -> None:
+    """The state lies in the first and the third policy of the sequence, not the second."""
+    seq = [_stop("near", 1.0), _stop("aside", 1.0, heading=math.pi), _stop("far", 2.0)]
+    start = _at_rest(0.8)
+    assert [bool(d.contains(external_state(start, R)[0])) for d in seq] == [True, False, True]
+    result = execute(BOT, seq, start, options=BRIEF)
+    assert result.executed[0] == ["far"]
+
+
+def test_entering_two_later_domains_at_once_switches_to_the_furthest() -> None:
+    """B and C share their inner domain D (C's outer domain is larger): the robot, driven by A
+    toward A's tip, enters both at the same step, and must switch from A straight to C."""
+    b = _stop("B", 2.0)
+    c = dataclasses.replace(b, id="C", outer_scale=1.5)
+    seq = [_stop("A", 1.0), b, c]
+    result = execute(BOT, seq, _at_rest(-0.2), target=MapTarget(c.goal_position, 0.05))
+    assert result.outcome[0] == "reached"
+    assert result.executed[0] == ["A", "C"]
+    (t0, _, _), (t1, before, after) = result.switches[0]
+    assert t0 == 0.0 and (before, after) == ("A", "C") and t1 > 0.0
+
+
+def test_every_switch_goes_to_the_furthest_domain_that_contains_the_state() -> None:
+    """Along a chain of overlapping stop domains (each D holds the next two tips' approaches),
+    at every switch the state lies in the new policy's D and in no D further along, and the
+    policy index only grows."""
+    tips = [0.6, 1.0, 1.4, 1.8, 2.2, 2.6]
+    seq = [_stop(f"S{k}", x) for k, x in enumerate(tips)]
+    ids = [d.id for d in seq]
+    result = execute(
+        BOT, seq, _at_rest(-0.3), target=MapTarget(seq[-1].goal_position, 0.05), record=True
+    )
+    assert result.outcome[0] == "reached"
+    ext = external_state(result.log.y[0, : result.steps[0]], R)
+    switches = result.switches[0]
+    assert len(switches) >= 2
+    previous = -1
+    for t, before, after in switches:
+        state = ext[round(t / DT)]
+        k = ids.index(after)
+        assert k > previous and (before is None or ids.index(before) == previous)
+        assert seq[k].contains(state), (t, after)
+        assert not any(d.contains(state) for d in seq[k + 1 :]), (t, after)
+        previous = k
+    assert result.executed[0][-1] == ids[-1]
+    # It skipped some: no sequence of overlapping domains needs every policy in turn.
+    assert len(result.executed[0]) < len(ids)
