@@ -1,0 +1,155 @@
+"""The closed loop's interface where mutation testing found it unchecked: the control laws as
+recorded (Eqs. 14-15 recomputed from the logged state), extra forces, sensor noise and masks,
+the references (hold, take, replace_rows, positions against the Bezier curve), and the initial
+state's rates, dtypes and shapes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ballbotnav.control.bezier import BezierTrajectory, control_points
+from ballbotnav.control.controllers import ClosedLoopState, Reference, run_closed_loop
+from ballbotnav.control.policy import PolicyPlanner
+from ballbotnav.dynamics.model import Ballbot, RobotParams, ball_position, ball_velocity
+
+PARAMS = RobotParams.default()
+BOT = Ballbot(PARAMS)
+R, DT = PARAMS.ball_radius, PARAMS.control_dt
+K = PolicyPlanner(BOT).k_hat
+G = PARAMS.gains
+
+
+def _leaning(n: int = 2) -> ClosedLoopState:
+    """Robots at rest at different places, leaning differently (so every signal moves)."""
+    q = np.array([[0.1, -0.2, 0.03, -0.02], [-0.3, 0.4, -0.01, 0.04]])[:n]
+    return ClosedLoopState.at_rest(q, qd=np.array([[0.2, -0.1, 0.05, 0.0]]))
+
+
+def test_recorded_signals_obey_the_control_laws() -> None:
+    """Eq. 15 (tracking PD, a held reference: no planned lean) and Eq. 14 (balancing PID, the
+    integral being the running sum of lean errors) hold for every recorded step and plane."""
+    state = _leaning()
+    where = np.array([[0.5, -0.5], [1.0, 2.0]])
+    log = run_closed_loop(BOT, state, Reference.hold(where, K), 300, record=True)
+    assert log.y.shape == (2, 300, 8)
+    for name in ("tau", "phi_des", "x_des", "v_des"):
+        assert getattr(log, name).shape == (2, 300, 2), name
+    x, v = ball_position(log.y[..., :4], R), ball_velocity(log.y[..., 4:], R)
+    np.testing.assert_array_equal(log.x_des, np.broadcast_to(where[:, None], x.shape))
+    np.testing.assert_array_equal(log.v_des, 0.0)
+    np.testing.assert_allclose(
+        log.phi_des, G.track_p * (x - log.x_des) + G.track_d * v, rtol=1e-12, atol=1e-15
+    )
+    error = log.y[..., 2:4] - log.phi_des
+    integral = np.cumsum(error, axis=1) * DT
+    tau = G.balance_p * error + G.balance_i * integral + G.balance_d * log.y[..., 6:8]
+    np.testing.assert_allclose(log.tau, tau, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(state.integral, integral[:, -1], rtol=1e-12)
+    np.testing.assert_allclose(state.t, 300 * DT)
+
+
+def test_without_record_nothing_is_returned_and_the_run_is_the_same() -> None:
+    a, b = _leaning(), _leaning()
+    reference = Reference.hold(np.zeros((2, 2)), K)
+    assert run_closed_loop(BOT, a, reference, 50) is None
+    run_closed_loop(BOT, b, reference, 50, record=True)
+    np.testing.assert_array_equal(a.y, b.y)
+    np.testing.assert_array_equal(a.integral, b.integral)
+
+
+def test_an_extra_force_is_applied_and_broadcast_to_the_batch() -> None:
+    """A generalized force on the ball's roll accelerates it as the model says."""
+    reference = Reference.hold(np.zeros((2, 2)), K)
+    force = np.array([0.0, 0.0, 0.0, 0.0])
+    calm, pushed = (
+        ClosedLoopState.at_rest(np.zeros((2, 4))),
+        ClosedLoopState.at_rest(np.zeros((2, 4))),
+    )
+    run_closed_loop(BOT, calm, reference, 1, force=force)
+    force[0] = 2.0
+    run_closed_loop(BOT, pushed, reference, 1, force=force)
+    np.testing.assert_array_equal(calm.y, 0.0)  # upright at its reference: nothing moves
+    expected = BOT.accelerations(np.zeros(4), np.zeros(4), np.zeros(2), force)
+    # Over one step from rest, the rates grow by about the acceleration times the step.
+    np.testing.assert_allclose(pushed.y[:, 4:], np.tile(expected * DT, (2, 1)), rtol=1e-3)
+
+
+def test_sensor_noise_is_what_the_controller_sees() -> None:
+    """A constant bias on the measured ball angle makes the robot settle where it *believes*
+    it is at its reference: the true ball position ends offset by minus the bias."""
+    bias = np.zeros((1, 8))
+    bias[0, 0] = 0.5  # rad of ball roll in x
+    state = ClosedLoopState.at_rest(np.zeros((1, 4)))
+    run_closed_loop(BOT, state, Reference.hold(np.zeros((1, 2)), K), 5000, noise=bias)
+    x = ball_position(state.y[0, :4], R)
+    np.testing.assert_allclose(x, [-0.5 * R, 0.0], atol=2e-3)
+
+
+def test_masked_robots_are_left_as_they_are() -> None:
+    state = _leaning()
+    before = state.y.copy()
+    log = run_closed_loop(
+        BOT,
+        state,
+        Reference.hold(np.zeros((2, 2)), K),
+        20,
+        mask=np.array([False, True]),
+        record=True,
+    )
+    np.testing.assert_array_equal(state.y[0], before[0])
+    assert state.t[0] == 0.0 and np.all(state.integral[0] == 0.0)
+    assert np.isnan(log.y[0]).all() and not np.isnan(log.y[1]).any()
+    assert not np.array_equal(state.y[1], before[1])
+
+
+def test_at_rest_keeps_the_given_rates_as_floats_with_a_two_plane_integrator() -> None:
+    state = ClosedLoopState.at_rest([[1, 2, 0, 0]], qd=[[1, 0, 0, 1]], t=3)
+    assert state.y.dtype == np.float64 and state.y.shape == (1, 8)
+    np.testing.assert_array_equal(state.y, [[1, 2, 0, 0, 1, 0, 0, 1]])
+    assert state.integral.shape == (1, 2) and state.t.tolist() == [3.0]
+    # A float state integrates: an integer one would truncate the first step to nothing.
+    run_closed_loop(BOT, state, Reference.hold(np.zeros((1, 2)), K), 1)
+    assert state.y[0, 0] != 1.0
+
+
+def test_hold_positions_take_and_replace_rows() -> None:
+    where = np.array([[0.0, 1.0], [2.0, -3.0], [4.0, 5.0]])
+    held = Reference.hold(where, K)
+    assert held.coefficients.shape == (3, 8, 2) and held.gain.shape == (3, 2, 2)
+    s = np.linspace(0.0, 1.0, 5)
+    np.testing.assert_array_equal(held.positions(s), np.broadcast_to(where[:, None], (3, 5, 2)))
+    np.testing.assert_array_equal(held.duration, 1.0)
+    np.testing.assert_array_equal(held.start, 0.0)
+    taken = held.take(np.array([2, 0]))
+    np.testing.assert_array_equal(taken.positions(s)[:, 0], where[[2, 0]])
+    for name in ("coefficients", "duration", "start", "gain"):
+        np.testing.assert_array_equal(getattr(taken, name), getattr(held, name)[[2, 0]])
+    moved = Reference.hold(np.array([[9.0, 9.0], [8.0, 8.0]]), 2 * K)
+    moved = replace(moved, duration=np.array([2.0, 3.0]), start=np.array([4.0, 5.0]))
+    mixed = held.replace_rows(np.array([0, 2]), moved)
+    np.testing.assert_array_equal(mixed.positions([0.0])[:, 0], [[9, 9], [2, -3], [8, 8]])
+    np.testing.assert_array_equal(mixed.duration, [2.0, 1.0, 3.0])
+    np.testing.assert_array_equal(mixed.start, [4.0, 0.0, 5.0])
+    np.testing.assert_array_equal(mixed.gain, [2 * K, K, 2 * K])
+    # The original is not changed.
+    np.testing.assert_array_equal(held.positions([0.0])[:, 0], where)
+
+
+@pytest.mark.parametrize("start", [0.0, 2.5])
+def test_positions_follow_the_bezier_curve(start: float) -> None:
+    begin = np.zeros((2, 4, 2))
+    goal = np.zeros((2, 4, 2))
+    goal[:, 0] = [[1.0, 2.0], [-1.0, 0.5]]
+    T = np.array([2.0, 4.0])
+    trajectory = BezierTrajectory(control_points(begin, goal, T), T)
+    reference = Reference.from_trajectory(trajectory, start, K)
+    np.testing.assert_array_equal(reference.start, start)
+    np.testing.assert_array_equal(reference.gain, [K, K])
+    s = np.linspace(0.0, 1.0, 7)
+    # order=1: evaluate(order=0) raises IndexError (bezier.py, reported).
+    expected = trajectory.evaluate(s[None, :] * T[:, None], order=1)[..., 0, :]
+    np.testing.assert_allclose(reference.positions(s), expected, atol=1e-12)
