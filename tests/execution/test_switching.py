@@ -12,6 +12,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pytest
 
 from ballbotnav.dynamics.model import Ballbot, RobotParams
 from ballbotnav.execution.executor import (
@@ -118,3 +119,40 @@ def test_every_switch_goes_to_the_furthest_domain_that_contains_the_state() -> N
     assert result.executed[0][-1] == ids[-1]
     # It skipped some: no sequence of overlapping domains needs every policy in turn.
     assert len(result.executed[0]) < len(ids)
+
+
+def _pushed(fy: float):
+    """A robot driven to a stop policy's tip, pushed sideways at 0.5 s for 0.3 s."""
+    from ballbotnav.execution.disturbances import Push
+
+    d = _stop("S", 1.0, outer_scale=1.5)
+    result = execute(
+        BOT,
+        [d],
+        _at_rest(0.0),
+        target=MapTarget(d.goal_position, 0.05),
+        pushes=[[Push(0.5, 0.0, fy, 0.3)]],
+        record=True,
+    )
+    return d, result, external_state(result.log.y[0, : result.steps[0]], R)
+
+
+def test_leaving_d_but_not_d_prime_is_not_lost() -> None:
+    """Lost means leaving D' (and G): a push that carries the state out of D but not out of D'
+    before the goal set is reached leaves the policy in charge, and the robot arrives."""
+    d, result, ext = _pushed(100.0)
+    before_goal = ext[: np.flatnonzero(d.in_goal_set(ext))[0]]
+    assert (~d.contains(before_goal)).sum() > 20  # out of D for a while ...
+    assert d.contains(before_goal, outer=True).all()  # ... never out of D'
+    assert result.outcome[0] == "reached"
+
+
+def test_leaving_d_prime_ends_the_run_lost_at_once() -> None:
+    """Without a replanner, the step the state leaves D' and G of the only policy (and every
+    D) ends the run lost, at that step's time."""
+    d, result, ext = _pushed(300.0)
+    assert result.outcome[0] == "lost"
+    assert (d.contains(ext, outer=True) | d.in_goal_set(ext)).all()  # inside until the end
+    final = external_state(result.final_state[0], R)
+    assert not d.contains(final, outer=True) and not d.in_goal_set(final)
+    assert result.end_time[0] == pytest.approx(result.steps[0] * DT, abs=1e-9)
