@@ -156,3 +156,15 @@ def test_leaving_d_prime_ends_the_run_lost_at_once() -> None:
     final = external_state(result.final_state[0], R)
     assert not d.contains(final, outer=True) and not d.in_goal_set(final)
     assert result.end_time[0] == pytest.approx(result.steps[0] * DT, abs=1e-9)
+
+
+def test_reaching_a_goal_set_wider_in_speed_than_in_position() -> None:
+    """Without a target, the run ends at the first step in G, a box of half-widths eps_p in
+    position and eps_v in velocity: here the robot arrives still faster than eps_p."""
+    d = _stop("S", 1.0, goal_set=(0.05, 0.2))
+    result = execute(BOT, [d], _at_rest(0.2), record=True)
+    assert result.outcome[0] == "reached"
+    final = external_state(result.final_state[0], R)
+    assert d.in_goal_set(final) and abs(d.local(final)[2]) > 0.05
+    before = external_state(result.log.y[0, result.steps[0] - 1], R)
+    assert not d.in_goal_set(before)
