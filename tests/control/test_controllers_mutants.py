@@ -153,3 +153,32 @@ def test_positions_follow_the_bezier_curve(start: float) -> None:
     # order=1: evaluate(order=0) raises IndexError (bezier.py, reported).
     expected = trajectory.evaluate(s[None, :] * T[:, None], order=1)[..., 0, :]
     np.testing.assert_allclose(reference.positions(s), expected, atol=1e-12)
+
+
+def test_the_torque_limit_holds_in_both_directions() -> None:
+    bot = Ballbot(replace(PARAMS, torque_limit=0.5))
+    state = ClosedLoopState.at_rest(np.zeros((2, 4)))
+    goal = np.zeros((2, 4, 2))
+    goal[:, 0] = [[1.0, 1.0], [-1.0, -1.0]]
+    T = np.array([1.5, 1.5])
+    reference = Reference.from_trajectory(
+        BezierTrajectory(control_points(np.zeros((2, 4, 2)), goal, T), T), 0.0, K
+    )
+    log = run_closed_loop(bot, state, reference, 300, record=True)
+    assert log.tau.max() == 0.5 and log.tau.min() == -0.5
+
+
+def test_before_its_start_a_reference_holds_its_first_point() -> None:
+    """A reference that starts later holds its initial position at rest until then (the
+    curve's parameter is clamped to [0, 1]; only past the end does it extrapolate)."""
+    goal = np.zeros((1, 4, 2))
+    goal[0, 0] = [1.0, -1.0]
+    T = np.array([2.0])
+    trajectory = BezierTrajectory(control_points(np.zeros((1, 4, 2)), goal, T), T)
+    reference = Reference.from_trajectory(trajectory, 1.0, K)
+    log = run_closed_loop(
+        BOT, ClosedLoopState.at_rest(np.zeros((1, 4))), reference, 400, record=True
+    )
+    np.testing.assert_array_equal(log.x_des[0, :500], 0.0)
+    np.testing.assert_array_equal(log.v_des[0, :500], 0.0)
+    np.testing.assert_array_equal(log.tau[0], 0.0)  # upright at rest at its reference
