@@ -182,3 +182,20 @@ def test_before_its_start_a_reference_holds_its_first_point() -> None:
     np.testing.assert_array_equal(log.x_des[0, :500], 0.0)
     np.testing.assert_array_equal(log.v_des[0, :500], 0.0)
     np.testing.assert_array_equal(log.tau[0], 0.0)  # upright at rest at its reference
+
+
+def test_the_control_laws_act_on_the_measured_state() -> None:
+    """With sensor noise (a constant bias on every measured coordinate), Eqs. 14-15 hold for
+    the measured state y + noise, not the true one."""
+    state = _leaning()
+    noise = np.array([[0.01, -0.02, 0.003, -0.004, 0.05, -0.06, 0.007, -0.008]] * 2)
+    log = run_closed_loop(
+        BOT, state, Reference.hold(np.zeros((2, 2)), K), 200, noise=noise, record=True
+    )
+    seen = log.y + noise[:, None, :]
+    x, v = ball_position(seen[..., :4], R), ball_velocity(seen[..., 4:], R)
+    np.testing.assert_allclose(log.phi_des, G.track_p * x + G.track_d * v, rtol=1e-12, atol=1e-15)
+    error = seen[..., 2:4] - log.phi_des
+    tau = G.balance_p * error + G.balance_i * np.cumsum(error, axis=1) * DT
+    tau += G.balance_d * seen[..., 6:8]
+    np.testing.assert_allclose(log.tau, tau, rtol=1e-9, atol=1e-12)
