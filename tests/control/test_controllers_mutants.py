@@ -89,21 +89,20 @@ def test_sensor_noise_is_what_the_controller_sees() -> None:
     np.testing.assert_allclose(x, [-0.5 * R, 0.0], atol=2e-3)
 
 
-def test_masked_robots_are_left_as_they_are() -> None:
+@pytest.mark.parametrize("frozen", [0, 1])
+def test_masked_robots_are_left_as_they_are(frozen: int) -> None:
     state = _leaning()
     before = state.y.copy()
+    mask = np.ones(2, dtype=bool)
+    mask[frozen] = False
     log = run_closed_loop(
-        BOT,
-        state,
-        Reference.hold(np.zeros((2, 2)), K),
-        20,
-        mask=np.array([False, True]),
-        record=True,
+        BOT, state, Reference.hold(np.zeros((2, 2)), K), 20, mask=mask, record=True
     )
-    np.testing.assert_array_equal(state.y[0], before[0])
-    assert state.t[0] == 0.0 and np.all(state.integral[0] == 0.0)
-    assert np.isnan(log.y[0]).all() and not np.isnan(log.y[1]).any()
-    assert not np.array_equal(state.y[1], before[1])
+    moving = 1 - frozen
+    np.testing.assert_array_equal(state.y[frozen], before[frozen])
+    assert state.t[frozen] == 0.0 and np.all(state.integral[frozen] == 0.0)
+    assert np.isnan(log.y[frozen]).all() and not np.isnan(log.y[moving]).any()
+    assert not np.array_equal(state.y[moving], before[moving])
 
 
 def test_at_rest_keeps_the_given_rates_as_floats_with_a_two_plane_integrator() -> None:
@@ -111,6 +110,7 @@ def test_at_rest_keeps_the_given_rates_as_floats_with_a_two_plane_integrator() -
     assert state.y.dtype == np.float64 and state.y.shape == (1, 8)
     np.testing.assert_array_equal(state.y, [[1, 2, 0, 0, 1, 0, 0, 1]])
     assert state.integral.shape == (1, 2) and state.t.tolist() == [3.0]
+    assert ClosedLoopState.at_rest([[1, 2, 0, 0]]).y.dtype == np.float64
     # A float state integrates: an integer one would truncate the first step to nothing.
     run_closed_loop(BOT, state, Reference.hold(np.zeros((1, 2)), K), 1)
     assert state.y[0, 0] != 1.0
