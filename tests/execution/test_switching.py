@@ -14,15 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from ballbotnav.dynamics.model import Ballbot, RobotParams
-from ballbotnav.execution.executor import (
-    ExecutionOptions,
-    MapTarget,
-    execute,
-    external_state,
-    upright_states,
-)
+from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
+from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.geometry.domains import Domain
+from ballbotnav.geometry.world import MapTarget
 
 PARAMS = RobotParams.default()
 BOT = Ballbot(PARAMS)
