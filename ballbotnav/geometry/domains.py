@@ -411,7 +411,7 @@ class Domain:
         axes, h = self.semi_axes, self.cone_length
         low = np.array([-(h + axes[0]), -axes[1], -axes[2], -axes[3]])
         high = np.array([0.0, axes[1], axes[2], axes[3]])
-        kept: list[NDArray[np.float64]] = []
+        kept = [np.empty((0, 4))]  # so that n = 0 gives an empty (0, 4) array
         count = 0
         while count < n:
             batch = rng.uniform(low, high, size=(max(6 * (n - count), 16), 4))

@@ -239,3 +239,11 @@ def test_domain_arrays_match_single_domains():
         assert poly.equals(d.footprint(outer=True))
     local = to_local(state, arrays.goal_position, arrays.goal_velocity, arrays.heading)
     assert local.shape == (5, 4)
+
+
+def test_sampling_no_state_gives_an_empty_batch() -> None:
+    domain = make("stop")
+    rng = np.random.default_rng(0)
+    assert domain.sample(0, rng).shape == (0, 4)
+    # Asking for nothing draws nothing: the stream is where it was.
+    assert np.array_equal(domain.sample(5, rng), domain.sample(5, np.random.default_rng(0)))
