@@ -34,9 +34,11 @@ def describe_placement(placement: Placement) -> list[str]:
     ]
     if r.worst is not None:
         w = r.worst
+        verified = sum(v.status == "verified" for v in r.verdicts)
         lines.append(
-            f"verified with {r.samples} samples each in {r.rounds} round(s): worst "
-            f"{w.id} {w.converged}/{w.samples}"
+            f"checked with {r.samples} samples each in {r.rounds} round(s): worst "
+            f"{w.id} {w.converged}/{w.samples}; {verified} of {len(r.verdicts)} verified at 95 % "
+            "(the rest undecided: check-domains --samples auto decides them)"
         )
     return lines
 
