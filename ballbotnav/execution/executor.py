@@ -419,7 +419,9 @@ class _Run:
             rob.meas[rows], goal, rob.t[rows], constraint=self._strays(new)
         )
         if not feasible.all():
-            log.warning(
+            # A warning for a robot's run; in a batch (Monte Carlo) the outcomes count it.
+            log.log(
+                logging.WARNING if len(rob.t) == 1 else logging.INFO,
                 "%d of %d activations: no duration keeps the plan inside D' (%s); "
                 "tracking the plan that strays least",
                 (~feasible).sum(),
