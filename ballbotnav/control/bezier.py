@@ -20,11 +20,13 @@ acceleration, jerk; columns: x, y) give ``B`` trajectories.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from math import comb
 
 import numpy as np
+from numba import njit
 
 from ballbotnav.errors import PlanningError
 
@@ -192,6 +194,103 @@ Constraint = Callable[[np.ndarray], np.ndarray]
 """``constraint(derivs)``: sampled trajectories (B, nT, ns, 4, 2) to violations (B, nT),
 ``0`` where a candidate is acceptable and growing with how far it strays otherwise."""
 
+# Fine search: this many durations spanning one coarse grid step either side of the best.
+_FINE = 17
+
+
+@njit(cache=True)
+def _assess_kernel(start, goal, T, basis, weights, L, derivs, cost, lean):  # pragma: no cover
+    """Cost (:func:`trajectory_cost`) and peak lean ``max_t |L a(t)|`` (B, nT) of the
+    candidate durations ``T`` (B, nT), NaN written as +inf; the sampled derivatives go to
+    ``derivs`` (B, nT, ns, 4, 2) unless it is empty. ``basis`` (ns, 4, 8) maps control points
+    to derivatives in ``s``; ``weights`` (ns,) are the quadrature weights on [0, 1].
+
+    The control points are those of :func:`control_points`, by the same formula; one
+    candidate at a time, so nothing of size (B, nT, ns) is made unless asked for."""
+    record = derivs.shape[0] > 0
+    pts = np.empty((8, 2))
+    d = np.empty((4, 2))
+    for b in range(T.shape[0]):
+        for c in range(T.shape[1]):
+            t = T[b, c]
+            for j in range(2):
+                s0, s1 = start[b, 0, j], start[b, 1, j] * (t / 7.0)
+                s2, s3 = start[b, 2, j] * (t**2.0 / 42.0), start[b, 3, j] * (t**3.0 / 210.0)
+                g0, g1 = goal[b, 0, j], goal[b, 1, j] * (t / 7.0)
+                g2, g3 = goal[b, 2, j] * (t**2.0 / 42.0), goal[b, 3, j] * (t**3.0 / 210.0)
+                pts[0, j] = s0
+                pts[1, j] = s0 + s1
+                pts[2, j] = s2 + 2 * pts[1, j] - s0
+                pts[3, j] = s3 + 3 * pts[2, j] - 3 * pts[1, j] + s0
+                pts[7, j] = g0
+                pts[6, j] = g0 - g1
+                pts[5, j] = g2 - g0 + 2 * pts[6, j]
+                pts[4, j] = g0 - 3 * pts[6, j] + 3 * pts[5, j] - g3
+            total, peak = 0.0, 0.0
+            for n in range(basis.shape[0]):
+                for k in range(4):
+                    tk = t ** -float(k)
+                    for j in range(2):
+                        acc = 0.0
+                        for i in range(8):
+                            acc += basis[n, k, i] * pts[i, j]
+                        d[k, j] = acc * tk
+                        if record:
+                            derivs[b, c, n, k, j] = d[k, j]
+                err = math.hypot(d[0, 0] - goal[b, 0, 0], d[0, 1] - goal[b, 0, 1])
+                rates = math.hypot(d[1, 0], d[1, 1]) + math.hypot(d[2, 0], d[2, 1])
+                total += weights[n] * (err + rates + math.hypot(d[3, 0], d[3, 1]))
+                tilt = math.hypot(
+                    L[b, 0, 0] * d[2, 0] + L[b, 0, 1] * d[2, 1],
+                    L[b, 1, 0] * d[2, 0] + L[b, 1, 1] * d[2, 1],
+                )
+                # NaN propagates, as numpy's max does.
+                peak = tilt if (tilt > peak or math.isnan(tilt)) else peak
+            total *= t
+            cost[b, c] = math.inf if math.isnan(total) else total
+            lean[b, c] = math.inf if math.isnan(peak) else peak
+
+
+def _assess(
+    start: np.ndarray,
+    goal: np.ndarray,
+    T: np.ndarray,
+    L: np.ndarray,
+    samples: int,
+    constraint: Constraint | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cost, peak lean and violation (B, nT) of candidate durations ``T`` (B, nT), each
+    NaN read as +inf (a NaN must never look better than a number)."""
+    s = np.linspace(0.0, 1.0, samples)
+    basis = np.ascontiguousarray(power_basis(s, 3) @ _TO_POWER)
+    shape = T.shape if constraint is None else (*T.shape, samples, 4, 2)
+    derivs = np.empty((0,) * 5 if constraint is None else shape)
+    cost, lean = np.empty(T.shape), np.empty(T.shape)
+    _assess_kernel(
+        start, goal, np.ascontiguousarray(T), basis, _simpson_weights(samples), L, derivs,
+        cost, lean,
+    )  # fmt: skip
+    if constraint is None:
+        return cost, lean, np.zeros_like(lean)
+    violation = np.broadcast_to(np.asarray(constraint(derivs), float), lean.shape)
+    return cost, lean, np.where(np.isnan(violation), np.inf, violation)
+
+
+def _pick(
+    cost: np.ndarray, lean: np.ndarray, violation: np.ndarray, lean_limit: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Index (B,) of the best candidate of each row, and whether it is feasible.
+
+    Tiers: feasible (by cost), then within the lean limit (by violation), then the rest (by
+    lean); a stable sort leaves ties to the shortest duration.
+    """
+    within = lean <= lean_limit
+    feasible = within & (violation == 0.0)
+    tier = np.where(feasible, 0, np.where(within, 1, 2))
+    key = np.where(feasible, cost, np.where(within, violation, lean))
+    best = np.lexsort((key, tier), axis=-1)[:, 0]
+    return best, feasible[np.arange(len(best)), best]
+
 
 def plan_trajectories(
     start: np.ndarray,
@@ -243,48 +342,18 @@ def plan_trajectories(
             f"start and goal must have shape (B, 4, 2), got {start.shape}, {goal.shape}"
         )
     B = start.shape[0]
-    L = np.broadcast_to(np.asarray(lean_of_acceleration, float), (B, 2, 2))
-    s = np.linspace(0.0, 1.0, samples)
+    start, goal = np.ascontiguousarray(start), np.ascontiguousarray(goal)
+    L = np.ascontiguousarray(np.broadcast_to(np.asarray(lean_of_acceleration, float), (B, 2, 2)))
 
-    def assess(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Cost, peak lean and violation (B, nT) of durations ``T``, NaN read as +inf."""
-        pts = control_points(start[:, None], goal[:, None], T)  # (B, nT, 8, 2)
-        derivs = sampled_derivatives(pts, T, s)  # (B, nT, ns, 4, 2)
-        cost = trajectory_cost(derivs, goal[:, None, 0, :], T)
-        lean = np.linalg.norm(np.einsum("bij,bnsj->bnsi", L, derivs[..., 2, :]), axis=-1).max(-1)
-        violation = (
-            np.zeros_like(lean)
-            if constraint is None
-            else np.broadcast_to(np.asarray(constraint(derivs), float), lean.shape)
-        )
-        # A NaN must never look better than a number, so it is taken as the worst value.
-        return (
-            np.where(np.isnan(cost), np.inf, cost),
-            np.where(np.isnan(lean), np.inf, lean),
-            np.where(np.isnan(violation), np.inf, violation),
-        )
-
-    def pick(
-        cost: np.ndarray, lean: np.ndarray, violation: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Index (B,) of the best candidate of each row, and whether it is feasible.
-
-        Tiers: feasible (by cost), then within the lean limit (by violation), then the rest
-        (by lean); a stable sort leaves ties to the shortest duration.
-        """
-        within = lean <= lean_limit
-        feasible = within & (violation == 0.0)
-        tier = np.where(feasible, 0, np.where(within, 1, 2))
-        key = np.where(feasible, cost, np.where(within, violation, lean))
-        best = np.lexsort((key, tier), axis=-1)[:, 0]
-        return best, feasible[np.arange(B), best]
+    def best(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return _pick(*_assess(start, goal, T, L, samples, constraint), lean_limit)
 
     lo, hi = duration_range
     rows = np.arange(B)
     grid = np.broadcast_to(np.geomspace(lo, hi, candidates), (B, candidates))
     ratio = (hi / lo) ** (1.0 / (candidates - 1))
-    centre = grid[rows, pick(*assess(grid))[0]]
-    fine = np.clip(centre[:, None] * ratio ** np.linspace(-1.0, 1.0, 17)[None, :], lo, hi)
-    best, feasible = pick(*assess(fine))
-    T = fine[rows, best]
+    centre = grid[rows, best(grid)[0]]
+    fine = np.clip(centre[:, None] * ratio ** np.linspace(-1.0, 1.0, _FINE)[None, :], lo, hi)
+    index, feasible = best(fine)
+    T = fine[rows, index]
     return BezierTrajectory(control_points(start, goal, T), T), feasible
