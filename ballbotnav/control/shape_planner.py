@@ -124,48 +124,23 @@ class ShapePlanner:
         scale = float(np.abs(self.k_hat()).max())
         x0 = np.broadcast_to(k0, (B, 2, 2)).reshape(B, 4) / scale
         weight = 1e-3 * np.linalg.norm(acc.reshape(B, -1), axis=1)[:, None]
-
-        def fun(x: np.ndarray) -> np.ndarray:
-            fit = self.residual(x.reshape(B, 2, 2) * scale, acc, jerk, snap).reshape(B, -1)
-            return np.concatenate([fit, weight * (x - x0)], axis=1)
-
-        x, res = x0.copy(), fun(x0)
-        cost = np.einsum("bm,bm->b", res, res)
-        damping = np.full(B, 1e-3)
-        step = 1e-7
-        # Finished rows are frozen, so each trajectory's K is what it would be fitted alone.
-        done = np.zeros(B, dtype=bool)
+        fit = _Fit(self, acc, jerk, snap, x0, weight, scale)
+        rows = np.arange(B)
+        # Finished rows are frozen (and no longer evaluated), so each trajectory's K is
+        # what it would be fitted alone.
         for _ in range(_LM_ITERATIONS):
-            jac = np.stack([(fun(x + step * e) - res) / step for e in np.eye(4)], axis=-1)
-            normal = np.einsum("bmi,bmj->bij", jac, jac)
-            grad = np.einsum("bmi,bm->bi", jac, res)
-            diag = np.einsum("bii->bi", normal)
-            damped = normal + (damping[:, None] * diag + 1e-15)[..., None] * np.eye(4)
-            delta = -np.linalg.solve(damped, grad[..., None])[..., 0]
-            trial = x + delta
-            trial_res = fun(trial)
-            trial_cost = np.einsum("bm,bm->b", trial_res, trial_res)
-            active = ~done
-            better = active & (trial_cost < cost)
-            x = np.where(better[:, None], trial, x)
-            res = np.where(better[:, None], trial_res, res)
-            converged = better & (cost - trial_cost <= 1e-10 * cost)
-            cost = np.where(better, trial_cost, cost)
-            damping = np.where(better, damping / 3.0, np.where(active, damping * 4.0, damping))
-            small = np.abs(delta).max(axis=1) <= 1e-8 * (1.0 + np.abs(x).max(axis=1))
-            done |= converged | small
-            if done.all():
+            rows = rows[~fit.step(rows)]
+            if not rows.size:
                 break
-        unfinished = int(np.count_nonzero(~done))
-        if unfinished:
+        if rows.size:
             logger.warning(
                 "Eq. 11 fit: %d of %d trajectories not converged after %d Levenberg-Marquardt "
                 "iterations",
-                unfinished,
+                rows.size,
                 B,
                 _LM_ITERATIONS,
             )
-        return x.reshape(B, 2, 2) * scale
+        return fit.x.reshape(B, 2, 2) * scale
 
     @staticmethod
     def plan(
@@ -173,3 +148,52 @@ class ShapePlanner:
     ) -> tuple[np.ndarray, ...]:
         """Planned shape trajectories ``(q_s^p, qd_s^p, qdd_s^p) = K (acc, jerk, snap)``."""
         return tuple(np.einsum("...ij,...tj->...ti", K, d) for d in (acc, jerk, snap))
+
+
+class _Fit:
+    """State of the batched Levenberg-Marquardt fit of Eq. 11 (see
+    :meth:`ShapePlanner.optimal_gain`): scaled gains ``x`` (B, 4), residuals, costs and
+    dampings per trajectory."""
+
+    STEP = 1e-7  # forward-difference step of the Jacobian, in the scaled parameters
+
+    def __init__(self, planner, acc, jerk, snap, x0, weight, scale) -> None:
+        self.planner, self.acc, self.jerk, self.snap = planner, acc, jerk, snap
+        self.x0, self.weight, self.scale = x0, weight, scale
+        self.x = x0.copy()
+        self.res = self.residual(np.arange(len(x0)), self.x)
+        self.cost = np.einsum("bm,bm->b", self.res, self.res)
+        self.damping = np.full(len(x0), 1e-3)
+
+    def residual(self, rows: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Stacked fit residual and penalty (n, 2 nt + 4) of trajectories ``rows`` at ``x``."""
+        K = x.reshape(-1, 2, 2) * self.scale
+        fit = self.planner.residual(K, self.acc[rows], self.jerk[rows], self.snap[rows])
+        penalty = self.weight[rows] * (x - self.x0[rows])
+        return np.concatenate([fit.reshape(len(rows), -1), penalty], axis=1)
+
+    def step(self, rows: np.ndarray) -> np.ndarray:
+        """One damped Gauss-Newton step of trajectories ``rows``, accepted where it lowers
+        the cost; returns which of them have converged."""
+        x, res, cost, damping = self.x[rows], self.res[rows], self.cost[rows], self.damping[rows]
+        n = len(rows)
+        # The four Jacobian probes of every row in one evaluation.
+        probes = (x[None] + self.STEP * np.eye(4)[:, None, :]).reshape(4 * n, 4)
+        diff = (self.residual(np.tile(rows, 4), probes).reshape(4, n, -1) - res) / self.STEP
+        jac = np.ascontiguousarray(np.moveaxis(diff, 0, -1))
+        normal = np.einsum("bmi,bmj->bij", jac, jac)
+        grad = np.einsum("bmi,bm->bi", jac, res)
+        diag = np.einsum("bii->bi", normal)
+        damped = normal + (damping[:, None] * diag + 1e-15)[..., None] * np.eye(4)
+        delta = -np.linalg.solve(damped, grad[..., None])[..., 0]
+        trial = x + delta
+        trial_res = self.residual(rows, trial)
+        trial_cost = np.einsum("bm,bm->b", trial_res, trial_res)
+        better = trial_cost < cost
+        x = np.where(better[:, None], trial, x)
+        self.x[rows], self.res[rows] = x, np.where(better[:, None], trial_res, res)
+        self.cost[rows] = np.where(better, trial_cost, cost)
+        self.damping[rows] = np.where(better, damping / 3.0, damping * 4.0)
+        converged = better & (cost - trial_cost <= 1e-10 * cost)
+        small = np.abs(delta).max(axis=1) <= 1e-8 * (1.0 + np.abs(x).max(axis=1))
+        return converged | small
