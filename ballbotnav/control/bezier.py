@@ -198,6 +198,31 @@ Constraint = Callable[[np.ndarray], np.ndarray]
 _FINE = 17
 
 
+@njit(cache=True, inline="always")
+def _points_into(start, goal, t, pts):  # pragma: no cover - compiled
+    """Control points (8, 2) of :func:`control_points` for one boundary pair (4, 2) and
+    duration ``t``, by the same formula."""
+    for j in range(2):
+        s0, s1 = start[0, j], start[1, j] * (t / 7.0)
+        s2, s3 = start[2, j] * (t**2.0 / 42.0), start[3, j] * (t**3.0 / 210.0)
+        g0, g1 = goal[0, j], goal[1, j] * (t / 7.0)
+        g2, g3 = goal[2, j] * (t**2.0 / 42.0), goal[3, j] * (t**3.0 / 210.0)
+        pts[0, j] = s0
+        pts[1, j] = s0 + s1
+        pts[2, j] = s2 + 2 * pts[1, j] - s0
+        pts[3, j] = s3 + 3 * pts[2, j] - 3 * pts[1, j] + s0
+        pts[7, j] = g0
+        pts[6, j] = g0 - g1
+        pts[5, j] = g2 - g0 + 2 * pts[6, j]
+        pts[4, j] = g0 - 3 * pts[6, j] + 3 * pts[5, j] - g3
+
+
+@njit(cache=True, inline="always")
+def _norm(x, y):  # pragma: no cover - compiled
+    """``|(x, y)|`` as :func:`numpy.linalg.norm` computes it."""
+    return math.sqrt(x * x + y * y)
+
+
 @njit(cache=True)
 def _assess_kernel(start, goal, T, basis, weights, L, derivs, cost, lean):  # pragma: no cover
     """Cost (:func:`trajectory_cost`) and peak lean ``max_t |L a(t)|`` (B, nT) of the
@@ -205,42 +230,29 @@ def _assess_kernel(start, goal, T, basis, weights, L, derivs, cost, lean):  # pr
     ``derivs`` (B, nT, ns, 4, 2) unless it is empty. ``basis`` (ns, 4, 8) maps control points
     to derivatives in ``s``; ``weights`` (ns,) are the quadrature weights on [0, 1].
 
-    The control points are those of :func:`control_points`, by the same formula; one
-    candidate at a time, so nothing of size (B, nT, ns) is made unless asked for."""
+    One candidate at a time, so nothing of size (B, nT, ns) is made unless asked for."""
     record = derivs.shape[0] > 0
-    pts = np.empty((8, 2))
-    d = np.empty((4, 2))
+    pts, d, inv = np.empty((8, 2)), np.empty((4, 2)), np.empty(4)
     for b in range(T.shape[0]):
         for c in range(T.shape[1]):
             t = T[b, c]
-            for j in range(2):
-                s0, s1 = start[b, 0, j], start[b, 1, j] * (t / 7.0)
-                s2, s3 = start[b, 2, j] * (t**2.0 / 42.0), start[b, 3, j] * (t**3.0 / 210.0)
-                g0, g1 = goal[b, 0, j], goal[b, 1, j] * (t / 7.0)
-                g2, g3 = goal[b, 2, j] * (t**2.0 / 42.0), goal[b, 3, j] * (t**3.0 / 210.0)
-                pts[0, j] = s0
-                pts[1, j] = s0 + s1
-                pts[2, j] = s2 + 2 * pts[1, j] - s0
-                pts[3, j] = s3 + 3 * pts[2, j] - 3 * pts[1, j] + s0
-                pts[7, j] = g0
-                pts[6, j] = g0 - g1
-                pts[5, j] = g2 - g0 + 2 * pts[6, j]
-                pts[4, j] = g0 - 3 * pts[6, j] + 3 * pts[5, j] - g3
+            _points_into(start[b], goal[b], t, pts)
+            for k in range(4):
+                inv[k] = t ** -float(k)
             total, peak = 0.0, 0.0
             for n in range(basis.shape[0]):
                 for k in range(4):
-                    tk = t ** -float(k)
                     for j in range(2):
                         acc = 0.0
                         for i in range(8):
                             acc += basis[n, k, i] * pts[i, j]
-                        d[k, j] = acc * tk
+                        d[k, j] = acc * inv[k]
                         if record:
                             derivs[b, c, n, k, j] = d[k, j]
-                err = math.hypot(d[0, 0] - goal[b, 0, 0], d[0, 1] - goal[b, 0, 1])
-                rates = math.hypot(d[1, 0], d[1, 1]) + math.hypot(d[2, 0], d[2, 1])
-                total += weights[n] * (err + rates + math.hypot(d[3, 0], d[3, 1]))
-                tilt = math.hypot(
+                err = _norm(d[0, 0] - goal[b, 0, 0], d[0, 1] - goal[b, 0, 1])
+                rates = _norm(d[1, 0], d[1, 1]) + _norm(d[2, 0], d[2, 1]) + _norm(d[3, 0], d[3, 1])
+                total += weights[n] * (err + rates)
+                tilt = _norm(
                     L[b, 0, 0] * d[2, 0] + L[b, 0, 1] * d[2, 1],
                     L[b, 1, 0] * d[2, 0] + L[b, 1, 1] * d[2, 1],
                 )
