@@ -31,7 +31,9 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+from numba import njit
 
+from ballbotnav.dynamics import _generated as gen
 from ballbotnav.dynamics.model import Ballbot
 
 __all__ = ["ShapePlanner"]
@@ -51,12 +53,10 @@ class ShapePlanner:
     def gamma(self, qs: np.ndarray, qds: np.ndarray, qdds: np.ndarray) -> np.ndarray:
         """``Gamma(q_s, qd_s, qdd_s)`` of Eq. 9: the external (theta) acceleration (..., 2)."""
         qs, qds, qdds = np.broadcast_arrays(*(np.asarray(a, float) for a in (qs, qds, qdds)))
-        zeros = np.zeros_like(qs)
-        q = np.concatenate([zeros, qs], axis=-1)
-        m = self.bot.mass_matrix(q)
-        h = self.bot.bias(q, np.concatenate([zeros, qds], axis=-1))
-        rhs = np.einsum("...ij,...j->...i", m[..., 2:, 2:], qdds) + h[..., 2:]
-        return -np.linalg.solve(m[..., 2:, :2], rhs[..., None])[..., 0]
+        flat = [np.ascontiguousarray(a.reshape(-1, 2)) for a in (qs, qds, qdds)]
+        m_sx, rhs = np.empty((len(flat[0]), 2, 2)), np.empty((len(flat[0]), 2, 1))
+        _shape_rows(self.bot.p, *flat, m_sx, rhs)
+        return -np.linalg.solve(m_sx, rhs)[..., 0].reshape(qs.shape)
 
     def rolling_acceleration(self, qs: np.ndarray, qds: np.ndarray, qdds: np.ndarray) -> np.ndarray:
         """``psi_dd = Gamma(q_s, qd_s, qdd_s) + qdd_s``, the rolling acceleration (..., 2)."""
@@ -148,6 +148,19 @@ class ShapePlanner:
     ) -> tuple[np.ndarray, ...]:
         """Planned shape trajectories ``(q_s^p, qd_s^p, qdd_s^p) = K (acc, jerk, snap)``."""
         return tuple(np.einsum("...ij,...tj->...ti", K, d) for d in (acc, jerk, snap))
+
+
+@njit(cache=True)
+def _shape_rows(p, qs, qds, qdds, m_sx, rhs):  # pragma: no cover - compiled
+    """The shape rows of Eq. 5 at each row of ``qs, qds, qdds`` (N, 2): ``M_sx`` (N, 2, 2)
+    and ``M_ss qdd_s + h_s`` (N, 2, 1), so that Eq. 9 is ``-M_sx^-1 rhs``."""
+    for n in range(qs.shape[0]):
+        px, py = qs[n, 0], qs[n, 1]
+        _, _, m02, m03, _, m12, m13, m22, m23, m33 = gen.mass_upper(p, px, py)
+        _, _, h2, h3 = gen.bias(p, px, py, qds[n, 0], qds[n, 1])
+        m_sx[n, 0, 0], m_sx[n, 0, 1], m_sx[n, 1, 0], m_sx[n, 1, 1] = m02, m12, m03, m13
+        rhs[n, 0, 0] = m22 * qdds[n, 0] + m23 * qdds[n, 1] + h2
+        rhs[n, 1, 0] = m23 * qdds[n, 0] + m33 * qdds[n, 1] + h3
 
 
 class _Fit:

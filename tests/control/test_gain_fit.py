@@ -63,3 +63,18 @@ def test_each_gain_of_a_mixed_batch_is_the_minimizer_scipy_finds() -> None:
         ours = batch[b].ravel() / scale
         assert np.sum(fun(ours) ** 2) <= np.sum(fun(ref) ** 2) * (1 + 1e-6) + 1e-20
         np.testing.assert_allclose(ours, ref, atol=1e-4 * np.abs(ref).max())
+
+
+def test_gamma_is_eq_9_from_the_models_mass_matrix_and_bias() -> None:
+    """The compiled shape rows give, bit for bit, ``-M_sx^-1 (M_ss qdd_s + h_s)`` built from
+    the full model's M(q) and h(q, qd) at ``q = (0, q_s)``."""
+    rng = np.random.default_rng(7)
+    qs, qds, qdds = (rng.normal(size=(3, 50, 2)) * scale for scale in (0.2, 0.5, 1.0))
+    zeros = np.zeros_like(qs)
+    q = np.concatenate([zeros, qs], axis=-1)
+    m = PLANNER.bot.mass_matrix(q)
+    h = PLANNER.bot.bias(q, np.concatenate([zeros, qds], axis=-1))
+    rhs = np.einsum("...ij,...j->...i", m[..., 2:, 2:], qdds) + h[..., 2:]
+    expected = -np.linalg.solve(m[..., 2:, :2], rhs[..., None])[..., 0]
+    np.testing.assert_array_equal(PLANNER.gamma(qs, qds, qdds), expected)
+    assert PLANNER.gamma(qs[0, 0], qds[0, 0], qdds[0, 0]).shape == (2,)
