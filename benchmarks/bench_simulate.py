@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Any
 
 import numpy as np
 
@@ -50,6 +51,24 @@ def _best(run, repeat: int = _REPEAT, cpu=time.process_time) -> tuple[float, flo
         run()
         times.append((time.perf_counter() - wall, cpu() - used))
     return min(t[0] for t in times), min(t[1] for t in times)
+
+
+class _TimedPlanner:
+    """A :class:`PolicyPlanner` that adds up the CPU time its ``plan`` calls take (planning
+    the activations: the duration search and the Eq. 11 fit)."""
+
+    def __init__(self, planner: PolicyPlanner) -> None:
+        self.inner, self.seconds = planner, 0.0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def plan(self, *args: Any, **kwargs: Any) -> Any:
+        used = time.process_time()
+        try:
+            return self.inner.plan(*args, **kwargs)
+        finally:
+            self.seconds += time.process_time() - used
 
 
 def _mujoco_seconds(params, steps: int) -> tuple[float, float]:
@@ -109,7 +128,7 @@ def main() -> None:
         if not s.removed
     ]
     bot = Ballbot(scenario.robot)
-    planner = PolicyPlanner(bot)
+    planner = _TimedPlanner(PolicyPlanner(bot))
     start, used = time.perf_counter(), time.process_time()
     checks = [
         check_convergence(bot, domain, samples, np.random.default_rng([0, index]), planner=planner)
@@ -119,7 +138,8 @@ def main() -> None:
     rates = [c.rate for c in checks]
     print(
         f"monte carlo ({len(kept)} policies x {samples} samples): {wall:.2f} s wall, "
-        f"{used:.2f} s CPU (target < 8 s); min rate {min(rates):.3f}"
+        f"{used:.2f} s CPU (target < 8 s); min rate {min(rates):.3f}; planning the "
+        f"activations {planner.seconds:.2f} s CPU of it"
     )
 
 

@@ -348,24 +348,22 @@ def plan_trajectories(
     (BezierTrajectory, feasible)
         ``feasible`` (B,) says whether the returned duration meets every constraint.
     """
-    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    start, goal = (np.ascontiguousarray(a, dtype=float) for a in (start, goal))
     if start.ndim != 3 or start.shape[1:] != (4, 2) or goal.shape != start.shape:
         raise PlanningError(
             f"start and goal must have shape (B, 4, 2), got {start.shape}, {goal.shape}"
         )
     B = start.shape[0]
-    start, goal = np.ascontiguousarray(start), np.ascontiguousarray(goal)
     L = np.ascontiguousarray(np.broadcast_to(np.asarray(lean_of_acceleration, float), (B, 2, 2)))
 
     def best(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return _pick(*_assess(start, goal, T, L, samples, constraint), lean_limit)
 
     lo, hi = duration_range
-    rows = np.arange(B)
-    grid = np.broadcast_to(np.geomspace(lo, hi, candidates), (B, candidates))
-    ratio = (hi / lo) ** (1.0 / (candidates - 1))
-    centre = grid[rows, best(grid)[0]]
-    fine = np.clip(centre[:, None] * ratio ** np.linspace(-1.0, 1.0, _FINE)[None, :], lo, hi)
+    grid = np.geomspace(lo, hi, candidates)
+    centre = grid[best(np.broadcast_to(grid, (B, candidates)))[0]]
+    steps = ((hi / lo) ** (1.0 / (candidates - 1))) ** np.linspace(-1.0, 1.0, _FINE)
+    fine = np.clip(centre[:, None] * steps[None, :], lo, hi)
     index, feasible = best(fine)
-    T = fine[rows, index]
+    T = fine[np.arange(B), index]
     return BezierTrajectory(control_points(start, goal, T), T), feasible
