@@ -31,7 +31,9 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+from numba import njit
 
+from ballbotnav.dynamics import _generated as gen
 from ballbotnav.dynamics.model import Ballbot
 
 __all__ = ["ShapePlanner"]
@@ -51,12 +53,10 @@ class ShapePlanner:
     def gamma(self, qs: np.ndarray, qds: np.ndarray, qdds: np.ndarray) -> np.ndarray:
         """``Gamma(q_s, qd_s, qdd_s)`` of Eq. 9: the external (theta) acceleration (..., 2)."""
         qs, qds, qdds = np.broadcast_arrays(*(np.asarray(a, float) for a in (qs, qds, qdds)))
-        zeros = np.zeros_like(qs)
-        q = np.concatenate([zeros, qs], axis=-1)
-        m = self.bot.mass_matrix(q)
-        h = self.bot.bias(q, np.concatenate([zeros, qds], axis=-1))
-        rhs = np.einsum("...ij,...j->...i", m[..., 2:, 2:], qdds) + h[..., 2:]
-        return -np.linalg.solve(m[..., 2:, :2], rhs[..., None])[..., 0]
+        flat = [np.ascontiguousarray(a.reshape(-1, 2)) for a in (qs, qds, qdds)]
+        m_sx, rhs = np.empty((len(flat[0]), 2, 2)), np.empty((len(flat[0]), 2, 1))
+        _shape_rows(self.bot.p, *flat, m_sx, rhs)
+        return -np.linalg.solve(m_sx, rhs)[..., 0].reshape(qs.shape)
 
     def rolling_acceleration(self, qs: np.ndarray, qds: np.ndarray, qdds: np.ndarray) -> np.ndarray:
         """``psi_dd = Gamma(q_s, qd_s, qdd_s) + qdd_s``, the rolling acceleration (..., 2)."""
@@ -124,48 +124,23 @@ class ShapePlanner:
         scale = float(np.abs(self.k_hat()).max())
         x0 = np.broadcast_to(k0, (B, 2, 2)).reshape(B, 4) / scale
         weight = 1e-3 * np.linalg.norm(acc.reshape(B, -1), axis=1)[:, None]
-
-        def fun(x: np.ndarray) -> np.ndarray:
-            fit = self.residual(x.reshape(B, 2, 2) * scale, acc, jerk, snap).reshape(B, -1)
-            return np.concatenate([fit, weight * (x - x0)], axis=1)
-
-        x, res = x0.copy(), fun(x0)
-        cost = np.einsum("bm,bm->b", res, res)
-        damping = np.full(B, 1e-3)
-        step = 1e-7
-        # Finished rows are frozen, so each trajectory's K is what it would be fitted alone.
-        done = np.zeros(B, dtype=bool)
+        fit = _Fit(self, acc, jerk, snap, x0, weight, scale)
+        rows = np.arange(B)
+        # Finished rows are frozen (and no longer evaluated), so each trajectory's K is
+        # what it would be fitted alone.
         for _ in range(_LM_ITERATIONS):
-            jac = np.stack([(fun(x + step * e) - res) / step for e in np.eye(4)], axis=-1)
-            normal = np.einsum("bmi,bmj->bij", jac, jac)
-            grad = np.einsum("bmi,bm->bi", jac, res)
-            diag = np.einsum("bii->bi", normal)
-            damped = normal + (damping[:, None] * diag + 1e-15)[..., None] * np.eye(4)
-            delta = -np.linalg.solve(damped, grad[..., None])[..., 0]
-            trial = x + delta
-            trial_res = fun(trial)
-            trial_cost = np.einsum("bm,bm->b", trial_res, trial_res)
-            active = ~done
-            better = active & (trial_cost < cost)
-            x = np.where(better[:, None], trial, x)
-            res = np.where(better[:, None], trial_res, res)
-            converged = better & (cost - trial_cost <= 1e-10 * cost)
-            cost = np.where(better, trial_cost, cost)
-            damping = np.where(better, damping / 3.0, np.where(active, damping * 4.0, damping))
-            small = np.abs(delta).max(axis=1) <= 1e-8 * (1.0 + np.abs(x).max(axis=1))
-            done |= converged | small
-            if done.all():
+            rows = rows[~fit.step(rows)]
+            if not rows.size:
                 break
-        unfinished = int(np.count_nonzero(~done))
-        if unfinished:
+        if rows.size:
             logger.warning(
                 "Eq. 11 fit: %d of %d trajectories not converged after %d Levenberg-Marquardt "
                 "iterations",
-                unfinished,
+                rows.size,
                 B,
                 _LM_ITERATIONS,
             )
-        return x.reshape(B, 2, 2) * scale
+        return fit.x.reshape(B, 2, 2) * scale
 
     @staticmethod
     def plan(
@@ -173,3 +148,65 @@ class ShapePlanner:
     ) -> tuple[np.ndarray, ...]:
         """Planned shape trajectories ``(q_s^p, qd_s^p, qdd_s^p) = K (acc, jerk, snap)``."""
         return tuple(np.einsum("...ij,...tj->...ti", K, d) for d in (acc, jerk, snap))
+
+
+@njit(cache=True)
+def _shape_rows(p, qs, qds, qdds, m_sx, rhs):  # pragma: no cover - compiled
+    """The shape rows of Eq. 5 at each row of ``qs, qds, qdds`` (N, 2): ``M_sx`` (N, 2, 2)
+    and ``M_ss qdd_s + h_s`` (N, 2, 1), so that Eq. 9 is ``-M_sx^-1 rhs``."""
+    for n in range(qs.shape[0]):
+        px, py = qs[n, 0], qs[n, 1]
+        _, _, m02, m03, _, m12, m13, m22, m23, m33 = gen.mass_upper(p, px, py)
+        _, _, h2, h3 = gen.bias(p, px, py, qds[n, 0], qds[n, 1])
+        m_sx[n, 0, 0], m_sx[n, 0, 1], m_sx[n, 1, 0], m_sx[n, 1, 1] = m02, m12, m03, m13
+        rhs[n, 0, 0] = m22 * qdds[n, 0] + m23 * qdds[n, 1] + h2
+        rhs[n, 1, 0] = m23 * qdds[n, 0] + m33 * qdds[n, 1] + h3
+
+
+class _Fit:
+    """State of the batched Levenberg-Marquardt fit of Eq. 11 (see
+    :meth:`ShapePlanner.optimal_gain`): scaled gains ``x`` (B, 4), residuals, costs and
+    dampings per trajectory."""
+
+    STEP = 1e-7  # forward-difference step of the Jacobian, in the scaled parameters
+
+    def __init__(self, planner, acc, jerk, snap, x0, weight, scale) -> None:
+        self.planner, self.acc, self.jerk, self.snap = planner, acc, jerk, snap
+        self.x0, self.weight, self.scale = x0, weight, scale
+        self.x = x0.copy()
+        self.res = self.residual(np.arange(len(x0)), self.x)
+        self.cost = np.einsum("bm,bm->b", self.res, self.res)
+        self.damping = np.full(len(x0), 1e-3)
+
+    def residual(self, rows: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Stacked fit residual and penalty (n, 2 nt + 4) of trajectories ``rows`` at ``x``."""
+        K = x.reshape(-1, 2, 2) * self.scale
+        fit = self.planner.residual(K, self.acc[rows], self.jerk[rows], self.snap[rows])
+        penalty = self.weight[rows] * (x - self.x0[rows])
+        return np.concatenate([fit.reshape(len(rows), -1), penalty], axis=1)
+
+    def step(self, rows: np.ndarray) -> np.ndarray:
+        """One damped Gauss-Newton step of trajectories ``rows``, accepted where it lowers
+        the cost; returns which of them have converged."""
+        x, res, cost, damping = self.x[rows], self.res[rows], self.cost[rows], self.damping[rows]
+        n = len(rows)
+        # The four Jacobian probes of every row in one evaluation.
+        probes = (x[None] + self.STEP * np.eye(4)[:, None, :]).reshape(4 * n, 4)
+        diff = (self.residual(np.tile(rows, 4), probes).reshape(4, n, -1) - res) / self.STEP
+        jac = np.ascontiguousarray(np.moveaxis(diff, 0, -1))
+        normal = np.einsum("bmi,bmj->bij", jac, jac)
+        grad = np.einsum("bmi,bm->bi", jac, res)
+        diag = np.einsum("bii->bi", normal)
+        damped = normal + (damping[:, None] * diag + 1e-15)[..., None] * np.eye(4)
+        delta = -np.linalg.solve(damped, grad[..., None])[..., 0]
+        trial = x + delta
+        trial_res = self.residual(rows, trial)
+        trial_cost = np.einsum("bm,bm->b", trial_res, trial_res)
+        better = trial_cost < cost
+        x = np.where(better[:, None], trial, x)
+        self.x[rows], self.res[rows] = x, np.where(better[:, None], trial_res, res)
+        self.cost[rows] = np.where(better, trial_cost, cost)
+        self.damping[rows] = np.where(better, damping / 3.0, damping * 4.0)
+        converged = better & (cost - trial_cost <= 1e-10 * cost)
+        small = np.abs(delta).max(axis=1) <= 1e-8 * (1.0 + np.abs(x).max(axis=1))
+        return converged | small
