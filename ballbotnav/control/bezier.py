@@ -116,13 +116,14 @@ class BezierTrajectory:
         c = self.coefficients
         T = self.duration[:, None]
         t = np.broadcast_to(np.asarray(t, float), (c.shape[0], np.shape(t)[-1]))
-        basis = power_basis(np.clip(t / T, 0.0, 1.0), order)  # (B, nt, K, 8)
-        scale = T[..., None] ** -np.arange(order + 1)  # (B, 1, K)
+        rows = max(order, 1)  # past T the position coasts at the end velocity
+        basis = power_basis(np.clip(t / T, 0.0, 1.0), rows)  # (B, nt, K, 8)
+        scale = T[..., None] ** -np.arange(rows + 1)  # (B, 1, K)
         out = np.einsum("btkj,bjd->btkd", basis, c) * scale[..., None]
         beyond = (t > T)[..., None]
         out[..., 0, :] += np.where(beyond, out[..., 1, :] * (t - T)[..., None], 0.0)
         out[..., 2:, :] = np.where(beyond[..., None], 0.0, out[..., 2:, :])
-        return out
+        return out[..., : order + 1, :]
 
     def __len__(self) -> int:
         return int(self.duration.shape[0])

@@ -92,3 +92,17 @@ def _argmin(cost, lean, violation):
         best.append(i)
         ok.append(bool(feasible[i]))
     return np.array(best), np.array(ok)
+
+
+def test_positions_alone_are_the_positions_of_the_full_evaluation() -> None:
+    """``order=0`` (positions only) once raised IndexError: coasting past T needs the end
+    velocity, so it must still be computed."""
+    from ballbotnav.control.bezier import BezierTrajectory
+
+    rng = np.random.default_rng(3)
+    trajectory = BezierTrajectory(rng.normal(size=(2, 8, 2)), np.array([1.0, 2.5]))
+    t = np.array([0.0, 0.7, 1.0, 2.0, 3.0])
+    full = trajectory.evaluate(t, order=3)
+    assert trajectory.evaluate(t, order=0).shape == (2, 5, 1, 2)
+    assert np.array_equal(trajectory.evaluate(t, order=0)[..., 0, :], full[..., 0, :])
+    assert np.array_equal(trajectory.evaluate(t, order=1), full[..., :2, :])
