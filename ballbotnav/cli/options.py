@@ -9,7 +9,6 @@ from __future__ import annotations
 import logging
 import math
 import sys
-import time
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -25,7 +24,6 @@ __all__ = [
     "DEFAULT_OUTPUT",
     "MAX_SEED",
     "FiniteRange",
-    "ProgressLine",
     "configure_logging",
     "output_option",
     "path_argument",
@@ -199,26 +197,3 @@ def seed_option(help_text: str) -> Callable[[F], F]:
         show_default=True,
         help=help_text,
     )
-
-
-class ProgressLine:
-    """A one-line progress report on a terminal's stderr, shown once a run passes a second.
-
-    Superseded by :class:`ballbotnav.cli.progress.Progress` (a bar with rate and ETA); kept
-    while ``check-domains`` still uses it.
-    """
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.started = time.monotonic()
-        self.shown = False
-
-    def show(self, text: str) -> None:
-        """Overwrite the line with ``text`` (once the run has lasted a second)."""
-        if self.enabled and time.monotonic() - self.started > 1.0:
-            click.echo(f"\r{text}", err=True, nl=False)
-            self.shown = True
-
-    def close(self) -> None:
-        if self.shown:
-            click.echo(err=True)
