@@ -101,6 +101,9 @@ def read_map_document(doc: Any, source: str) -> tuple[Map, Disturbances]:
     items = [] if blocked("obstacles", inner=False) else doc.get("obstacles", [])
     for index, item in enumerate(items):
         field = f"obstacles[{index}]"
+        if isinstance(item, dict) and not blocked(f"{field}.id"):
+            # An obstacle with another bad field still has an id that may repeat.
+            ids.append((field, item.get("id", str(index))))
         if blocked(field):
             continue
         obstacle = _obstacle(item, index)
@@ -108,7 +111,6 @@ def read_map_document(doc: Any, source: str) -> tuple[Map, Disturbances]:
             problems.append(Problem(source, f"{field}.polygon", obstacle))
         else:
             obstacles.append(obstacle)
-        ids.append((field, item.get("id", str(index))))
     problems.extend(duplicate_ids(ids, source))
     scenario = doc.get("scenario", {})
     if not blocked("scenario.random_pushes.force"):

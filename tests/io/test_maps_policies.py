@@ -158,3 +158,16 @@ def test_json_and_yaml_flow_documents_load_alike(tmp_path):
     )
     (spec,) = load_policies(flow)
     assert spec.id == "a" and spec.goal == (1.0, 2.0)
+
+
+def test_a_repeated_id_is_reported_even_when_its_obstacle_has_another_problem(tmp_path):
+    path = tmp_path / "map.yaml"
+    path.write_text(
+        "bounds: [0, 0, 10, 10]\nstart: {position: [1, 1]}\ngoal: {position: [9, 9]}\n"
+        "obstacles:\n  - {id: a, polygon: [[1, 2], [3, 4]]}\n"
+        "  - {id: a, circle: {center: [5, 5], radius: -1}}\n"
+    )
+    with pytest.raises(InputError) as info:
+        load_map(path)
+    fields = [p.field for p in info.value.problems]
+    assert "obstacles[1].id" in fields and len(fields) == 3, fields
