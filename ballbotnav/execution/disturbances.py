@@ -119,13 +119,13 @@ class Disturbances:
     sensor_noise: SensorNoise | None = None
     model_error: float = 0.0
 
-    def all_pushes(self, duration: float, seed: int) -> list[Push]:
+    def all_pushes(self, horizon: float, seed: int) -> list[Push]:
         """The given pushes and the random ones, sorted by time. Random pushes (0.5 s each)
-        start in the run's first half, at most its first 60 s and from 1 s on, drawn from
-        ``seed``."""
+        start between 1 s and ``horizon`` [s] (the part of the run they must fall in), drawn
+        from ``seed``."""
         extra: list[Push] = []
         if self.random_pushes:
-            window = (1.0, max(1.0, min(duration / 2, 60.0)))
+            window = (1.0, max(1.0, horizon))
             rng = np.random.default_rng(seed)
             extra = random_pushes(self.random_pushes, self.push_force, window, rng)
         return sorted([*self.pushes, *extra], key=lambda p: p.t)

@@ -26,6 +26,7 @@ __all__ = [
     "TRAJECTORY_COLUMNS",
     "Simulation",
     "execute_plan",
+    "push_horizon",
     "simulate",
     "summary_document",
     "trajectory_table",
@@ -111,6 +112,15 @@ def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: 
     )
 
 
+def push_horizon(plan: Plan, duration: float) -> float:
+    """The time [s] by which random pushes start, so that they fall inside the run: 0.8 of
+    the plan's nominal travel time (its cost [m] at the mean exit speed of its flow policies)
+    and at most half the ``duration``."""
+    speeds = [d.speed for d in plan.sequence if d.speed > 0.0] if plan.success else []
+    travel = plan.cost / float(np.mean(speeds)) if speeds and plan.cost else duration
+    return min(0.8 * travel, duration / 2)
+
+
 def simulate(
     scenario: Scenario,
     options: ExecutionOptions | None = None,
@@ -129,9 +139,9 @@ def simulate(
     """
     options = options or ExecutionOptions()
     disturbances = scenario.disturbances if disturbances is None else disturbances
-    pushes = disturbances.all_pushes(options.duration, seed)
-    sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    pushes = disturbances.all_pushes(push_horizon(plan, options.duration), seed)
+    sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     world, robot = scenario.map, scenario.robot
     plant = (
         perturb_robot(robot, model_error, np.random.default_rng([seed, 0]))

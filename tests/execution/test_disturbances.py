@@ -146,3 +146,21 @@ def test_noise_and_model_error_are_seeded_and_survived(tmp_path: Path) -> None:
         assert validate(summary, "summary", "summary.json") == []
         assert summary["outcome"] == "reached" and summary["goal_error"] <= 0.05
         assert summary["model_error"]["robot"]["body"]["mass"] != 51.66
+
+
+def test_random_pushes_fall_inside_the_run() -> None:
+    """They start before 0.8 of the plan's nominal travel time, so every one is applied (a
+    push drawn at 57 s used to be listed for a run that ended at 41 s)."""
+    from ballbotnav.execution.disturbances import Disturbances
+    from ballbotnav.execution.simulation import push_horizon, simulate
+    from ballbotnav.io.bundled import bundled_scenario
+    from ballbotnav.io.scenario import load_scenario
+
+    scenario = load_scenario(*bundled_scenario("paper").paths)
+    sim = simulate(scenario, disturbances=Disturbances(random_pushes=6), seed=4)
+    assert sim.outcome == "reached"
+    horizon = push_horizon(sim.plan, 300.0)
+    end = float(sim.execution.end_time[0])
+    assert 0.5 * end < horizon < end
+    assert len(sim.pushes) == 6 and all(1.0 <= p.t <= horizon for p in sim.pushes)
+    assert sim.applied_pushes == sim.pushes
