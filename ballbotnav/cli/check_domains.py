@@ -212,15 +212,7 @@ def check_domains_command(
     cache_dir: Path | None,
     no_cache: bool,
 ) -> None:
-    from ballbotnav.dynamics.model import Ballbot
-    from ballbotnav.errors import BallbotnavError
-    from ballbotnav.execution.convergence import DEFAULT_LEAN
-    from ballbotnav.execution.montecarlo import DaskEngine, Engine, InProcessEngine
-    from ballbotnav.io.cache import ResultCache, default_cache_dir
-    from ballbotnav.io.check_report import check_document, check_failures, check_table
     from ballbotnav.io.scenario import load_scenario
-    from ballbotnav.planning.diagnosis import why_not
-    from ballbotnav.planning.plan import check_plan, plan_navigation
 
     if upright and lean is not None:
         raise click.UsageError("--upright and --lean exclude each other")
@@ -229,6 +221,16 @@ def check_domains_command(
     if no_cache and cache_dir is not None:
         raise click.UsageError("--cache and --no-cache exclude each other")
     scenario = load_scenario(map_path, policies_path, robot_path)
+    # After the files: a bad one is reported without importing the compiled library.
+    from ballbotnav.dynamics.model import Ballbot
+    from ballbotnav.errors import BallbotnavError
+    from ballbotnav.execution.convergence import DEFAULT_LEAN
+    from ballbotnav.execution.montecarlo import DaskEngine, Engine, InProcessEngine
+    from ballbotnav.io.cache import ResultCache, default_cache_dir
+    from ballbotnav.io.check_report import check_document, check_failures, check_table
+    from ballbotnav.planning.diagnosis import why_not
+    from ballbotnav.planning.plan import check_plan, plan_navigation
+
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     rows = check_plan(plan)
     kept = [d for d in plan.domains if d.id in plan.graph]

@@ -130,9 +130,9 @@ def place_command(
         ballbotnav place maps/doorway.yaml -o doorway-policies.yaml
         ballbotnav simulate maps/doorway.yaml doorway-policies.yaml
     """
-    from ballbotnav.planning.placement import place
-
     world, robot = _load(map_path, robot_path)
+    from ballbotnav.planning.placement import place  # after the files: errors stay fast
+
     placement = place(world, robot, speed=speed, verify=verify, seed=seed)
     output = output or Path(f"{world.name}-policies.yaml")
     drawing = output.with_suffix(".png")

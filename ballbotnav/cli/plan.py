@@ -59,9 +59,10 @@ def plan_command(
     """
     from ballbotnav.io.files import json_text
     from ballbotnav.io.scenario import load_scenario
-    from ballbotnav.planning.plan import plan_navigation
 
     scenario = load_scenario(map_path, policies_path, robot_path)
+    from ballbotnav.planning.plan import plan_navigation  # after the files: errors stay fast
+
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     with write_outputs(output) as out:
         out.write("plan.json", json_text(plan.to_document(map_path, policies_path)))

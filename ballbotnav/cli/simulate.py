@@ -210,12 +210,14 @@ def simulate_command(
         ballbotnav simulate maps/moving.yaml maps/moving-policies.yaml \\
             --push 20,20,0,0.5 --animate -o out
     """
-    from ballbotnav.execution.executor import ExecutionOptions
-    from ballbotnav.execution.simulation import simulate, summary_document
     from ballbotnav.io.scenario import load_scenario
 
     map_path, policies_path = _scenario_paths(map_path, policies_path)
     scenario = load_scenario(map_path, policies_path, robot_path)
+    # After the files: a bad one is reported without importing the compiled library.
+    from ballbotnav.execution.executor import ExecutionOptions
+    from ballbotnav.execution.simulation import simulate, summary_document
+
     _check_cost(duration, every, scenario.robot)
     disturbances = _disturbances(ctx, scenario, no_scenario=no_scenario)
     if look_ahead is None:

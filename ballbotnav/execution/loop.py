@@ -29,7 +29,7 @@ from ballbotnav.geometry.domains import (
     local_kernel,
     outer_and_goal,
 )
-from ballbotnav.geometry.world import obstacle_distance
+from ballbotnav.geometry.obstacle_kernels import obstacle_distance
 
 __all__ = [
     "MAX_RATE",

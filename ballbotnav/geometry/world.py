@@ -10,7 +10,6 @@ from functools import cached_property
 
 import numpy as np
 import shapely
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["DEFAULT_GOAL_TOLERANCE", "Map", "MapTarget", "Obstacle", "ObstacleGeometry"]
@@ -125,8 +124,10 @@ class ObstacleGeometry:
     ``circles`` (C, 5) rows ``[cx, cy, radius, vx, vy]``; ``edges`` (E, 4) rows ``[x0, y0,
     x1, y1]`` of every polygon's exterior ring, polygon k owning rows ``starts[k]`` to
     ``starts[k + 1]``; ``polygon_velocity`` (P, 2). Positions are at t = 0; each obstacle
-    translates at its velocity. :func:`obstacle_distance` is the distance from a point to
-    the nearest of them, for the compiled executor and the clearance of a recorded run alike.
+    translates at its velocity.
+    :func:`~ballbotnav.geometry.obstacle_kernels.obstacle_distance` is the distance from a
+    point to the nearest of them, for the compiled executor and the clearance of a recorded
+    run alike.
     """
 
     circles: NDArray[np.float64]
@@ -156,7 +157,7 @@ class ObstacleGeometry:
 
     @property
     def arrays(self) -> tuple[NDArray[np.float64], ...]:
-        """The arrays :func:`obstacle_distance` takes."""
+        """The arrays :func:`~ballbotnav.geometry.obstacle_kernels.obstacle_distance` takes."""
         return self.circles, self.edges, self.starts, self.polygon_velocity
 
     def distance(self, points: ArrayLike, t: ArrayLike = 0.0) -> NDArray[np.float64]:
@@ -164,46 +165,11 @@ class ObstacleGeometry:
         inside one, inf without obstacles."""
         points = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
         times = np.ascontiguousarray(np.broadcast_to(t, points.shape[:1]), dtype=float)
+        from ballbotnav.geometry.obstacle_kernels import distances
+
         out = np.empty(len(points))
-        _distances(*self.arrays, points, times, out)
+        distances(*self.arrays, points, times, out)
         return out
-
-
-@njit(cache=True)
-def obstacle_distance(circles, edges, starts, velocity, x, y, t):  # pragma: no cover
-    """Distance from the point ``(x, y)`` to the nearest obstacle at time ``t`` (0 inside)."""
-    best = np.inf
-    for c in range(circles.shape[0]):
-        cx, cy = circles[c, 0] + circles[c, 3] * t, circles[c, 1] + circles[c, 4] * t
-        best = min(best, max(math.hypot(x - cx, y - cy) - circles[c, 2], 0.0))
-    for k in range(starts.shape[0] - 1):
-        # The polygon moving forward is the point moving back.
-        px, py = x - velocity[k, 0] * t, y - velocity[k, 1] * t
-        inside = False
-        for e in range(starts[k], starts[k + 1]):
-            x0, y0, x1, y1 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
-            if (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
-                inside = not inside
-            best = min(best, _segment_distance(px, py, x0, y0, x1, y1))
-        if inside:
-            return 0.0
-    return best
-
-
-@njit(cache=True)
-def _segment_distance(px, py, x0, y0, x1, y1):  # pragma: no cover - compiled
-    dx, dy = x1 - x0, y1 - y0
-    length2 = dx * dx + dy * dy
-    s = 0.0 if length2 == 0.0 else min(max(((px - x0) * dx + (py - y0) * dy) / length2, 0.0), 1.0)
-    return math.hypot(px - (x0 + s * dx), py - (y0 + s * dy))
-
-
-@njit(cache=True)
-def _distances(circles, edges, starts, velocity, points, times, out):  # pragma: no cover
-    for n in range(points.shape[0]):
-        out[n] = obstacle_distance(
-            circles, edges, starts, velocity, points[n, 0], points[n, 1], times[n]
-        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -69,3 +69,19 @@ def test_the_probe_sees_heavy_imports() -> None:
     assert exit_code == 2 and heavy == []  # refused before loading anything
     exit_code, heavy = _imports(["maps"])
     assert exit_code == 0 and "yaml" in heavy
+
+
+@pytest.mark.parametrize("command", ["plan", "simulate", "check-domains", "place"])
+def test_a_bad_file_is_reported_before_the_compiled_library_is_imported(
+    command: str, tmp_path: Path
+) -> None:
+    """Bad input is found by the loaders alone (numpy, shapely and yaml are theirs); the
+    compiled executor, scipy, networkx and matplotlib are imported only once the files are
+    good."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("bounds: [0, 0, 10, 10]\nstart: {position: [1, 1]}\n")
+    policies = str(ROOT / "maps" / "paper-policies.yaml")
+    args = [command, str(bad)] if command == "place" else [command, str(bad), policies]
+    exit_code, heavy = _imports(args)
+    assert exit_code == 2
+    assert not {"numba", "scipy", "matplotlib", "networkx"} & set(heavy), heavy
