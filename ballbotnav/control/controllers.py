@@ -138,70 +138,71 @@ class StepLog:
     v_des: np.ndarray
 
 
-@njit(cache=True)
-def _reference(c, T, tr, out):  # pragma: no cover - compiled
-    """Ball position, velocity, acceleration and jerk (4, 2) at ``tr`` s into the reference; past
-    its duration the reference moves on at its final velocity."""
+@njit(cache=True, inline="always")
+def _reference(c, T, tr, d):  # pragma: no cover - compiled
+    """Desired ball position, velocity, acceleration and jerk along axis ``d`` at ``tr`` s into
+    the reference; past its duration the reference moves on at its final velocity."""
     s = min(max(tr / T, 0.0), 1.0)
-    for d in range(2):
-        p = v = a = j = 0.0
-        for k in range(7, -1, -1):
-            p = p * s + c[k, d]
-        for k in range(7, 0, -1):
-            v = v * s + k * c[k, d]
-        for k in range(7, 1, -1):
-            a = a * s + k * (k - 1) * c[k, d]
-        for k in range(7, 2, -1):
-            j = j * s + k * (k - 1) * (k - 2) * c[k, d]
-        v /= T
-        if tr > T:
-            out[0, d] = p + v * (tr - T)
-            out[1, d] = v
-            out[2, d] = 0.0
-            out[3, d] = 0.0
-        else:
-            out[0, d] = p
-            out[1, d] = v
-            out[2, d] = a / (T * T)
-            out[3, d] = j / (T * T * T)
+    p = v = a = j = 0.0
+    for k in range(7, -1, -1):
+        p = p * s + c[k, d]
+    for k in range(7, 0, -1):
+        v = v * s + k * c[k, d]
+    for k in range(7, 1, -1):
+        a = a * s + k * (k - 1) * c[k, d]
+    for k in range(7, 2, -1):
+        j = j * s + k * (k - 1) * (k - 2) * c[k, d]
+    v /= T
+    if tr > T:
+        return p + v * (tr - T), v, 0.0, 0.0
+    return p, v, a / (T * T), j / (T * T * T)
 
 
-@njit(cache=True)
-def control_torque(
-    r, gains, tau_limit, dt, y, noise, integ, coef, T, tr, K, ref, tau, phi_des
+@njit(cache=True, inline="always")
+def _balance(
+    r, gains, tau_limit, dt, y, noise, integ, K, d, x_d, v_d, acc, jerk
 ):  # pragma: no cover - compiled
-    """One control step's torque ``tau`` (2,) of one robot in state ``y`` (8,) measured with
-    ``noise`` (8,), ``tr`` s into its reference ``(coef, T, K)`` (Eqs. 14-15); updates the
-    balancing integrator ``integ`` (2,) and writes the reference (4, 2) and ``phi_des``."""
+    """Axis ``d``'s torque and desired lean (Eqs. 14-15); updates its integrator."""
     bp, bi, bd, gp, gd = gains[0], gains[1], gains[2], gains[3], gains[4]
-    _reference(coef, T, tr, ref)
-    for d in range(2):
-        phi_p = (K[d, 0] * ref[2, 0] + K[d, 1] * ref[2, 1]) / r
-        dphi_p = (K[d, 0] * ref[3, 0] + K[d, 1] * ref[3, 1]) / r
-        # The controller sees the measured state: the true one plus sensor noise.
-        th, ph = y[d] + noise[d], y[2 + d] + noise[2 + d]
-        dth, dph = y[4 + d] + noise[4 + d], y[6 + d] + noise[6 + d]
-        xb = r * (th + ph)
-        vb = r * (dth + dph)
-        phi_des[d] = phi_p + gp * (xb - ref[0, d]) + gd * (vb - ref[1, d])
-        err = ph - phi_des[d]
-        integ[d] += err * dt
-        u = bp * err + bi * integ[d] + bd * (dph - dphi_p)
-        if tau_limit > 0.0:
-            u = min(max(u, -tau_limit), tau_limit)
-        tau[d] = u
+    phi_p = (K[d, 0] * acc[0] + K[d, 1] * acc[1]) / r
+    dphi_p = (K[d, 0] * jerk[0] + K[d, 1] * jerk[1]) / r
+    # The controller sees the measured state: the true one plus sensor noise.
+    th, ph = y[d] + noise[d], y[2 + d] + noise[2 + d]
+    dth, dph = y[4 + d] + noise[4 + d], y[6 + d] + noise[6 + d]
+    xb = r * (th + ph)
+    vb = r * (dth + dph)
+    phi_des = phi_p + gp * (xb - x_d) + gd * (vb - v_d)
+    err = ph - phi_des
+    integ[d] += err * dt
+    u = bp * err + bi * integ[d] + bd * (dph - dphi_p)
+    if tau_limit > 0.0:
+        u = min(max(u, -tau_limit), tau_limit)
+    return u, phi_des
 
 
-@njit(cache=True)
-def record_step(y, tau, phi_des, ref, ly, lu):  # pragma: no cover - compiled
-    """Write one step's state ``y`` to ``ly`` (8,) and its torque, desired lean and desired
-    ball position and velocity to ``lu`` (8,) (the layout of :class:`StepLog`)."""
+@njit(cache=True, inline="always")
+def control_torque(
+    r, gains, tau_limit, dt, y, noise, integ, coef, T, tr, K
+):  # pragma: no cover - compiled
+    """One control step of one robot in state ``y`` (8,) measured with ``noise`` (8,), ``tr`` s
+    into its reference ``(coef, T, K)`` (Eqs. 14-15); updates the balancing integrator
+    ``integ`` (2,). Returns the step's signals in the layout of :class:`StepLog`: the torque
+    (2), the desired lean (2), the desired ball position (2) and velocity (2)."""
+    x0, v0, a0, j0 = _reference(coef, T, tr, 0)
+    x1, v1, a1, j1 = _reference(coef, T, tr, 1)
+    acc, jerk = (a0, a1), (j0, j1)
+    tau0, phi0 = _balance(r, gains, tau_limit, dt, y, noise, integ, K, 0, x0, v0, acc, jerk)
+    tau1, phi1 = _balance(r, gains, tau_limit, dt, y, noise, integ, K, 1, x1, v1, acc, jerk)
+    return tau0, tau1, phi0, phi1, x0, x1, v0, v1
+
+
+@njit(cache=True, inline="always")
+def record_step(y, u, ly, lu):  # pragma: no cover - compiled
+    """Write one step's state ``y`` to ``ly`` (8,) and its signals ``u`` (the 8 values
+    :func:`control_torque` returns) to ``lu`` (8,)."""
     for i in range(8):
         ly[i] = y[i]
-    lu[0], lu[1] = tau[0], tau[1]
-    lu[2], lu[3] = phi_des[0], phi_des[1]
-    lu[4], lu[5] = ref[0, 0], ref[0, 1]
-    lu[6], lu[7] = ref[1, 0], ref[1, 1]
+        lu[i] = u[i]
 
 
 @njit(cache=True)
@@ -209,28 +210,22 @@ def _closed_loop(
     p, fr, gains, tau_limit, dt, y, integ, t, coef, dur, t0, K, force, noise, run, steps, ly, lu
 ):  # pragma: no cover - compiled
     record = ly.shape[1] > 0
-    ref = np.empty((4, 2))
-    tau = np.empty(2)
-    phi_des = np.empty(2)
     for n in range(y.shape[0]):
         if not run[n]:
             continue
-        cur = y[n]
+        cur, z, ig, c, k, f = y[n], noise[n], integ[n], coef[n], K[n], force[n]
         for step in range(steps):
-            control_torque(
-                p[0], gains, tau_limit, dt, cur, noise[n], integ[n], coef[n], dur[n],
-                t[n] - t0[n], K[n], ref, tau, phi_des,
-            )  # fmt: skip
+            u = control_torque(p[0], gains, tau_limit, dt, cur, z, ig, c, dur[n], t[n] - t0[n], k)
             if record:
-                record_step(cur, tau, phi_des, ref, ly[n, step], lu[n, step])
-            rk4_into(p, fr, cur, tau, force[n], dt, cur)
+                record_step(cur, u, ly[n, step], lu[n, step])
+            rk4_into(p, fr, cur, (u[0], u[1]), f, dt, cur)
             t[n] += dt
 
 
-def control_gains(bot: Ballbot) -> np.ndarray:
-    """The controller gains ``[beta_p, beta_i, beta_d, gamma_p, gamma_d]`` of a robot."""
+def control_gains(bot: Ballbot) -> tuple[float, float, float, float, float]:
+    """The controller gains ``(beta_p, beta_i, beta_d, gamma_p, gamma_d)`` of a robot."""
     g = bot.params.gains
-    return np.array([g.balance_p, g.balance_i, g.balance_d, g.track_p, g.track_d])
+    return tuple(float(v) for v in (g.balance_p, g.balance_i, g.balance_d, g.track_p, g.track_d))
 
 
 def run_closed_loop(

@@ -10,7 +10,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def mass_upper(p, px, py):  # pragma: no cover - compiled
     """Upper triangle of the mass matrix M(q_s) of Eq. 2 (row-major)."""
     r, mw, Iw, mb, Ixx, Iyy, Izz, ell, g = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
@@ -39,7 +39,7 @@ def mass_upper(p, px, py):  # pragma: no cover - compiled
     return m00, m01, m02, m03, m11, m12, m13, m22, m23, m33
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def bias(p, px, py, dpx, dpy):  # pragma: no cover - compiled
     """Bias h(q_s, qd_s) = C qd + G of Eq. 4 (it depends on the shape state only)."""
     r, mw, Iw, mb, Ixx, Iyy, Izz, ell, g = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
@@ -65,7 +65,7 @@ def bias(p, px, py, dpx, dpy):  # pragma: no cover - compiled
     return h0, h1, h2, h3
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def energy(p, px, py, dtx, dty, dpx, dpy):  # pragma: no cover - compiled
     """Kinetic and potential energy (potential zero at the ball centre height)."""
     r, mw, Iw, mb, Ixx, Iyy, Izz, ell, g = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]

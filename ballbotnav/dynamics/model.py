@@ -42,7 +42,7 @@ __all__ = [
     "ball_position",
     "ball_velocity",
     "external_state",
-    "push_force_into",
+    "push_generalized_force",
     "upright_states",
 ]
 
@@ -75,15 +75,12 @@ def upright_states(external: np.ndarray, r: float) -> np.ndarray:
     return y
 
 
-@njit(cache=True)
-def push_force_into(r, l, q, fx, fy, out):  # pragma: no cover - compiled
-    """Generalized force (4,) of a horizontal force ``(fx, fy)`` [N] on the body's centre of
-    mass at configuration ``q``: ``J(q)^T F`` (see :meth:`Ballbot.push_force`)."""
-    cx, sx, cy, sy = math.cos(q[2]), math.sin(q[2]), math.cos(q[3]), math.sin(q[3])
-    out[0] = r * fx
-    out[1] = r * fy
-    out[2] = (r + l * cx * cy) * fx
-    out[3] = -l * sx * sy * fx + (r + l * cy) * fy
+@njit(cache=True, inline="always")
+def push_generalized_force(r, l, px, py, fx, fy):  # pragma: no cover - compiled
+    """Generalized force (4-tuple) of a horizontal force ``(fx, fy)`` [N] on the body's centre
+    of mass at lean ``(px, py)``: ``J(q)^T F`` (see :meth:`Ballbot.push_force`)."""
+    cx, sx, cy, sy = math.cos(px), math.sin(px), math.cos(py), math.sin(py)
+    return r * fx, r * fy, (r + l * cx * cy) * fx, -l * sx * sy * fx + (r + l * cy) * fy
 
 
 @njit(cache=True)
@@ -95,7 +92,7 @@ def _mass(p, px, py, out):  # pragma: no cover - compiled
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = m03, m13, m23, m33
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _drive_friction(fr, w):  # pragma: no cover - compiled
     """Viscous plus Coulomb friction torque opposing the relative rate ``w`` (fr = [on, b, c]).
 
@@ -107,7 +104,7 @@ def _drive_friction(fr, w):  # pragma: no cover - compiled
     return fr[1] * w + fr[2] * math.tanh(w / _COULOMB_WIDTH)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _accel(p, fr, px, py, dtx, dty, dpx, dpy, t0, t1, f0, f1, f2, f3):  # pragma: no cover
     """Accelerations ``(ddtheta_x, ddtheta_y, ddphi_x, ddphi_y)`` of one state, as scalars.
 
@@ -147,10 +144,11 @@ def accel_into(p, fr, y, tau, force, out):  # pragma: no cover - compiled
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rk4_into(p, fr, y, tau, force, dt, out):  # pragma: no cover - compiled
-    """One classical Runge-Kutta step of length ``dt`` with ``tau`` and ``force`` held constant
-    (zero-order hold, as a digital controller applies them); ``out`` may be ``y``."""
+    """One classical Runge-Kutta step of length ``dt`` with ``tau`` (2) and ``force`` (4) held
+    constant (zero-order hold, as a digital controller applies them); ``out`` may be ``y``.
+    Vectors may be arrays or tuples."""
     t0, t1, f0, f1, f2, f3 = tau[0], tau[1], force[0], force[1], force[2], force[3]
     q0, q1, q2, q3, v0, v1, v2, v3 = y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]
     h = 0.5 * dt
@@ -233,11 +231,13 @@ class Ballbot:
     params: RobotParams
 
     @property
-    def p(self) -> np.ndarray:
-        """Parameter vector ``[r, m_w, I_w, m_b, I_xx, I_yy, I_zz, l, g]`` of the kernels."""
+    def p(self) -> tuple[float, ...]:
+        """Parameter vector ``(r, m_w, I_w, m_b, I_xx, I_yy, I_zz, l, g)`` of the kernels (a
+        tuple: compiled code passes it without reference counting)."""
         rp = self.params
-        return np.array(
-            [
+        return tuple(
+            float(v)
+            for v in (
                 rp.ball_radius,
                 rp.ball_mass,
                 rp.ball_inertia,
@@ -245,14 +245,14 @@ class Ballbot:
                 *rp.body_inertia,
                 rp.com_height,
                 rp.gravity,
-            ]
+            )
         )
 
     @property
-    def friction(self) -> np.ndarray:
-        """Friction vector ``[enabled, viscous, coulomb]`` of the kernels."""
+    def friction(self) -> tuple[float, float, float]:
+        """Friction vector ``(enabled, viscous, coulomb)`` of the kernels."""
         rp = self.params
-        return np.array([float(rp.friction), rp.viscous_friction, rp.coulomb_friction])
+        return float(rp.friction), float(rp.viscous_friction), float(rp.coulomb_friction)
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """The inertia matrix M(q) of Eq. 2, shape (..., 4, 4); it depends on ``phi`` only."""

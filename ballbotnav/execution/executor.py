@@ -319,8 +319,9 @@ class _Disturbance:
 
 
 class _Run:
-    """One execution: the batch's state (:class:`~ballbotnav.execution.loop.Robots`) and the
-    Python side of the state machine (activation, replanning, waiting, looking)."""
+    """One execution: the batch's state (:data:`~ballbotnav.execution.loop.ROBOT` records and
+    their paths) and the Python side of the state machine (activation, replanning, waiting,
+    looking)."""
 
     def __init__(
         self,
@@ -347,20 +348,20 @@ class _Run:
         moving = bool(world.moving)
         self.blocker = replanner if moving and isinstance(replanner, BlockingReplanner) else None
         self.blocked = np.zeros(len(universe), dtype=bool)
-        self.rob = self._robots(start, [self.ids.index(d.id) for d in sequence])
+        self.rob, self.paths = self._robots(start, [self.ids.index(d.id) for d in sequence])
         target = world.target
         self.limits = loop.Limits(
-            options.fall_lean,
-            options.reach_speed,
-            np.array([-1.0, -1.0, -1.0])
+            float(options.fall_lean),
+            float(options.reach_speed),
+            (-1.0, -1.0, -1.0)
             if target is None
-            else np.array([*np.asarray(target.position, float), target.tolerance]),
+            else (*(float(v) for v in target.position), float(target.tolerance)),
             float(self.radius),
         )
         plant = disturbance.plant
         self.plant = loop.Plant(
-            plant.p, plant.friction, control_gains(bot), rp.torque_limit or 0.0,
-            float(rp.control_rate), self.r, rp.com_height,
+            plant.p, plant.friction, control_gains(bot), float(rp.torque_limit or 0.0),
+            float(rp.control_rate), float(self.r), float(rp.com_height),
         )  # fmt: skip
         B = len(start)
         self.executed: list[list[str]] = [[] for _ in range(B)]
@@ -369,25 +370,20 @@ class _Run:
         self.replans = np.zeros(B, dtype=int)
         self.returned = np.zeros(B, dtype=bool)  # sent to a rest point since the last plan
 
-    def _robots(self, start: np.ndarray, sequence: list[int]) -> loop.Robots:
-        """The batch at rest at its start, its reference holding it where it is."""
+    def _robots(self, start: np.ndarray, sequence: list[int]) -> tuple[np.recarray, np.ndarray]:
+        """The batch at rest at its start, its reference holding it where it is, and its
+        paths (B, number of domains) along ``sequence``."""
         B, S = len(start), len(self.ids)
         ext = external_state(start, self.r)
         hold = Reference.hold(ext[:, :2], self.planner.k_hat)
         paths = np.full((B, S), -1, dtype=np.int64)
         paths[:, : len(sequence)] = sequence
-        return loop.Robots(
-            y=start.copy(), integ=np.zeros((B, 2)), t=np.zeros(B),
-            steps=np.zeros(B, dtype=np.int64), coef=hold.coefficients.copy(),
-            dur=hold.duration.copy(), t0=hold.start.copy(), K=hold.gain.copy(), paths=paths,
-            active=np.full(B, -1, dtype=np.int64), dom=np.zeros(B, dtype=np.int64),
-            last=np.full(B, len(sequence) - 1, dtype=np.int64),
-            mode=np.full(B, Mode.HOLDING, dtype=np.int8), seen=np.zeros(B, dtype=bool),
-            hold_until=np.zeros(B), retry_at=np.zeros(B),
-            outcome=np.full(B, Outcome.RUNNING, dtype=np.int8), end_time=np.full(B, np.nan),
-            max_lean=np.zeros(B), trigger=np.zeros(B, dtype=np.int8),
-            nxt=np.zeros(B, dtype=np.int64), meas=start.copy(), ext=ext, true=ext.copy(),
-        )  # fmt: skip
+        rob = loop.robots(B)
+        rob.y, rob.meas, rob.ext, rob.true = start, start, ext, ext
+        rob.coef, rob.dur, rob.t0, rob.K = hold.coefficients, hold.duration, hold.start, hold.gain
+        rob.active, rob.last, rob.mode = -1, len(sequence) - 1, Mode.HOLDING
+        rob.outcome, rob.end_time = Outcome.RUNNING, np.nan
+        return rob, paths
 
     # -- references ----------------------------------------------------------------------
 
@@ -413,7 +409,7 @@ class _Run:
         """Activate the policies at positions ``along`` of the rows' paths: plan, from the
         measured entering state, the trajectory to the policy's goal inside D'."""
         rob, a = self.rob, self.arrays
-        new = rob.paths[rows, along]
+        new = self.paths[rows, along]
         goal = goal_boundary(a.goal_position[new], a.goal_velocity[new])
         ref, feasible = self.planner.plan(
             rob.meas[rows], goal, rob.t[rows], constraint=self._strays(new)
@@ -541,8 +537,8 @@ class _Run:
         """Carry out a transition of robot b."""
         rob, one, t = self.rob, np.array([b]), float(self.rob.t[b])
         if action is Action.FOLLOW:
-            rob.paths[b] = -1
-            rob.paths[b, : len(path)] = path
+            self.paths[b] = -1
+            self.paths[b, : len(path)] = path
             rob.active[b], rob.last[b] = -1, len(path) - 1
             rob.mode[b] = Mode.HOLDING
             self.replans[b] += 1
@@ -578,8 +574,9 @@ class _Run:
         running = rob.outcome == Outcome.RUNNING
         if self.blocker.block(float(rob.t[running].max()), self.options.look_ahead):
             self.blocked = np.asarray(self.blocker.blocked, dtype=bool)
-        ahead = (np.arange(rob.paths.shape[1]) >= rob.active[:, None]) & (rob.paths >= 0)
-        on_path = (self.blocked[np.maximum(rob.paths, 0)] & ahead).any(axis=1)
+        paths = self.paths
+        ahead = (np.arange(paths.shape[1]) >= rob.active[:, None]) & (paths >= 0)
+        on_path = (self.blocked[np.maximum(paths, 0)] & ahead).any(axis=1)
         following = (rob.mode != Mode.RECOVERING) & (rob.mode != Mode.WAITING)
         rows = np.flatnonzero(running & ((following & on_path) | (rob.mode == Mode.WAITING)))
         if rows.size:
@@ -592,7 +589,7 @@ class _Run:
         a robot outside every one asks for a path."""
         rob, table = self.rob, self.arrays.table
         first = np.array(
-            [loop.furthest(table, rob, b, *rob.ext[b]) for b in range(len(rob.y))], dtype=int
+            [loop.furthest(table, self.paths, b, *rob.ext[b]) for b in range(len(rob))], dtype=int
         )
         covered = first >= 0
         if covered.any():
@@ -624,8 +621,8 @@ class _Run:
                 stop = min(stop, _next(k, _PROGRESS_EVERY))
             rec = self.recording.reserve(stop)
             k = loop.advance(
-                self.plant, self.arrays.table, rob, self.limits, obstacles, pushes, noise,
-                noise_k0, rec, k, stop,
+                self.plant, self.arrays.table, rob, self.paths, self.limits, obstacles,
+                pushes, noise, noise_k0, rec, k, stop,
             )  # fmt: skip
             self._triggered()
         self.n_steps = k
@@ -646,13 +643,13 @@ class _Run:
         if entered.size:
             self.activate(entered, rob.nxt[entered])
             for b in entered.tolist():
-                loop.conclude(table, rob, self.limits, obstacles, b, 1)
+                loop.conclude(table, self.paths, obstacles, self.limits, rob, b, 1)
         strayed = np.flatnonzero(rob.trigger == Trigger.STRAYED)
         if strayed.size:
             self.replan(strayed, Ask.STRAYED)
             for b in strayed.tolist():
                 if rob.outcome[b] == Outcome.RUNNING:
-                    loop.conclude(table, rob, self.limits, obstacles, b, 2)
+                    loop.conclude(table, self.paths, obstacles, self.limits, rob, b, 2)
         settled = np.flatnonzero(rob.trigger == Trigger.SETTLED)
         if settled.size:
             self.replan(settled, Ask.SETTLED)

@@ -21,7 +21,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ballbotnav.control.controllers import control_torque, record_step
-from ballbotnav.dynamics.model import push_force_into, rk4_into
+from ballbotnav.dynamics.model import push_generalized_force, rk4_into
 from ballbotnav.geometry.domains import (
     gauge_kernel,
     in_goal_kernel,
@@ -33,13 +33,15 @@ from ballbotnav.geometry.obstacle_kernels import obstacle_distance
 
 __all__ = [
     "MAX_RATE",
+    "ROBOT",
     "Limits",
     "Plant",
     "Recording",
-    "Robots",
     "advance",
     "conclude",
+    "final_row",
     "furthest",
+    "robots",
     "strays",
 ]
 
@@ -53,14 +55,62 @@ _ENTERED, _STRAYED, _SETTLED = 1, 2, 3
 _RUNNING, _REACHED, _FELL, _COLLISION, _DIVERGED = 0, 1, 3, 4, 6
 
 
+ROBOT = np.dtype(
+    [
+        ("y", np.float64, (8,)),
+        ("integ", np.float64, (2,)),
+        ("t", np.float64),
+        ("steps", np.int64),
+        ("coef", np.float64, (8, 2)),
+        ("dur", np.float64),
+        ("t0", np.float64),
+        ("K", np.float64, (2, 2)),
+        ("active", np.int64),
+        ("dom", np.int64),
+        ("last", np.int64),
+        ("mode", np.int8),
+        ("seen", np.bool_),
+        ("hold_until", np.float64),
+        ("retry_at", np.float64),
+        ("outcome", np.int8),
+        ("end_time", np.float64),
+        ("max_lean", np.float64),
+        ("trigger", np.int8),
+        ("nxt", np.int64),
+        ("meas", np.float64, (8,)),
+        ("ext", np.float64, (4,)),
+        ("true", np.float64, (4,)),
+    ],
+    align=True,
+)
+"""One robot of a batch, updated in place by the compiled loop and by Python.
+
+``y`` (8) the state, ``integ`` (2) the balancing integrator, ``t`` [s] and ``steps``; the
+reference ``coef`` (8, 2), ``dur``, ``t0``, ``K`` (2, 2); along its path (a row of the
+batch's ``paths``, indices into the domains, -1 past its end) ``active`` (position), ``dom``
+(its domain), ``last`` (position of the final one); ``mode``, ``seen`` (G of the active
+policy reached), ``hold_until`` (end of station keeping), ``retry_at``; ``outcome``,
+``end_time``, ``max_lean``; ``trigger`` and ``nxt`` (the position entered); the measured
+state ``meas`` (8) and the measured and true external states ``ext``, ``true`` (4) after the
+last step. The batch is an array of these records (a ``numpy.recarray`` in Python, so that
+``rob.t`` is every robot's time): a record is a pointer into it, which compiled code passes
+without the reference counting that each array argument costs."""
+
+
+def robots(n: int) -> np.recarray:
+    """A batch of ``n`` zeroed :data:`ROBOT` records."""
+    return np.zeros(n, dtype=ROBOT).view(np.recarray)
+
+
 class Plant(NamedTuple):
     """The simulated robot (``p``, ``fr``: its kernel vectors) under the nominal robot's
     controller (``gains``, ``tau_limit``, 0 for none) at ``rate`` [Hz]; ``push`` ``(r, l)``
-    of the nominal model for the pushes' generalized forces and ``r`` for the external state."""
+    of the nominal model for the pushes' generalized forces and ``r`` for the external state.
+    The vectors are tuples, passed without reference counting."""
 
-    p: NDArray[np.float64]
-    fr: NDArray[np.float64]
-    gains: NDArray[np.float64]
+    p: tuple[float, ...]
+    fr: tuple[float, ...]
+    gains: tuple[float, ...]
     tau_limit: float
     rate: float
     r: float
@@ -68,52 +118,13 @@ class Plant(NamedTuple):
 
 
 class Limits(NamedTuple):
-    """The run's tests: the fall lean [rad], the arrival speed [m/s], the target ``[x, y,
-    tolerance]`` (tolerance < 0: none, the final goal set counts) and the robot's radius."""
+    """The run's tests: the fall lean [rad], the arrival speed [m/s], the target ``(x, y,
+    tolerance)`` (tolerance < 0: none, the final goal set counts) and the robot's radius."""
 
     fall_lean: float
     reach_speed: float
-    target: NDArray[np.float64]
+    target: tuple[float, float, float]
     radius: float
-
-
-class Robots(NamedTuple):
-    """The batch's state (B robots), updated in place by the compiled loop and by Python.
-
-    ``y`` (B, 8), ``integ`` (B, 2), ``t`` [s] and ``steps``; the reference ``coef`` (B, 8,
-    2), ``dur``, ``t0``, ``K`` (B, 2, 2); the path ``paths`` (B, L) (indices into the
-    domains, -1 past its end), ``active`` (position along it), ``dom`` (its domain),
-    ``last`` (position of the final one); ``mode``, ``seen`` (G of the active policy
-    reached), ``hold_until`` (end of station keeping), ``retry_at``; ``outcome``,
-    ``end_time``, ``max_lean``; ``trigger`` and ``nxt`` (the position entered); the
-    measured state ``meas`` (B, 8) and the measured and true external states ``ext``,
-    ``true`` (B, 4) after the last step.
-    """
-
-    y: NDArray[np.float64]
-    integ: NDArray[np.float64]
-    t: NDArray[np.float64]
-    steps: NDArray[np.int64]
-    coef: NDArray[np.float64]
-    dur: NDArray[np.float64]
-    t0: NDArray[np.float64]
-    K: NDArray[np.float64]
-    paths: NDArray[np.int64]
-    active: NDArray[np.int64]
-    dom: NDArray[np.int64]
-    last: NDArray[np.int64]
-    mode: NDArray[np.int8]
-    seen: NDArray[np.bool_]
-    hold_until: NDArray[np.float64]
-    retry_at: NDArray[np.float64]
-    outcome: NDArray[np.int8]
-    end_time: NDArray[np.float64]
-    max_lean: NDArray[np.float64]
-    trigger: NDArray[np.int8]
-    nxt: NDArray[np.int64]
-    meas: NDArray[np.float64]
-    ext: NDArray[np.float64]
-    true: NDArray[np.float64]
 
 
 class Recording(NamedTuple):
@@ -129,23 +140,31 @@ class Recording(NamedTuple):
 
 @njit(cache=True)
 def advance(
-    plant, table, rob, lim, obstacles, pushes, noise, noise_k0, rec, k0, k_stop
+    plant, table, rob, paths, lim, obstacles, pushes, noise, noise_k0, rec, k0, k_stop
 ):  # pragma: no cover - compiled
     """Advance the running robots from step ``k0``; the step at which to resume."""
     record = rec.y.shape[1] > 0
-    work = (np.empty((4, 2)), np.empty(2), np.empty(2), np.empty(4), np.empty(8))
+    dt = 1.0 / plant.rate
     for k in range(k0, k_stop):
         raised = False
         running = False
-        for b in range(rob.y.shape[0]):
-            if rob.outcome[b] != _RUNNING:
+        for b in range(rob.shape[0]):
+            r = rob[b]
+            if r.outcome != _RUNNING:
                 continue
             running = True
+            z = noise[k - noise_k0, b]
+            u = control_torque(
+                plant.p[0], plant.gains, plant.tau_limit, dt, r.y, z, r.integ, r.coef, r.dur,
+                r.t - r.t0, r.K,
+            )  # fmt: skip
             if record:
-                rec.policy[b, k] = rob.dom[b] if rob.mode[b] == _FOLLOWING else -1
-            _step(plant, rob, lim, pushes, noise[k - noise_k0, b], rec, k, b, record, work)
-            if rob.outcome[b] == _RUNNING:
-                raised |= conclude(table, rob, lim, obstacles, b, 0) != 0
+                rec.policy[b, k] = r.dom if r.mode == _FOLLOWING else -1
+                record_step(r.y, u, rec.y[b, k], rec.u[b, k])
+            fx, fy = _push(pushes, b, r.t)
+            _integrate(plant, r, z, u, fx, fy)
+            if r.outcome == _RUNNING:
+                raised |= conclude(table, paths, obstacles, lim, rob, b, 0) != 0
         if not running:
             return k
         if raised:
@@ -154,44 +173,44 @@ def advance(
 
 
 @njit(cache=True, inline="always")
-def _step(plant, rob, lim, pushes, noise, rec, k, b, record, work):  # pragma: no cover
-    """One control step of robot b; a state that left the physical range ends it
-    ``diverged`` at the state before the step."""
-    ref, tau, phi_des, force, before = work
-    y = rob.y[b]
+def _push(pushes, b, t):  # pragma: no cover - compiled
+    """The horizontal force [N] of robot b's pushes acting at time ``t``."""
     fx, fy = 0.0, 0.0
     for i in range(pushes.shape[1]):
-        t, dur = pushes[b, i, 0], pushes[b, i, 3]
-        if t <= rob.t[b] < t + dur:
+        start, dur = pushes[b, i, 0], pushes[b, i, 3]
+        if start <= t < start + dur:
             fx += pushes[b, i, 1]
             fy += pushes[b, i, 2]
-    push_force_into(plant.r, plant.l, y, fx, fy, force)
-    control_torque(
-        plant.p[0], plant.gains, plant.tau_limit, 1.0 / plant.rate, y, noise, rob.integ[b],
-        rob.coef[b], rob.dur[b], rob.t[b] - rob.t0[b], rob.K[b], ref, tau, phi_des,
-    )  # fmt: skip
-    if record:
-        record_step(y, tau, phi_des, ref, rec.y[b, k], rec.u[b, k])
-    before[:] = y
-    rk4_into(plant.p, plant.fr, y, tau, force, 1.0 / plant.rate, y)
+    return fx, fy
+
+
+@njit(cache=True, inline="always")
+def _integrate(plant, r, z, u, fx, fy):  # pragma: no cover - compiled
+    """Integrate robot record ``r`` over one control step under the torque of ``u`` and the
+    push ``(fx, fy)``, then measure it with the noise ``z``; a state that left the physical
+    range ends it ``diverged`` at the state before the step."""
+    y = r.y
+    before = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7])
+    force = push_generalized_force(plant.r, plant.l, y[2], y[3], fx, fy)
+    rk4_into(plant.p, plant.fr, y, (u[0], u[1]), force, 1.0 / plant.rate, y)
     lean = math.hypot(y[2], y[3])
     if not _physical(y, lean):
-        y[:] = before
-        rob.outcome[b], rob.end_time[b], rob.mode[b] = _DIVERGED, rob.t[b], _DONE
+        for i in range(8):
+            y[i] = before[i]
+        r.outcome, r.end_time, r.mode = _DIVERGED, r.t, _DONE
         return
-    rob.steps[b] += 1
+    r.steps += 1
     # Time counts whole steps: no rounding error piles up over a long run.
-    rob.t[b] = rob.steps[b] / plant.rate
-    rob.max_lean[b] = max(rob.max_lean[b], lean)
-    r = plant.r
-    m = rob.meas[b]
+    r.t = r.steps / plant.rate
+    r.max_lean = max(r.max_lean, lean)
+    m, a = r.meas, plant.r
     for i in range(8):
-        m[i] = y[i] + noise[i]
-    rob.true[b, 0], rob.true[b, 1] = r * (y[0] + y[2]), r * (y[1] + y[3])
-    rob.true[b, 2], rob.true[b, 3] = r * (y[4] + y[6]), r * (y[5] + y[7])
+        m[i] = y[i] + z[i]
+    r.true[0], r.true[1] = a * (y[0] + y[2]), a * (y[1] + y[3])
+    r.true[2], r.true[3] = a * (y[4] + y[6]), a * (y[5] + y[7])
     # Switching and replanning go by what the robot measures; outcomes by the truth.
-    rob.ext[b, 0], rob.ext[b, 1] = r * (m[0] + m[2]), r * (m[1] + m[3])
-    rob.ext[b, 2], rob.ext[b, 3] = r * (m[4] + m[6]), r * (m[5] + m[7])
+    r.ext[0], r.ext[1] = a * (m[0] + m[2]), a * (m[1] + m[3])
+    r.ext[2], r.ext[3] = a * (m[4] + m[6]), a * (m[5] + m[7])
 
 
 @njit(cache=True, inline="always")
@@ -208,80 +227,83 @@ def _physical(y, lean):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
-def conclude(table, rob, lim, obstacles, b, phase):  # pragma: no cover - compiled
+def conclude(table, paths, obstacles, lim, rob, b, phase):  # pragma: no cover - compiled
     """The tests at the end of robot b's step from ``phase`` on (0: switching, 1: outcomes
     and straying, 2: settling); sets and returns the first trigger raised (0 if none)."""
-    x, y, vx, vy = rob.ext[b, 0], rob.ext[b, 1], rob.ext[b, 2], rob.ext[b, 3]
-    mode = rob.mode[b]
-    rob.trigger[b] = 0
+    r = rob[b]
+    x, y, vx, vy = r.ext[0], r.ext[1], r.ext[2], r.ext[3]
+    mode = r.mode
+    r.trigger = 0
     if phase <= 0 and mode == _FOLLOWING:
-        nxt = furthest(table, rob, b, x, y, vx, vy)
-        if nxt > rob.active[b]:
-            rob.nxt[b] = nxt
-            rob.trigger[b] = _ENTERED
+        nxt = furthest(table, paths, b, x, y, vx, vy)
+        if nxt > r.active:
+            r.nxt = nxt
+            r.trigger = _ENTERED
             return _ENTERED
-    tx, ty, tol = lim.target[0], lim.target[1], lim.target[2]
-    true = rob.true[b]
+    tx, ty, tol = lim.target
+    true = r.true
     near = tol >= 0.0 and math.hypot(true[0] - tx, true[1] - ty) <= tol
     if phase <= 1:
-        in_outer, in_goal = outer_and_goal(table, rob.dom[b], x, y, vx, vy)
-        if _ended(table, rob, lim, obstacles, b, near):
+        d = table[r.dom]
+        in_outer, in_goal = outer_and_goal(d, x, y, vx, vy)
+        circles, edges, starts, velocity = obstacles
+        gap = obstacle_distance(circles, edges, starts, velocity, true[0], true[1], r.t)
+        if _ended(d, lim, r, near, gap):
             return 0
-        rob.seen[b] |= in_goal
-        finishing = rob.seen[b] and rob.active[b] == rob.last[b]
+        r.seen |= in_goal
+        finishing = r.seen and r.active == r.last
         astray = mode == _FOLLOWING and not (in_outer or in_goal or finishing)
-        if astray and furthest(table, rob, b, x, y, vx, vy) < 0:
-            rob.trigger[b] = _STRAYED
+        if astray and furthest(table, paths, b, x, y, vx, vy) < 0:
+            r.trigger = _STRAYED
             return _STRAYED
     if (
         mode == _RECOVERING
         and math.hypot(vx, vy) < lim.reach_speed
-        and rob.t[b] >= max(rob.hold_until[b], rob.retry_at[b])
+        and r.t >= max(r.hold_until, r.retry_at)
         # Station keeping within the goal tolerance goes on until the robot is at rest.
         and not near
     ):
-        rob.trigger[b] = _SETTLED
+        r.trigger = _SETTLED
         return _SETTLED
     return 0
 
 
 @njit(cache=True, inline="always")
-def furthest(table, rob, b, x, y, vx, vy):  # pragma: no cover - compiled
+def furthest(table, paths, b, x, y, vx, vy):  # pragma: no cover - compiled
     """The furthest position along robot b's path whose D contains the state, or -1."""
     best = -1
-    for j in range(rob.paths.shape[1]):
-        k = rob.paths[b, j]
+    for j in range(paths.shape[1]):
+        k = paths[b, j]
         if k < 0:
             break
-        if inside_domain(table, k, x, y, vx, vy):
+        if inside_domain(table[k], x, y, vx, vy):
             best = j
     return best
 
 
 @njit(cache=True, inline="always")
-def _ended(table, rob, lim, obstacles, b, near):  # pragma: no cover - compiled
-    """Whether robot b's run ends here (reached, collision or fell, the later ones
-    overriding), recording its outcome."""
-    mode, true = rob.mode[b], rob.true[b]
-    final = rob.active[b] == rob.last[b] and mode == _FOLLOWING
+def _ended(d, lim, r, near, gap):  # pragma: no cover - compiled
+    """Whether robot record r's run ends here (reached, collision at obstacle distance
+    ``gap`` or fell, the later ones overriding), recording its outcome; ``d`` is the record
+    of its domain."""
+    mode, true = r.mode, r.true
+    final = r.active == r.last and mode == _FOLLOWING
     if lim.target[2] >= 0.0:
         # Station keeping that ends at rest within the tolerance has arrived too: near the
         # tip of the final cone no domain may contain a robot that stopped slightly aside.
         slow = math.hypot(true[2], true[3]) < lim.reach_speed
         arrived = (final or mode in (_RECOVERING, _WAITING)) and near and slow
     else:
-        _, goal = outer_and_goal(table, rob.dom[b], true[0], true[1], true[2], true[3])
+        _, goal = outer_and_goal(d, true[0], true[1], true[2], true[3])
         arrived = final and goal
     outcome = _REACHED if arrived else _RUNNING
-    circles, edges, starts, velocity = obstacles
-    gap = obstacle_distance(circles, edges, starts, velocity, true[0], true[1], rob.t[b])
     if gap < lim.radius:
         outcome = _COLLISION
-    if math.hypot(rob.y[b, 2], rob.y[b, 3]) > lim.fall_lean:
+    if math.hypot(r.y[2], r.y[3]) > lim.fall_lean:
         outcome = _FELL
     if outcome == _RUNNING:
         return False
-    rob.outcome[b], rob.end_time[b], rob.mode[b] = outcome, rob.t[b], _DONE
+    r.outcome, r.end_time, r.mode = outcome, r.t, _DONE
     return True
 
 
@@ -292,14 +314,14 @@ def strays(table, new, derivs, margin, out):  # pragma: no cover - compiled
     candidates in domain ``new[b]``, the largest excess over the samples not in G (0 if
     none) written to ``out`` (B, nT); NaN if a sample is not finite."""
     for b in range(derivs.shape[0]):
-        k = new[b]
-        a, h, eps = table.semi_axes[k], table.cone_length[k], table.goal_set[k]
-        limit = 1.0 + (1.0 - margin) * (table.outer_scale[k] - 1.0)
+        d = table[new[b]]
+        a, h, eps = d.semi_axes, d.cone_length, d.goal_set
+        limit = 1.0 + (1.0 - margin) * (d.outer_scale - 1.0)
         for c in range(derivs.shape[1]):
             worst = 0.0
             for n in range(derivs.shape[2]):
                 p, v = derivs[b, c, n, 0], derivs[b, c, n, 1]
-                l0, l1, l2, l3 = local_kernel(table, k, p[0], p[1], v[0], v[1])
+                l0, l1, l2, l3 = local_kernel(d, p[0], p[1], v[0], v[1])
                 if in_goal_kernel(l0, l1, l2, l3, eps[0], eps[1]):
                     continue
                 excess = gauge_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], h) - limit
@@ -314,13 +336,11 @@ def strays(table, new, derivs, margin, out):  # pragma: no cover - compiled
 def final_row(plant, rob, rec, b):  # pragma: no cover - compiled
     """Record robot b's final state as the row after its last step, with what the
     controller would command there (its integrator left as it is) and the last policy."""
-    k = rob.steps[b]
-    ref, tau, phi_des = np.empty((4, 2)), np.empty(2), np.empty(2)
-    y = rob.y[b]
-    control_torque(
-        plant.p[0], plant.gains, plant.tau_limit, 1.0 / plant.rate, y, np.zeros(8),
-        rob.integ[b].copy(), rob.coef[b], rob.dur[b], rob.t[b] - rob.t0[b], rob.K[b], ref,
-        tau, phi_des,
+    r = rob[b]
+    k = r.steps
+    u = control_torque(
+        plant.p[0], plant.gains, plant.tau_limit, 1.0 / plant.rate, r.y, np.zeros(8),
+        r.integ.copy(), r.coef, r.dur, r.t - r.t0, r.K,
     )  # fmt: skip
-    record_step(y, tau, phi_des, ref, rec.y[b, k], rec.u[b, k])
+    record_step(r.y, u, rec.y[b, k], rec.u[b, k])
     rec.policy[b, k] = rec.policy[b, k - 1] if k > 0 else -1

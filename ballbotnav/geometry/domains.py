@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -40,10 +40,10 @@ if TYPE_CHECKING:
     from ballbotnav.io.policies import PolicySpec
 
 __all__ = [
+    "DOMAIN_RECORD",
     "FOOTPRINT_SEGMENTS",
     "Domain",
     "DomainArrays",
-    "DomainTable",
     "footprint_coords",
     "from_local",
     "gauge_kernel",
@@ -503,18 +503,14 @@ class DomainArrays:
         return len(self.ids)
 
     @cached_property
-    def table(self) -> DomainTable:
-        """The arrays the compiled kernels take (:func:`local_kernel`), built once."""
-        return DomainTable(
-            np.ascontiguousarray(self.goal_position),
-            np.ascontiguousarray(self.goal_velocity),
-            np.cos(self.heading),
-            np.sin(self.heading),
-            np.ascontiguousarray(self.semi_axes),
-            np.ascontiguousarray(self.cone_length),
-            np.ascontiguousarray(self.outer_scale),
-            np.ascontiguousarray(self.goal_set),
-        )
+    def table(self) -> NDArray[np.void]:
+        """The domains as :data:`DOMAIN_RECORD` rows, for the compiled kernels; built once."""
+        table = np.zeros(len(self), dtype=DOMAIN_RECORD)
+        table["goal_position"], table["goal_velocity"] = self.goal_position, self.goal_velocity
+        table["cos"], table["sin"] = np.cos(self.heading), np.sin(self.heading)
+        table["semi_axes"], table["cone_length"] = self.semi_axes, self.cone_length
+        table["outer_scale"], table["goal_set"] = self.outer_scale, self.goal_set
+        return table
 
     def take(self, index: NDArray[np.intp]) -> DomainArrays:
         """The rows ``index``, in that order."""
@@ -549,42 +545,47 @@ class DomainArrays:
         return np.hypot(self.cone_length + self.semi_axes[:, 0], self.semi_axes[:, 1])
 
 
-class DomainTable(NamedTuple):
-    """Domains' parameters as the compiled kernels take them (see :attr:`DomainArrays.table`):
-    the heading as its cosine and sine, computed once."""
-
-    goal_position: NDArray[np.float64]
-    goal_velocity: NDArray[np.float64]
-    cos: NDArray[np.float64]
-    sin: NDArray[np.float64]
-    semi_axes: NDArray[np.float64]
-    cone_length: NDArray[np.float64]
-    outer_scale: NDArray[np.float64]
-    goal_set: NDArray[np.float64]
+DOMAIN_RECORD = np.dtype(
+    [
+        ("goal_position", np.float64, (2,)),
+        ("goal_velocity", np.float64, (2,)),
+        ("cos", np.float64),
+        ("sin", np.float64),
+        ("semi_axes", np.float64, (4,)),
+        ("cone_length", np.float64),
+        ("outer_scale", np.float64),
+        ("goal_set", np.float64, (2,)),
+    ],
+    align=True,
+)
+"""One domain as the compiled kernels take it (:attr:`DomainArrays.table`), the heading as its
+cosine and sine. A record is a pointer into the table: compiled code passes it without the
+reference counting that arrays cost."""
 
 
 @njit(cache=True, inline="always")
-def local_kernel(table, k, x, y, vx, vy):  # pragma: no cover - compiled
-    """One state ``(x, y, vx, vy)`` in the frame of domain ``k`` (see :func:`to_local`)."""
-    c, s = table.cos[k], table.sin[k]
-    dx, dy = x - table.goal_position[k, 0], y - table.goal_position[k, 1]
-    dvx, dvy = vx - table.goal_velocity[k, 0], vy - table.goal_velocity[k, 1]
+def local_kernel(d, x, y, vx, vy):  # pragma: no cover - compiled
+    """One state ``(x, y, vx, vy)`` in the frame of the domain record ``d`` (see
+    :func:`to_local`)."""
+    c, s = d.cos, d.sin
+    dx, dy = x - d.goal_position[0], y - d.goal_position[1]
+    dvx, dvy = vx - d.goal_velocity[0], vy - d.goal_velocity[1]
     return dx * c + dy * s, -dx * s + dy * c, dvx * c + dvy * s, -dvx * s + dvy * c
 
 
 @njit(cache=True, inline="always")
-def inside_domain(table, k, x, y, vx, vy):  # pragma: no cover - compiled
-    """Whether one state lies in the inner domain D of domain ``k``."""
-    l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
-    a = table.semi_axes
-    return inside_kernel(l0, l1, l2, l3, a[k, 0], a[k, 1], a[k, 2], a[k, 3], table.cone_length[k])
+def inside_domain(d, x, y, vx, vy):  # pragma: no cover - compiled
+    """Whether one state lies in the inner domain D of the domain record ``d``."""
+    l0, l1, l2, l3 = local_kernel(d, x, y, vx, vy)
+    a = d.semi_axes
+    return inside_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], d.cone_length)
 
 
 @njit(cache=True, inline="always")
-def outer_and_goal(table, k, x, y, vx, vy):  # pragma: no cover - compiled
-    """Whether one state lies in D' and in G of domain ``k``."""
-    l0, l1, l2, l3 = local_kernel(table, k, x, y, vx, vy)
-    a, h, eps = table.semi_axes, table.cone_length[k], table.goal_set
-    limit = 1.0 + (table.outer_scale[k] - 1.0)
-    outer = gauge_kernel(l0, l1, l2, l3, a[k, 0], a[k, 1], a[k, 2], a[k, 3], h) - limit <= 0.0
-    return outer, in_goal_kernel(l0, l1, l2, l3, eps[k, 0], eps[k, 1])
+def outer_and_goal(d, x, y, vx, vy):  # pragma: no cover - compiled
+    """Whether one state lies in D' and in G of the domain record ``d``."""
+    l0, l1, l2, l3 = local_kernel(d, x, y, vx, vy)
+    a, eps = d.semi_axes, d.goal_set
+    limit = 1.0 + (d.outer_scale - 1.0)
+    outer = gauge_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], d.cone_length) - limit <= 0.0
+    return outer, in_goal_kernel(l0, l1, l2, l3, eps[0], eps[1])

@@ -13,7 +13,7 @@ from numba import njit
 __all__ = ["distances", "obstacle_distance"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def obstacle_distance(circles, edges, starts, velocity, x, y, t):  # pragma: no cover
     """Distance from the point ``(x, y)`` to the nearest obstacle at time ``t`` (0 inside)."""
     best = np.inf
@@ -34,7 +34,7 @@ def obstacle_distance(circles, edges, starts, velocity, x, y, t):  # pragma: no 
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _segment_distance(px, py, x0, y0, x1, y1):  # pragma: no cover - compiled
     dx, dy = x1 - x0, y1 - y0
     length2 = dx * dx + dy * dy
