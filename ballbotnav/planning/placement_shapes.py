@@ -1,14 +1,14 @@
 """The domain shapes placement chooses from: the measured paper shape, scaled down.
 
-The paper placement's flow shape (``maps/paper-policies.yaml``: h 1 m, ellipsoid
-``[0.6, 0.4, 0.4, 0.45]``, outer_scale 1.75, goal set ``[0.08, 0.08]``, 0.35 m/s; stop
-policies a_du 0.6, start policies a_du 0.5) is measured to converge. A narrow place gets
-the same shape scaled by k < 1: positions (h, a_u, a_v), velocity half-widths and the exit
-speed all by k, so the lateral speed a lateral offset needs to be corrected still fits
-(``a_dv >= a_v`` per metre and per m/s) and the braking distance shrinks with the domain.
-The goal set scales by k too, so that a goal set lies as deep in the next domain at every
-scale (the prepares margin, and a stop's goal set in the policy leaving it, do not depend
-on k); whether the smaller shapes still converge is measured, not assumed (``--verify``).
+The paper placement's flow shape (``maps/paper-policies.yaml``: h 1 m, ellipsoid ``[0.6, 0.4,
+0.4, 0.45]``, outer_scale 1.75, goal set ``[0.08, 0.08]``, 0.35 m/s; stop policies a_du 0.6 and
+outer_scale 2.0, start policies a_du 0.5) is measured to converge. A narrow place gets the same
+shape scaled by k < 1: positions (h, a_u, a_v), velocity half-widths and the exit speed all by
+k, so the lateral speed a lateral offset needs to be corrected still fits (``a_dv >= a_v`` per
+metre and per m/s) and the braking distance shrinks with the domain. The goal set scales by k
+too, so that a goal set lies as deep in the next domain at every scale (the prepares margin,
+and a stop's goal set in the policy leaving it, do not depend on k); whether the smaller shapes
+still converge is measured, not assumed (``--verify``).
 """
 
 from __future__ import annotations
@@ -31,6 +31,10 @@ from its whole goal set, 0.6); and a stop policy, which must brake from the exit
 
 _PAPER = {"cone_length": 1.0, "a_u": 0.6, "a_v": 0.4, "a_dv": 0.45, "goal_set": 0.08}
 _OUTER_SCALE = 1.75
+_STOP_OUTER_SCALE = 2.0
+"""A stop brakes from the exit speed while an entering lean settles: with the flow shape's
+1.75 the doorway's goal stop converged in 0.94 of leaning runs, with 2.0 (the bundled paper
+stops') in all."""
 
 
 @dataclass(frozen=True)
@@ -75,7 +79,7 @@ def shape(level: int, role: str, top_speed: float) -> Shape:
             _r(_PAPER["a_dv"] * k * top_speed / 0.35),
         ),
         speed=0.0 if role == "stop" else _r(top_speed * k),
-        outer_scale=_OUTER_SCALE,
+        outer_scale=_STOP_OUTER_SCALE if role == "stop" else _OUTER_SCALE,
         goal_set=(eps, _r(eps * top_speed / 0.35)),
     )
 

@@ -3,14 +3,14 @@
 Each policy runs alone from ``samples`` states drawn uniformly in its inner domain D, upright,
 from the streams ``check-domains --samples N --seed S --upright`` draws for a policy of that
 id, so the written file's check reproduces these numbers. Upright because that is what the
-placed shapes are measured to hold: with ``check-domains``' default lean box (±1°, ±2°/s,
-twice what the bundled runs show at their switches) the scaled-down shapes of a doorway
-converge in 0.88-0.94 of the runs. :func:`verdict` is the one place that decides whether a
-policy passes: its exact (Clopper-Pearson) bounds at 95 % confidence against a rate of
-:data:`MIN_RATE` say ``verified``, ``refuted`` or ``undecided``; a policy passes unless it
-is refuted or converged in fewer than :data:`MIN_RATE` of its runs. A passed policy that is
-still undecided at ``samples`` runs is reported as such (``check-domains --samples auto``
-decides it).
+smallest shapes hold: with ``check-domains``' default lean box (±1°, ±2°/s, twice what the
+bundled runs show at their switches) the shapes a failed round falls back to converge in
+0.80-0.94 of the runs (the first round's shapes pass it on the bundled maps but one).
+:func:`verdict` is the one place that decides whether a policy passes: its exact
+(Clopper-Pearson) bounds at 95 % confidence against a rate of :data:`MIN_RATE` say
+``verified``, ``refuted`` or ``undecided``; a policy passes unless it is refuted or converged
+in fewer than :data:`MIN_RATE` of its runs. A passed policy that is still undecided at
+``samples`` runs is reported as such (``check-domains --samples auto`` decides it).
 """
 
 from __future__ import annotations
