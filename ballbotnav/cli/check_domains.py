@@ -14,6 +14,7 @@ import click
 
 from ballbotnav.cli.options import (
     FiniteRange,
+    quiet_option,
     robot_option,
     scenario_arguments,
     seed_option,
@@ -193,6 +194,7 @@ Example (verify every kept policy, sampling until each is decided, on 2 local wo
     help="Directory of cached results [default: the user's cache dir, $XDG_CACHE_HOME/ballbotnav].",
 )
 @click.option("--no-cache", is_flag=True, help="Neither read nor write cached results.")
+@quiet_option
 def check_domains_command(
     map_path: str,
     policies_path: str,
@@ -211,6 +213,7 @@ def check_domains_command(
     scheduler: str | None,
     cache_dir: Path | None,
     no_cache: bool,
+    quiet: bool,
 ) -> None:
     from ballbotnav.io.scenario import load_scenario
 
@@ -257,6 +260,7 @@ def check_domains_command(
             lean=None if upright else (lean or DEFAULT_LEAN),
             engine=engine,
             cache=cache,
+            quiet=quiet,
         )
     if as_json:
         document = check_document(
@@ -268,23 +272,26 @@ def check_domains_command(
             verification=verification,
             diagnoses=diagnoses,
         )
-        click.echo(json.dumps(document, indent=2, allow_nan=False))
+        lines = [json.dumps(document, indent=2, allow_nan=False)]
     else:
-        for line in check_table(plan, rows, verification, diagnoses):
-            click.echo(line)
+        lines = check_table(plan, rows, verification, diagnoses)
+    if not quiet:
+        click.echo("\n".join(lines))
     failures = check_failures(plan, rows, strict=strict, verification=verification)
     if failures:
         raise BallbotnavError("; ".join(failures))
 
 
-def _verify(plan: Plan, bot: Ballbot, *, engine: Any, **settings: Any) -> Verification:
+def _verify(
+    plan: Plan, bot: Ballbot, *, engine: Any, quiet: bool, **settings: Any
+) -> Verification:
     """The Monte Carlo check of every kept policy, with a progress bar over the blocks."""
     from ballbotnav.cli.progress import Progress
     from ballbotnav.execution.convergence import certify_sequence, verify_domains
     from ballbotnav.io.check_report import Verification
 
     kept = [d for d in plan.domains if d.id in plan.graph]
-    with Progress(len(kept), "verifying", unit="policies") as bar, engine:
+    with Progress(len(kept), "verifying", unit="policies", hidden=quiet) as bar, engine:
         checks = verify_domains(
             bot,
             kept,

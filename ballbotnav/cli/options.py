@@ -27,6 +27,7 @@ __all__ = [
     "configure_logging",
     "output_option",
     "path_argument",
+    "quiet_option",
     "robot_option",
     "scenario_arguments",
     "seed_option",
@@ -102,6 +103,12 @@ def verbose_option(command: F) -> F:
         callback=_add_verbosity,
         help="More diagnostics on stderr (-vv for debug).",
     )(command)
+
+
+def quiet_option(command: F) -> F:
+    """``-q/--quiet``: the command prints nothing but errors (no summary, no progress bar);
+    its exit status and output files are the same."""
+    return click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")(command)
 
 
 class FiniteRange(click.FloatRange):

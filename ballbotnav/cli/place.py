@@ -11,6 +11,7 @@ import click
 from ballbotnav.cli.options import (
     FiniteRange,
     path_argument,
+    quiet_option,
     robot_option,
     seed_option,
     write_outputs,
@@ -109,6 +110,7 @@ def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) 
 )
 @seed_option("Seed of the verification samples.")
 @click.option("--no-plots", is_flag=True, help="Skip the drawing <FILE stem>.png.")
+@quiet_option
 def place_command(
     map_path: str,
     output: Path | None,
@@ -117,6 +119,7 @@ def place_command(
     verify: int,
     seed: int,
     no_plots: bool,
+    quiet: bool,
 ) -> None:
     """Place control policies from the map's start to its goal and write the policy file.
 
@@ -143,6 +146,7 @@ def place_command(
             from ballbotnav.viz.placement import plot_placement
 
             out.write(drawing.name, png_bytes(plot_placement(placement)))
-    for line in describe_placement(placement):
-        click.echo(line)
-    click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))
+    if not quiet:
+        for line in describe_placement(placement):
+            click.echo(line)
+        click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))

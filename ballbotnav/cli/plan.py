@@ -9,6 +9,7 @@ import click
 
 from ballbotnav.cli.options import (
     output_option,
+    quiet_option,
     robot_option,
     scenario_arguments,
     write_outputs,
@@ -43,8 +44,14 @@ def describe_plan(plan: Plan) -> list[str]:
 @output_option
 @robot_option
 @click.option("--no-plots", is_flag=True, help="Skip plan.png and prepares.png.")
+@quiet_option
 def plan_command(
-    map_path: str, policies_path: str, output: Path, robot_path: str | None, no_plots: bool
+    map_path: str,
+    policies_path: str,
+    output: Path,
+    robot_path: str | None,
+    no_plots: bool,
+    quiet: bool,
 ) -> None:
     """Plan the sequence of control policies from the map's start to its goal.
 
@@ -71,8 +78,9 @@ def plan_command(
 
             out.write("plan.png", png_bytes(plot_plan(plan)))
             out.write("prepares.png", png_bytes(plot_prepares(plan)))
-    for line in describe_plan(plan):
-        click.echo(line)
-    click.echo(f"wrote {', '.join(str(p) for p in out.paths)}")
+    if not quiet:
+        for line in describe_plan(plan):
+            click.echo(line)
+        click.echo(f"wrote {', '.join(str(p) for p in out.paths)}")
     if not plan.success:
         raise plan.no_plan_error()

@@ -14,6 +14,7 @@ from ballbotnav.cli.options import (
     FiniteRange,
     output_option,
     path_argument,
+    quiet_option,
     robot_option,
     seed_option,
     write_outputs,
@@ -173,7 +174,7 @@ def _given(ctx: click.Context, name: str) -> bool:
     help="Also write run.gif (run.mp4 too when ffmpeg is on the PATH): the run from above.",
 )
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@quiet_option
 @click.pass_context
 def simulate_command(
     ctx: click.Context,

@@ -1,0 +1,47 @@
+"""``-q/--quiet`` on every command that prints: nothing on stdout, the same exit status and
+the same files as without it, errors still said on stderr."""
+
+from __future__ import annotations
+
+import pytest
+from click.testing import CliRunner
+
+from ballbotnav.cli import cli
+from ballbotnav.io.files import data_path
+
+MAP = str(data_path("maps", "paper.yaml"))
+POLICIES = str(data_path("maps", "paper-policies.yaml"))
+DOORWAY = str(data_path("maps", "doorway.yaml"))
+CLOSED = str(data_path("maps", "closed.yaml"))
+
+
+def run(*args: str):
+    return CliRunner().invoke(cli, list(args))
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["plan", MAP, POLICIES, "--no-plots", "-o", "{out}"],
+        ["place", DOORWAY, "--verify", "0", "--no-plots", "-o", "{out}/doorway-policies.yaml"],
+        ["check-domains", MAP, POLICIES],
+        ["check-domains", MAP, POLICIES, "--json"],
+        ["simulate", MAP, POLICIES, "--no-plots", "--duration", "2", "-o", "{out}"],
+    ],
+    ids=["plan", "place", "check-domains", "check-domains-json", "simulate"],
+)
+def test_quiet_prints_nothing_and_changes_nothing_else(tmp_path, command):
+    loud_dir, quiet_dir = tmp_path / "loud", tmp_path / "quiet"
+    loud = run(*(a.format(out=loud_dir) for a in command))
+    quiet = run(*(a.format(out=quiet_dir) for a in command), "-q")
+    assert loud.stdout.strip(), "the command prints something without -q"
+    assert quiet.stdout == "" and quiet.exit_code == loud.exit_code, quiet.output
+    loud_files = sorted(p.name for p in loud_dir.glob("*")) if loud_dir.exists() else []
+    quiet_files = sorted(p.name for p in quiet_dir.glob("*")) if quiet_dir.exists() else []
+    assert quiet_files == loud_files
+
+
+def test_quiet_still_says_why_a_command_failed():
+    result = run("place", CLOSED, "--verify", "0", "--no-plots", "-q")
+    assert result.exit_code == 1
+    assert result.stdout == "" and result.stderr.startswith("error: ")
