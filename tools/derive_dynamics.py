@@ -73,7 +73,7 @@ def derive() -> tuple[sp.Matrix, sp.Matrix, sp.Expr, sp.Expr, tuple]:
 def _code(names: list[str], exprs: list[sp.Expr], args: str, doc: str, fname: str) -> str:
     reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"))
     lines = [
-        "@njit(cache=True, fastmath=False, inline=\"always\")",
+        '@njit(cache=True, fastmath=False, inline="always")',
         f"def {fname}({args}):  # pragma: no cover - compiled",
         f'    """{doc}"""',
         "    r, mw, Iw, mb, Ixx, Iyy, Izz, ell, g = "

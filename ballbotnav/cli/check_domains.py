@@ -282,9 +282,7 @@ def check_domains_command(
         raise BallbotnavError("; ".join(failures))
 
 
-def _verify(
-    plan: Plan, bot: Ballbot, *, engine: Any, quiet: bool, **settings: Any
-) -> Verification:
+def _verify(plan: Plan, bot: Ballbot, *, engine: Any, quiet: bool, **settings: Any) -> Verification:
     """The Monte Carlo check of every kept policy, with a progress bar over the blocks."""
     from ballbotnav.cli.progress import Progress
     from ballbotnav.execution.convergence import certify_sequence, verify_domains

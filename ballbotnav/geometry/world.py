@@ -18,8 +18,6 @@ DEFAULT_GOAL_TOLERANCE = 0.05
 """Default ``goal.tolerance`` [m]."""
 
 
-
-
 @dataclass(frozen=True)
 class MapTarget:
     """The navigation goal: the ball within ``tolerance`` [m] of ``position``."""
@@ -113,8 +111,6 @@ class Obstacle:
         here = points - self.offset(np.broadcast_to(t, points.shape[:-1]))
         gap = shapely.distance(self.core, shapely.points(here)) - self.inflation
         return np.maximum(gap, 0.0)
-
-
 
 
 @dataclass(frozen=True, eq=False)
@@ -233,5 +229,3 @@ class Map:
             if obstacle.id == obstacle_id:
                 return obstacle
         raise KeyError(obstacle_id)
-
-

@@ -240,5 +240,3 @@ def check_failures(
                 f"goal ({', '.join(useless)})"
             )
     return failures
-
-

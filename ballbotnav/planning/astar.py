@@ -99,5 +99,3 @@ def plan_sequence(
     inner = tuple(path[1:-1])
     cost = start[inner[0]] + sum(graph[a][b][weight] for a, b in itertools.pairwise(inner))
     return Route(path=inner, cost=float(cost))
-
-

@@ -70,8 +70,7 @@ def _header(report: PlacementReport) -> list[str]:
         return lines
     w = r.worst
     lines.append(
-        f"Checked: each policy run alone from {r.samples} states drawn uniformly in its D, "
-        "upright"
+        f"Checked: each policy run alone from {r.samples} states drawn uniformly in its D, upright"
     )
     lines.append(
         f"  (seed {r.seed}, `check-domains --samples {r.samples} --seed {r.seed} --upright`), "

@@ -323,5 +323,3 @@ def check_plan(plan: Plan) -> list[DomainCheck]:
             )
         )
     return rows
-
-
