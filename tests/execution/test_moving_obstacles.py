@@ -9,6 +9,7 @@ import dataclasses
 import itertools
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import networkx as nx
@@ -16,16 +17,16 @@ import numpy as np
 import pytest
 import shapely
 from click.testing import CliRunner
-from test_executor import BOT, _chain, _start
 
 from ballbotnav.cli import cli
-from ballbotnav.dynamics.model import RobotParams, external_state
+from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state
 from ballbotnav.errors import NoPlanError
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan, Wait
 from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.simulation import min_clearance, simulate
+from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.world import MapTarget, Obstacle
 from ballbotnav.io.files import data_path, load_yaml, validate
 from ballbotnav.io.maps import load_map, map_from_document
@@ -36,8 +37,6 @@ from ballbotnav.planning.plan import plan_navigation
 
 MOVING_MAP = data_path("maps", "moving.yaml")
 MOVING_POLICIES = data_path("maps", "moving-policies.yaml")
-PARAMS = RobotParams.default()
-R = PARAMS.ball_radius
 PAPER = load_yaml(data_path("maps", "paper.yaml"))
 PAPER_POLICIES = load_policies(data_path("maps", "paper-policies.yaml"))
 
@@ -240,23 +239,28 @@ def _entry(replanner: GraphReplanner, state: np.ndarray) -> list[float | None]:
 # --- the executor ---------------------------------------------------------------------------
 
 
-def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved() -> None:
+def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
+    bot: Ballbot,
+    params: RobotParams,
+    chain: Callable[..., list[Domain]],
+    start_at: Callable[..., np.ndarray],
+) -> None:
     """A disc crossing the route from 3 m aside hits the robot; left where it was at t = 0
     (as a static obstacle) it does not."""
-    seq, start = _chain(), _start((-0.2, 0.0))
+    seq, start = chain(), start_at((-0.2, 0.0))
     disc = Obstacle("M", "circle", shapely.Point(3.0, -3.0), 0.3, (0.0, 0.3))
     target = MapTarget(seq[-1].goal_position, 0.05)
     hit = execute(
-        BOT, seq, start, target=target, moving_obstacles=[disc], robot_radius=0.185, record=True
+        bot, seq, start, target=target, moving_obstacles=[disc], robot_radius=0.185, record=True
     )
     assert hit.outcome[0] == "collision"
     end = float(hit.end_time[0])
-    where = external_state(hit.final_state[0], R)[:2]
+    where = external_state(hit.final_state[0], params.ball_radius)[:2]
     assert disc.distance(where, end) < 0.185
     # One step earlier the disc had not reached the robot.
-    before = external_state(hit.log.y[0, hit.steps[0] - 1], R)[:2]
-    assert disc.distance(before, end - PARAMS.control_dt) >= 0.185
-    parked = execute(BOT, seq, start, target=target, obstacles=[disc.shape], robot_radius=0.185)
+    before = external_state(hit.log.y[0, hit.steps[0] - 1], params.ball_radius)[:2]
+    assert disc.distance(before, end - params.control_dt) >= 0.185
+    parked = execute(bot, seq, start, target=target, obstacles=[disc.shape], robot_radius=0.185)
     assert parked.outcome[0] == "reached"
 
 
@@ -275,6 +279,7 @@ def moving_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
 
 def test_the_moving_scenario_reaches_the_goal_clear_of_the_obstacle(
     moving_run: tuple[Path, dict],
+    params: RobotParams,
 ) -> None:
     out, summary = moving_run
     assert validate(summary, "summary", "summary.json") == []
@@ -290,12 +295,12 @@ def test_the_moving_scenario_reaches_the_goal_clear_of_the_obstacle(
     with open(out / "trajectory.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     t, x, y = (np.array([float(r[k]) for r in rows]) for k in ("t", "x", "y"))
-    gap = np.hypot(x - 5.0, y - (-3.6 + 0.25 * t)) - 0.4 - PARAMS.body_radius
+    gap = np.hypot(x - 5.0, y - (-3.6 + 0.25 * t)) - 0.4 - params.body_radius
     assert gap.min() == pytest.approx(summary["min_clearance_moving"], abs=1e-9)
     # While waiting it stands still, short of the obstacle's track (no policy active).
     waiting = [r["policy"] == "" for r in rows]
     assert any(waiting)
-    assert x[np.array(waiting)].max() < 5.0 - 0.4 - PARAMS.body_radius
+    assert x[np.array(waiting)].max() < 5.0 - 0.4 - params.body_radius
     for name in ("paths.png", "positions.png", "body_angles.png", "prepares.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -309,7 +314,7 @@ def test_without_looking_ahead_the_robot_collides() -> None:
     assert min_clearance(blind, moving_only=True) < 0.01
 
 
-def test_a_robot_does_not_wait_in_the_obstacle_s_track() -> None:
+def test_a_robot_does_not_wait_in_the_obstacle_s_track(params: RobotParams) -> None:
     """The obstacle 2.6 m further south: its sweep reaches the route when the robot is
     already at the crossing. Stopped there it would be hit, so it carries on across the
     track and waits beyond it."""
@@ -322,9 +327,9 @@ def test_a_robot_does_not_wait_in_the_obstacle_s_track() -> None:
     assert min_clearance(sim, moving_only=True) > 0.0
     ex = sim.execution
     wait = next(e.t for e in ex.events[0] if isinstance(e, Wait))
-    k = round(wait / PARAMS.control_dt)
-    x = external_state(ex.log.y[0, k], R)[0]
-    assert x > 5.0 + 0.4 + PARAMS.body_radius
+    k = round(wait / params.control_dt)
+    x = external_state(ex.log.y[0, k], params.ball_radius)[0]
+    assert x > 5.0 + 0.4 + params.body_radius
 
 
 def test_a_shorter_look_ahead_is_recorded_and_waits_nearer_the_crossing(
@@ -342,7 +347,7 @@ def test_a_shorter_look_ahead_is_recorded_and_waits_nearer_the_crossing(
     assert short["time_to_goal"] < default["time_to_goal"]
 
 
-def test_a_robot_pushed_into_the_track_waits_off_it() -> None:
+def test_a_robot_pushed_into_the_track_waits_off_it(params: RobotParams) -> None:
     """Pushed towards the obstacle's track while the obstacle comes, the robot does not stop
     (or wait) in the track: it stops at a rest point off it, waits there and goes on."""
     scenario = load_scenario(MOVING_MAP, MOVING_POLICIES)
@@ -357,9 +362,9 @@ def test_a_robot_pushed_into_the_track_waits_off_it() -> None:
     assert kinds.index("recover") < kinds.index("wait") < kinds.index("replan")
     # Where it waited, the obstacle never comes within the robot radius.
     wait = next(e.t for e in sim.execution.events[0] if isinstance(e, Wait))
-    k = round(wait / PARAMS.control_dt)
-    rest = external_state(sim.execution.log.y[0, k:], R)[:, :2]
-    assert not late.comes_within(rest[:1], wait, PARAMS.body_radius)[0]
+    k = round(wait / params.control_dt)
+    rest = external_state(sim.execution.log.y[0, k:], params.ball_radius)[:, :2]
+    assert not late.comes_within(rest[:1], wait, params.body_radius)[0]
 
 
 def test_blocked_only_tells_a_blocked_path_from_none() -> None:

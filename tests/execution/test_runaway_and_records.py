@@ -6,25 +6,28 @@ from __future__ import annotations
 import dataclasses
 import json
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from test_executor import BOT, PARAMS, _chain, _start
 
 from ballbotnav.cli import cli
-from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.model import Ballbot, RobotParams
 from ballbotnav.errors import InputError
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan
 from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.execution.simulation import simulate, summary_document
+from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.world import MapTarget
 from ballbotnav.io.files import data_path
 from ballbotnav.io.scenario import load_scenario
 
 MAPS = Path(__file__).parents[2] / "maps"
+# The parametrize arguments below are built at import, before any fixture exists.
+PARAMS = RobotParams.default()
 
 
 def _summary(sim) -> dict:
@@ -32,44 +35,53 @@ def _summary(sim) -> dict:
 
 
 @pytest.mark.parametrize(
-    "params",
+    "wild",
     [
         dataclasses.replace(PARAMS, gains=dataclasses.replace(PARAMS.gains, balance_p=1e12)),
         dataclasses.replace(PARAMS, friction=True, viscous_friction=1e9),
     ],
     ids=["balance gain 1e12", "friction 1e9"],
 )
-def test_a_meaningless_model_diverges_at_a_step_with_a_physical_final_state(params) -> None:
-    seq = _chain()
-    bot = Ballbot(params)
-    run = execute(bot, seq, _start((-0.2, 0.0)), target=MapTarget(seq[-1].goal_position, 0.05))
+def test_a_meaningless_model_diverges_at_a_step_with_a_physical_final_state(
+    wild: RobotParams, chain: Callable[..., list[Domain]], start_at: Callable[..., np.ndarray]
+) -> None:
+    seq = chain()
+    bot = Ballbot(wild)
+    run = execute(bot, seq, start_at((-0.2, 0.0)), target=MapTarget(seq[-1].goal_position, 0.05))
     assert run.outcome[0] == "diverged"
     # It is caught at once, not after the lean has grown to 1e16 degrees.
-    assert run.steps[0] < 50 and run.end_time[0] == run.steps[0] * params.control_dt
+    assert run.steps[0] < 50 and run.end_time[0] == run.steps[0] * wild.control_dt
     assert np.isfinite(run.final_state).all()
     assert np.abs(run.final_state[0, 2:4]).max() < np.radians(30)
 
 
-def test_the_default_robot_does_not_diverge_when_it_falls() -> None:
+def test_the_default_robot_does_not_diverge_when_it_falls(
+    bot: Ballbot, chain: Callable[..., list[Domain]], start_at: Callable[..., np.ndarray]
+) -> None:
     """A real fall (leaning 29.9 deg and tipping at 3 rad/s, the ball at rest) is 'fell'."""
-    stop = _chain()[-1]
-    start = _start((4.4, 0.1))
+    stop = chain()[-1]
+    start = start_at((4.4, 0.1))
     start[0, 2], start[0, 6] = np.radians(29.9), 3.0
     start[0, 0] -= start[0, 2]
     start[0, 4] -= start[0, 6]
-    run = execute(BOT, [stop], start)
+    run = execute(bot, [stop], start)
     assert run.outcome[0] == "fell" and run.steps[0] < 10
 
 
-def test_a_run_of_years_or_gigabytes_is_refused_up_front() -> None:
-    seq = _chain()
+def test_a_run_of_years_or_gigabytes_is_refused_up_front(
+    bot: Ballbot,
+    params: RobotParams,
+    chain: Callable[..., list[Domain]],
+    start_at: Callable[..., np.ndarray],
+) -> None:
+    seq = chain()
     with pytest.raises(InputError) as err:
-        execute(BOT, seq, _start((-0.2, 0.0)), options=ExecutionOptions(duration=1e9))
+        execute(bot, seq, start_at((-0.2, 0.0)), options=ExecutionOptions(duration=1e9))
     (problem,) = err.value.problems
     assert problem.field == "duration" and "5e+11 control steps" in problem.message
-    fast = Ballbot(dataclasses.replace(PARAMS, control_rate=100000.0))
+    fast = Ballbot(dataclasses.replace(params, control_rate=100000.0))
     with pytest.raises(InputError, match=r"3e\+07 control steps \(4\.08e\+03 MB recorded\)"):
-        execute(fast, seq, _start((-0.2, 0.0)), record=True)
+        execute(fast, seq, start_at((-0.2, 0.0)), record=True)
 
 
 def test_simulate_duration_1e9_exits_2_without_output(tmp_path: Path) -> None:
