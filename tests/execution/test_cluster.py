@@ -12,14 +12,12 @@ import sys
 import numpy as np
 import pytest
 
-from ballbotnav.dynamics.model import Ballbot, RobotParams
+from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.execution.convergence import verify_domains
 from ballbotnav.execution.montecarlo import DaskEngine
 from ballbotnav.geometry.domains import Domain
 
 pytest.importorskip("distributed")
-
-BOT = Ballbot(RobotParams.default())
 
 
 def _stop(pid: str, axes: tuple[float, ...], x: float) -> Domain:
@@ -52,10 +50,10 @@ def test_the_in_process_engine_does_not_import_distributed() -> None:
 
 
 @pytest.mark.slow
-def test_two_workers_and_a_killed_worker_give_the_in_process_result() -> None:
-    expected = verify_domains(BOT, DOMAINS, **SETTINGS)
+def test_two_workers_and_a_killed_worker_give_the_in_process_result(bot: Ballbot) -> None:
+    expected = verify_domains(bot, DOMAINS, **SETTINGS)
     with DaskEngine(workers=2) as engine:
-        assert verify_domains(BOT, DOMAINS, engine=engine, **SETTINGS) == expected
+        assert verify_domains(bot, DOMAINS, engine=engine, **SETTINGS) == expected
         pids = engine.client.run(os.getpid)
         assert len(pids) == 2
         killed = []
@@ -66,6 +64,6 @@ def test_two_workers_and_a_killed_worker_give_the_in_process_result() -> None:
                 os.kill(victim, signal.SIGKILL)
                 killed.append(victim)
 
-        again = verify_domains(BOT, DOMAINS, engine=engine, progress=kill_one, **SETTINGS)
+        again = verify_domains(bot, DOMAINS, engine=engine, progress=kill_one, **SETTINGS)
         assert killed
         assert again == expected

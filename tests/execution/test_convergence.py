@@ -17,9 +17,6 @@ from ballbotnav.execution.executor import execute
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.files import data_path, validate
 
-PARAMS = RobotParams.default()
-BOT = Ballbot(PARAMS)
-
 
 def _stop(semi_axes: tuple[float, ...], cone_length: float) -> Domain:
     return Domain(
@@ -35,37 +32,37 @@ def _stop(semi_axes: tuple[float, ...], cone_length: float) -> Domain:
     )
 
 
-def test_counts_add_up_and_agree_with_the_executor() -> None:
+def test_counts_add_up_and_agree_with_the_executor(bot: Ballbot, params: RobotParams) -> None:
     domain = _stop((0.8, 0.5, 1.5, 1.0), 0.6)
-    result = check_convergence(BOT, domain, 24, np.random.default_rng(7))
+    result = check_convergence(bot, domain, 24, np.random.default_rng(7))
     assert result.samples == 24
     assert result.converged + result.left_outer + result.fell <= 24
     assert result.rate == result.converged / 24
     # The same samples through the executor directly give the same outcomes.
-    states = upright_states(domain.sample(24, np.random.default_rng(7)), PARAMS.ball_radius)
-    run = execute(BOT, [domain], states)
+    states = upright_states(domain.sample(24, np.random.default_rng(7)), params.ball_radius)
+    run = execute(bot, [domain], states)
     assert (run.outcome == "reached").sum() == result.converged
     assert (run.outcome == "lost").sum() == result.left_outer
     reached = run.outcome == "reached"
     if reached.any():
         assert result.worst_time == run.end_time[reached].max()
-        final = external_state(run.final_state[reached], PARAMS.ball_radius)
+        final = external_state(run.final_state[reached], params.ball_radius)
         assert domain.in_goal_set(final).all()
 
 
-def test_same_seed_same_result_and_samples_lie_in_the_domain() -> None:
+def test_same_seed_same_result_and_samples_lie_in_the_domain(bot: Ballbot) -> None:
     domain = _stop((0.8, 0.5, 1.5, 1.0), 0.6)
-    a = check_convergence(BOT, domain, 12, np.random.default_rng(3))
-    b = check_convergence(BOT, domain, 12, np.random.default_rng(3))
+    a = check_convergence(bot, domain, 12, np.random.default_rng(3))
+    b = check_convergence(bot, domain, 12, np.random.default_rng(3))
     assert a == b
     assert domain.contains(domain.sample(500, np.random.default_rng(3))).all()
 
 
-def test_an_oversized_domain_converges_less_than_a_modest_one() -> None:
+def test_an_oversized_domain_converges_less_than_a_modest_one(bot: Ballbot) -> None:
     """Velocities up to 3 m/s in a 1 m cone: most samples cannot stay inside D'."""
-    modest = check_convergence(BOT, _stop((0.8, 0.5, 1.5, 1.0), 0.6), 40, np.random.default_rng(1))
+    modest = check_convergence(bot, _stop((0.8, 0.5, 1.5, 1.0), 0.6), 40, np.random.default_rng(1))
     oversized = check_convergence(
-        BOT, _stop((0.8, 0.5, 3.0, 3.0), 0.6), 40, np.random.default_rng(1)
+        bot, _stop((0.8, 0.5, 3.0, 3.0), 0.6), 40, np.random.default_rng(1)
     )
     assert oversized.rate < 0.5
     assert oversized.rate < modest.rate
@@ -137,11 +134,10 @@ def test_every_kept_bundled_policy_is_verified(name: str) -> None:
     assert result.exit_code == 0 and document["ok"]
 
 
-def test_a_diverging_model_counts_as_fallen_not_converged() -> None:
+def test_a_diverging_model_counts_as_fallen_not_converged(params: RobotParams) -> None:
     """Runs whose model diverges (a 1e12 balance gain) are failures of the check."""
     import dataclasses
 
-    params = RobotParams.default()
     wild = dataclasses.replace(params, gains=dataclasses.replace(params.gains, balance_p=1e12))
     domain = _stop((0.6, 0.4, 0.6, 0.45), 1.0)
     check = check_convergence(Ballbot(wild), domain, 6, np.random.default_rng(0))

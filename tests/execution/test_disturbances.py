@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
-from ballbotnav.dynamics.model import external_state, upright_states
+from ballbotnav.dynamics.model import RobotParams, external_state, upright_states
 from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
 from ballbotnav.execution.simulation import execute_plan
 from ballbotnav.io.files import data_path, validate
@@ -96,23 +96,21 @@ def test_bad_push_options_exit_2_without_output(tmp_path: Path, option: list[str
     assert not out.exists()
 
 
-def test_perturbed_robot_differs_within_the_fraction() -> None:
-    from ballbotnav.dynamics.params import RobotParams
+def test_perturbed_robot_differs_within_the_fraction(params: RobotParams) -> None:
     from ballbotnav.execution.disturbances import perturb_robot
 
-    nominal = RobotParams.default()
-    plant = perturb_robot(nominal, 0.2, np.random.default_rng(0))
+    plant = perturb_robot(params, 0.2, np.random.default_rng(0))
     pairs = [
-        (plant.ball_mass, nominal.ball_mass),
-        (plant.ball_inertia, nominal.ball_inertia),
-        (plant.body_mass, nominal.body_mass),
-        *zip(plant.body_inertia, nominal.body_inertia, strict=True),
-        (plant.com_height, nominal.com_height),
+        (plant.ball_mass, params.ball_mass),
+        (plant.ball_inertia, params.ball_inertia),
+        (plant.body_mass, params.body_mass),
+        *zip(plant.body_inertia, params.body_inertia, strict=True),
+        (plant.com_height, params.com_height),
     ]
     ratios = np.array([a / b for a, b in pairs])
     assert np.all(np.abs(ratios - 1) <= 0.2) and np.all(ratios != 1)
-    assert plant.ball_radius == nominal.ball_radius and plant.gains == nominal.gains
-    assert perturb_robot(nominal, 0.2, np.random.default_rng(0)) == plant
+    assert plant.ball_radius == params.ball_radius and plant.gains == params.gains
+    assert perturb_robot(params, 0.2, np.random.default_rng(0)) == plant
 
 
 def test_noise_and_model_error_are_seeded_and_survived(tmp_path: Path) -> None:

@@ -19,8 +19,6 @@ from ballbotnav.io.files import data_path, validate
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import load_policies
 
-PARAMS = RobotParams.default()
-
 
 def _run(args: list[str]) -> tuple[int, str, str]:
     result = CliRunner().invoke(cli, args)
@@ -58,6 +56,7 @@ def test_paper_scenario_reaches_the_goal(paper_run: tuple[Path, int, str]) -> No
 
 def test_paper_trajectory_is_clear_of_obstacles_and_consistent(
     paper_run: tuple[Path, int, str],
+    params: RobotParams,
 ) -> None:
     out, _, _ = paper_run
     header, rows = _read_csv(out / "trajectory.csv")
@@ -70,12 +69,12 @@ def test_paper_trajectory_is_clear_of_obstacles_and_consistent(
     assert data[-1, 1:5].tolist() == [final[k] for k in ("x", "y", "vx", "vy")]
     assert data[-1, 0] == summary["duration"]
     np.testing.assert_allclose(np.diff(data[:, 0]), summary["control_dt"], rtol=1e-9)
-    r = PARAMS.ball_radius
+    r = params.ball_radius
     np.testing.assert_allclose(data[:, 1:3], r * (data[:, 5:7] + data[:, 7:9]), atol=1e-12)
     np.testing.assert_allclose(data[:, 3:5], r * (data[:, 9:11] + data[:, 11:13]), atol=1e-12)
     world = load_map(Path(__file__).parents[2] / "maps" / "paper.yaml")
     union = shapely.union_all([o.shape for o in world.obstacles])
-    clearance = shapely.distance(union, shapely.points(data[:, 1:3])) - PARAMS.body_radius
+    clearance = shapely.distance(union, shapely.points(data[:, 1:3])) - params.body_radius
     assert clearance.min() > 0.0
     assert clearance.min() == pytest.approx(summary["min_clearance"], abs=1e-9)
     assert max(abs(data[:, 7]).max(), abs(data[:, 8]).max()) <= math.radians(10)
@@ -144,7 +143,9 @@ def _straight_scenario(tmp_path: Path) -> tuple[Path, Path]:
     return world, policies
 
 
-def test_recorded_trajectory_obeys_the_body_equation_of_motion(tmp_path: Path) -> None:
+def test_recorded_trajectory_obeys_the_body_equation_of_motion(
+    tmp_path: Path, params: RobotParams
+) -> None:
     """Along x the body's Lagrange equation reads d/dt p_phi = dL/dphi with
     p_phi = (alpha + beta cos phi) dtheta + (alpha + gamma + 2 beta cos phi) dphi and
     dL/dphi = -beta sin phi (dtheta dphi + dphi^2) + m_b g l sin phi (IJRR 2014, Eqs. 1-5):
@@ -162,8 +163,8 @@ def test_recorded_trajectory_obeys_the_body_equation_of_motion(tmp_path: Path) -
     data = np.array([[float(row[i]) for i in range(17)] for row in rows])
     t, ph, dth, dph, tau = (data[:, col[c]] for c in ("t", "phi_x", "dtheta_x", "dphi_x", "tau_x"))
     assert np.abs(data[:, col["phi_y"]]).max() < 1e-12
-    alpha, beta, gamma = PlanarBallbot(PARAMS).constants
-    mb_g_l = PARAMS.body_mass * PARAMS.gravity * PARAMS.com_height
+    alpha, beta, gamma = PlanarBallbot(params).constants
+    mb_g_l = params.body_mass * params.gravity * params.com_height
     p_phi = (alpha + beta * np.cos(ph)) * dth + (alpha + gamma + 2 * beta * np.cos(ph)) * dph
     force = -beta * np.sin(ph) * (dth * dph + dph**2) + mb_g_l * np.sin(ph)
     p_theta = alpha * dth + (alpha + beta * np.cos(ph)) * dph
@@ -176,7 +177,7 @@ def test_recorded_trajectory_obeys_the_body_equation_of_motion(tmp_path: Path) -
         assert change == pytest.approx(integral, abs=2e-5)
         # tau is held over each step (zero-order hold): a left Riemann sum is exact for it.
         assert p_theta[start + window] - p_theta[start] == pytest.approx(
-            np.sum(tau[start : start + window]) * PARAMS.control_dt, abs=1e-9
+            np.sum(tau[start : start + window]) * params.control_dt, abs=1e-9
         )
     # A wrong constant would break it: the body's inertia matters to the balance.
     wrong = (alpha + gamma * 1.1 + 2 * beta * np.cos(ph)) * dph + (alpha + beta * np.cos(ph)) * dth

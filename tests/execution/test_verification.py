@@ -29,9 +29,6 @@ from ballbotnav.io.files import data_path, validate
 from ballbotnav.io.scenario import load_scenario
 from ballbotnav.planning.plan import plan_navigation
 
-PARAMS = RobotParams.default()
-BOT = Ballbot(PARAMS)
-
 
 def stop(pid: str, axes: tuple[float, ...], *, x: float = 1.0, outer: float = 1.75) -> Domain:
     return Domain(
@@ -64,11 +61,11 @@ class CountingEngine(InProcessEngine):
 
 
 @pytest.mark.slow
-def test_verdicts_on_a_converging_a_failing_and_an_in_between_policy() -> None:
-    good, big = verify_domains(BOT, [GOOD, BIG], samples=30, min_rate=0.85, seed=1)
+def test_verdicts_on_a_converging_a_failing_and_an_in_between_policy(bot: Ballbot) -> None:
+    good, big = verify_domains(bot, [GOOD, BIG], samples=30, min_rate=0.85, seed=1)
     assert good.verdict == "verified" and good.converged >= 28
     assert big.verdict == "refuted" and big.upper < 0.85
-    (middle,) = verify_domains(BOT, [MIDDLE], samples=30, min_rate=0.35, seed=1)
+    (middle,) = verify_domains(bot, [MIDDLE], samples=30, min_rate=0.35, seed=1)
     assert 0.2 < middle.rate < 0.8 and middle.verdict == "undecided"
     assert middle.lower < 0.35 <= middle.upper
     for c in (good, big, middle):
@@ -78,23 +75,25 @@ def test_verdicts_on_a_converging_a_failing_and_an_in_between_policy() -> None:
 
 
 @pytest.mark.slow
-def test_leaning_samples_share_the_ball_states_and_converge_less() -> None:
-    upright = sample_states(GOOD, 40, np.random.default_rng(4), PARAMS.ball_radius, None)
+def test_leaning_samples_share_the_ball_states_and_converge_less(
+    bot: Ballbot, params: RobotParams
+) -> None:
+    upright = sample_states(GOOD, 40, np.random.default_rng(4), params.ball_radius, None)
     box = (math.radians(3), math.radians(6))
-    leaning = sample_states(GOOD, 40, np.random.default_rng(4), PARAMS.ball_radius, box)
-    r = PARAMS.ball_radius
+    leaning = sample_states(GOOD, 40, np.random.default_rng(4), params.ball_radius, box)
+    r = params.ball_radius
     assert np.allclose(external_state(leaning, r), external_state(upright, r))
     assert np.all(upright[:, [2, 3, 6, 7]] == 0)
     assert np.all(np.abs(leaning[:, 2:4]) <= box[0]) and np.all(np.abs(leaning[:, 6:8]) <= box[1])
     assert np.abs(leaning[:, 2:4]).max() > 0.8 * box[0]
-    (straight,) = verify_domains(BOT, [GOOD], samples=30, lean=None)
-    (tilted,) = verify_domains(BOT, [GOOD], samples=30, lean=(3.0, 6.0))
+    (straight,) = verify_domains(bot, [GOOD], samples=30, lean=None)
+    (tilted,) = verify_domains(bot, [GOOD], samples=30, lean=(3.0, 6.0))
     assert tilted.converged < straight.converged
 
 
 @pytest.mark.slow
-def test_auto_stops_at_the_first_look_for_a_clear_failure() -> None:
-    (big,) = verify_domains(BOT, [BIG], samples=None, max_samples=2000)
+def test_auto_stops_at_the_first_look_for_a_clear_failure(bot: Ballbot) -> None:
+    (big,) = verify_domains(bot, [BIG], samples=None, max_samples=2000)
     assert big.samples == 100 and big.verdict == "refuted"
     assert big.level == pytest.approx(1 - 0.05 / 6)
 
@@ -112,13 +111,15 @@ def test_blocks_are_cut_at_every_look() -> None:
 
 
 @pytest.mark.slow
-def test_result_is_the_sum_of_its_blocks_whatever_else_is_checked() -> None:
-    alone = verify_domains(BOT, [MIDDLE], samples=60, seed=3, block_size=50)
-    together = verify_domains(BOT, [BIG, MIDDLE], samples=60, seed=3, block_size=50)
+def test_result_is_the_sum_of_its_blocks_whatever_else_is_checked(
+    bot: Ballbot, params: RobotParams
+) -> None:
+    alone = verify_domains(bot, [MIDDLE], samples=60, seed=3, block_size=50)
+    together = verify_domains(bot, [BIG, MIDDLE], samples=60, seed=3, block_size=50)
     assert together[1] == alone[0]
     lean = (math.radians(DEFAULT_LEAN[0]), math.radians(DEFAULT_LEAN[1]))
     blocks = [
-        run_block(Block(MIDDLE, k, n, 3, lean, PARAMS, DEFAULT_OPTIONS))
+        run_block(Block(MIDDLE, k, n, 3, lean, params, DEFAULT_OPTIONS))
         for k, n in enumerate((50, 10))
     ]
     assert alone[0].converged == sum(b.converged for b in blocks)
@@ -127,20 +128,20 @@ def test_result_is_the_sum_of_its_blocks_whatever_else_is_checked() -> None:
 
 
 @pytest.mark.slow
-def test_cache_hit_miss_after_an_edit_and_corrupt_entries(tmp_path: Path) -> None:
+def test_cache_hit_miss_after_an_edit_and_corrupt_entries(tmp_path: Path, bot: Ballbot) -> None:
     cache = ResultCache(tmp_path / "cache")
     a, b = stop("A", (0.6, 0.4, 0.6, 0.45)), stop("B", (0.6, 0.4, 0.6, 0.45), x=3.0)
     first_engine = CountingEngine()
-    first = verify_domains(BOT, [a, b], samples=8, cache=cache, engine=first_engine)
+    first = verify_domains(bot, [a, b], samples=8, cache=cache, engine=first_engine)
     assert sorted(first_engine.ran) == [("A", 0), ("B", 0)]
     # Hit: nothing runs, same result.
     again = CountingEngine()
-    assert verify_domains(BOT, [a, b], samples=8, cache=cache, engine=again) == first
+    assert verify_domains(bot, [a, b], samples=8, cache=cache, engine=again) == first
     assert again.ran == []
     # Edit one policy: only it is recomputed.
     edited = stop("B", (0.6, 0.4, 0.6, 0.5), x=3.0)
     after_edit = CountingEngine()
-    third = verify_domains(BOT, [a, edited], samples=8, cache=cache, engine=after_edit)
+    third = verify_domains(bot, [a, edited], samples=8, cache=cache, engine=after_edit)
     assert after_edit.ran == [("B", 0)] and third[0] == first[0]
     # Corrupt every entry in two ways: a flipped digit, a truncated file.
     entries = sorted((tmp_path / "cache").rglob("*.json"))
@@ -150,13 +151,13 @@ def test_cache_hit_miss_after_an_edit_and_corrupt_entries(tmp_path: Path) -> Non
     entries[1].write_text(entries[1].read_text()[: len(text) // 2])
     entries[2].write_text("")
     recomputed = CountingEngine()
-    assert verify_domains(BOT, [a, b], samples=8, cache=cache, engine=recomputed) == first
-    assert verify_domains(BOT, [a, edited], samples=8, cache=cache) == third
+    assert verify_domains(bot, [a, b], samples=8, cache=cache, engine=recomputed) == first
+    assert verify_domains(bot, [a, edited], samples=8, cache=cache) == third
     assert len(recomputed.ran) == 2  # both of [a, b] came from corrupt entries
 
 
-def test_certificate_of_a_sequence() -> None:
-    checks = {c.id: c for c in verify_domains(BOT, [GOOD, BIG], samples=5)}
+def test_certificate_of_a_sequence(bot: Ballbot) -> None:
+    checks = {c.id: c for c in verify_domains(bot, [GOOD, BIG], samples=5)}
     cert = certify_sequence(["GOOD", "BIG"], checks, 0.95)
     counts = [(c.converged, c.samples, c.level) for c in checks.values()]
     assert cert.lower == sequence_certificate(counts) == 0.0  # BIG fails

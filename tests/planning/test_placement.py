@@ -197,19 +197,16 @@ def test_a_policy_that_never_passes_is_reported(monkeypatch):
 
 
 @pytest.mark.slow
-def test_verification_measures_every_policy_and_says_so():
+def test_verification_measures_every_policy_and_says_so(bot):
     placement = place(bundled("doorway"), verify=8, seed=1)
     report = placement.report
     assert report.samples == 8 and report.worst is not None and report.worst.samples == 8
     assert report.worst.rate >= 0.95 or report.rounds > 1
     assert f"({report.worst.converged}/8, {report.worst.id})" in placement.to_yaml()
     # The numbers are check-domains' own: the same streams, bounds and verdicts.
-    from ballbotnav.dynamics.model import Ballbot
-    from ballbotnav.dynamics.params import RobotParams
     from ballbotnav.execution.convergence import verify_domains
 
     domains = [Domain.from_policy(p) for p in placement.policies]
-    bot = Ballbot(RobotParams.default())
     checks = verify_domains(bot, domains, samples=8, seed=1, lean=None)
     assert [(c.id, c.converged, c.lower, c.verdict) for c in checks] == [
         (v.id, v.converged, v.lower, v.status) for v in report.verdicts
