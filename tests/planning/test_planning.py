@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ballbotnav.control import shape_planner
+from ballbotnav.control import shape_planner as shape_planner_module
 from ballbotnav.control.bezier import (
     BezierTrajectory,
     Constraint,
@@ -20,11 +20,15 @@ from ballbotnav.control.bezier import (
     trajectory_cost,
 )
 from ballbotnav.control.shape_planner import ShapePlanner
-from ballbotnav.dynamics.model import Ballbot, PlanarBallbot, RobotParams
+from ballbotnav.dynamics.model import PlanarBallbot, RobotParams
 
-PARAMS = RobotParams.default()
-PLANNER = ShapePlanner(Ballbot(PARAMS))
-R = PARAMS.ball_radius
+
+@pytest.fixture(scope="module")
+def lean_map(shape_planner: ShapePlanner, params: RobotParams) -> np.ndarray:
+    """The default robot's steady lean per unit of ball acceleration (2, 2): ``K_hat_qx / r``
+    (Eq. 13), the ``lean_of_acceleration`` of the trajectory planner."""
+    return shape_planner.k_hat() / params.ball_radius
+
 
 vec = st.tuples(st.floats(-2, 2), st.floats(-2, 2))
 
@@ -95,12 +99,13 @@ def test_cost_is_the_summed_area_objective() -> None:
     assert dense[0] == pytest.approx(manual, rel=1e-5)
 
 
-def test_duration_minimizes_cost_subject_to_lean_limit() -> None:
+def test_duration_minimizes_cost_subject_to_lean_limit(
+    params: RobotParams, lean_map: np.ndarray
+) -> None:
     start, goal = np.zeros((2, 4, 2)), np.zeros((2, 4, 2))
     goal[:, 0] = [[3.0, 3.0], [0.5, 0.0]]
-    lean_map = PLANNER.k_hat() / R
     traj, feasible = plan_trajectories(
-        start, goal, lean_of_acceleration=lean_map, lean_limit=PARAMS.lean_limit
+        start, goal, lean_of_acceleration=lean_map, lean_limit=params.lean_limit
     )
     assert feasible.all()
     s = np.linspace(0, 1, 201)
@@ -108,14 +113,14 @@ def test_duration_minimizes_cost_subject_to_lean_limit() -> None:
         T = traj.duration[b]
         d = traj.evaluate(s * T, order=3)[b]
         lean = np.linalg.norm(d[:, 2] @ lean_map.T, axis=-1).max()
-        assert lean <= PARAMS.lean_limit * 1.01
+        assert lean <= params.lean_limit * 1.01
         # No feasible duration nearby is cheaper.
         for factor in (0.97, 1.03, 1.2):
             Tn = np.array([T * factor])
             alt = BezierTrajectory(control_points(start[b : b + 1], goal[b : b + 1], Tn), Tn)
             da = alt.evaluate(s * Tn, order=3)
             lean_alt = np.linalg.norm(da[0, :, 2] @ lean_map.T, axis=-1).max()
-            if lean_alt <= PARAMS.lean_limit:
+            if lean_alt <= params.lean_limit:
                 assert (
                     trajectory_cost(da, goal[b : b + 1, 0], Tn)[0]
                     >= trajectory_cost(d[None], goal[b : b + 1, 0], np.array([T]))[0] * 0.999
@@ -124,25 +129,23 @@ def test_duration_minimizes_cost_subject_to_lean_limit() -> None:
     assert traj.duration[0] > traj.duration[1]
 
 
-def test_constraint_callback_restricts_the_duration() -> None:
+def test_constraint_callback_restricts_the_duration(lean_map: np.ndarray) -> None:
     start, goal = np.zeros((1, 4, 2)), np.zeros((1, 4, 2))
     goal[0, 0] = [2.0, 0.0]
-    free, _ = plan_trajectories(
-        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0
-    )
+    free, _ = plan_trajectories(start, goal, lean_of_acceleration=lean_map, lean_limit=1.0)
 
     def slow(derivs: np.ndarray) -> np.ndarray:
         return np.maximum(np.abs(derivs[..., 1, 0]).max(axis=-1) - 0.2, 0.0)
 
     limited, ok = plan_trajectories(
-        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=slow
+        start, goal, lean_of_acceleration=lean_map, lean_limit=1.0, constraint=slow
     )
     assert ok.all() and limited.duration[0] > free.duration[0]
     peak = np.abs(limited.evaluate(np.linspace(0, limited.duration[0], 400), 1)[0, :, 1, 0]).max()
     assert peak <= 0.2
 
 
-def test_without_a_feasible_duration_the_plan_strays_least() -> None:
+def test_without_a_feasible_duration_the_plan_strays_least(lean_map: np.ndarray) -> None:
     """A constraint no candidate meets: the duration of least violation is taken, and the
     plan is reported infeasible."""
     start, goal = np.zeros((2, 4, 2)), np.zeros((2, 4, 2))
@@ -157,7 +160,7 @@ def test_without_a_feasible_duration_the_plan_strays_least() -> None:
         return np.abs(peak - target) + 1e-3
 
     traj, feasible = plan_trajectories(
-        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=stray
+        start, goal, lean_of_acceleration=lean_map, lean_limit=1.0, constraint=stray
     )
     assert not feasible.any()
     np.testing.assert_allclose(traj.duration, wanted, rtol=0.01)
@@ -185,7 +188,7 @@ def _reverse_index(derivs: np.ndarray) -> np.ndarray:
     return np.broadcast_to(100.0 - np.arange(derivs.shape[1]), derivs.shape[:2])
 
 
-def test_huge_violations_still_pick_the_least_violating_duration() -> None:
+def test_huge_violations_still_pick_the_least_violating_duration(lean_map: np.ndarray) -> None:
     """Violations of any size rank by size: none saturates into a tie."""
     start, goal, distance = _rest_to_rest([[2.0, 0.0], [0.0, 1.0]])
     wanted = np.array([7.3, 12.0])
@@ -195,7 +198,7 @@ def test_huge_violations_still_pick_the_least_violating_duration() -> None:
         return 1e6 * np.abs(T - wanted[:, None]) + 1e3
 
     traj, feasible = plan_trajectories(
-        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=far
+        start, goal, lean_of_acceleration=lean_map, lean_limit=1.0, constraint=far
     )
     assert not feasible.any()
     np.testing.assert_allclose(traj.duration, wanted, rtol=0.01)
@@ -204,7 +207,7 @@ def test_huge_violations_still_pick_the_least_violating_duration() -> None:
     traj, feasible = plan_trajectories(
         start,
         goal,
-        lean_of_acceleration=PLANNER.k_hat() / R,
+        lean_of_acceleration=lean_map,
         lean_limit=1.0,
         constraint=_reverse_index,
     )
@@ -212,7 +215,7 @@ def test_huge_violations_still_pick_the_least_violating_duration() -> None:
     np.testing.assert_array_equal(traj.duration, 60.0)
 
 
-def test_a_nan_violation_is_never_chosen_over_a_number() -> None:
+def test_a_nan_violation_is_never_chosen_over_a_number(lean_map: np.ndarray) -> None:
     start, goal, distance = _rest_to_rest([[2.0, 0.0], [0.0, 1.0]])
 
     def patchy(derivs: np.ndarray) -> np.ndarray:
@@ -224,7 +227,7 @@ def test_a_nan_violation_is_never_chosen_over_a_number() -> None:
         return np.stack([row0, row1])
 
     traj, feasible = plan_trajectories(
-        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=1.0, constraint=patchy
+        start, goal, lean_of_acceleration=lean_map, lean_limit=1.0, constraint=patchy
     )
     np.testing.assert_array_equal(feasible, [False, True])
     assert 20.0 <= traj.duration[0] <= 20.0 * 1.02  # within a step of the refined grid
@@ -242,13 +245,16 @@ def test_a_nan_violation_is_never_chosen_over_a_number() -> None:
     ],
 )
 def test_every_returned_duration_lies_within_the_range(
-    duration_range: tuple[float, float], lean_limit: float, constraint: Constraint | None
+    duration_range: tuple[float, float],
+    lean_limit: float,
+    constraint: Constraint | None,
+    lean_map: np.ndarray,
 ) -> None:
     start, goal, _ = _rest_to_rest([[2.0, 0.0], [0.0, 0.01], [-3.0, 4.0]])
     traj, _ = plan_trajectories(
         start,
         goal,
-        lean_of_acceleration=PLANNER.k_hat() / R,
+        lean_of_acceleration=lean_map,
         lean_limit=lean_limit,
         constraint=constraint,
         duration_range=duration_range,
@@ -270,21 +276,23 @@ def test_sampled_derivatives_agree_with_evaluate() -> None:
     np.testing.assert_allclose(fast[1, 2, :, 0], _bernstein(points[1, 2], s), atol=1e-12)
 
 
-def test_k_hat_matches_the_planar_closed_form() -> None:
+def test_k_hat_matches_the_planar_closed_form(
+    params: RobotParams, shape_planner: ShapePlanner
+) -> None:
     """Eq. 12-13, planar: a steady lean phi gives thetadd = beta g phi / (r (alpha + beta))."""
-    alpha, beta, _ = PlanarBallbot(PARAMS).constants
-    k_qs = beta * PARAMS.gravity / (PARAMS.ball_radius * (alpha + beta))
-    np.testing.assert_allclose(PLANNER.k_hat(), np.eye(2) / k_qs, rtol=1e-6)
+    alpha, beta, _ = PlanarBallbot(params).constants
+    k_qs = beta * params.gravity / (params.ball_radius * (alpha + beta))
+    np.testing.assert_allclose(shape_planner.k_hat(), np.eye(2) / k_qs, rtol=1e-6)
 
 
-def test_gamma_satisfies_the_dynamic_constraint() -> None:
+def test_gamma_satisfies_the_dynamic_constraint(shape_planner: ShapePlanner) -> None:
     """Eq. 9 is the shape rows of Eq. 5 solved for the external acceleration."""
     rng = np.random.default_rng(4)
     qs, qds, qdds = rng.normal(size=(3, 10, 2)) * [[0.2], [1.0], [2.0]][0]
-    acc_x = PLANNER.gamma(qs, qds, qdds)
+    acc_x = shape_planner.gamma(qs, qds, qdds)
     q = np.concatenate([np.zeros_like(qs), qs], axis=-1)
     qd = np.concatenate([np.zeros_like(qs), qds], axis=-1)
-    bot = PLANNER.bot
+    bot = shape_planner.bot
     shape_rows = (
         np.einsum("nij,nj->ni", bot.mass_matrix(q)[:, 2:, :], np.concatenate([acc_x, qdds], -1))
         + bot.bias(q, qd)[:, 2:]
@@ -292,44 +300,50 @@ def test_gamma_satisfies_the_dynamic_constraint() -> None:
     np.testing.assert_allclose(shape_rows, 0.0, atol=1e-10)
 
 
-def _diagonal_profile() -> tuple[np.ndarray, ...]:
+def _diagonal_profile(planner: ShapePlanner) -> tuple[np.ndarray, ...]:
+    params = planner.bot.params
+    r = params.ball_radius
     start, goal = np.zeros((1, 4, 2)), np.zeros((1, 4, 2))
     goal[0, 0] = [2.0, 1.0]
     traj, _ = plan_trajectories(
-        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=PARAMS.lean_limit
+        start, goal, lean_of_acceleration=planner.k_hat() / r, lean_limit=params.lean_limit
     )
-    d = traj.evaluate(np.linspace(0, traj.duration[0], 101), order=4) / R
+    d = traj.evaluate(np.linspace(0, traj.duration[0], 101), order=4) / r
     return d[..., 2, :], d[..., 3, :], d[..., 4, :]
 
 
-def test_optimal_gain_beats_k_hat_on_a_non_constant_acceleration() -> None:
-    acc, jerk, snap = _diagonal_profile()
-    k_hat = PLANNER.k_hat()[None]
-    k_opt = PLANNER.optimal_gain(acc, jerk, snap)
-    err_hat = np.sum(PLANNER.residual(k_hat, acc, jerk, snap) ** 2)
-    err_opt = np.sum(PLANNER.residual(k_opt, acc, jerk, snap) ** 2)
+def test_optimal_gain_beats_k_hat_on_a_non_constant_acceleration(
+    shape_planner: ShapePlanner,
+) -> None:
+    acc, jerk, snap = _diagonal_profile(shape_planner)
+    k_hat = shape_planner.k_hat()[None]
+    k_opt = shape_planner.optimal_gain(acc, jerk, snap)
+    err_hat = np.sum(shape_planner.residual(k_hat, acc, jerk, snap) ** 2)
+    err_opt = np.sum(shape_planner.residual(k_opt, acc, jerk, snap) ** 2)
     assert err_opt < 0.8 * err_hat
 
 
-def test_k_hat_is_optimal_for_a_constant_acceleration() -> None:
+def test_k_hat_is_optimal_for_a_constant_acceleration(shape_planner: ShapePlanner) -> None:
     acc = np.full((1, 50, 2), [0.4, -0.2])
     zero = np.zeros_like(acc)
-    k_opt = PLANNER.optimal_gain(acc, zero, zero)
-    np.testing.assert_allclose(k_opt, PLANNER.k_hat()[None], rtol=2e-3, atol=1e-6)
+    k_opt = shape_planner.optimal_gain(acc, zero, zero)
+    np.testing.assert_allclose(k_opt, shape_planner.k_hat()[None], rtol=2e-3, atol=1e-6)
 
 
-def test_optimal_gain_is_the_least_squares_minimizer_scipy_finds() -> None:
+def test_optimal_gain_is_the_least_squares_minimizer_scipy_finds(
+    shape_planner: ShapePlanner,
+) -> None:
     """The batched Levenberg-Marquardt fit against an independent solver on Eq. 11."""
     from scipy.optimize import least_squares
 
-    acc, jerk, snap = _diagonal_profile()
-    k_opt = PLANNER.optimal_gain(acc, jerk, snap)
-    scale = float(np.abs(PLANNER.k_hat()).max())
-    x0 = PLANNER.k_hat().ravel() / scale
+    acc, jerk, snap = _diagonal_profile(shape_planner)
+    k_opt = shape_planner.optimal_gain(acc, jerk, snap)
+    scale = float(np.abs(shape_planner.k_hat()).max())
+    x0 = shape_planner.k_hat().ravel() / scale
     weight = 1e-3 * np.linalg.norm(acc)
 
     def fun(x: np.ndarray) -> np.ndarray:
-        fit = PLANNER.residual(x.reshape(1, 2, 2) * scale, acc, jerk, snap).ravel()
+        fit = shape_planner.residual(x.reshape(1, 2, 2) * scale, acc, jerk, snap).ravel()
         return np.concatenate([fit, weight * (x - x0)])
 
     ref = least_squares(fun, x0, xtol=1e-12, ftol=1e-12, gtol=1e-12).x
@@ -338,56 +352,63 @@ def test_optimal_gain_is_the_least_squares_minimizer_scipy_finds() -> None:
     np.testing.assert_allclose(ours, ref, atol=1e-4 * np.abs(ref).max())
 
 
-def test_batched_gain_equals_individual_gains() -> None:
-    acc, jerk, snap = _diagonal_profile()
-    batch = PLANNER.optimal_gain(
+def test_batched_gain_equals_individual_gains(shape_planner: ShapePlanner) -> None:
+    acc, jerk, snap = _diagonal_profile(shape_planner)
+    batch = shape_planner.optimal_gain(
         np.concatenate([acc, 0.5 * acc]),
         np.concatenate([jerk, 0.5 * jerk]),
         np.concatenate([snap, 0.5 * snap]),
     )
     np.testing.assert_allclose(
-        batch[0], PLANNER.optimal_gain(acc, jerk, snap)[0], rtol=1e-3, atol=5e-6
+        batch[0], shape_planner.optimal_gain(acc, jerk, snap)[0], rtol=1e-3, atol=5e-6
     )
     np.testing.assert_allclose(
-        batch[1], PLANNER.optimal_gain(0.5 * acc, 0.5 * jerk, 0.5 * snap)[0], rtol=1e-3, atol=5e-6
+        batch[1],
+        shape_planner.optimal_gain(0.5 * acc, 0.5 * jerk, 0.5 * snap)[0],
+        rtol=1e-3,
+        atol=5e-6,
     )
 
 
 def _profiles(
-    goals: list[list[float]], start_velocities: list[list[float]]
+    planner: ShapePlanner, goals: list[list[float]], start_velocities: list[list[float]]
 ) -> tuple[np.ndarray, ...]:
-    """Desired rolling-angle derivatives (B, 101, 2) of lean-limited moves from the origin."""
+    """Desired rolling-angle derivatives (B, 101, 2) of lean-limited moves from the origin of
+    the planner's robot."""
+    params = planner.bot.params
+    r = params.ball_radius
     start, goal = np.zeros((len(goals), 4, 2)), np.zeros((len(goals), 4, 2))
     goal[:, 0], start[:, 1] = goals, start_velocities
     traj, _ = plan_trajectories(
-        start, goal, lean_of_acceleration=PLANNER.k_hat() / R, lean_limit=PARAMS.lean_limit
+        start, goal, lean_of_acceleration=planner.k_hat() / r, lean_limit=params.lean_limit
     )
     t = np.linspace(0.0, 1.0, 101)[None, :] * traj.duration[:, None]
-    d = traj.evaluate(t, order=4) / R
+    d = traj.evaluate(t, order=4) / r
     return d[..., 2, :], d[..., 3, :], d[..., 4, :]
 
 
-def test_a_gain_does_not_depend_on_the_rest_of_the_batch() -> None:
+def test_a_gain_does_not_depend_on_the_rest_of_the_batch(shape_planner: ShapePlanner) -> None:
     """Each trajectory's fit stops on its own, so batching changes no bit of its K."""
     acc, jerk, snap = _profiles(
+        shape_planner,
         [[2.0, 1.0], [0.3, -1.5], [-1.0, 0.2], [0.0, 0.5]],
         [[0.0, 0.0], [0.4, 0.1], [0.0, 0.0], [-0.2, 0.3]],
     )
-    batch = PLANNER.optimal_gain(acc, jerk, snap)
+    batch = shape_planner.optimal_gain(acc, jerk, snap)
     for b in range(acc.shape[0]):
-        alone = PLANNER.optimal_gain(acc[b : b + 1], jerk[b : b + 1], snap[b : b + 1])[0]
+        alone = shape_planner.optimal_gain(acc[b : b + 1], jerk[b : b + 1], snap[b : b + 1])[0]
         np.testing.assert_allclose(batch[b], alone, rtol=1e-15, atol=0.0)
 
 
 def test_an_unfinished_fit_is_reported(
-    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture, shape_planner: ShapePlanner
 ) -> None:
-    acc, jerk, snap = _diagonal_profile()
-    with caplog.at_level(logging.WARNING, logger=shape_planner.__name__):
-        PLANNER.optimal_gain(acc, jerk, snap)
+    acc, jerk, snap = _diagonal_profile(shape_planner)
+    with caplog.at_level(logging.WARNING, logger=shape_planner_module.__name__):
+        shape_planner.optimal_gain(acc, jerk, snap)
     assert not caplog.records
-    monkeypatch.setattr(shape_planner, "_LM_ITERATIONS", 1)
-    with caplog.at_level(logging.WARNING, logger=shape_planner.__name__):
-        PLANNER.optimal_gain(acc, jerk, snap)
+    monkeypatch.setattr(shape_planner_module, "_LM_ITERATIONS", 1)
+    with caplog.at_level(logging.WARNING, logger=shape_planner_module.__name__):
+        shape_planner.optimal_gain(acc, jerk, snap)
     assert [r.levelno for r in caplog.records] == [logging.WARNING]
     assert "1 of 1 trajectories not converged" in caplog.records[0].getMessage()
