@@ -8,7 +8,6 @@ import math
 import numpy as np
 
 from ballbotnav.dynamics.model import Ballbot
-from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.convergence import DEFAULT_LEAN, check_convergence
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.files import data_path
@@ -16,7 +15,7 @@ from ballbotnav.io.maps import load_map
 from ballbotnav.planning.placement import place
 
 
-def test_the_placed_goal_stop_converges_from_leaning_entries() -> None:
+def test_the_placed_goal_stop_converges_from_leaning_entries(bot: Ballbot) -> None:
     """With the flow shape's outer scale (1.75) the doorway's goal stop converged in 1881 of
     2000 leaning runs (0.94, below the 0.95 check-domains requires); a stop must brake from
     the exit speed while the lean settles, and needs the wider D' the bundled paper stops
@@ -24,7 +23,6 @@ def test_the_placed_goal_stop_converges_from_leaning_entries() -> None:
     placement = place(load_map(data_path("maps", "doorway.yaml")), verify=0)
     stops = [p for p in placement.policies if p.kind == "stop"]
     assert stops and all(p.outer_scale > 1.75 for p in stops)
-    bot = Ballbot(RobotParams.default())
     lean = (math.radians(DEFAULT_LEAN[0]), math.radians(DEFAULT_LEAN[1]))
     check = check_convergence(
         bot, Domain.from_policy(stops[-1]), 300, np.random.default_rng(3), lean=lean
