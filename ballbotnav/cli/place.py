@@ -36,10 +36,15 @@ def describe_placement(placement: Placement) -> list[str]:
     if r.worst is not None:
         w = r.worst
         verified = sum(v.status == "verified" for v in r.verdicts)
+        rest = (
+            ""
+            if verified == len(r.verdicts)
+            else " (the rest undecided: check-domains --samples auto decides them)"
+        )
         lines.append(
             f"checked with {r.samples} samples each in {r.rounds} round(s): worst "
-            f"{w.id} {w.converged}/{w.samples}; {verified} of {len(r.verdicts)} verified at 95 % "
-            "(the rest undecided: check-domains --samples auto decides them)"
+            f"{w.id} {w.converged}/{w.samples}; {verified} of {len(r.verdicts)} verified at "
+            f"95 %{rest}"
         )
     return lines
 

@@ -342,10 +342,16 @@ def place(
     report = _report(world, space, path, chain, verdicts, verify, rounds, seed, (gap, where))
     placement = Placement(tuple(k.spec for k in chain), report, space, roadmap, path)
     if report.unverified:
+        faster = (
+            f"; the shapes are measured at {DEFAULT_SPEED:g} m/s, a slower exit speed "
+            "converges more often"
+            if top > DEFAULT_SPEED
+            else ""
+        )
         raise PlacementError(
             "unverified",
             f"{len(report.unverified)} placed policies could not be verified after {rounds} "
-            f"rounds ({_verdicts_text(verdicts)}), and the route needs each of them",
+            f"rounds ({_verdicts_text(verdicts)}), and the route needs each of them{faster}",
             None,
         )
     return placement

@@ -222,3 +222,39 @@ def test_a_start_too_close_to_a_wall_for_any_start_domain_is_said_so():
     assert info.value.reason == "start-blocked" and info.value.where == (0.4, 2.0)
     assert "no start policy fits at the start (0.40, 2.00)" in str(info.value)
     assert place(box_map([], start=(0.6, 2.0)), verify=0).report.count > 1
+
+
+@pytest.mark.parametrize("speed, hinted", [(None, False), (0.5, True)])
+def test_an_unverified_placement_faster_than_the_measured_shapes_says_so(
+    monkeypatch, speed, hinted
+):
+    """Above the 0.35 m/s the shapes are measured at, the failure says a slower exit speed
+    converges more often (at 0.5 m/s the doorway's flows converge in 0.85-0.93 of runs)."""
+    from ballbotnav.planning import placement as module
+    from ballbotnav.planning import placement_verify
+
+    def never(bot, domain, samples, seed):
+        return placement_verify.Verdict(domain.id, domain.id != "G", samples, samples)
+
+    monkeypatch.setattr(module, "verdict", never)
+    with pytest.raises(PlacementError) as info:
+        place(bundled("doorway"), speed=speed, verify=2)
+    assert info.value.reason == "unverified"
+    assert ("a slower exit speed converges more often" in str(info.value)) == hinted
+
+
+@pytest.mark.parametrize("statuses", [("verified",), ("verified", "undecided")])
+def test_the_summary_mentions_undecided_policies_only_when_there_are_some(monkeypatch, statuses):
+    from ballbotnav.cli.place import describe_placement
+    from ballbotnav.planning import placement as module
+    from ballbotnav.planning import placement_verify
+
+    ids = iter(range(10**6))
+
+    def judged(bot, domain, samples, seed):
+        status = statuses[next(ids) % len(statuses)]
+        return placement_verify.Verdict(domain.id, True, samples, samples, status=status)
+
+    monkeypatch.setattr(module, "verdict", judged)
+    text = "\n".join(describe_placement(place(bundled("doorway"), verify=2)))
+    assert ("the rest undecided" in text) == ("undecided" in statuses)
