@@ -32,15 +32,6 @@ __all__ = ["simulate_command"]
 
 MAX_EVERY = 10**9
 """The largest ``--every`` (anything larger keeps the first step only, as this does)."""
-MEMORY_BUDGET = 2**30
-"""Bytes of recording a run may need (estimated up front; a longer run is refused)."""
-_BYTES_PER_STEP = 1600
-"""Peak memory of the executor's recording per control step, while the run goes (measured
-with tracemalloc on the paper run: 1.56 kB)."""
-_BYTES_KEPT_PER_STEP = 150
-"""Memory the recording keeps per control step once the run is over (measured: 140 B)."""
-_BYTES_PER_ROW = 1700
-"""Peak memory per ``trajectory.csv`` row while the file is made (measured: 1.68 kB)."""
 
 
 class _Numbers(click.ParamType):
@@ -263,18 +254,19 @@ def _scenario_paths(map_path: str | None, policies_path: str | None) -> tuple[st
 
 
 def _check_cost(duration: float, every: int, robot: RobotParams) -> None:
-    """Refuse, before any work, a run whose recording would not fit in
-    :data:`MEMORY_BUDGET`, saying what it would cost and how to shorten it."""
-    steps = math.ceil(duration / robot.control_dt)
-    per_step = max(_BYTES_PER_STEP, _BYTES_KEPT_PER_STEP + _BYTES_PER_ROW / every)
-    need = steps * per_step
+    """Refuse, before any work, a run whose recording and trajectory file would not fit in
+    the memory budget (:class:`~ballbotnav.execution.cost.RunCost`), saying what it would
+    cost and how to shorten it."""
+    from ballbotnav.execution.cost import MEMORY_BUDGET, RunCost
+
+    cost = RunCost(duration, robot.control_rate)
+    need = cost.simulation_memory(every)
     if need <= MEMORY_BUDGET:
         return
-    longest = MEMORY_BUDGET // per_step * robot.control_dt
     raise click.BadParameter(
-        f"{duration:g} s at {1 / robot.control_dt:g} Hz is {steps:.3g} control steps, about "
-        f"{need / 2**30:.3g} GiB of recording (at most {MEMORY_BUDGET / 2**30:g} GiB): give a "
-        f"--duration of at most {longest:.4g} s"
+        f"{cost}, about {need / 2**30:.3g} GiB of recording (at most "
+        f"{MEMORY_BUDGET / 2**30:g} GiB): give a --duration of at most "
+        f"{cost.longest_simulation(every):.4g} s"
         + ("" if every > 1 else " (a little more with --every N)"),
         param_hint="'--duration'",
     )

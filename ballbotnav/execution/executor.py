@@ -48,8 +48,8 @@ import shapely
 from ballbotnav.control.controllers import Reference, StepLog, control_gains
 from ballbotnav.control.policy import PolicyPlanner, goal_boundary
 from ballbotnav.dynamics.model import Ballbot, external_state
-from ballbotnav.errors import InputError, Problem
 from ballbotnav.execution import loop
+from ballbotnav.execution.cost import RunCost
 from ballbotnav.execution.disturbances import Push, SensorNoise
 from ballbotnav.execution.events import Event, Recover, Replan, Switch, Wait
 from ballbotnav.execution.modes import Action, Ask, Mode, Outcome, Trigger, transition
@@ -57,8 +57,6 @@ from ballbotnav.geometry.domains import Domain, DomainArrays
 from ballbotnav.geometry.world import MapTarget, Obstacle, ObstacleGeometry
 
 __all__ = [
-    "MAX_RECORDED_STEPS",
-    "MAX_ROBOT_STEPS",
     "OUTCOMES",
     "BlockingReplanner",
     "Execution",
@@ -70,11 +68,6 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 OUTCOMES = ("reached", "timeout", "fell", "collision", "lost", "diverged", "no-plan")
-MAX_RECORDED_STEPS = 2_000_000
-"""Most control steps a recorded run may take (136 bytes each: about 270 MB)."""
-MAX_ROBOT_STEPS = 1_000_000_000
-"""Most robot control steps (robots x steps) a run may take: about a quarter of an hour."""
-_RECORD_BYTES = 136  # per recorded step: state, torque, desired lean, reference, policy
 _PROGRESS_EVERY = 250  # steps between progress reports
 _CHUNK = 512  # steps of sensor noise drawn at once (and most steps per compiled call)
 _TRACK_SAMPLES = 16  # points of a planned stop checked against moving obstacles
@@ -237,8 +230,8 @@ def execute(
     Raises
     ------
     InputError
-        On ``duration``, when the run would take over :data:`MAX_ROBOT_STEPS` or record over
-        :data:`MAX_RECORDED_STEPS` steps.
+        On ``duration``, when the run would take more robot-steps or record more steps than
+        :class:`~ballbotnav.execution.cost.RunCost` allows.
     """
     options = options or ExecutionOptions()
     if sensor_noise is not None and rng is None:
@@ -246,7 +239,7 @@ def execute(
     start = np.ascontiguousarray(np.atleast_2d(np.asarray(start, float)))
     if pushes is not None and len(pushes) != len(start):
         raise ValueError(f"pushes must list the pushes of each of the {len(start)} robots")
-    _check_cost(bot, options.duration, len(start), record)
+    RunCost(options.duration, bot.params.control_rate, len(start)).check_execution(record)
     run = _Run(
         bot,
         sequence,
@@ -260,24 +253,6 @@ def execute(
     run.start()
     run.loop(record, progress)
     return run.result(record)
-
-
-def _check_cost(bot: Ballbot, duration: float, robots: int, record: bool) -> None:
-    """Refuse up front a run that would take too long or record too much (issue: a
-    ``duration`` of years, or a ``control.rate`` at its maximum)."""
-    rate = bot.params.control_rate
-    steps = math.ceil(duration * rate)
-    cost = f"{duration:g} s at {rate:g} Hz is {steps:.3g} control steps"
-    if steps * robots > MAX_ROBOT_STEPS:
-        total = f"{cost} for each of {robots} robots" if robots > 1 else cost
-        raise InputError([Problem("execution", "duration", f"{total}, more than the "
-                                  f"{MAX_ROBOT_STEPS:.0e} a run may take: shorten the duration "
-                                  "or lower control.rate")])  # fmt: skip
-    if record and steps * robots > MAX_RECORDED_STEPS:
-        size = steps * robots * _RECORD_BYTES / 1e6
-        raise InputError([Problem("execution", "duration", f"{cost} ({size:.3g} MB recorded), "
-                                  f"more than the {MAX_RECORDED_STEPS:.0e} a recorded run may "
-                                  "take: shorten the duration or lower control.rate")])  # fmt: skip
 
 
 @dataclass(frozen=True)
