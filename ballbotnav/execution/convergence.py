@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections import deque
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -222,27 +223,44 @@ def _merge(results: Sequence[BlockResult]) -> BlockResult:
 
 
 class _Runner:
-    """Runs blocks through an engine, reading and filling the cache."""
+    """Runs blocks through an engine, reading and filling the cache: a cached block is done
+    at once, the others as the engine finishes them."""
 
     def __init__(self, engine: Engine, cache: ResultCache | None, progress: Progress | None):
         self.engine, self.cache, self.progress = engine, cache, progress
-        self.done = self.total = 0
+        self.done = self.total = self.pending = 0
+        self.ready: deque[tuple[Block, BlockResult]] = deque()
+        self.keys: dict[Block, str] = {}
 
-    def run(self, blocks: Sequence[Block]) -> list[BlockResult]:
+    def submit(self, blocks: Sequence[Block]) -> None:
+        """Queue ``blocks`` (their results come out of :meth:`completed`)."""
         self.total += len(blocks)
-        results: list[BlockResult | None] = [None] * len(blocks)
-        keys = [cache_key("convergence-block", b.key_fields()) for b in blocks]
-        for k, key in enumerate(keys):
-            results[k] = self._cached(key)
-            if results[k] is not None:
-                self._tick()
-        todo = [k for k, r in enumerate(results) if r is None]
-        for i, result in self.engine.run(run_block, [blocks[k] for k in todo]):
-            results[todo[i]] = result
-            if self.cache is not None:
-                self.cache.put(keys[todo[i]], result.to_document())
-            self._tick()
-        return [r for r in results if r is not None]
+        todo = []
+        for block in blocks:
+            key = cache_key("convergence-block", block.key_fields())
+            cached = self._cached(key)
+            if cached is None:
+                self.keys[block] = key
+                todo.append(block)
+            else:
+                self.ready.append((block, cached))
+        if todo:
+            self.pending += len(todo)
+            self.engine.submit(run_block, todo)
+
+    def completed(self) -> Iterator[tuple[Block, BlockResult]]:
+        """Each submitted block with its result, blocks submitted meanwhile included."""
+        while self.ready or self.pending:
+            if self.ready:
+                yield self._finished(*self.ready.popleft())
+                continue
+            for block, result in self.engine.completed():
+                self.pending -= 1
+                if self.cache is not None:
+                    self.cache.put(self.keys.pop(block), result.to_document())
+                yield self._finished(block, result)
+                if self.ready:
+                    break  # the engine's iterator resumes where it stopped
 
     def _cached(self, key: str) -> BlockResult | None:
         document = None if self.cache is None else self.cache.get(key)
@@ -253,10 +271,58 @@ class _Runner:
         except (KeyError, TypeError, ValueError):
             return None
 
-    def _tick(self) -> None:
+    def _finished(self, block: Block, result: BlockResult) -> tuple[Block, BlockResult]:
         self.done += 1
         if self.progress is not None:
             self.progress(self.done, self.total)
+        return block, result
+
+
+class _Looks:
+    """The sequential rule's looks at every policy, each policy going on to its next look
+    as soon as its own blocks are in (whatever the others' state): a policy's verdict
+    depends on its own blocks alone, so the order the blocks finish in changes nothing."""
+
+    def __init__(self, domains: Sequence[Domain], rule: SequentialRule, block_size: int, make):
+        self.domains, self.rule, self.make = domains, rule, make
+        self.bounds = _block_bounds(rule.schedule, block_size)
+        self.results: list[dict[int, BlockResult]] = [{} for _ in domains]
+        self.target = [rule.schedule[0] if self.bounds else 0 for _ in domains]
+        self.policy: dict[Block, int] = {}
+
+    def first(self) -> list[Block]:
+        """The blocks of every policy's first look."""
+        return [b for k in range(len(self.domains)) for b in self._blocks(k)]
+
+    def add(self, block: Block, result: BlockResult) -> list[Block]:
+        """Record a finished block; the blocks of its policy's next look when this one is
+        complete and leaves the policy undecided."""
+        k = self.policy.pop(block)
+        self.results[k][block.index] = result
+        if len(self.results[k]) < self._count(self.target[k]):
+            return []
+        merged = self.merged(k)
+        nxt = self.rule.next_look(merged.count)
+        if self.rule.decide(merged.converged, merged.count) != "undecided" or nxt is None:
+            return []
+        self.target[k] = nxt
+        return self._blocks(k)
+
+    def merged(self, k: int) -> BlockResult:
+        """Policy k's counts over its blocks so far."""
+        return _merge([self.results[k][b] for b in sorted(self.results[k])])
+
+    def _count(self, target: int) -> int:
+        return sum(stop <= target for _, stop in self.bounds)
+
+    def _blocks(self, k: int) -> list[Block]:
+        have, blocks = len(self.results[k]), []
+        for b in range(have, self._count(self.target[k])):
+            start, stop = self.bounds[b]
+            block = self.make(self.domains[k], b, stop - start)
+            self.policy[block] = k
+            blocks.append(block)
+        return blocks
 
 
 def verify_domains(
@@ -290,7 +356,8 @@ def verify_domains(
     lean : (deg, deg/s) or None
         Half-widths of the uniform lean and lean-rate box per axis; None: upright.
     engine : Engine, optional
-        Where the blocks run (default in this process).
+        Where the blocks run (default in this process). Each policy's next look is
+        submitted as soon as its own look is complete.
     cache : ResultCache, optional
         Blocks already computed are read from it; new ones stored in it.
     progress : callable, optional
@@ -309,40 +376,15 @@ def verify_domains(
     else:
         rule = SequentialRule.fixed(samples, confidence, min_rate)
     lean_rad = None if lean is None else (math.radians(lean[0]), math.radians(lean[1]))
-    bounds = _block_bounds(rule.schedule, block_size)
+    settings = (seed, lean_rad, bot.params, options or DEFAULT_OPTIONS)
+    looks = _Looks(domains, rule, block_size, lambda d, b, n: Block(d, b, n, *settings))
     runner = _Runner(engine or InProcessEngine(), cache, progress)
-    blocks: list[list[BlockResult]] = [[] for _ in domains]
-    looks = {k: rule.schedule[0] for k in range(len(domains))} if bounds else {}
-    while looks:
-        todo = [
-            (
-                k,
-                Block(
-                    domains[k],
-                    b,
-                    stop - start,
-                    seed,
-                    lean_rad,
-                    bot.params,
-                    options or DEFAULT_OPTIONS,
-                ),
-            )
-            for k, target in looks.items()
-            for b, (start, stop) in enumerate(bounds)
-            if len(blocks[k]) <= b and stop <= target
-        ]
-        for (k, _), result in zip(todo, runner.run([b for _, b in todo]), strict=True):
-            blocks[k].append(result)
-        merged = {k: _merge(blocks[k]) for k in looks}
-        looks = {
-            k: nxt
-            for k in looks
-            if rule.decide(merged[k].converged, merged[k].count) == "undecided"
-            and (nxt := rule.next_look(merged[k].count)) is not None
-        }
+    runner.submit(looks.first())
+    for block, result in runner.completed():
+        runner.submit(looks.add(block, result))
     return [
-        ConvergenceCheck.from_counts(d.id, _merge(r), level=rule.level, min_rate=min_rate)
-        for d, r in zip(domains, blocks, strict=True)
+        ConvergenceCheck.from_counts(d.id, looks.merged(k), level=rule.level, min_rate=min_rate)
+        for k, d in enumerate(domains)
     ]
 
 

@@ -4,7 +4,9 @@ The work is cut into :class:`Block` tasks: a block of samples of one policy, dra
 random stream seeded from ``(seed, policy id, block index)`` alone. A block's result therefore
 depends on nothing but its own fields: not on how many workers there are, the order the
 blocks finish in, which other policies are checked, or whether a worker died and the block
-was run again. An engine runs a list of tasks and yields ``(index, result)`` as they finish:
+was run again. An engine takes tasks at any time (:meth:`Engine.submit`) and yields each
+``(task, result)`` as it finishes (:meth:`Engine.completed`), so a caller can submit more
+work, such as one policy's next look, while other tasks still run:
 
 - :class:`InProcessEngine` (the default) runs them one after the other in this process; it
   does not import dask.
@@ -20,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import logging
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from types import TracebackType
@@ -155,17 +158,29 @@ def block_bounds(schedule: Sequence[int], size: int = BLOCK_SIZE) -> list[tuple[
 
 
 class Engine(Protocol):
-    """Runs tasks and yields ``(index in tasks, result)`` in completion order."""
+    """Runs tasks submitted at any time and yields ``(task, result)`` in completion order."""
 
-    def run(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[tuple[int, R]]: ...
+    def submit(self, fn: Callable[[T], R], tasks: Sequence[T]) -> None:
+        """Queue ``fn(task)`` for each of ``tasks``."""
+
+    def completed(self) -> Iterator[tuple[T, R]]:
+        """Each submitted task with its result as it finishes, until none is left (tasks
+        submitted meanwhile included)."""
 
 
 class InProcessEngine:
-    """Run every task here, in order."""
+    """Run every task here, in the order submitted."""
 
-    def run(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[tuple[int, R]]:
-        for index, task in enumerate(tasks):
-            yield index, fn(task)
+    def __init__(self) -> None:
+        self._queue: deque[tuple[Callable[[Any], Any], Any]] = deque()
+
+    def submit(self, fn: Callable[[T], R], tasks: Sequence[T]) -> None:
+        self._queue.extend((fn, task) for task in tasks)
+
+    def completed(self) -> Iterator[tuple[T, R]]:
+        while self._queue:
+            fn, task = self._queue.popleft()
+            yield task, fn(task)
 
     def __enter__(self) -> InProcessEngine:
         return self
@@ -198,6 +213,8 @@ class DaskEngine:
         self.scheduler = scheduler
         self.client: Any = None
         self.cluster: Any = None
+        self._tasks: dict[str, Any] = {}
+        self._pending: Any = None  # the as_completed iterator of the submitted futures
 
     def __enter__(self) -> DaskEngine:
         try:
@@ -236,12 +253,22 @@ class DaskEngine:
             self.cluster.close()
         self.client = self.cluster = None
 
-    def run(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[tuple[int, R]]:
+    def submit(self, fn: Callable[[T], R], tasks: Sequence[T]) -> None:
         from distributed import as_completed
 
         if self.client is None:
             raise RuntimeError("use DaskEngine as a context manager")
         futures = self.client.map(fn, list(tasks), pure=False)
-        index = {f.key: k for k, f in enumerate(futures)}
-        for future in as_completed(futures):
-            yield index[future.key], future.result()
+        self._tasks.update((f.key, task) for f, task in zip(futures, tasks, strict=True))
+        if self._pending is None:
+            self._pending = as_completed(futures)
+        else:
+            self._pending.update(futures)
+
+    def completed(self) -> Iterator[tuple[T, R]]:
+        if self._pending is None:
+            return
+        # as_completed also yields the futures added to it while it is iterated.
+        for future in self._pending:
+            yield self._tasks.pop(future.key), future.result()
+        self._pending = None

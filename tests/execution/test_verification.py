@@ -53,11 +53,12 @@ class CountingEngine(InProcessEngine):
     """The in-process engine, counting the blocks it runs per policy."""
 
     def __init__(self) -> None:
+        super().__init__()
         self.ran: list[tuple[str, int]] = []
 
-    def run(self, fn, tasks):
+    def submit(self, fn, tasks):
         self.ran += [(t.domain.id, t.index) for t in tasks]
-        yield from super().run(fn, tasks)
+        super().submit(fn, tasks)
 
 
 @pytest.mark.slow

@@ -1,0 +1,77 @@
+"""How verify_domains drives an engine: every policy goes on to its next look as soon as its
+own blocks are in, and the order the blocks finish in changes no result."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.execution.convergence import verify_domains
+from ballbotnav.execution.montecarlo import BlockResult, InProcessEngine
+from ballbotnav.geometry.domains import Domain
+
+
+def _stop(pid: str, axes: tuple[float, ...], x: float) -> Domain:
+    return Domain(
+        id=pid,
+        kind="stop",
+        goal_position=np.array([x, 0.0]),
+        heading=math.radians(20),
+        speed=0.0,
+        semi_axes=np.array(axes),
+        cone_length=0.6,
+        outer_scale=1.25,
+        goal_set=(0.08, 0.08),
+    )
+
+
+SLOW = _stop("SLOW", (0.6, 0.4, 0.6, 0.45), 0.0)
+UNSURE = _stop("UNSURE", (0.8, 0.5, 1.5, 1.0), 3.0)
+
+
+class OrderedEngine(InProcessEngine):
+    """Runs the pending task that ``first`` ranks lowest, so tasks finish in an order of the
+    test's choosing; logs every submission with the ids of the tasks still pending then."""
+
+    def __init__(self, first, fn=None) -> None:
+        super().__init__()
+        self.first, self.fn = first, fn
+        self.pending: list = []
+        self.log: list[tuple[str, int, frozenset[str]]] = []
+
+    def submit(self, fn, tasks):
+        waiting = frozenset(t.domain.id for _, t in self.pending)
+        self.log += [(t.domain.id, t.index, waiting) for t in tasks]
+        self.pending += [(self.fn or fn, t) for t in tasks]
+
+    def completed(self):
+        while self.pending:
+            self.pending.sort(key=lambda item: self.first(item[1]))
+            fn, task = self.pending.pop(0)
+            yield task, fn(task)
+
+
+def _made_up(block) -> BlockResult:
+    """A block's counts without physics: SLOW always converges, UNSURE in 96 of 100 (the
+    sequential rule cannot decide it before its last look)."""
+    failed = 0 if block.domain.id == "SLOW" else round(0.04 * block.count)
+    return BlockResult(block.count, block.count - failed, failed, 0, 1.0)
+
+
+def test_a_policy_goes_on_to_its_next_look_while_another_s_first_look_still_runs(bot: Ballbot):
+    last_slow = OrderedEngine(lambda t: (t.domain.id == "SLOW", t.index), fn=_made_up)
+    checks = verify_domains(bot, [SLOW, UNSURE], samples=None, max_samples=400, engine=last_slow)
+    looks = [(index, waiting) for pid, index, waiting in last_slow.log if pid == "UNSURE"]
+    # UNSURE's later looks were asked for while SLOW's first look had not finished.
+    assert len(looks) > 1 and all("SLOW" in waiting for _, waiting in looks[1:])
+    assert [c.samples for c in checks] == [100, 400]
+    assert [c.verdict for c in checks] == ["verified", "undecided"]
+
+
+def test_the_order_blocks_finish_in_changes_no_result(bot: Ballbot):
+    settings = {"samples": 12, "seed": 7, "block_size": 3, "lean": None}
+    in_order = verify_domains(bot, [SLOW, UNSURE], **settings)
+    backwards = OrderedEngine(lambda t: (-t.index, t.domain.id != "UNSURE"))
+    assert verify_domains(bot, [SLOW, UNSURE], engine=backwards, **settings) == in_order
