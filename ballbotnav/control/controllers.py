@@ -17,8 +17,9 @@ differentiated (it would need the ball's acceleration), so ``qd_s^d`` is the pla
 The torque is saturated at the robot's torque limit and held over the step (zero-order hold)
 while the model is integrated by RK4.
 
-:func:`run_closed_loop` steps a batch of robots, each with its own reference trajectory, in one
-compiled loop; the hybrid executor and the benchmarks use it alike.
+:func:`control_torque` is one control step of one robot, the kernel the hybrid executor's
+compiled loop (:mod:`ballbotnav.execution.loop`) runs; :func:`run_closed_loop` steps a batch
+of robots with it, each with its own reference trajectory, for the tests and benchmarks.
 """
 
 from __future__ import annotations
