@@ -3,9 +3,10 @@ parameters (:class:`~ballbotnav.dynamics.params.RobotParams`).
 
 The schema bounds every parameter to a physically sane range (README, "Robot file"); the
 semantic checks here refuse what the ranges alone let through: a lean limit of 90 degrees or
-more, and gains or friction that give the linearized closed loop a pole too fast for the
-fixed-step RK4 integrator at the control rate (a simulation would diverge numerically, not
-fall).
+more, a robot whose controller does not balance it (the linearized closed loop about upright
+has an unstable pole: every run would fall or diverge), and gains or friction that give the
+closed loop a pole too fast for the fixed-step RK4 integrator at the control rate (a
+simulation would diverge numerically, not fall).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from ballbotnav.dynamics.params import ControllerGains, RobotParams
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.io.files import load_document
 
-__all__ = ["fastest_pole", "load_robot", "robot_from_document"]
+__all__ = ["closed_loop_poles", "fastest_pole", "load_robot", "robot_from_document"]
 
 _RK4_LIMIT = 2.785
 """RK4 is stable for a real ``lambda * dt`` down to about -2.785."""
@@ -52,6 +53,22 @@ def _closed_loop_matrix(params: RobotParams, plane: str) -> np.ndarray:
     return closed
 
 
+def closed_loop_poles(params: RobotParams) -> np.ndarray:
+    """The poles [rad/s] of the linearized closed loop of both planes (10, complex); all
+    infinite when the parameters give no finite model."""
+    poles = []
+    with np.errstate(all="ignore"):
+        for plane in ("xz", "yz"):
+            try:
+                matrix = _closed_loop_matrix(params, plane)
+                if not np.isfinite(matrix).all():
+                    return np.full(10, np.inf + 0j)
+                poles.append(np.linalg.eigvals(matrix))
+            except np.linalg.LinAlgError:  # a singular mass matrix: no model at all
+                return np.full(10, np.inf + 0j)
+    return np.concatenate(poles)
+
+
 def fastest_pole(params: RobotParams) -> float:
     """The largest ``|lambda|`` [rad/s] over the closed-loop poles of both planes.
 
@@ -60,15 +77,7 @@ def fastest_pole(params: RobotParams) -> float:
     one); past it the integration diverges where the robot would not, or a mode faster than
     a step is numerical noise.
     """
-    worst = 0.0
-    with np.errstate(all="ignore"):
-        for plane in ("xz", "yz"):
-            try:
-                matrix = _closed_loop_matrix(params, plane)
-                poles = np.linalg.eigvals(matrix) if np.isfinite(matrix).all() else [np.inf]
-            except np.linalg.LinAlgError:  # a singular mass matrix: no model at all
-                poles = [np.inf]
-            worst = max(worst, float(np.abs(poles).max()))
+    worst = float(np.abs(closed_loop_poles(params)).max())
     return worst if math.isfinite(worst) else math.inf
 
 
@@ -84,9 +93,8 @@ def _gains(doc: dict[str, Any], base: ControllerGains) -> ControllerGains:
     )
 
 
-def _stiff_field(doc: dict[str, Any]) -> str:
-    """The field to blame for an unstable integration: the given gain furthest from its
-    default (relative), else the control rate."""
+def _changed_gains(doc: dict[str, Any]) -> dict[str, float]:
+    """The gains and viscous friction the file sets, each as its ratio to the default."""
     gains = doc.get("control", {}).get("gains", {})
     default = ControllerGains()
     names = {("balance", "p"): "balance_p", ("balance", "i"): "balance_i"}
@@ -99,9 +107,25 @@ def _stiff_field(doc: dict[str, Any]) -> str:
     }
     if "friction" in doc and "viscous" in doc["friction"]:
         ratios["friction.viscous"] = doc["friction"]["viscous"] / RobotParams().viscous_friction
+    return ratios
+
+
+def _stiff_field(doc: dict[str, Any]) -> str:
+    """The field to blame for an unstable integration: the given gain furthest from its
+    default (relative), else the control rate."""
+    ratios = _changed_gains(doc)
     if not ratios or ("rate" in doc.get("control", {}) and max(ratios.values()) <= 1):
         return "control.rate"
     return max(ratios, key=ratios.__getitem__)
+
+
+def _unbalanced_field(doc: dict[str, Any]) -> str:
+    """The field to blame for a closed loop that does not balance: the given gain furthest
+    from its default, else the body or ball the file changes."""
+    ratios = {k: max(v, 1.0 / v) if v > 0 else math.inf for k, v in _changed_gains(doc).items()}
+    if ratios:
+        return max(ratios, key=ratios.__getitem__)
+    return next((f for f in ("body", "ball", "gravity") if f in doc), "control.gains")
 
 
 def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotParams:
@@ -110,8 +134,9 @@ def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotPa
     Raises
     ------
     InputError
-        When the lean limit is 90 degrees or more, or when RK4 at the control rate cannot
-        integrate the closed loop these parameters make (see :func:`fastest_pole`).
+        When the lean limit is 90 degrees or more, when the controller does not balance the
+        robot (an unstable closed-loop pole, :func:`closed_loop_poles`), or when RK4 at the
+        control rate cannot integrate the closed loop (see :func:`fastest_pole`).
     """
     base = RobotParams.default()
     ball, body = doc.get("ball", {}), doc.get("body", {})
@@ -137,7 +162,8 @@ def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotPa
     problems = []
     if params.lean_limit >= math.pi / 2:
         problems.append(Problem(source, "control.lean_limit_deg", "must be below 90"))
-    pole = fastest_pole(params)
+    poles = closed_loop_poles(params)
+    pole = float(np.abs(poles).max())
     if not math.isfinite(pole):
         message = "these masses, inertias and lengths give no finite linearized model"
         problems.append(Problem(source, "body" if "body" in doc else "ball", message))
@@ -148,6 +174,13 @@ def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotPa
             f" {pole / _RK4_LIMIT:.3g} Hz): lower the gains or the friction, or raise the rate"
         )
         problems.append(Problem(source, _stiff_field(doc), message))
+    elif (growth := float(poles.real.max())) > 1e-9 * pole:
+        message = (
+            f"the controller does not balance this robot: its closed loop about upright has an"
+            f" unstable pole at +{growth:.3g} rad/s (a lean grows e-fold in {1 / growth:.2g} s)"
+            ": retune control.gains for this body"
+        )
+        problems.append(Problem(source, _unbalanced_field(doc), message))
     if problems:
         raise InputError(problems)
     return params

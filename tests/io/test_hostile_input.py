@@ -338,6 +338,9 @@ def test_validate_keeps_the_old_messages_for_a_large_file():
         ("control: {gains: {balance: {p: 1e5}}}", "control.gains.balance.p", "too fast for RK4"),
         ("friction: {enabled: true, viscous: 5000}", "friction.viscous", "too fast for RK4"),
         ("control: {rate: 10, gains: {balance: {d: 5000}}}", "control.gains.balance.d", "too fast"),
+        ("body: {mass: 5, com_height: 3}", "body", "does not balance this robot"),
+        ("control: {gains: {balance: {p: 5}}}", "control.gains.balance.p", "unstable pole"),
+        ("control: {gains: {tracking: {p: -1}}}", "control.gains.tracking.p", "unstable pole"),
     ],
 )
 def test_robot_parameters_that_make_the_model_meaningless(tmp_path, robot, field, message):
