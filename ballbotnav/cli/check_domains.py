@@ -30,7 +30,7 @@ __all__ = ["DEFAULT_LEAN_TEXT", "MAX_SAMPLES", "check_domains_command"]
 MAX_SAMPLES = 100_000
 """Most samples per policy a run may ask for: at about 10 ms a sample here, 100 000 samples
 of 25 policies already take a working week."""
-_SECONDS_PER_SAMPLE = 0.01
+_SECONDS_PER_SAMPLE = 0.001  # bench_check.py: 1.0-1.4 ms a sample of a paper policy
 DEFAULT_LEAN_TEXT = "1,2"
 """``execution.convergence.DEFAULT_LEAN`` as the help shows it (without importing it)."""
 
@@ -48,7 +48,9 @@ class _Samples(click.ParamType):
                 number = int(str(value), 10)
             except ValueError:
                 self.fail(f"{value!r} is neither a whole number nor 'auto'", param, ctx)
-        if isinstance(number, int) and not 0 <= number <= MAX_SAMPLES:
+        if isinstance(number, int) and number < 0:
+            self.fail(f"{number} is negative: give a count of samples, or 'auto'", param, ctx)
+        if isinstance(number, int) and number > MAX_SAMPLES:
             hours = number * _SECONDS_PER_SAMPLE / 3600.0
             self.fail(
                 f"{number} is not in 0..{MAX_SAMPLES} (at about {_SECONDS_PER_SAMPLE * 1e3:g} ms "

@@ -196,7 +196,7 @@ def _line(tmp_path: Path) -> list[str]:
     ("option", "message"),
     [
         (["--samples", "10000000"], "would take"),
-        (["--samples", "-3"], "not in 0..100000"),
+        (["--samples", "-3"], "-3 is negative: give a count of samples"),
         (["--samples", "lots"], "neither a whole number"),
         (["--lean", "1"], "two numbers"),
         (["--lean", "45,1"], "at most 30"),
