@@ -159,10 +159,12 @@ def _writable_dir(ctx: click.Context, param: click.Parameter, value: Path | str)
     from ballbotnav.errors import InputError
     from ballbotnav.io.outputs import check_output_dir
 
+    if not str(value).strip():
+        raise click.BadParameter("empty path", ctx=ctx, param=param)
     try:
         return check_output_dir(value)
     except InputError as exc:
-        raise click.BadParameter(exc.problems[0].message, ctx=ctx, param=param) from None
+        raise click.BadParameter(str(exc.problems[0]), ctx=ctx, param=param) from None
 
 
 def output_option(command: F) -> F:

@@ -85,7 +85,7 @@ def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) 
     try:
         check_output_dir(path.parent)
     except InputError as exc:
-        raise click.BadParameter(exc.problems[0].message, ctx=ctx, param=param) from None
+        raise click.BadParameter(str(exc.problems[0]), ctx=ctx, param=param) from None
     return path
 
 
@@ -115,6 +115,7 @@ def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) 
 )
 @seed_option("Seed of the verification samples.")
 @click.option("--no-plots", is_flag=True, help="Skip the drawing <FILE stem>.png.")
+@click.option("--force", is_flag=True, help="Replace the policy file if it exists.")
 @quiet_option
 def place_command(
     map_path: str,
@@ -124,13 +125,15 @@ def place_command(
     verify: int,
     seed: int,
     no_plots: bool,
+    force: bool,
     quiet: bool,
 ) -> None:
     """Place control policies from the map's start to its goal and write the policy file.
 
     Exit 0 when the placement links the start to the goal, 1 when none can (no file is
     written; the reason and where are said on stderr), 2 on bad input. The policy file and
-    its drawing are written together or not at all.
+    its drawing are written together or not at all; an existing policy file (a hand-made
+    one, say) is replaced only with --force.
 
     Example (then plan, simulate or check the placed file):
 
@@ -139,10 +142,12 @@ def place_command(
         ballbotnav simulate maps/doorway.yaml doorway-policies.yaml
     """
     world, robot = _load(map_path, robot_path)
+    output = output or Path(f"{world.name}-policies.yaml")
+    if output.exists() and not force:
+        raise click.UsageError(f"{output} exists: give --force to replace it, or -o another file")
     from ballbotnav.planning.placement import place  # after the files: errors stay fast
 
     placement = place(world, robot, speed=speed, verify=verify, seed=seed)
-    output = output or Path(f"{world.name}-policies.yaml")
     drawing = output.with_suffix(".png")
     with write_outputs(output.parent) as out:
         out.write(output.name, placement.to_yaml())

@@ -43,6 +43,23 @@ def test_place_no_plots_and_output(tmp_path):
     assert out.exists() and not (tmp_path / "sub.png").exists()
 
 
+def test_an_existing_policy_file_is_replaced_only_with_force(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    mine = tmp_path / "doorway-policies.yaml"
+    mine.write_text("# my hand-made placement\n")
+    refused = run("place", bundled("doorway"), "--verify", "0", "--no-plots")
+    assert refused.exit_code == 2 and "doorway-policies.yaml exists" in refused.stderr
+    assert "--force" in refused.stderr and mine.read_text() == "# my hand-made placement\n"
+    forced = run("place", bundled("doorway"), "--verify", "0", "--no-plots", "--force")
+    assert forced.exit_code == 0 and mine.read_text().startswith("# Policy placement")
+
+
+def test_an_output_under_a_file_is_refused_naming_the_path(tmp_path):
+    (tmp_path / "afile").write_text("")
+    result = run("place", bundled("doorway"), "-o", tmp_path / "afile" / "p.yaml")
+    assert result.exit_code == 2 and f"{tmp_path / 'afile'}: cannot write there" in result.stderr
+
+
 def test_goal_in_closed_room_exits_1_and_writes_nothing(tmp_path):
     out = tmp_path / "closed.yaml"
     result = run("place", bundled("closed"), "-o", out, "--verify", "0")
