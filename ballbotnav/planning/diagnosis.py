@@ -26,7 +26,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from ballbotnav.geometry.domains import Domain, gauge_local, inside_local
 from ballbotnav.planning.prepares import candidate_pairs
@@ -210,27 +209,31 @@ def why_not(
 ) -> list[LinkDiagnosis]:
     """The missing links worth explaining among the kept ``domains``.
 
-    For each domain with no successor (``successors[id] == 0``): its ``nearest`` best
-    candidates, ranked by the worst corner's gauge, among the domains whose inner domain
-    could reach its goal set (else the ``nearest`` closest goals). With ``links``: also every
-    pair whose goals lie within reach that does not link. In domain order, then by gauge.
+    Only links forward count: a candidate next domain has its tip ahead of the domain's own
+    (along its heading); the domain it came from never leads on. For each domain with no
+    successor (``successors[id] == 0``): its ``nearest`` best candidates, ranked by the worst
+    corner's gauge, among the domains ahead whose inner domain could reach its goal set
+    (else the ``nearest`` closest goals ahead, however far). With ``links``: also every
+    forward pair whose goals lie within reach that does not link. In domain order, then by
+    gauge.
     """
     if len(domains) < 2:
         return []
+    goals = np.array([d.goal_position for d in domains])
     i, j = candidate_pairs(domains)
     reach: dict[int, list[int]] = {}
     for a, b in zip(i.tolist(), j.tolist(), strict=True):
         reach.setdefault(a, []).append(b)
-    tree = cKDTree(np.array([d.goal_position for d in domains]))
     result: list[LinkDiagnosis] = []
     for a, domain in enumerate(domains):
         lonely = successors.get(domain.id, 0) == 0
         if not (lonely or links):
             continue
-        candidates = reach.get(a, [])
+        ahead = _ahead(domain, goals)
+        candidates = [b for b in reach.get(a, []) if ahead[b]]
         if not candidates and lonely:
-            _, near = tree.query(domain.goal_position, k=min(nearest + 1, len(domains)))
-            candidates = [int(b) for b in np.atleast_1d(near) if b != a]
+            order = np.argsort(np.linalg.norm(goals - domain.goal_position, axis=1), kind="stable")
+            candidates = [int(b) for b in order if ahead[b]][:nearest]
         found = sorted(
             (diagnose_link(domain, domains[b]) for b in candidates),
             key=lambda x: (x.gauge, x.target),
@@ -238,3 +241,9 @@ def why_not(
         missing = [x for x in found if not x.linked]
         result.extend(missing[:nearest] if lonely else missing)
     return result
+
+
+def _ahead(domain: Domain, goals: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which of the goals (n, 2) lie ahead of ``domain``'s tip along its heading."""
+    u = np.array([np.cos(domain.heading), np.sin(domain.heading)])
+    return (goals - domain.goal_position) @ u > 0.0

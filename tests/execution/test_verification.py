@@ -178,7 +178,7 @@ def test_certificate_of_a_sequence(bot: Ballbot) -> None:
 def _line(tmp_path: Path) -> list[str]:
     world = tmp_path / "line.yaml"
     world.write_text(
-        "name: line\nbounds: [-2, -2, 6, 2]\nstart: {position: [0, 0]}\n"
+        "name: line\nbounds: [-2, -2, 8, 2]\nstart: {position: [0, 0]}\n"
         "goal: {position: [2.2, 0]}\nobstacles: []\n"
     )
     policies = tmp_path / "line-policies.yaml"
@@ -187,7 +187,7 @@ def _line(tmp_path: Path) -> list[str]:
         "policies:\n"
         "  - {id: A, type: stop, goal: [1.0, 0], heading: 0}\n"
         "  - {id: B, type: stop, goal: [2.2, 0], heading: 0}\n"
-        "  - {id: C, type: stop, goal: [4.5, 0], heading: 0}\n"
+        "  - {id: C, type: stop, goal: [4.5, 0], heading: 180}\n"
     )
     return ["check-domains", str(world), str(policies)]
 
@@ -237,7 +237,7 @@ def test_cli_records_the_sampling_the_certificate_and_why_not(tmp_path: Path) ->
     document = documents[()]
     cert = document["certificate"]
     assert cert["path"] == ["A", "B"] and 0 <= cert["lower"] <= 1
-    # C has no successor (A and B lie behind it): why not, with the change that fixes it.
+    # C (headed back) has no successor, A and B ahead: why not, with the change that fixes it.
     assert [(w["from"], w["to"]) for w in document["why_not"]] == [("C", "B"), ("C", "A")]
     assert document["why_not"][0]["term"] == "past the tip"
     table = CliRunner().invoke(cli, [*_line(tmp_path), "--samples", "6", "--cache", args[-1]])

@@ -109,7 +109,17 @@ def test_why_not_names_the_nearest_candidates_of_a_policy_without_successor() ->
     out = why_not([a, b, c, far], {"A": 0, "B": 1, "C": 1, "FAR": 1})
     assert [(d.source, d.target) for d in out] == [("A", "B"), ("A", "C")]
     assert out[0].term == "lateral offset" and out[0].gauge < out[1].gauge
-    # With links: every unlinked pair within reach, here also B -> C and C -> B.
+    # With links: every unlinked pair within reach that leads forward. B and C lie side by
+    # side and A behind them, so no pair from B or C is explained.
     every = why_not([a, b, c, far], {"A": 0, "B": 1, "C": 1, "FAR": 1}, links=True)
-    assert {(d.source, d.target) for d in every} >= {("A", "B"), ("A", "C"), ("B", "C")}
+    assert {(d.source, d.target) for d in every} == {("A", "B"), ("A", "C")}
     assert not any(d.linked for d in every)
+
+
+def test_a_dead_end_is_explained_by_the_domains_ahead_however_far_never_those_behind() -> None:
+    behind = _domain("BEHIND", (-1.2, 0.0))  # its goal set lies in A's D: it leads to A
+    a = _domain("A", (0.0, 0.0))
+    far = _domain("FAR", (4.0, 0.2))  # beyond reach, but ahead
+    out = why_not([behind, a, far], {"BEHIND": 1, "A": 0, "FAR": 1})
+    assert [(d.source, d.target) for d in out] == [("A", "FAR")]
+    assert out[0].term == "behind the tip"
