@@ -8,6 +8,7 @@ messages and exit codes here, in one place: 0 success, 1 the tool ran but the ta
 
 from __future__ import annotations
 
+import functools
 import importlib
 import logging
 from typing import Any
@@ -16,7 +17,7 @@ import click
 
 from ballbotnav import __version__
 from ballbotnav.cli.commands import ALL
-from ballbotnav.cli.options import verbose_option
+from ballbotnav.cli.options import quiet_option, verbose_option
 from ballbotnav.errors import BallbotnavError, InputError
 
 __all__ = ["cli", "main"]
@@ -77,6 +78,7 @@ class _Group(click.Group):
 )
 @click.version_option(__version__, prog_name="ballbotnav")
 @verbose_option
+@functools.partial(quiet_option, expose_value=False)
 def cli() -> None:
     """Plan and simulate ballbot navigation by sequential composition of control policies."""
 

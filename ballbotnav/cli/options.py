@@ -41,6 +41,7 @@ MAX_SEED = 2**32 - 1
 
 F = Callable[..., Any]
 _VERBOSITY = "ballbotnav.verbosity"
+_QUIET = "ballbotnav.quiet"
 _warnings_log = logging.getLogger("ballbotnav.warnings")
 
 
@@ -105,10 +106,25 @@ def verbose_option(command: F) -> F:
     )(command)
 
 
-def quiet_option(command: F) -> F:
+def _quiet(ctx: click.Context, _param: click.Parameter, value: bool) -> bool:
+    """``-q`` given before or after the subcommand."""
+    root = ctx.find_root()
+    root.meta[_QUIET] = quiet = bool(value or root.meta.get(_QUIET, False))
+    return quiet
+
+
+def quiet_option(command: F, *, expose_value: bool = True) -> F:
     """``-q/--quiet``: the command prints nothing but errors (no summary, no progress bar);
-    its exit status and output files are the same."""
-    return click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")(command)
+    its exit status and output files are the same. Accepted before the subcommand as well
+    (on the group, with ``expose_value=False``)."""
+    return click.option(
+        "-q",
+        "--quiet",
+        is_flag=True,
+        expose_value=expose_value,
+        callback=_quiet,
+        help="Print nothing but errors.",
+    )(command)
 
 
 class FiniteRange(click.FloatRange):

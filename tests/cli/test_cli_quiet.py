@@ -1,5 +1,5 @@
-"""``-q/--quiet`` on every command that prints: nothing on stdout, the same exit status and
-the same files as without it, errors still said on stderr."""
+"""``-q/--quiet`` on every command that prints, before or after the command: nothing on stdout,
+the same exit status and the same files as without it, errors still said on stderr."""
 
 from __future__ import annotations
 
@@ -34,6 +34,8 @@ def test_quiet_prints_nothing_and_changes_nothing_else(tmp_path, command):
     loud_dir, quiet_dir = tmp_path / "loud", tmp_path / "quiet"
     loud = run(*(a.format(out=loud_dir) for a in command))
     quiet = run(*(a.format(out=quiet_dir) for a in command), "-q")
+    before = run("-q", *(a.format(out=tmp_path / "before") for a in command))
+    assert before.stdout == "" and before.exit_code == loud.exit_code, before.output
     assert loud.stdout.strip(), "the command prints something without -q"
     assert quiet.stdout == "" and quiet.exit_code == loud.exit_code, quiet.output
     loud_files = sorted(p.name for p in loud_dir.glob("*")) if loud_dir.exists() else []
