@@ -282,6 +282,7 @@ def summary_document(
         if not sim.model_error
         else {"fraction": sim.model_error, "robot": sim.plant.to_document()},
         "events": _events(sim),
+        "robot_radius": sim.plan.robot_radius,
         "min_clearance": min_clearance(sim),
         "min_clearance_moving": min_clearance(sim, moving_only=True),
         "look_ahead": sim.options.look_ahead,
