@@ -333,6 +333,10 @@ def _report(sim: Simulation, summary: dict[str, Any], wall_time: float, output: 
     click.echo(f"outcome: {sim.outcome}")
     if sim.plan.success:
         click.echo(f"planned: {' -> '.join(sim.plan.path)}")
+    executed = summary["executed"]
+    if executed != list(sim.plan.path):
+        replans = summary["replans"]
+        click.echo(f"ran:     {' -> '.join(executed)} ({replans} replan{'s' * (replans != 1)})")
     click.echo(
         f"goal error {summary['goal_error']:.3f} m, "
         f"max lean {summary['max_lean_deg']:.1f} deg, "

@@ -189,6 +189,7 @@ def check_document(
             result = verification.mc.get(entry["id"])
             entry["mc"] = None if result is None else result.to_document()
     certificate = verification.certificate if verification is not None else None
+    failures = check_failures(plan, rows, strict=strict, verification=verification)
     return {
         "map": map_path,
         "policies": policies_path,
@@ -204,7 +205,8 @@ def check_document(
         "sampling": verification.to_document() if verification is not None else None,
         "certificate": None if certificate is None else certificate.to_document(),
         "why_not": [d.to_document() for d in diagnoses or []],
-        "ok": not check_failures(plan, rows, strict=strict, verification=verification),
+        "failures": failures,
+        "ok": not failures,
     }
 
 

@@ -28,8 +28,10 @@ def test_maps_lists_each_bundled_scenario_with_its_paths() -> None:
     maps = sorted(p.stem for p in data_path("maps").glob("*.yaml") if "-policies" not in p.name)
     assert names == maps and set(NAMES) <= set(names)
     listing = dict(zip(names, lines[1::2], strict=True))
-    assert lines[2 * names.index("paper")].split(None, 1)[1].startswith(
-        "The scenario of the paper's Sec. V (Fig. 4a, 5):"
+    assert (
+        lines[2 * names.index("paper")]
+        .split(None, 1)[1]
+        .startswith("The scenario of the paper's Sec. V (Fig. 4a, 5):")
     )
     for name, paths in listing.items():
         world, policies = paths.split(None, 1)
