@@ -10,7 +10,7 @@ import logging
 import math
 import sys
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -198,14 +198,15 @@ def output_option(command: F) -> F:
 
 
 @contextmanager
-def write_outputs(directory: str | Path) -> Iterator[OutputSet]:
+def write_outputs(directory: str | Path, replaces: Sequence[str] = ()) -> Iterator[OutputSet]:
     """The run's :class:`~ballbotnav.io.outputs.OutputSet`: every file added in the block is
     written when it ends, or none is (an error while writing them is a failed task,
-    ``error: cannot write to DIR: ...``, exit 1)."""
+    ``error: cannot write to DIR: ...``, exit 1); ``replaces``: every file the command may
+    write, whose stale copies from an earlier run go."""
     from ballbotnav.errors import BallbotnavError
     from ballbotnav.io.outputs import OutputSet
 
-    out = OutputSet(directory)
+    out = OutputSet(directory, replaces)
     try:
         with out:
             yield out

@@ -149,7 +149,7 @@ def place_command(
 
     placement = place(world, robot, speed=speed, verify=verify, seed=seed)
     drawing = output.with_suffix(".png")
-    with write_outputs(output.parent) as out:
+    with write_outputs(output.parent, (output.name, drawing.name)) as out:
         out.write(output.name, placement.to_yaml())
         if not no_plots:
             from ballbotnav.viz.figures import png_bytes

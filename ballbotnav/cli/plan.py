@@ -71,7 +71,7 @@ def plan_command(
     from ballbotnav.planning.plan import plan_navigation  # after the files: errors stay fast
 
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
-    with write_outputs(output) as out:
+    with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:
         out.write("plan.json", json_text(plan.to_document(map_path, policies_path)))
         if not no_plots:
             from ballbotnav.viz.figures import plot_plan, plot_prepares, png_bytes

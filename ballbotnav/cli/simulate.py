@@ -32,6 +32,18 @@ __all__ = ["simulate_command"]
 
 MAX_EVERY = 10**9
 """The largest ``--every`` (anything larger keeps the first step only, as this does)."""
+OUTPUTS = (
+    "trajectory.csv",
+    "summary.json",
+    "prepares.png",
+    "paths.png",
+    "positions.png",
+    "body_angles.png",
+    "run.gif",
+    "run.mp4",
+)
+"""Every file a run may write to its directory (an earlier run's that this one does not
+write are removed with the new set)."""
 
 
 class _Numbers(click.ParamType):
@@ -229,7 +241,7 @@ def simulate_command(
     summary = summary_document(
         sim, map_path=map_path, policies_path=policies_path, seed=seed, wall_time=wall_time
     )
-    with write_outputs(output) as out:
+    with write_outputs(output, OUTPUTS) as out:
         _write_outputs(out, sim, summary, every=every, plots=not no_plots, animate=animate)
     if not quiet:
         _report(sim, summary, wall_time, output)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 from types import TracebackType
 
@@ -76,10 +77,16 @@ class OutputSet:
     ...     out.write("summary.json", text)
     ...     out.write("paths.png", png_bytes)
     ...     write_csv(out.staged("trajectory.csv"), header, rows)
+
+    ``replaces`` names every file this kind of run writes: those of them that a previous
+    run left in ``directory`` and this one does not write (figures before ``--no-plots``,
+    say) are removed with the same all-or-nothing commit, so that the directory never mixes
+    two runs.
     """
 
-    def __init__(self, directory: str | os.PathLike[str]) -> None:
+    def __init__(self, directory: str | os.PathLike[str], replaces: Iterable[str] = ()) -> None:
         self.directory = Path(directory)
+        self.replaces = tuple(replaces)
         self.names: list[str] = []
         self._stage: Path | None = None
 
@@ -142,8 +149,8 @@ class OutputSet:
         """Move every staged file in place: all of them, or (on an error) none.
 
         A new directory is the staging directory renamed, in one step. Into an existing
-        one, each file replaces its namesake, whose old version is kept aside until every
-        move has succeeded and put back if one fails.
+        one, each file replaces its namesake and the stale files of ``replaces`` go, the old
+        versions kept aside until every move has succeeded and put back if one fails.
 
         Raises
         ------
@@ -169,6 +176,7 @@ class OutputSet:
         backups = stage / ".previous"
         backups.mkdir()
         moved: list[str] = []
+        stale = [n for n in dict.fromkeys(self.replaces) if n not in self.names]
         try:
             for name in self.names:
                 target = self.directory / name
@@ -176,6 +184,11 @@ class OutputSet:
                     os.replace(target, backups / name)
                 moved.append(name)
                 os.replace(stage / name, target)
+            for name in stale:
+                target = self.directory / name
+                if target.is_file() or target.is_symlink():
+                    os.replace(target, backups / name)
+                    moved.append(name)
         except BaseException:
             for name in reversed(moved):
                 target = self.directory / name

@@ -221,3 +221,12 @@ def test_check_domains_help_shows_the_library_s_default_lean() -> None:
     from ballbotnav.execution.convergence import DEFAULT_LEAN
 
     assert f"{DEFAULT_LEAN[0]:g},{DEFAULT_LEAN[1]:g}" == DEFAULT_LEAN_TEXT
+
+
+def test_a_directory_never_mixes_two_runs(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert run("simulate", "-o", str(out), "--duration", "1").exit_code == 1
+    assert (out / "paths.png").exists()
+    (out / "notes.txt").write_text("mine")
+    assert run("simulate", "-o", str(out), "--duration", "1", "--no-plots").exit_code == 1
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "summary.json", "trajectory.csv"]

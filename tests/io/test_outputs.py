@@ -79,6 +79,31 @@ def test_a_failed_move_puts_everything_back(tmp_path: Path, monkeypatch) -> None
     assert _listing(tmp_path) == {"a.txt": b"old a", "c.txt": b"old c"}
 
 
+def test_files_of_the_set_an_earlier_run_left_go_and_others_stay(tmp_path: Path) -> None:
+    for name in ("summary.json", "paths.png", "mine.txt"):
+        (tmp_path / name).write_text(f"old {name}")
+    with OutputSet(tmp_path, ("summary.json", "paths.png", "run.gif")) as out:
+        out.write("summary.json", "new")
+    assert _listing(tmp_path) == {"summary.json": b"new", "mine.txt": b"old mine.txt"}
+
+
+def test_a_failed_commit_keeps_the_stale_files_too(tmp_path: Path, monkeypatch) -> None:
+    (tmp_path / "a.txt").write_text("old a")
+    (tmp_path / "b.png").write_text("old b")
+    real = os.replace
+
+    def failing_on_the_stale_file(src, dst):
+        if Path(src).name == "b.png":
+            raise OSError(13, "Permission denied")
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", failing_on_the_stale_file)
+    with pytest.raises(OSError), OutputSet(tmp_path, ("a.txt", "b.png")) as out:
+        out.write("a.txt", "new a")
+    monkeypatch.setattr(os, "replace", real)
+    assert _listing(tmp_path) == {"a.txt": b"old a", "b.png": b"old b"}
+
+
 @pytest.mark.parametrize("name", ["", ".", "..", "sub/x.txt", "../x.txt"])
 def test_output_names_are_plain(tmp_path: Path, name: str) -> None:
     with pytest.raises(ValueError, match="plain name"), OutputSet(tmp_path) as out:
