@@ -68,6 +68,25 @@ class FreeSpace:
         gap = shapely.distance(self.region.boundary, lines)
         return np.where(inside, gap, -1.0)
 
+    def passage_width(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Width [m] of the passage through points ``(n, 2)`` of the free space: across it
+        along the line from the nearest obstacle or bound through the point to the first
+        one beyond, the robot's disc included on both sides (``2 r`` more than the free
+        space's own width there). A point by one wall in an open hall has the hall's width,
+        not twice its distance to that wall."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        boundary = self.region.boundary
+        spots = shapely.points(points)
+        near = shapely.get_coordinates(shapely.shortest_line(boundary, spots)).reshape(-1, 2, 2)
+        away = points - near[:, 0]
+        first = np.linalg.norm(away, axis=1)
+        xmin, ymin, xmax, ymax = self.world.bounds
+        reach = math.hypot(xmax - xmin, ymax - ymin)
+        direction = away / np.where(first > 0.0, first, 1.0)[:, None]
+        rays = shapely.linestrings(np.stack([points, points + reach * direction], axis=1))
+        beyond = shapely.distance(spots, shapely.intersection(rays, boundary))
+        return np.where(first > 0.0, first + beyond, 0.0) + 2.0 * self.radius
+
     def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
         """Whether the centre may be at points ``(..., 2)``."""
         points = np.asarray(points, dtype=float)

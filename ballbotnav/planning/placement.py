@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
+from numpy.typing import NDArray
 
 from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.dynamics.params import RobotParams
@@ -53,10 +54,10 @@ LONGEST_ROUTE = 1000.0
 searched for minutes."""
 
 _PROFILE_STEP = 0.05
-"""Spacing of the route points whose clearance gives the narrowest passage [m]."""
+"""Spacing of the route points whose clearance and passage width are measured [m]."""
 
 _END = 0.5
-"""Length at each end of the route left out of the narrowest passage [m]."""
+"""Length at each end of the route left out of those measures [m]."""
 
 
 class PlacementError(BallbotnavError):
@@ -96,8 +97,8 @@ class PlacementReport:
     flows, stops : int
         Policies of each type (the goal's stop policy included).
     narrowest_width : float
-        Width of the narrowest passage along the route: twice the distance from the route
-        to the nearest obstacle or bound there [m].
+        Width of the narrowest passage along the route
+        (:meth:`~ballbotnav.planning.freespace.FreeSpace.passage_width`) [m].
     narrowest_at : tuple of float
         Where it is (x, y) [m].
     scales : tuple of float
@@ -192,15 +193,25 @@ def _route(world: Map, space: FreeSpace, roadmap: Roadmap) -> Route:
     return Route(smooth(space, pull_taut(space, path, wanted), wanted))
 
 
-def _narrowest(space: FreeSpace, route: Route) -> tuple[float, tuple[float, float]]:
-    """The route's smallest clearance [m] and where it is, leaving out its first and last
+def _profile(route: Route) -> NDArray[np.float64]:
+    """Points every :data:`_PROFILE_STEP` m along the route, leaving out its first and last
     :data:`_END` m: a start or goal near a wall is no passage (the chain search judges them)."""
     lo, hi = (_END, route.length - _END) if route.length > 2 * _END else (0.0, route.length)
-    s = np.linspace(lo, hi, max(2, int((hi - lo) / _PROFILE_STEP) + 1))
-    points = route.point(s)
+    return route.point(np.linspace(lo, hi, max(2, int((hi - lo) / _PROFILE_STEP) + 1)))
+
+
+def _tightest(space: FreeSpace, points: NDArray[np.float64]) -> tuple[float, tuple[float, float]]:
+    """The smallest clearance [m] at the points and where it is."""
     gap = space.clearance(points)
     k = int(np.argmin(gap))
     return float(gap[k]), (float(points[k, 0]), float(points[k, 1]))
+
+
+def _narrowest(space: FreeSpace, points: NDArray[np.float64]) -> tuple[float, tuple[float, float]]:
+    """The narrowest passage width [m] at the points and where it is."""
+    width = space.passage_width(points)
+    k = int(np.argmin(width))
+    return float(width[k]), (float(points[k, 0]), float(points[k, 1]))
 
 
 def _need(top_speed: float) -> float:
@@ -208,11 +219,12 @@ def _need(top_speed: float) -> float:
     return shape(len(LEVELS) - 1, "flow", top_speed).outer_half_width + SPARE
 
 
-def _too_narrow(space: FreeSpace, gap: float, where: tuple[float, float], top: float):
+def _too_narrow(space: FreeSpace, where: tuple[float, float], top: float):
     r = space.radius
+    width = float(space.passage_width(np.array([where]))[0])
     return PlacementError(
         "too-narrow",
-        f"a passage at {_point(where)} is {2 * (gap + r):.2f} m wide, narrower than the "
+        f"a passage at {_point(where)} is {width:.2f} m wide, narrower than the "
         f"narrowest domain the robot can hold ({2 * (_need(top) + r):.2f} m: outer "
         f"half-width {_need(top) - SPARE:.2f} m, robot radius {r:g} m and {SPARE:g} m spare "
         "on each side)",
@@ -242,13 +254,13 @@ def _chain(world: Map, space: FreeSpace, route: Route, top: float, floors) -> li
                 (float(start[0]), float(start[1])),
             ) from None
         if gap[k] < _need(top) + 0.02:
-            raise _too_narrow(space, float(gap[k]), where, top) from None
+            raise _too_narrow(space, where, top) from None
         raise PlacementError(
             "no-chain",
             f"no chain of linked policies could be placed beyond {_point(route.point(exc.s))}"
             f" (searched {search.expansions} placements; the passage near {_point(where)} is "
-            f"{2 * (gap[k] + space.radius):.2f} m wide): the route turns more sharply than a "
-            "domain that fits there can follow",
+            f"{float(space.passage_width(points[k : k + 1])[0]):.2f} m wide): the route turns "
+            "more sharply than a domain that fits there can follow",
             where,
         ) from None
 
@@ -335,11 +347,13 @@ def place(
             f"{LONGEST_ROUTE:g} m a placement covers",
             None,
         )
-    gap, where = _narrowest(space, path)
+    profile = _profile(path)
+    gap, where = _tightest(space, profile)
     if gap < _need(top):
-        raise _too_narrow(space, gap, where, top)
+        raise _too_narrow(space, where, top)
     chain, verdicts, rounds = _verified_chain(world, space, path, top, robot, verify, seed)
-    report = _report(world, space, path, chain, verdicts, verify, rounds, seed, (gap, where))
+    narrowest = _narrowest(space, profile)
+    report = _report(world, space, path, chain, verdicts, verify, rounds, seed, narrowest)
     placement = Placement(tuple(k.spec for k in chain), report, space, roadmap, path)
     if report.unverified:
         faster = (
@@ -393,7 +407,7 @@ def _verdicts_text(verdicts: list[Verdict]) -> str:
 
 def _report(world, space, path, chain, verdicts, samples, rounds, seed, narrowest):
     """The :class:`PlacementReport` of a finished placement."""
-    gap, where = narrowest
+    width, where = narrowest
     screening = screen_domains([k.domain for k in chain], world, space.radius)
     clearances = [s.clearance for s in screening if s.clearance is not None]
     scales = [k.form.scale for k in chain]
@@ -405,7 +419,7 @@ def _report(world, space, path, chain, verdicts, samples, rounds, seed, narrowes
         route_length=path.length,
         flows=len(chain) - stops,
         stops=stops,
-        narrowest_width=2 * (gap + space.radius),
+        narrowest_width=width,
         narrowest_at=where,
         scales=(min(scales), max(scales)),
         speeds=(min(speeds), max(speeds)),

@@ -258,3 +258,16 @@ def test_the_summary_mentions_undecided_policies_only_when_there_are_some(monkey
     monkeypatch.setattr(module, "verdict", judged)
     text = "\n".join(describe_placement(place(bundled("doorway"), verify=2)))
     assert ("the rest undecided" in text) == ("undecided" in statuses)
+
+
+def test_the_passage_width_is_wall_to_wall_not_twice_the_gap_to_the_nearest_wall():
+    hall = free_space(box_map([]), RADIUS)  # 12 x 4 m, no obstacles
+    assert hall.passage_width(np.array([[6.0, 0.5], [6.0, 2.0]])) == pytest.approx([4.0, 4.0])
+    wall = [
+        [[5.9, 0.0], [6.1, 0.0], [6.1, 1.4], [5.9, 1.4]],
+        [[5.9, 2.6], [6.1, 2.6], [6.1, 4.0], [5.9, 4.0]],
+    ]
+    door = free_space(box_map(wall), RADIUS)  # a 1.2 m gap in a wall across the hall
+    assert door.passage_width(np.array([[6.0, 2.0], [6.0, 1.8]])) == pytest.approx(
+        [1.2, 1.2], abs=0.01
+    )
