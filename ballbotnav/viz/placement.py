@@ -8,7 +8,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.viz.figures import COLORS, draw_footprints, draw_map, new_axes
+from ballbotnav.viz.figures import (
+    COLORS,
+    _fit_legends,
+    _legend_beside,
+    draw_footprints,
+    draw_map,
+    new_axes,
+)
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -60,7 +67,7 @@ def _draw_roadmap(ax: Axes, placement: Placement) -> None:
 def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
     """Free space, roadmap, route, placed domains (numbered in route order), start, goal."""
     world = placement.space.world
-    ax = new_axes(ax, figsize=_figsize(world.bounds))
+    ax = new_axes(ax, bounds=world.bounds)
     _draw_free_space(ax, placement)
     _draw_roadmap(ax, placement)
     domains = [Domain.from_policy(p) for p in placement.policies]
@@ -69,7 +76,7 @@ def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
         x, y = d.goal_position
         marker = "s" if d.kind == "stop" else "o"
         ax.plot(x, y, marker, ms=3, color=COLORS["path"], zorder=5)
-        ax.annotate(d.id, (x, y), fontsize=5, xytext=(2, 2), textcoords="offset points")
+        ax.annotate(d.id, (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points")
     draw_map(ax, world, robot_radius=placement.space.radius)
     r = placement.report
     ax.set_title(
@@ -77,12 +84,6 @@ def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
         f" narrowest {r.narrowest_width:.2f} m",
         fontsize=8,
     )
-    ax.legend(loc="best", fontsize=6, framealpha=0.85)
+    _legend_beside(ax)
+    _fit_legends(ax, world.bounds)
     return ax.figure
-
-
-def _figsize(bounds: tuple[float, float, float, float]) -> tuple[float, float]:
-    """A figure about 8 inches on its long side with the map's aspect ratio."""
-    width, height = bounds[2] - bounds[0], bounds[3] - bounds[1]
-    scale = 8.0 / max(width, height)
-    return (max(4.0, width * scale), max(3.0, height * scale + 0.6))
