@@ -647,14 +647,19 @@ def run_signals(sim: Simulation) -> dict[str, np.ndarray]:
 
 
 def _policy_colors(count: int) -> list[tuple[float, ...]]:
-    """``count`` distinct colours: tab10's, then tab20's lighter ones, then again."""
+    """``count`` distinct colours: tab10's, then tab20's lighter ones; for more policies than
+    those 18, as many hues of a continuous map, taken in golden-ratio steps so that
+    policies next to each other on a route differ (none repeats: the key stays unambiguous)."""
     from matplotlib import colormaps
 
     dark, light = colormaps["tab10"], colormaps["tab20"]
     # tab10's grey (7) is left out: grey is station keeping's.
     palette = [dark(k) for k in range(10) if k != 7]
     palette += [light(2 * k + 1) for k in range(10) if k != 7]
-    return [palette[k % len(palette)] for k in range(count)]
+    if count <= len(palette):
+        return palette[:count]
+    hues = colormaps["turbo"]
+    return [hues(0.05 + 0.9 * ((k * 0.618034) % 1.0)) for k in range(count)]
 
 
 def _mark_switches(ax: Axes, sim: Simulation) -> None:
@@ -697,10 +702,11 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     summary = sim.outcome
     if sim.outcome == "reached":
         summary += f" in {sim.execution.end_time[0]:.1f} s"
-    ax.set_title(
-        literal(f"{sim.plan.map.name}: {summary}, {len(sim.execution.executed[0])} policies"),
-        fontsize=10,
+    ran = sim.execution.executed[0]
+    count = f"{len(set(ran))} policies" + (
+        f" ({len(ran)} activations)" if len(set(ran)) != len(ran) else ""
     )
+    ax.set_title(literal(f"{sim.plan.map.name}: {summary}, {count}"), fontsize=10)
     _fit_legends(ax, sim.plan.map.bounds)
     return ax.figure
 

@@ -172,3 +172,12 @@ def test_body_angles_draw_the_lean_limit(room_run) -> None:
         assert levels == pytest.approx([-limit, limit])
         labels = [t.get_text() for t in ax.get_legend().get_texts()]
         assert f"lean limit ±{limit:g}°" in labels
+
+
+def test_every_policy_gets_its_own_colour_however_many_there_are():
+    from ballbotnav.viz.figures import _policy_colors
+
+    for count in (5, 18, 19, 40):
+        colours = _policy_colors(count)
+        assert len(colours) == count and len(set(colours)) == count, count
+    assert _policy_colors(5) == _policy_colors(18)[:5]  # few policies keep the tab palette
