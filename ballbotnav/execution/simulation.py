@@ -8,6 +8,7 @@ hybrid executor (:func:`~ballbotnav.execution.executor.execute`) for one robot;
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -31,6 +32,8 @@ __all__ = [
     "summary_document",
     "trajectory_table",
 ]
+
+log = logging.getLogger(__name__)
 
 TRAJECTORY_COLUMNS = (
     "t",
@@ -170,7 +173,15 @@ def simulate(
         sensor_noise=sensor_noise,
         rng=np.random.default_rng([seed, 1]),
     )
-    return Simulation(scenario, plan, execution, **disturbed)
+    sim = Simulation(scenario, plan, execution, **disturbed)
+    for push in sorted(set(sim.pushes) - set(sim.applied_pushes), key=lambda p: p.t):
+        log.warning(
+            "the push at %g s was not applied: the run ended at %g s (%s)",
+            push.t,
+            float(execution.end_time[0]),
+            sim.outcome,
+        )
+    return sim
 
 
 def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:

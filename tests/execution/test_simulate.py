@@ -313,3 +313,12 @@ def test_the_map_scenario_section_disturbs_the_run_and_options_replace_its_entri
         "sigma_angle": 0.0,
         "sigma_rate": 0.0,
     }
+
+
+def test_a_push_after_the_run_ended_is_said_not_applied(tmp_path: Path) -> None:
+    args = ["simulate", "-o", str(tmp_path), "--no-plots", "-q", "--duration", "5"]
+    result = CliRunner().invoke(cli, [*args, "--push", "2,10,0,0.5", "--push", "7,10,0,0.5"])
+    assert "the push at 7 s was not applied: the run ended at 5 s" in result.stderr
+    assert "the push at 2 s" not in result.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [p["t"] for p in summary["pushes"]] == [2.0]
