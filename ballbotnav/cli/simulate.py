@@ -259,7 +259,12 @@ def _scenario_paths(map_path: str | None, policies_path: str | None) -> tuple[st
     from ballbotnav.io.bundled import bundled_scenario
 
     if (map_path is None) != (policies_path is None):
-        raise InputError.single("simulate", "POLICIES", "give both MAP and POLICIES, or neither")
+        raise InputError.single(
+            "simulate",
+            "POLICIES",
+            "give both MAP and POLICIES, or neither (a map without policies: 'ballbotnav place"
+            " MAP' places them)",
+        )
     if map_path is None or policies_path is None:
         return tuple(str(p) for p in bundled_scenario("paper").paths)
     return map_path, policies_path
