@@ -39,7 +39,7 @@ def maps_command(destination: str | None, force: bool) -> None:
         width = max(len(s.name) for s in scenarios)
         for s in scenarios:
             click.echo(f"{s.name:<{width}}  {s.description}")
-            policies = s.policies_path or "(map only: ballbotnav place it)"
+            policies = s.policies_path or "(no policy file)"
             click.echo(f"{'':<{width}}  {s.map_path} {policies}")
         return
     directory = check_output_dir(destination)

@@ -39,7 +39,7 @@ def test_maps_lists_each_bundled_scenario_with_its_paths() -> None:
         if name in NAMES:
             assert policies == str(data_path("maps", f"{name}-policies.yaml"))
         else:
-            assert policies == "(map only: ballbotnav place it)"
+            assert policies == "(no policy file)"
 
 
 def test_maps_copy_writes_every_file_for_editing(tmp_path: Path) -> None:
