@@ -663,8 +663,11 @@ def _policy_colors(count: int) -> list[tuple[float, ...]]:
 
 
 def _mark_switches(ax: Axes, sim: Simulation) -> None:
+    """The policy switches as grey lines and the pushes applied as red bands."""
     for switch in sim.execution.switches[0][1:]:
         ax.axvline(switch.t, color="#bbbbbb", linewidth=0.6, zorder=0)
+    for push in sim.applied_pushes:
+        ax.axvspan(push.t, push.t + push.duration, color="#d62728", alpha=0.15, lw=0, zorder=0)
 
 
 def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
@@ -934,7 +937,8 @@ def _desired_and_actual(
         _mark_switches(ax, sim)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t [s]")
-    axes[0].set_title(f"{title} (grey lines: policy switches)", fontsize=10)
+    marks = "grey lines: policy switches" + (", red: pushes" if sim.applied_pushes else "")
+    axes[0].set_title(f"{title} ({marks})", fontsize=10)
     return figure, axes
 
 
