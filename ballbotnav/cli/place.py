@@ -115,7 +115,7 @@ def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) 
 )
 @seed_option("Seed of the verification samples.")
 @click.option("--no-plots", is_flag=True, help="Skip the drawing <FILE stem>.png.")
-@click.option("--force", is_flag=True, help="Replace the policy file if it exists.")
+@click.option("--force", is_flag=True, help="Replace the policy file and drawing if they exist.")
 @quiet_option
 def place_command(
     map_path: str,
@@ -132,8 +132,8 @@ def place_command(
 
     Exit 0 when the placement links the start to the goal, 1 when none can (no file is
     written; the reason and where are said on stderr), 2 on bad input. The policy file and
-    its drawing are written together or not at all; an existing policy file (a hand-made
-    one, say) is replaced only with --force.
+    its drawing are written together or not at all; an existing policy file or drawing (a
+    hand-made one, say) is replaced only with --force.
 
     Example (then plan, simulate or check the placed file):
 
@@ -143,12 +143,16 @@ def place_command(
     """
     world, robot = _load(map_path, robot_path)
     output = output or Path(f"{world.name}-policies.yaml")
-    if output.exists() and not force:
-        raise click.UsageError(f"{output} exists: give --force to replace it, or -o another file")
+    drawing = output.with_suffix(".png")
+    existing = [str(path) for path in (output, drawing) if path.exists() or path.is_symlink()]
+    if existing and not force:
+        raise click.UsageError(
+            f"{' and '.join(existing)} exist{'s' * (len(existing) == 1)}: give --force to "
+            "replace the policy file and its drawing, or -o another file"
+        )
     from ballbotnav.planning.placement import place  # after the files: errors stay fast
 
     placement = place(world, robot, speed=speed, verify=verify, seed=seed)
-    drawing = output.with_suffix(".png")
     with write_outputs(output.parent, (output.name, drawing.name)) as out:
         out.write(output.name, placement.to_yaml())
         if not no_plots:

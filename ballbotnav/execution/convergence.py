@@ -249,18 +249,27 @@ class _Runner:
             self.engine.submit(run_block, todo)
 
     def completed(self) -> Iterator[tuple[Block, BlockResult]]:
-        """Each submitted block with its result, blocks submitted meanwhile included."""
-        while self.ready or self.pending:
-            if self.ready:
-                yield self._finished(*self.ready.popleft())
-                continue
-            for block, result in self.engine.completed():
-                self.pending -= 1
-                if self.cache is not None:
-                    self.cache.put(self.keys.pop(block), result.to_document())
-                yield self._finished(block, result)
+        """Each submitted block with its result, blocks submitted meanwhile included. An
+        interrupted run (an error, a progress callback that raises) leaves the engine
+        with nothing of it pending."""
+        try:
+            while self.ready or self.pending:
                 if self.ready:
-                    break  # the engine's iterator resumes where it stopped
+                    yield self._finished(*self.ready.popleft())
+                    continue
+                delivered = False
+                for block, result in self.engine.completed():
+                    delivered, self.pending = True, self.pending - 1
+                    if self.cache is not None:
+                        self.cache.put(self.keys.pop(block), result.to_document())
+                    yield self._finished(block, result)
+                    if self.ready:
+                        break  # the engine's iterator resumes where it stopped
+                if not delivered and not self.ready:
+                    raise RuntimeError(f"the engine finished with {self.pending} blocks undone")
+        except BaseException:
+            self.engine.cancel()
+            raise
 
     def _cached(self, key: str) -> BlockResult | None:
         document = None if self.cache is None else self.cache.get(key)

@@ -167,6 +167,9 @@ class Engine(Protocol):
         """Each submitted task with its result as it finishes, until none is left (tasks
         submitted meanwhile included)."""
 
+    def cancel(self) -> None:
+        """Drop every task not yet yielded (after an interrupted run)."""
+
 
 class InProcessEngine:
     """Run every task here, in the order submitted."""
@@ -181,6 +184,9 @@ class InProcessEngine:
         while self._queue:
             fn, task = self._queue.popleft()
             yield task, fn(task)
+
+    def cancel(self) -> None:
+        self._queue.clear()
 
     def __enter__(self) -> InProcessEngine:
         return self
@@ -272,3 +278,8 @@ class DaskEngine:
         for future in self._pending:
             yield self._tasks.pop(future.key), future.result()
         self._pending = None
+
+    def cancel(self) -> None:
+        if self._pending is not None and self.client is not None:
+            self.client.cancel(list(self._pending.futures))
+        self._tasks, self._pending = {}, None

@@ -88,12 +88,24 @@ class Simulation:
 
     @property
     def applied_pushes(self) -> tuple[Push, ...]:
-        """The pushes that acted on the robot: those starting before its last step did."""
+        """The pushes that acted on the robot: those whose window ``[t, t + duration)``
+        holds the start of one of its control steps (the compiled loop's test)."""
         ex = self.execution
-        if ex is None or not ex.steps[0]:
+        if ex is None:
             return ()
-        last = (int(ex.steps[0]) - 1) / self.robot.control_rate
-        return tuple(p for p in self.pushes if p.t <= last)
+        steps, rate = int(ex.steps[0]), self.robot.control_rate
+        return tuple(p for p in self.pushes if _first_step_in(p, rate) < steps)
+
+
+def _first_step_in(push: Push, rate: float) -> float:
+    """The first control step ``k`` whose start ``k / rate`` lies in the push's window
+    (infinity when none does), by the same float arithmetic as the loop."""
+    k = max(0, math.ceil(push.t * rate))
+    while k > 0 and (k - 1) / rate >= push.t:
+        k -= 1
+    while k / rate < push.t:
+        k += 1
+    return k if k / rate < push.t + push.duration else math.inf
 
 
 def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: Any) -> Execution:
@@ -174,13 +186,15 @@ def simulate(
         rng=np.random.default_rng([seed, 1]),
     )
     sim = Simulation(scenario, plan, execution, **disturbed)
+    end = float(execution.end_time[0])
     for push in sorted(set(sim.pushes) - set(sim.applied_pushes), key=lambda p: p.t):
-        log.warning(
-            "the push at %g s was not applied: the run ended at %g s (%s)",
-            push.t,
-            float(execution.end_time[0]),
-            sim.outcome,
+        why = (
+            f"it lies between two control steps ({push.duration:g} s, shorter than the "
+            f"{robot.control_dt:g} s step)"
+            if push.t < end
+            else f"the run ended at {end:g} s ({sim.outcome})"
         )
+        log.warning("the push at %g s was not applied: %s", push.t, why)
     return sim
 
 

@@ -121,3 +121,14 @@ def test_place_then_simulate_reaches_the_goal(tmp_path, name):
     assert lean <= math.radians(10.0)
     assert free_space(world, 0.185).clearance(xy).min() > 0.0
     assert summary["reached_goal"] is True
+
+
+def test_an_existing_drawing_is_kept_without_force_even_with_no_plots(tmp_path):
+    drawing = tmp_path / "foo.png"
+    drawing.write_bytes(b"my picture")
+    out = tmp_path / "foo.yaml"
+    result = run("place", bundled("doorway"), "-o", out, "--verify", "0", "--no-plots")
+    assert result.exit_code == 2 and "foo.png exists" in result.stderr
+    assert drawing.read_bytes() == b"my picture" and not out.exists()
+    forced = run("place", bundled("doorway"), "-o", out, "--verify", "0", "--no-plots", "--force")
+    assert forced.exit_code == 0 and out.exists() and not drawing.exists()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.execution.convergence import verify_domains
@@ -75,3 +76,31 @@ def test_the_order_blocks_finish_in_changes_no_result(bot: Ballbot):
     in_order = verify_domains(bot, [SLOW, UNSURE], **settings)
     backwards = OrderedEngine(lambda t: (-t.index, t.domain.id != "UNSURE"))
     assert verify_domains(bot, [SLOW, UNSURE], engine=backwards, **settings) == in_order
+
+
+def test_an_interrupted_check_leaves_the_engine_clean_for_the_next(bot: Ballbot, monkeypatch):
+    from ballbotnav.execution import convergence
+
+    monkeypatch.setattr(convergence, "run_block", _made_up)
+    engine = InProcessEngine()
+    settings = {"samples": None, "max_samples": 400}
+
+    def interrupt(done: int, total: int) -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        verify_domains(bot, [SLOW, UNSURE], engine=engine, progress=interrupt, **settings)
+    again = verify_domains(bot, [SLOW, UNSURE], engine=engine, **settings)
+    assert again == verify_domains(bot, [SLOW, UNSURE], **settings)
+
+
+class LosingEngine(InProcessEngine):
+    """Takes tasks and never runs them."""
+
+    def completed(self):
+        return iter(())
+
+
+def test_an_engine_that_loses_tasks_is_an_error_not_a_hang(bot: Ballbot):
+    with pytest.raises(RuntimeError, match="blocks undone"):
+        verify_domains(bot, [SLOW], samples=10, engine=LosingEngine())

@@ -322,3 +322,19 @@ def test_a_push_after_the_run_ended_is_said_not_applied(tmp_path: Path) -> None:
     assert "the push at 2 s" not in result.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert [p["t"] for p in summary["pushes"]] == [2.0]
+
+
+def test_a_push_between_two_control_steps_never_acts_and_is_said_so(tmp_path: Path) -> None:
+    """0.5 ms from 1.0001 s holds no step start (every 2 ms): the run is the unpushed one."""
+    args = ["simulate", "--no-plots", "-q", "--duration", "1.2"]
+    alone = CliRunner().invoke(cli, [*args, "-o", str(tmp_path / "alone")])
+    pushed = CliRunner().invoke(
+        cli, [*args, "-o", str(tmp_path / "pushed"), "--push", "1.0001,40,0,0.0005"]
+    )
+    assert "the push at 1.0001 s was not applied: it lies between two control steps" in (
+        pushed.stderr
+    )
+    assert "not applied" not in alone.stderr
+    same = [(tmp_path / d / "trajectory.csv").read_bytes() for d in ("alone", "pushed")]
+    assert same[0] == same[1]
+    assert json.loads((tmp_path / "pushed" / "summary.json").read_text())["pushes"] == []
