@@ -28,8 +28,8 @@ if TYPE_CHECKING:
 __all__ = ["DEFAULT_LEAN_TEXT", "MAX_SAMPLES", "check_domains_command"]
 
 MAX_SAMPLES = 100_000
-"""Most samples per policy a run may ask for: at about 10 ms a sample here, 100 000 samples
-of 25 policies already take a working week."""
+"""Most samples per policy a run may ask for: at about 1 ms a sample here, 100 000 samples
+of 25 policies already take 40 minutes (more for longer policies)."""
 _SECONDS_PER_SAMPLE = 0.001  # bench_check.py: 1.0-1.4 ms a sample of a paper policy
 DEFAULT_LEAN_TEXT = "1,2"
 """``execution.convergence.DEFAULT_LEAN`` as the help shows it (without importing it)."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from ballbotnav.cli.options import quiet_option
+
 __all__ = ["maps_command"]
 
 
@@ -16,7 +18,8 @@ __all__ = ["maps_command"]
     help="Copy every bundled map and policy file into DIR (created if needed).",
 )
 @click.option("--force", is_flag=True, help="With --copy, overwrite files already in DIR.")
-def maps_command(destination: str | None, force: bool) -> None:
+@quiet_option
+def maps_command(destination: str | None, force: bool, quiet: bool) -> None:
     """List the bundled scenarios, or copy them to a directory for editing.
 
     Each scenario is a map NAME.yaml, with its policy placement NAME-policies.yaml where
@@ -35,6 +38,8 @@ def maps_command(destination: str | None, force: bool) -> None:
     from ballbotnav.io.outputs import OutputSet, check_output_dir
 
     scenarios = bundled_scenarios()
+    if destination is None and quiet:
+        return
     if destination is None:
         width = max(len(s.name) for s in scenarios)
         for s in scenarios:
@@ -52,4 +57,5 @@ def maps_command(destination: str | None, force: bool) -> None:
     with OutputSet(directory) as out:
         for path in files:
             out.write(path.name, path.read_bytes())
-    click.echo(f"copied {len(scenarios)} scenarios ({len(files)} files) to {directory}/")
+    if not quiet:
+        click.echo(f"copied {len(scenarios)} scenarios ({len(files)} files) to {directory}/")

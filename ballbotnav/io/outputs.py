@@ -192,7 +192,7 @@ class OutputSet:
         except BaseException:
             for name in reversed(moved):
                 target = self.directory / name
-                if (backups / name).exists():
+                if os.path.lexists(backups / name):  # a dangling symlink too
                     os.replace(backups / name, target)
                 else:
                     target.unlink(missing_ok=True)

@@ -93,18 +93,25 @@ def _gains(doc: dict[str, Any], base: ControllerGains) -> ControllerGains:
     )
 
 
+_GAIN_FIELDS = {
+    "control.gains.balance.p": "balance_p",
+    "control.gains.balance.i": "balance_i",
+    "control.gains.balance.d": "balance_d",
+    "control.gains.tracking.p": "track_p",
+    "control.gains.tracking.d": "track_d",
+}
+
+
 def _changed_gains(doc: dict[str, Any]) -> dict[str, float]:
-    """The gains and viscous friction the file sets, each as its ratio to the default."""
+    """The gains and viscous friction the file sets, each as its (signed) ratio to the
+    default."""
     gains = doc.get("control", {}).get("gains", {})
     default = ControllerGains()
-    names = {("balance", "p"): "balance_p", ("balance", "i"): "balance_i"}
-    names |= {("balance", "d"): "balance_d", ("tracking", "p"): "track_p"}
-    names |= {("tracking", "d"): "track_d"}
-    ratios = {
-        f"control.gains.{group}.{key}": abs(gains[group][key] / getattr(default, name))
-        for (group, key), name in names.items()
-        if key in gains.get(group, {})
-    }
+    ratios = {}
+    for field, name in _GAIN_FIELDS.items():
+        group, key = field.split(".")[2:]
+        if key in gains.get(group, {}):
+            ratios[field] = gains[group][key] / getattr(default, name)
     if "friction" in doc and "viscous" in doc["friction"]:
         ratios["friction.viscous"] = doc["friction"]["viscous"] / RobotParams().viscous_friction
     return ratios
@@ -113,18 +120,47 @@ def _changed_gains(doc: dict[str, Any]) -> dict[str, float]:
 def _stiff_field(doc: dict[str, Any]) -> str:
     """The field to blame for an unstable integration: the given gain furthest from its
     default (relative), else the control rate."""
-    ratios = _changed_gains(doc)
+    ratios = {field: abs(ratio) for field, ratio in _changed_gains(doc).items()}
     if not ratios or ("rate" in doc.get("control", {}) and max(ratios.values()) <= 1):
         return "control.rate"
     return max(ratios, key=ratios.__getitem__)
 
 
-def _unbalanced_field(doc: dict[str, Any]) -> str:
-    """The field to blame for a closed loop that does not balance: the given gain furthest
-    from its default, else the body or ball the file changes."""
-    ratios = {k: max(v, 1.0 / v) if v > 0 else math.inf for k, v in _changed_gains(doc).items()}
-    if ratios:
-        return max(ratios, key=ratios.__getitem__)
+def _with_default(params: RobotParams, field: str) -> RobotParams:
+    """``params`` with one gain (or the viscous friction) back at its default."""
+    if field == "friction.viscous":
+        return replace(params, viscous_friction=RobotParams().viscous_friction)
+    name = _GAIN_FIELDS[field]
+    return replace(params, gains=replace(params.gains, **{name: getattr(ControllerGains(), name)}))
+
+
+def _growth(poles: np.ndarray) -> float:
+    """The rate [1/s] of the fastest growing closed-loop mode; 0 when none grows (real
+    parts within rounding of zero count as none)."""
+    growth = float(poles.real.max())
+    return growth if growth > 1e-9 * float(np.abs(poles).max()) else 0.0
+
+
+def _balances(params: RobotParams) -> bool:
+    return _growth(closed_loop_poles(params)) == 0.0
+
+
+def _unbalanced_field(doc: dict[str, Any], params: RobotParams) -> str:
+    """The field to blame for a closed loop that does not balance: the changed gain whose
+    default would balance the robot (the furthest from its default first; a flipped sign
+    the furthest of all), else the changed gain furthest from its default, else the body
+    or ball the file changes."""
+
+    def distance(ratio: float) -> float:
+        return abs(math.log(ratio)) if ratio > 0 else math.inf
+
+    ratios = _changed_gains(doc)
+    order = sorted(ratios, key=lambda field: -distance(ratios[field]))
+    for field in order:
+        if _balances(_with_default(params, field)):
+            return field
+    if order:
+        return order[0]
     return next((f for f in ("body", "ball", "gravity") if f in doc), "control.gains")
 
 
@@ -174,13 +210,13 @@ def robot_from_document(doc: dict[str, Any], source: str = "<robot>") -> RobotPa
             f" {pole / _RK4_LIMIT:.3g} Hz): lower the gains or the friction, or raise the rate"
         )
         problems.append(Problem(source, _stiff_field(doc), message))
-    elif (growth := float(poles.real.max())) > 1e-9 * pole:
+    elif (growth := _growth(poles)) > 0.0:
         message = (
             f"the controller does not balance this robot: its closed loop about upright has an"
             f" unstable pole at +{growth:.3g} rad/s (a lean grows e-fold in {1 / growth:.2g} s)"
             ": retune control.gains for this body"
         )
-        problems.append(Problem(source, _unbalanced_field(doc), message))
+        problems.append(Problem(source, _unbalanced_field(doc, params), message))
     if problems:
         raise InputError(problems)
     return params

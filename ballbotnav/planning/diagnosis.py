@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ballbotnav.geometry.domains import Domain, gauge_local, inside_local
-from ballbotnav.planning.prepares import candidate_pairs
+from ballbotnav.planning.prepares import candidate_pairs, prepares
 
 __all__ = ["TERMS", "Fix", "LinkDiagnosis", "diagnose_link", "why_not"]
 
@@ -209,13 +209,14 @@ def why_not(
 ) -> list[LinkDiagnosis]:
     """The missing links worth explaining among the kept ``domains``.
 
-    Only links forward count: a candidate next domain has its tip ahead of the domain's own
-    (along its heading); the domain it came from never leads on. For each domain with no
-    successor (``successors[id] == 0``): its ``nearest`` best candidates, ranked by the worst
-    corner's gauge, among the domains ahead whose inner domain could reach its goal set
-    (else the ``nearest`` closest goals ahead, however far). With ``links``: also every
-    forward pair whose goals lie within reach that does not link. In domain order, then by
-    gauge.
+    Only links forward count: a candidate next domain of a flow policy has its tip ahead of
+    the policy's own (along its heading), so the domain it came from is never offered; after
+    a stop policy any direction counts but that of the domains that prepare it. For each
+    domain with no successor (``successors[id] == 0``): its ``nearest`` best candidates,
+    ranked by the worst corner's gauge, among the domains ahead whose inner domain could
+    reach its goal set (else the ``nearest`` closest goals ahead, however far). With
+    ``links``: also every forward pair whose goals lie within reach that does not link. In
+    domain order, then by gauge.
     """
     if len(domains) < 2:
         return []
@@ -230,6 +231,8 @@ def why_not(
         if not (lonely or links):
             continue
         ahead = _ahead(domain, goals)
+        if domain.kind == "stop":  # the policies that brought the robot here do not lead on
+            ahead &= [not prepares(other, domain) for other in domains]
         candidates = [b for b in reach.get(a, []) if ahead[b]]
         if not candidates and lonely:
             order = np.argsort(np.linalg.norm(goals - domain.goal_position, axis=1), kind="stable")
@@ -244,6 +247,10 @@ def why_not(
 
 
 def _ahead(domain: Domain, goals: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Which of the goals (n, 2) lie ahead of ``domain``'s tip along its heading."""
+    """Which of the goals (n, 2) could follow ``domain``: for a flow policy, which lie
+    ahead of its tip along its heading (it leaves at its exit velocity); after a stop, any
+    (the robot leaves from rest in whatever direction), but not the domain itself."""
+    if domain.kind == "stop":
+        return np.linalg.norm(goals - domain.goal_position, axis=1) > 0.0
     u = np.array([np.cos(domain.heading), np.sin(domain.heading)])
     return (goals - domain.goal_position) @ u > 0.0

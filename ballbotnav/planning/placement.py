@@ -219,7 +219,9 @@ def _need(top_speed: float) -> float:
     return shape(len(LEVELS) - 1, "flow", top_speed).outer_half_width + SPARE
 
 
-def _too_narrow(space: FreeSpace, where: tuple[float, float], top: float):
+def _too_narrow(space: FreeSpace, gap: float, where: tuple[float, float], top: float):
+    """The refusal of a route that keeps only ``gap`` [m] of clearance at ``where``, less
+    than the narrowest domain needs on each side (the passage width there is said too)."""
     r = space.radius
     width = float(space.passage_width(np.array([where]))[0])
     return PlacementError(
@@ -227,7 +229,8 @@ def _too_narrow(space: FreeSpace, where: tuple[float, float], top: float):
         f"a passage at {_point(where)} is {width:.2f} m wide, narrower than the "
         f"narrowest domain the robot can hold ({2 * (_need(top) + r):.2f} m: outer "
         f"half-width {_need(top) - SPARE:.2f} m, robot radius {r:g} m and {SPARE:g} m spare "
-        "on each side)",
+        f"on each side); the robot's disc keeps {gap:.2f} m from the nearest obstacle or bound "
+        f"there, {_need(top):.2f} m are needed",
         where,
     )
 
@@ -254,7 +257,7 @@ def _chain(world: Map, space: FreeSpace, route: Route, top: float, floors) -> li
                 (float(start[0]), float(start[1])),
             ) from None
         if gap[k] < _need(top) + 0.02:
-            raise _too_narrow(space, where, top) from None
+            raise _too_narrow(space, float(gap[k]), where, top) from None
         raise PlacementError(
             "no-chain",
             f"no chain of linked policies could be placed beyond {_point(route.point(exc.s))}"
@@ -350,7 +353,7 @@ def place(
     profile = _profile(path)
     gap, where = _tightest(space, profile)
     if gap < _need(top):
-        raise _too_narrow(space, where, top)
+        raise _too_narrow(space, gap, where, top)
     chain, verdicts, rounds = _verified_chain(world, space, path, top, robot, verify, seed)
     narrowest = _narrowest(space, profile)
     report = _report(world, space, path, chain, verdicts, verify, rounds, seed, narrowest)

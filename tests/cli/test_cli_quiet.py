@@ -27,8 +27,9 @@ def run(*args: str):
         ["check-domains", MAP, POLICIES],
         ["check-domains", MAP, POLICIES, "--json"],
         ["simulate", MAP, POLICIES, "--no-plots", "--duration", "2", "-o", "{out}"],
+        ["maps", "--copy", "{out}"],
     ],
-    ids=["plan", "place", "check-domains", "check-domains-json", "simulate"],
+    ids=["plan", "place", "check-domains", "check-domains-json", "simulate", "maps-copy"],
 )
 def test_quiet_prints_nothing_and_changes_nothing_else(tmp_path, command):
     loud_dir, quiet_dir = tmp_path / "loud", tmp_path / "quiet"

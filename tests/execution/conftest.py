@@ -1,4 +1,5 @@
-"""Builders of hand-made policy sequences and start states for the executor tests."""
+"""Builders of hand-made policy sequences, start states and stop policies for the execution
+tests."""
 
 from __future__ import annotations
 
@@ -54,3 +55,25 @@ def start_at(params: RobotParams) -> Callable[[tuple[float, float]], np.ndarray]
         return upright_states([*xy, 0.0, 0.0], params.ball_radius)
 
     return start
+
+
+@pytest.fixture(scope="session")
+def stop_pair() -> tuple[Domain, Domain]:
+    """Two stop policies 3 m apart, headed 20 degrees, cone 0.6 m, outer scale 1.25: ``A`` of
+    the bundled stop shape (it converges) and ``B`` with velocity half-widths too wide for
+    its cone (about half its runs converge)."""
+
+    def stop(pid: str, axes: tuple[float, ...], x: float) -> Domain:
+        return Domain(
+            id=pid,
+            kind="stop",
+            goal_position=np.array([x, 0.0]),
+            heading=math.radians(20),
+            speed=0.0,
+            semi_axes=np.array(axes),
+            cone_length=0.6,
+            outer_scale=1.25,
+            goal_set=(0.08, 0.08),
+        )
+
+    return stop("A", (0.6, 0.4, 0.6, 0.45), 0.0), stop("B", (0.8, 0.5, 1.5, 1.0), 3.0)

@@ -3,13 +3,11 @@ worker processes, and when one worker is killed mid-run (its tasks are recompute
 
 from __future__ import annotations
 
-import math
 import os
 import signal
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from ballbotnav.dynamics.model import Ballbot
@@ -20,21 +18,6 @@ from ballbotnav.geometry.domains import Domain
 pytest.importorskip("distributed")
 
 
-def _stop(pid: str, axes: tuple[float, ...], x: float) -> Domain:
-    return Domain(
-        id=pid,
-        kind="stop",
-        goal_position=np.array([x, 0.0]),
-        heading=math.radians(20),
-        speed=0.0,
-        semi_axes=np.array(axes),
-        cone_length=0.6,
-        outer_scale=1.25,
-        goal_set=(0.08, 0.08),
-    )
-
-
-DOMAINS = [_stop("A", (0.6, 0.4, 0.6, 0.45), 0.0), _stop("B", (0.8, 0.5, 1.5, 1.0), 3.0)]
 SETTINGS = {"samples": 12, "seed": 7, "block_size": 3}
 
 
@@ -50,10 +33,12 @@ def test_the_in_process_engine_does_not_import_distributed() -> None:
 
 
 @pytest.mark.slow
-def test_two_workers_and_a_killed_worker_give_the_in_process_result(bot: Ballbot) -> None:
-    expected = verify_domains(bot, DOMAINS, **SETTINGS)
+def test_two_workers_and_a_killed_worker_give_the_in_process_result(
+    bot: Ballbot, stop_pair: tuple[Domain, Domain]
+) -> None:
+    expected = verify_domains(bot, stop_pair, **SETTINGS)
     with DaskEngine(workers=2) as engine:
-        assert verify_domains(bot, DOMAINS, engine=engine, **SETTINGS) == expected
+        assert verify_domains(bot, stop_pair, engine=engine, **SETTINGS) == expected
         pids = engine.client.run(os.getpid)
         assert len(pids) == 2
         killed = []
@@ -64,6 +49,6 @@ def test_two_workers_and_a_killed_worker_give_the_in_process_result(bot: Ballbot
                 os.kill(victim, signal.SIGKILL)
                 killed.append(victim)
 
-        again = verify_domains(bot, DOMAINS, engine=engine, progress=kill_one, **SETTINGS)
+        again = verify_domains(bot, stop_pair, engine=engine, progress=kill_one, **SETTINGS)
         assert killed
         assert again == expected

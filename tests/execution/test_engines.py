@@ -3,33 +3,11 @@ own blocks are in, and the order the blocks finish in changes no result."""
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 import pytest
 
 from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.execution.convergence import verify_domains
 from ballbotnav.execution.montecarlo import BlockResult, InProcessEngine
-from ballbotnav.geometry.domains import Domain
-
-
-def _stop(pid: str, axes: tuple[float, ...], x: float) -> Domain:
-    return Domain(
-        id=pid,
-        kind="stop",
-        goal_position=np.array([x, 0.0]),
-        heading=math.radians(20),
-        speed=0.0,
-        semi_axes=np.array(axes),
-        cone_length=0.6,
-        outer_scale=1.25,
-        goal_set=(0.08, 0.08),
-    )
-
-
-SLOW = _stop("SLOW", (0.6, 0.4, 0.6, 0.45), 0.0)
-UNSURE = _stop("UNSURE", (0.8, 0.5, 1.5, 1.0), 3.0)
 
 
 class OrderedEngine(InProcessEngine):
@@ -55,30 +33,34 @@ class OrderedEngine(InProcessEngine):
 
 
 def _made_up(block) -> BlockResult:
-    """A block's counts without physics: SLOW always converges, UNSURE in 96 of 100 (the
+    """A block's counts without physics: A always converges, B in 96 of 100 (the
     sequential rule cannot decide it before its last look)."""
-    failed = 0 if block.domain.id == "SLOW" else round(0.04 * block.count)
+    failed = 0 if block.domain.id == "A" else round(0.04 * block.count)
     return BlockResult(block.count, block.count - failed, failed, 0, 1.0)
 
 
-def test_a_policy_goes_on_to_its_next_look_while_another_s_first_look_still_runs(bot: Ballbot):
-    last_slow = OrderedEngine(lambda t: (t.domain.id == "SLOW", t.index), fn=_made_up)
-    checks = verify_domains(bot, [SLOW, UNSURE], samples=None, max_samples=400, engine=last_slow)
-    looks = [(index, waiting) for pid, index, waiting in last_slow.log if pid == "UNSURE"]
-    # UNSURE's later looks were asked for while SLOW's first look had not finished.
-    assert len(looks) > 1 and all("SLOW" in waiting for _, waiting in looks[1:])
+def test_a_policy_goes_on_to_its_next_look_while_another_s_first_look_still_runs(
+    bot: Ballbot, stop_pair
+):
+    a_last = OrderedEngine(lambda t: (t.domain.id == "A", t.index), fn=_made_up)
+    checks = verify_domains(bot, stop_pair, samples=None, max_samples=400, engine=a_last)
+    looks = [(index, waiting) for pid, index, waiting in a_last.log if pid == "B"]
+    # B's later looks were asked for while A's first look had not finished.
+    assert len(looks) > 1 and all("A" in waiting for _, waiting in looks[1:])
     assert [c.samples for c in checks] == [100, 400]
     assert [c.verdict for c in checks] == ["verified", "undecided"]
 
 
-def test_the_order_blocks_finish_in_changes_no_result(bot: Ballbot):
+def test_the_order_blocks_finish_in_changes_no_result(bot: Ballbot, stop_pair):
     settings = {"samples": 12, "seed": 7, "block_size": 3, "lean": None}
-    in_order = verify_domains(bot, [SLOW, UNSURE], **settings)
-    backwards = OrderedEngine(lambda t: (-t.index, t.domain.id != "UNSURE"))
-    assert verify_domains(bot, [SLOW, UNSURE], engine=backwards, **settings) == in_order
+    in_order = verify_domains(bot, stop_pair, **settings)
+    backwards = OrderedEngine(lambda t: (-t.index, t.domain.id != "B"))
+    assert verify_domains(bot, stop_pair, engine=backwards, **settings) == in_order
 
 
-def test_an_interrupted_check_leaves_the_engine_clean_for_the_next(bot: Ballbot, monkeypatch):
+def test_an_interrupted_check_leaves_the_engine_clean_for_the_next(
+    bot: Ballbot, stop_pair, monkeypatch
+):
     from ballbotnav.execution import convergence
 
     monkeypatch.setattr(convergence, "run_block", _made_up)
@@ -89,9 +71,9 @@ def test_an_interrupted_check_leaves_the_engine_clean_for_the_next(bot: Ballbot,
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        verify_domains(bot, [SLOW, UNSURE], engine=engine, progress=interrupt, **settings)
-    again = verify_domains(bot, [SLOW, UNSURE], engine=engine, **settings)
-    assert again == verify_domains(bot, [SLOW, UNSURE], **settings)
+        verify_domains(bot, stop_pair, engine=engine, progress=interrupt, **settings)
+    again = verify_domains(bot, stop_pair, engine=engine, **settings)
+    assert again == verify_domains(bot, stop_pair, **settings)
 
 
 class LosingEngine(InProcessEngine):
@@ -101,6 +83,6 @@ class LosingEngine(InProcessEngine):
         return iter(())
 
 
-def test_an_engine_that_loses_tasks_is_an_error_not_a_hang(bot: Ballbot):
+def test_an_engine_that_loses_tasks_is_an_error_not_a_hang(bot: Ballbot, stop_pair):
     with pytest.raises(RuntimeError, match="blocks undone"):
-        verify_domains(bot, [SLOW], samples=10, engine=LosingEngine())
+        verify_domains(bot, stop_pair[:1], samples=10, engine=LosingEngine())

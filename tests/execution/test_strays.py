@@ -4,6 +4,7 @@ domain's own (numpy) gauge."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -36,12 +37,17 @@ def _samples() -> np.ndarray:
     return np.concatenate([points, np.broadcast_to(FLOW.goal_velocity, points.shape)], axis=1)
 
 
+ELSEWHERE = dataclasses.replace(FLOW, id="E", goal_position=np.array([-5.0, -5.0]))
+
+
 def _strays(states: np.ndarray, margin: float) -> float:
+    """The constraint of FLOW on ``states``, FLOW being the second domain of the table (so
+    that the robot's domain index, not its row, must pick it)."""
     derivs = np.empty((1, 1, len(states), 2, 2))
     derivs[0, 0, :, 0], derivs[0, 0, :, 1] = states[:, :2], states[:, 2:]
     out = np.empty((1, 1))
-    table = DomainArrays.from_domains([FLOW]).table
-    loop.strays(table, np.array([0]), derivs, margin, out)
+    table = DomainArrays.from_domains([ELSEWHERE, FLOW]).table
+    loop.strays(table, np.array([1]), derivs, margin, out)
     return float(out[0, 0])
 
 

@@ -341,6 +341,11 @@ def test_validate_keeps_the_old_messages_for_a_large_file():
         ("body: {mass: 5, com_height: 3}", "body", "does not balance this robot"),
         ("control: {gains: {balance: {p: 5}}}", "control.gains.balance.p", "unstable pole"),
         ("control: {gains: {tracking: {p: -1}}}", "control.gains.tracking.p", "unstable pole"),
+        (  # the flipped sign is the cause, not the 10 % larger balance gain
+            "control: {gains: {balance: {p: 550}, tracking: {p: 0.2}}}",
+            "control.gains.tracking.p",
+            "unstable pole",
+        ),
     ],
 )
 def test_robot_parameters_that_make_the_model_meaningless(tmp_path, robot, field, message):

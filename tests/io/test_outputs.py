@@ -88,20 +88,27 @@ def test_files_of_the_set_an_earlier_run_left_go_and_others_stay(tmp_path: Path)
 
 
 def test_a_failed_commit_keeps_the_stale_files_too(tmp_path: Path, monkeypatch) -> None:
+    """The second stale file cannot be moved aside: the first, already moved, comes back,
+    and so does a dangling symlink among them."""
     (tmp_path / "a.txt").write_text("old a")
     (tmp_path / "b.png").write_text("old b")
+    (tmp_path / "c.gif").symlink_to(tmp_path / "nowhere")
+    (tmp_path / "d.mp4").write_text("old d")
     real = os.replace
 
-    def failing_on_the_stale_file(src, dst):
-        if Path(src).name == "b.png":
+    def failing_on_the_last_stale_file(src, dst):
+        if Path(src).name == "d.mp4":
             raise OSError(13, "Permission denied")
         real(src, dst)
 
-    monkeypatch.setattr(os, "replace", failing_on_the_stale_file)
-    with pytest.raises(OSError), OutputSet(tmp_path, ("a.txt", "b.png")) as out:
+    monkeypatch.setattr(os, "replace", failing_on_the_last_stale_file)
+    names = ("a.txt", "b.png", "c.gif", "d.mp4")
+    with pytest.raises(OSError), OutputSet(tmp_path, names) as out:
         out.write("a.txt", "new a")
     monkeypatch.setattr(os, "replace", real)
-    assert _listing(tmp_path) == {"a.txt": b"old a", "b.png": b"old b"}
+    assert (tmp_path / "c.gif").is_symlink()
+    files = {p.name: p.read_bytes() for p in tmp_path.iterdir() if not p.is_symlink()}
+    assert files == {"a.txt": b"old a", "b.png": b"old b", "d.mp4": b"old d"}
 
 
 @pytest.mark.parametrize("name", ["", ".", "..", "sub/x.txt", "../x.txt"])

@@ -123,3 +123,12 @@ def test_a_dead_end_is_explained_by_the_domains_ahead_however_far_never_those_be
     out = why_not([behind, a, far], {"BEHIND": 1, "A": 0, "FAR": 1})
     assert [(d.source, d.target) for d in out] == [("A", "FAR")]
     assert out[0].term == "behind the tip"
+
+
+def test_after_a_stop_the_way_on_may_turn_back_but_never_to_where_it_came_from() -> None:
+    came_from = _domain("IN", (-1.15, 0.0))  # its goal set lies in STOP's D: it leads here
+    stop = _domain("STOP", (0.0, 0.0), kind="stop", axes=(0.6, 0.4, 0.6, 0.45))
+    back = _domain("BACK", (-1.5, 1.6), heading=135.0)  # the way on turns 135 degrees
+    assert prepares(came_from, stop)
+    out = why_not([came_from, stop, back], {"IN": 1, "STOP": 0, "BACK": 1})
+    assert [(d.source, d.target) for d in out] == [("STOP", "BACK")]
