@@ -722,14 +722,25 @@ def _step_at(t: float, xy: np.ndarray, dt: float) -> int:
 
 def _draw_pushes(ax: Axes, pushes: Sequence[Push], xy: np.ndarray, dt: float) -> None:
     """Each push as a red arrow (1 cm per 0.5 N) ending where the ball (at ``xy``, every
-    ``dt`` [s]) was when it began."""
+    ``dt`` [s]) was when it began, labelled at its tail with its time and force."""
     for n, push in enumerate(pushes):
         where = xy[_step_at(push.t, xy, dt)]
+        tail = where - 0.02 * np.array([push.fx, push.fy])
         ax.annotate(
             "",
             where,
-            xytext=where - 0.02 * np.array([push.fx, push.fy]),
+            xytext=tail,
             arrowprops={"arrowstyle": "-|>", "color": COLORS["removed"], "lw": 1.5},
+            zorder=11,
+        )
+        ax.annotate(
+            f"{push.t:.1f} s, {np.hypot(push.fx, push.fy):.0f} N",
+            tail,
+            fontsize=7,
+            color=COLORS["removed"],
+            ha="center",
+            va="center",
+            path_effects=_outlined(),
             zorder=11,
         )
         ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
