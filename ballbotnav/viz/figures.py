@@ -217,29 +217,32 @@ def _draw_obstacle(ax: Axes, obstacle: Obstacle) -> None:
     )
 
 
+def _labelled_arrow(
+    ax: Axes, tail: np.ndarray, head: np.ndarray, color: str, zorder: float, label: str, **text
+) -> None:
+    """An arrow from ``tail`` to ``head`` with a ``label`` in its colour (placed by the
+    annotation keywords ``text``: where and how the label is drawn)."""
+    ax.annotate(
+        "",
+        head,
+        xytext=tail,
+        arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.5},
+        zorder=zorder,
+    )
+    ax.annotate(label, color=color, zorder=zorder, **text)
+
+
 def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> None:
     """A moving obstacle's way: an arrow from its centre along :data:`_MOVING_ARROW` seconds
     of its velocity, labelled with its speed."""
     centre = obstacle.shape.representative_point()
     base = np.array([centre.x, centre.y])
     tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
-    ax.annotate(
-        "",
-        tip,
-        xytext=base,
-        arrowprops={"arrowstyle": "-|>", "color": COLORS["moving"], "lw": 1.5},
-        zorder=4,
-    )
-    ax.annotate(
-        f"{np.hypot(*obstacle.velocity):.2g} m/s",
-        (base + tip) / 2,
-        xytext=(6, 0),
-        textcoords="offset points",
-        color=COLORS["moving"],
-        fontsize=8,
+    _labelled_arrow(
+        ax, base, tip, COLORS["moving"], 4, f"{np.hypot(*obstacle.velocity):.2g} m/s",
+        xy=(base + tip) / 2, xytext=(6, 0), textcoords="offset points", fontsize=8,
         va="center",
-        zorder=4,
-    )
+    )  # fmt: skip
 
 
 def _draw_start_and_goal(ax: Axes, world: Map, robot_radius: float | None) -> None:
@@ -726,23 +729,11 @@ def _draw_pushes(ax: Axes, pushes: Sequence[Push], xy: np.ndarray, dt: float) ->
     for n, push in enumerate(pushes):
         where = xy[_step_at(push.t, xy, dt)]
         tail = where - 0.02 * np.array([push.fx, push.fy])
-        ax.annotate(
-            "",
-            where,
-            xytext=tail,
-            arrowprops={"arrowstyle": "-|>", "color": COLORS["removed"], "lw": 1.5},
-            zorder=11,
-        )
-        ax.annotate(
+        _labelled_arrow(
+            ax, tail, where, COLORS["removed"], 11,
             f"{push.t:.1f} s, {np.hypot(push.fx, push.fy):.0f} N",
-            tail,
-            fontsize=7,
-            color=COLORS["removed"],
-            ha="center",
-            va="center",
-            path_effects=_outlined(),
-            zorder=11,
-        )
+            xy=tail, fontsize=7, ha="center", va="center", path_effects=_outlined(),
+        )  # fmt: skip
         ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
 
 
