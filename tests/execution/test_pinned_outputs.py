@@ -87,3 +87,26 @@ def test_paper_plan_is_the_pinned_one(tmp_path: Path) -> None:
     for doc in (plan, pinned):
         doc.pop("map"), doc.pop("policies")
     _close(pinned, plan, "plan")
+
+
+@pytest.mark.parametrize("name", ["corridor", "doorway", "paper", "uturn"])
+def test_placement_is_the_pinned_one(name: str, tmp_path: Path) -> None:
+    """``place --verify 0`` writes, byte for byte, the policy file pinned before placement
+    moved to its own layer (issue 19)."""
+    out = tmp_path / f"{name}-policies.yaml"
+    args = ["place", str(MAPS / f"{name}.yaml"), "--verify", "0", "--no-plots", "-q", "-o"]
+    result = CliRunner().invoke(cli, [*args, str(out)])
+    assert result.exit_code == 0, result.output
+    assert out.read_text() == (PINNED / f"{name}-placed.yaml").read_text()
+
+
+def test_paper_check_is_the_pinned_one() -> None:
+    """``check-domains --json`` (static) reports what it reported before the move."""
+    world, policies = str(MAPS / "paper.yaml"), str(MAPS / "paper-policies.yaml")
+    result = CliRunner().invoke(cli, ["check-domains", world, policies, "--json"])
+    assert result.exit_code == 0, result.output
+    check = json.loads(result.output)
+    pinned = json.loads((PINNED / "paper-check.json").read_text())
+    for doc in (check, pinned):
+        doc.pop("map"), doc.pop("policies")
+    _close(pinned, check, "check")
