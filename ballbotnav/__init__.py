@@ -9,15 +9,16 @@ body in the x-z plane, so the ball centre is ``x = r (theta_x + phi_x)``,
 forces on ``theta``.
 
 The layers, top to bottom (data flows down: files -> validated objects -> plan -> execution
--> documents and figures):
+-> documents and figures; no module imports from a layer above its own):
 
-- :mod:`ballbotnav.io`: files, schemas, scenarios and output documents;
-- :mod:`ballbotnav.planning`: screening, the prepares graph, A*, D* Lite, the plan;
+- :mod:`ballbotnav.cli` and :mod:`ballbotnav.viz` on top;
+- :mod:`ballbotnav.io`: files, schemas, loading scenarios, output documents, the result cache;
+- :mod:`ballbotnav.placement`: placing verified policies along a route;
 - :mod:`ballbotnav.execution`: the hybrid executor, replanning, disturbances, Monte Carlo;
+- :mod:`ballbotnav.planning`: screening, the prepares graph, A*, D* Lite, the plan, free space;
 - :mod:`ballbotnav.control`: Bezier and shape planners, tracking and balancing controllers;
-- :mod:`ballbotnav.geometry`: the world and the hypercone domains;
-- :mod:`ballbotnav.dynamics`: robot parameters and the 3D model;
-- :mod:`ballbotnav.viz` and :mod:`ballbotnav.cli` on top.
+- :mod:`ballbotnav.geometry`: the world, a policy's parameters and the hypercone domains;
+- :mod:`ballbotnav.dynamics`: robot parameters and the 3D model.
 
 The names below are the public API; they are imported on first use, so that importing the
 package (and ``ballbotnav --help``) stays light.
@@ -28,7 +29,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from ballbotnav.version import __version__
 
 _PUBLIC = {
     "Ballbot": "ballbotnav.dynamics.model",
@@ -36,12 +37,12 @@ _PUBLIC = {
     "Map": "ballbotnav.geometry.world",
     "Obstacle": "ballbotnav.geometry.world",
     "Domain": "ballbotnav.geometry.domains",
-    "PolicySpec": "ballbotnav.io.policies",
-    "Scenario": "ballbotnav.io.scenario",
+    "PolicySpec": "ballbotnav.geometry.policy_spec",
+    "Scenario": "ballbotnav.execution.scenario",
     "load_scenario": "ballbotnav.io.scenario",
     "bundled_scenario": "ballbotnav.io.bundled",
-    "place": "ballbotnav.planning.placement",
-    "Placement": "ballbotnav.planning.placement",
+    "place": "ballbotnav.placement.placer",
+    "Placement": "ballbotnav.placement.placer",
     "load_map": "ballbotnav.io.maps",
     "load_policies": "ballbotnav.io.policies",
     "load_robot": "ballbotnav.io.robot",
@@ -93,15 +94,17 @@ if TYPE_CHECKING:
     from ballbotnav.errors import BallbotnavError, InputError, NoPlanError
     from ballbotnav.execution.disturbances import Disturbances, Push
     from ballbotnav.execution.executor import ExecutionOptions
+    from ballbotnav.execution.scenario import Scenario
     from ballbotnav.execution.simulation import Simulation, simulate
     from ballbotnav.geometry.domains import Domain
+    from ballbotnav.geometry.policy_spec import PolicySpec
     from ballbotnav.geometry.world import Map, Obstacle
     from ballbotnav.io.bundled import bundled_scenario
     from ballbotnav.io.maps import load_map
-    from ballbotnav.io.policies import PolicySpec, load_policies
+    from ballbotnav.io.policies import load_policies
     from ballbotnav.io.robot import load_robot
-    from ballbotnav.io.scenario import Scenario, load_scenario
-    from ballbotnav.planning.placement import Placement, place
+    from ballbotnav.io.scenario import load_scenario
+    from ballbotnav.placement.placer import Placement, place
     from ballbotnav.planning.plan import Plan, check_plan, plan_navigation
 
 

@@ -53,13 +53,14 @@ from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
 from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
 from ballbotnav.execution.executor import ExecutionOptions
+from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import execute_plan
+from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
-from ballbotnav.io.policies import PolicySpec, load_policies
-from ballbotnav.io.scenario import Scenario
-from ballbotnav.planning.placement import place
+from ballbotnav.io.policies import load_policies
+from ballbotnav.placement.placer import place
 from ballbotnav.planning.plan import Plan, plan_navigation
 
 MAPS = ("paper", "doorway", "corridor", "uturn")

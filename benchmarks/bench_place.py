@@ -22,7 +22,7 @@ from typing import Any
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import load_policies
-from ballbotnav.planning.placement import place
+from ballbotnav.placement.placer import place
 from ballbotnav.planning.plan import plan_navigation
 
 MAPS = ("paper", "doorway", "corridor", "uturn")

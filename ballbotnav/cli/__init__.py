@@ -15,10 +15,10 @@ from typing import Any
 
 import click
 
-from ballbotnav import __version__
 from ballbotnav.cli.commands import ALL
 from ballbotnav.cli.options import quiet_option, verbose_option
 from ballbotnav.errors import BallbotnavError, InputError
+from ballbotnav.version import __version__
 
 __all__ = ["cli", "main"]
 

@@ -20,7 +20,7 @@ from ballbotnav.cli.options import (
 if TYPE_CHECKING:
     from ballbotnav.dynamics.params import RobotParams
     from ballbotnav.geometry.world import Map
-    from ballbotnav.planning.placement import Placement
+    from ballbotnav.placement.placer import Placement
 
 __all__ = ["describe_placement", "place_command"]
 
@@ -150,13 +150,13 @@ def place_command(
             f"{' and '.join(existing)} exist{'s' * (len(existing) == 1)}: give --force to "
             "replace the policy file and its drawing, or -o another file"
         )
-    from ballbotnav.planning.placement import place  # after the files: errors stay fast
+    from ballbotnav.placement.placer import place  # after the files: errors stay fast
 
     placement = place(world, robot, speed=speed, verify=verify, seed=seed)
     with write_outputs(output.parent, (output.name, drawing.name)) as out:
         out.write(output.name, placement.to_yaml())
         if not no_plots:
-            from ballbotnav.viz.figures import png_bytes
+            from ballbotnav.viz.canvas import png_bytes
             from ballbotnav.viz.placement import plot_placement
 
             out.write(drawing.name, png_bytes(plot_placement(placement)))

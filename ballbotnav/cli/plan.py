@@ -74,7 +74,9 @@ def plan_command(
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:
         out.write("plan.json", json_text(plan.to_document(map_path, policies_path)))
         if not no_plots:
-            from ballbotnav.viz.figures import plot_plan, plot_prepares, png_bytes
+            from ballbotnav.viz.canvas import png_bytes
+            from ballbotnav.viz.plan_figure import plot_plan
+            from ballbotnav.viz.prepares_figure import plot_prepares
 
             out.write("plan.png", png_bytes(plot_plan(plan)))
             out.write("prepares.png", png_bytes(plot_prepares(plan)))

@@ -24,9 +24,9 @@ from ballbotnav.cli.progress import Progress
 if TYPE_CHECKING:
     from ballbotnav.dynamics.params import RobotParams
     from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise
+    from ballbotnav.execution.scenario import Scenario
     from ballbotnav.execution.simulation import Simulation
     from ballbotnav.io.outputs import OutputSet
-    from ballbotnav.io.scenario import Scenario
 
 __all__ = ["simulate_command"]
 
@@ -332,13 +332,16 @@ def _write_outputs(
     write_csv(out.staged("trajectory.csv"), *trajectory_table(sim, every))
     out.write("summary.json", summary_text)
     if plots:
-        from ballbotnav.viz import figures as fig
+        from ballbotnav.viz.canvas import png_bytes
+        from ballbotnav.viz.paths_figure import plot_paths
+        from ballbotnav.viz.prepares_figure import plot_prepares
+        from ballbotnav.viz.time_plots import plot_body_angles, plot_positions
 
-        out.write("prepares.png", fig.png_bytes(fig.plot_prepares(sim.plan)))
+        out.write("prepares.png", png_bytes(plot_prepares(sim.plan)))
         if sim.execution is not None:
-            out.write("paths.png", fig.png_bytes(fig.plot_paths(sim)))
-            out.write("positions.png", fig.png_bytes(fig.plot_positions(sim)))
-            out.write("body_angles.png", fig.png_bytes(fig.plot_body_angles(sim)))
+            out.write("paths.png", png_bytes(plot_paths(sim)))
+            out.write("positions.png", png_bytes(plot_positions(sim)))
+            out.write("body_angles.png", png_bytes(plot_body_angles(sim)))
     if animate and sim.execution is not None:
         from ballbotnav.viz.animation import animate_run
 

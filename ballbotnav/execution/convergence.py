@@ -14,7 +14,9 @@ upright and not rotating (``lean=None``), at the sampled ball position and veloc
 :func:`verify_domains` is the whole check: exact confidence bounds and a verdict per policy
 (:mod:`ballbotnav.execution.statistics`), a fixed sample count or the sequential rule,
 blocks of samples run by an engine (:mod:`ballbotnav.execution.montecarlo`) and cached
-(:mod:`ballbotnav.io.cache`). :func:`check_convergence` checks one domain from one stream.
+(a :class:`~ballbotnav.execution.montecarlo.ResultStore` such as
+:class:`ballbotnav.io.cache.ResultCache`). :func:`check_convergence` checks one domain from one
+stream.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from ballbotnav.execution.montecarlo import (
     BlockResult,
     Engine,
     InProcessEngine,
+    ResultStore,
 )
 from ballbotnav.execution.montecarlo import block_bounds as _block_bounds
 from ballbotnav.execution.statistics import (
@@ -48,7 +51,6 @@ from ballbotnav.execution.statistics import (
     verdict,
 )
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.io.cache import ResultCache, cache_key
 
 __all__ = [
     "DEFAULT_LEAN",
@@ -226,7 +228,7 @@ class _Runner:
     """Runs blocks through an engine, reading and filling the cache: a cached block is done
     at once, the others as the engine finishes them."""
 
-    def __init__(self, engine: Engine, cache: ResultCache | None, progress: Progress | None):
+    def __init__(self, engine: Engine, cache: ResultStore | None, progress: Progress | None):
         self.engine, self.cache, self.progress = engine, cache, progress
         self.done = self.total = self.pending = 0
         self.ready: deque[tuple[Block, BlockResult]] = deque()
@@ -237,7 +239,11 @@ class _Runner:
         self.total += len(blocks)
         todo = []
         for block in blocks:
-            key = cache_key("convergence-block", block.key_fields())
+            key = (
+                ""
+                if self.cache is None
+                else self.cache.key("convergence-block", block.key_fields())
+            )
             cached = self._cached(key)
             if cached is None:
                 self.keys[block] = key
@@ -346,7 +352,7 @@ def verify_domains(
     lean: tuple[float, float] | None = DEFAULT_LEAN,
     options: ExecutionOptions | None = None,
     engine: Engine | None = None,
-    cache: ResultCache | None = None,
+    cache: ResultStore | None = None,
     progress: Progress | None = None,
     block_size: int = BLOCK_SIZE,
 ) -> list[ConvergenceCheck]:
@@ -367,7 +373,7 @@ def verify_domains(
     engine : Engine, optional
         Where the blocks run (default in this process). Each policy's next look is
         submitted as soon as its own look is complete.
-    cache : ResultCache, optional
+    cache : ResultStore, optional
         Blocks already computed are read from it; new ones stored in it.
     progress : callable, optional
         ``progress(done, total)`` after each block.

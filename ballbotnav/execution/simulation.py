@@ -20,7 +20,7 @@ from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise, perturb_robot
 from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress, execute
 from ballbotnav.execution.replanning import GraphReplanner
-from ballbotnav.io.scenario import Scenario
+from ballbotnav.execution.scenario import Scenario
 from ballbotnav.planning.plan import Plan, plan_navigation
 
 __all__ = [

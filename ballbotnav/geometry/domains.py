@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 if TYPE_CHECKING:
     import shapely
 
-    from ballbotnav.io.policies import PolicySpec
+    from ballbotnav.geometry.policy_spec import PolicySpec
 
 __all__ = [
     "DOMAIN_RECORD",

@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-import ballbotnav
 from ballbotnav.io.files import atomic_write
+from ballbotnav.version import __version__
 
 __all__ = ["ResultCache", "cache_key", "default_cache_dir"]
 
@@ -61,7 +61,7 @@ def _canonical(value: Any) -> Any:
 @functools.cache
 def _source_digest() -> str:
     """SHA-256 over the package's Python sources, in path order."""
-    root = Path(ballbotnav.__file__).parent
+    root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
         digest.update(path.relative_to(root).as_posix().encode())
@@ -74,7 +74,7 @@ def cache_key(kind: str, fields: Any) -> str:
     document = {
         "format": _FORMAT,
         "kind": kind,
-        "version": ballbotnav.__version__,
+        "version": __version__,
         "source": _source_digest(),
         "fields": _canonical(fields),
     }
@@ -94,6 +94,11 @@ class ResultCache:
         self.directory = Path(directory)
         self.hits = 0
         self.misses = 0
+
+    @staticmethod
+    def key(kind: str, fields: Any) -> str:
+        """The key of a result of ``kind`` computed from ``fields`` (:func:`cache_key`)."""
+        return cache_key(kind, fields)
 
     def _path(self, key: str) -> Path:
         return self.directory / key[:2] / f"{key}.json"

@@ -10,53 +10,18 @@ a flow policy has a speed > 0, and every domain parameter is given somewhere.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from typing import Any
 
 from ballbotnav.errors import InputError, Problem
+from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
 
-__all__ = ["BUILTIN_DEFAULTS", "PolicySpec", "load_policies", "policies_from_document"]
+__all__ = ["BUILTIN_DEFAULTS", "load_policies", "policies_from_document"]
 
 BUILTIN_DEFAULTS: dict[str, Any] = {"outer_scale": 1.75, "goal_set": (0.08, 0.08)}
 """Defaults that apply when neither the policy nor the file's ``defaults`` give the field."""
 
 _REQUIRED = ("ellipsoid", "cone_length")
-
-
-@dataclass(frozen=True)
-class PolicySpec:
-    """One policy as the file gives it, with the defaults merged in.
-
-    Attributes
-    ----------
-    id : str
-    kind : {"stop", "flow"}
-    goal : tuple of float
-        Tip position ``(x, y)`` [m].
-    heading : float
-        Direction of travel at the tip [degrees].
-    speed : float
-        Exit speed [m/s]; 0 for a stop policy.
-    ellipsoid : tuple of float
-        ``(a_u, a_v, a_du, a_dv)`` [m, m, m/s, m/s].
-    cone_length : float
-        [m].
-    outer_scale : float
-        >= 1.
-    goal_set : tuple of float
-        ``(eps_p, eps_v)`` [m, m/s].
-    """
-
-    id: str
-    kind: str
-    goal: tuple[float, float]
-    heading: float
-    speed: float
-    ellipsoid: tuple[float, float, float, float]
-    cone_length: float
-    outer_scale: float
-    goal_set: tuple[float, float]
 
 
 def _speed(kind: str, item: dict[str, Any], default: float | None) -> float | str:

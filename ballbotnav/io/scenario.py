@@ -1,31 +1,18 @@
-"""A navigation problem's inputs loaded and validated together: map, policies, robot."""
+"""Loading a navigation problem's inputs together: map, policies, robot (every problem in every
+file reported at once)."""
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
 from typing import Any
 
-from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import InputError, Problem
-from ballbotnav.execution.disturbances import Disturbances
-from ballbotnav.geometry.world import Map
+from ballbotnav.execution.scenario import Scenario
 from ballbotnav.io.maps import load_map_scenario
-from ballbotnav.io.policies import PolicySpec, load_policies
+from ballbotnav.io.policies import load_policies
 from ballbotnav.io.robot import load_robot
 
-__all__ = ["Scenario", "load_scenario"]
-
-
-@dataclass(frozen=True, eq=False)
-class Scenario:
-    """The inputs of a navigation problem, loaded and validated together."""
-
-    map: Map
-    policies: tuple[PolicySpec, ...]
-    robot: RobotParams
-    disturbances: Disturbances = field(default_factory=Disturbances)
-    """The map file's ``scenario`` section: what ``ballbotnav simulate`` disturbs runs with."""
+__all__ = ["load_scenario"]
 
 
 def load_scenario(

@@ -22,8 +22,8 @@ import numpy as np
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import NoPlanError
 from ballbotnav.geometry.domains import Domain, DomainArrays
+from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
-from ballbotnav.io.policies import PolicySpec
 from ballbotnav.planning.astar import plan_sequence
 from ballbotnav.planning.prepares import Screening, prepares_graph, screen_domains
 

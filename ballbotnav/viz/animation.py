@@ -23,7 +23,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ballbotnav.viz.figures import COLORS, draw_footprints, draw_map, literal, new_axes, run_signals
+from ballbotnav.viz.canvas import COLORS, literal, new_axes
+from ballbotnav.viz.map_layers import draw_footprints, draw_map
+from ballbotnav.viz.signals import run_signals
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist

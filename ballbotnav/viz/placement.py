@@ -8,20 +8,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.viz.figures import (
-    COLORS,
-    _fit_legends,
-    _legend_beside,
-    draw_footprints,
-    draw_map,
-    new_axes,
-)
+from ballbotnav.viz.canvas import COLORS, fit_legends, legend_beside, new_axes
+from ballbotnav.viz.map_layers import draw_footprints, draw_map
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from ballbotnav.planning.placement import Placement
+    from ballbotnav.placement.placer import Placement
 
 __all__ = ["plot_placement"]
 
@@ -84,6 +78,6 @@ def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
         f" narrowest {r.narrowest_width:.2f} m",
         fontsize=8,
     )
-    _legend_beside(ax)
-    _fit_legends(ax, world.bounds)
+    legend_beside(ax)
+    fit_legends(ax, world.bounds)
     return ax.figure

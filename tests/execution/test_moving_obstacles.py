@@ -25,13 +25,14 @@ from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan, Wait
 from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.execution.replanning import GraphReplanner
+from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import min_clearance, simulate
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.world import MapTarget, Obstacle
 from ballbotnav.io.files import data_path, load_yaml, validate
 from ballbotnav.io.maps import load_map, map_from_document
 from ballbotnav.io.policies import load_policies
-from ballbotnav.io.scenario import Scenario, load_scenario
+from ballbotnav.io.scenario import load_scenario
 from ballbotnav.planning.dstar_lite import DStarLite
 from ballbotnav.planning.plan import plan_navigation
 

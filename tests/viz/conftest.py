@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from ballbotnav.io.scenario import Scenario, load_scenario
+from ballbotnav.execution.scenario import Scenario
+from ballbotnav.io.scenario import load_scenario
 
 ROOM = """\
 name: room $12 \\times 8$

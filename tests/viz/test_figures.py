@@ -15,7 +15,7 @@ from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.bundled import bundled_scenario
 from ballbotnav.io.scenario import load_scenario
 from ballbotnav.planning.plan import plan_navigation
-from ballbotnav.viz import figures as fig
+from ballbotnav.viz import canvas, paths_figure, plan_figure, prepares_figure, time_plots
 
 ROOM_IDS = ["$F_1$", "F2", "$\\frac", "S"]
 
@@ -46,13 +46,13 @@ def _assert_literal(figure) -> None:
 
 
 def test_literal_escapes_every_dollar() -> None:
-    assert fig.literal("$x$") == r"\$x\$"
-    assert not cbook.is_math_text(fig.literal("$\\frac$ and $y$"))
-    assert fig.literal("plain") == "plain"
+    assert canvas.literal("$x$") == r"\$x\$"
+    assert not cbook.is_math_text(canvas.literal("$\\frac$ and $y$"))
+    assert canvas.literal("plain") == "plain"
 
 
 def test_map_figures_take_the_maps_aspect_ratio(room_plan) -> None:
-    for figure in (fig.plot_plan(room_plan), fig.plot_prepares(room_plan)):
+    for figure in (plan_figure.plot_plan(room_plan), prepares_figure.plot_prepares(room_plan)):
         figure.canvas.draw()
         (ax,) = figure.axes
         box = ax.get_window_extent()
@@ -64,10 +64,10 @@ def test_map_figures_take_the_maps_aspect_ratio(room_plan) -> None:
 
 
 def test_obstacle_names_are_legible_on_thin_walls_and_small_posts(room_plan) -> None:
-    figure = fig.plot_plan(room_plan)
+    figure = plan_figure.plot_plan(room_plan)
     texts = {t.get_text(): t for t in _texts(figure)}
     wall, post, upright, block = (
-        texts[fig.literal(i)] for i in ("$W_1$", "post", "$\\frac$", "block")
+        texts[canvas.literal(i)] for i in ("$W_1$", "post", "$\\frac$", "block")
     )
     ax = figure.axes[0]
     to_data = ax.transData.inverted()
@@ -84,11 +84,11 @@ def test_obstacle_names_are_legible_on_thin_walls_and_small_posts(room_plan) -> 
 
 
 def test_ids_are_drawn_literally(room_plan, tmp_path: Path) -> None:
-    for figure in (fig.plot_plan(room_plan), fig.plot_prepares(room_plan)):
+    for figure in (plan_figure.plot_plan(room_plan), prepares_figure.plot_prepares(room_plan)):
         _assert_literal(figure)
         shown = {t.get_text() for t in _texts(figure)}
-        assert any(text.endswith(fig.literal("$\\frac")) for text in shown)
-    fig.save_figure(fig.plot_plan(room_plan), tmp_path / "plan.png")
+        assert any(text.endswith(canvas.literal("$\\frac")) for text in shown)
+    canvas.save_figure(plan_figure.plot_plan(room_plan), tmp_path / "plan.png")
     assert (tmp_path / "plan.png").read_bytes().startswith(b"\x89PNG")
 
 
@@ -96,7 +96,7 @@ def test_prepares_tells_stop_and_flow_policies_apart(tmp_path: Path, make_room) 
     scenario = make_room(tmp_path, "  - {id: T, type: stop, goal: [5, 3.2], heading: 90}\n")
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     assert not plan.removed
-    figure = fig.plot_prepares(plan)
+    figure = prepares_figure.plot_prepares(plan)
     labels = [t.get_text() for legend in figure.legends for t in legend.get_texts()]
     assert "flow policy" in labels and "stop policy" in labels
     groups = [c for c in figure.axes[0].collections if isinstance(c, PathCollection)]
@@ -112,19 +112,19 @@ def test_prepares_tells_stop_and_flow_policies_apart(tmp_path: Path, make_room) 
 def test_prepares_says_how_many_were_removed() -> None:
     paper = load_scenario(*bundled_scenario("paper").paths)
     plan = plan_navigation(paper.map, paper.policies, paper.robot)
-    title = fig.plot_prepares(plan).axes[0].get_title()
+    title = prepares_figure.plot_prepares(plan).axes[0].get_title()
     assert "(3 removed, not shown)" in title
 
 
 @pytest.mark.slow
 def test_paths_has_a_colour_key_and_names_each_policy_at_its_tip(room_run) -> None:
-    figure = fig.plot_paths(room_run)
+    figure = paths_figure.plot_paths(room_run)
     _assert_literal(figure)
     (key,) = [legend for legend in figure.legends if legend.get_title().get_text()]
     assert key.get_title().get_text() == "active policy"
     executed = room_run.execution.executed[0]
     assert executed == ROOM_IDS
-    assert [t.get_text() for t in key.get_texts()] == [fig.literal(i) for i in ROOM_IDS]
+    assert [t.get_text() for t in key.get_texts()] == [canvas.literal(i) for i in ROOM_IDS]
     colour = {
         t.get_text(): tuple(line.get_color())
         for t, line in zip(key.get_texts(), key.get_lines(), strict=True)
@@ -133,13 +133,13 @@ def test_paths_has_a_colour_key_and_names_each_policy_at_its_tip(room_run) -> No
     tips = {a.get_text(): a for a in ax.texts if a.get_text() in colour}
     for pid in ROOM_IDS:  # the first one included, at its domain's tip, in its colour
         domain: Domain = room_run.plan.domain(pid)
-        assert tips[fig.literal(pid)].xy == pytest.approx(tuple(domain.goal_position))
-        assert tuple(tips[fig.literal(pid)].get_color()) == colour[fig.literal(pid)]
+        assert tips[canvas.literal(pid)].xy == pytest.approx(tuple(domain.goal_position))
+        assert tuple(tips[canvas.literal(pid)].get_color()) == colour[canvas.literal(pid)]
     # The path's colours are the key's: each step in its active policy's colour.
     (path,) = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_zorder() == 8]
     sequence = room_run.execution.sequence
     active = room_run.execution.policy[0, : int(room_run.execution.steps[0])][:-1]
-    expected = np.array([colour[fig.literal(sequence[k])] for k in active])
+    expected = np.array([colour[canvas.literal(sequence[k])] for k in active])
     assert np.allclose(path.get_colors(), expected)
     # Inner domains are visible: filled, in their policy's colour.
     inner = [c for c in ax.collections if type(c).__name__ == "PolyCollection" and c.get_alpha()]
@@ -148,7 +148,7 @@ def test_paths_has_a_colour_key_and_names_each_policy_at_its_tip(room_run) -> No
 
 @pytest.mark.slow
 def test_positions_has_a_tracking_error_panel(room_run) -> None:
-    figure = fig.plot_positions(room_run)
+    figure = time_plots.plot_positions(room_run)
     top, middle, error = figure.axes
     assert (top.get_ylabel(), middle.get_ylabel()) == ("x [m]", "y [m]")
     assert error.get_ylabel() == "tracking error [m]" and error.get_xlabel() == "t [s]"
@@ -163,7 +163,7 @@ def test_positions_has_a_tracking_error_panel(room_run) -> None:
 
 @pytest.mark.slow
 def test_body_angles_draw_the_lean_limit(room_run) -> None:
-    figure = fig.plot_body_angles(room_run)
+    figure = time_plots.plot_body_angles(room_run)
     limit = np.degrees(room_run.robot.lean_limit)
     for ax in figure.axes:
         levels = sorted(
@@ -175,7 +175,7 @@ def test_body_angles_draw_the_lean_limit(room_run) -> None:
 
 
 def test_every_policy_gets_its_own_colour_however_many_there_are():
-    from ballbotnav.viz.figures import _policy_colors
+    from ballbotnav.viz.paths_figure import _policy_colors
 
     for count in (5, 18, 19, 40):
         colours = _policy_colors(count)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ballbotnav.io.policies import PolicySpec
+from ballbotnav.geometry.policy_spec import PolicySpec
 
 __all__ = ["LEVELS", "ROLES", "Shape", "shape", "spec"]
 

@@ -12,7 +12,7 @@ from ballbotnav.execution.convergence import DEFAULT_LEAN, check_convergence
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
-from ballbotnav.planning.placement import place
+from ballbotnav.placement.placer import place
 
 
 def test_the_placed_goal_stop_converges_from_leaning_entries(bot: Ballbot) -> None:

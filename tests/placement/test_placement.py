@@ -1,4 +1,4 @@
-"""Automatic placement (``ballbotnav.planning.placement``) without simulation: free space,
+"""Automatic placement (``ballbotnav.placement.placer``) without simulation: free space,
 route, chain links, sizing to the free space, the written file and the failures."""
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from ballbotnav.geometry.world import Map, Obstacle
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import policies_from_document
+from ballbotnav.placement.placer import SPARE, PlacementError, place
 from ballbotnav.planning.freespace import free_space
-from ballbotnav.planning.placement import SPARE, PlacementError, place
 from ballbotnav.planning.plan import plan_navigation
 from ballbotnav.planning.prepares import prepares, screen_domains
 
@@ -155,7 +155,7 @@ def test_posts_and_an_s_bend_are_placed_and_linked():
 def _fail_first_round(failing: str):
     """A stand-in verdict: the policy with id ``failing`` fails while it has its first
     shape, everything else passes (the loop is tested here, the physics below)."""
-    from ballbotnav.planning import placement_verify
+    from ballbotnav.placement import verify as placement_verify
 
     first_shape = {}
 
@@ -170,7 +170,7 @@ def _fail_first_round(failing: str):
 
 @pytest.mark.slow
 def test_a_failing_policy_is_replaced_by_a_smaller_one_and_checked_again(monkeypatch):
-    from ballbotnav.planning import placement as module
+    from ballbotnav.placement import placer as module
 
     world = bundled("paper")
     before = {p.id: p for p in place(world, verify=0).policies}
@@ -184,8 +184,8 @@ def test_a_failing_policy_is_replaced_by_a_smaller_one_and_checked_again(monkeyp
 
 @pytest.mark.slow
 def test_a_policy_that_never_passes_is_reported(monkeypatch):
-    from ballbotnav.planning import placement as module
-    from ballbotnav.planning import placement_verify
+    from ballbotnav.placement import placer as module
+    from ballbotnav.placement import verify as placement_verify
 
     def never(bot, domain, samples, seed):
         return placement_verify.Verdict(domain.id, domain.id != "G", samples, samples)
@@ -230,8 +230,8 @@ def test_an_unverified_placement_faster_than_the_measured_shapes_says_so(
 ):
     """Above the 0.35 m/s the shapes are measured at, the failure says a slower exit speed
     converges more often (at 0.5 m/s the doorway's flows converge in 0.85-0.93 of runs)."""
-    from ballbotnav.planning import placement as module
-    from ballbotnav.planning import placement_verify
+    from ballbotnav.placement import placer as module
+    from ballbotnav.placement import verify as placement_verify
 
     def never(bot, domain, samples, seed):
         return placement_verify.Verdict(domain.id, domain.id != "G", samples, samples)
@@ -246,8 +246,8 @@ def test_an_unverified_placement_faster_than_the_measured_shapes_says_so(
 @pytest.mark.parametrize("statuses", [("verified",), ("verified", "undecided")])
 def test_the_summary_mentions_undecided_policies_only_when_there_are_some(monkeypatch, statuses):
     from ballbotnav.cli.place import describe_placement
-    from ballbotnav.planning import placement as module
-    from ballbotnav.planning import placement_verify
+    from ballbotnav.placement import placer as module
+    from ballbotnav.placement import verify as placement_verify
 
     ids = iter(range(10**6))
 

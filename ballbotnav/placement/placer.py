@@ -1,15 +1,14 @@
 """Automatic policy placement (``ballbotnav place``): verified policies along a route.
 
-:func:`place` builds the free space of the robot's centre (:mod:`.freespace`), its
-medial-axis roadmap and the clearance-weighted route from the start to the goal, pulled taut
-where the domains keep their room and smoothed (:mod:`.roadmap`); then a chain
-of policies along it, each sized to the free space and preparing the next
-(:mod:`.placement_chain`, shapes from :mod:`.placement_shapes`); then, with ``verify`` > 0,
-the Monte Carlo check of every policy (:mod:`.placement_verify`): the policies that fail are
-replaced by smaller, slower ones and checked again, a bounded number of rounds. The result
-is accepted unchanged by ``plan``, ``simulate`` and ``check-domains``: nothing placed is
-removed by the collision filtering (it is placed with :data:`SPARE` to spare).
-"""
+:func:`place` builds the free space of the robot's centre
+(:mod:`~ballbotnav.planning.freespace`), its medial-axis roadmap and the clearance-weighted
+route from the start to the goal, pulled taut where the domains keep their room and smoothed
+(:mod:`~ballbotnav.planning.roadmap`); then a chain of policies along it, each sized to the
+free space and preparing the next (:mod:`.chain`, shapes from :mod:`.shapes`); then, with
+``verify`` > 0, the Monte Carlo check of every policy (:mod:`.verify`): the policies that
+fail are replaced by smaller, slower ones and checked again, a bounded number of rounds. The
+result is accepted unchanged by ``plan``, ``simulate`` and ``check-domains``: nothing placed
+is removed by the collision filtering (it is placed with :data:`SPARE` to spare)."""
 
 from __future__ import annotations
 
@@ -25,18 +24,19 @@ from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
 from ballbotnav.geometry.domains import Domain
+from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
-from ballbotnav.io.policies import PolicySpec
+from ballbotnav.placement.chain import ChainSearch, Link, NoChainError
+from ballbotnav.placement.report import PlacementReport
+from ballbotnav.placement.shapes import LEVELS, shape
+from ballbotnav.placement.text import placement_yaml
+from ballbotnav.placement.verify import Verdict, verdict
 from ballbotnav.planning.freespace import FreeSpace, free_space
-from ballbotnav.planning.placement_chain import ChainSearch, Link, NoChainError
-from ballbotnav.planning.placement_shapes import LEVELS, shape
-from ballbotnav.planning.placement_text import placement_yaml
-from ballbotnav.planning.placement_verify import Verdict, verdict
 from ballbotnav.planning.prepares import screen_domains
 from ballbotnav.planning.roadmap import Roadmap, Route, build_roadmap, pull_taut, smooth
 from ballbotnav.planning.roadmap import route as roadmap_route
 
-__all__ = ["DEFAULT_SPEED", "SPARE", "Placement", "PlacementError", "PlacementReport", "place"]
+__all__ = ["DEFAULT_SPEED", "SPARE", "Placement", "PlacementError", "place"]
 
 logger = logging.getLogger(__name__)
 
@@ -81,71 +81,6 @@ class PlacementError(BallbotnavError):
         self.reason = reason
         self.where = where
         super().__init__(message)
-
-
-@dataclass(frozen=True)
-class PlacementReport:
-    """What was placed and measured (the header of the written file).
-
-    Attributes
-    ----------
-    map_name : str
-    robot_radius : float
-        [m].
-    route_length : float
-        [m].
-    flows, stops : int
-        Policies of each type (the goal's stop policy included).
-    narrowest_width : float
-        Width of the narrowest passage along the route
-        (:meth:`~ballbotnav.planning.freespace.FreeSpace.passage_width`) [m].
-    narrowest_at : tuple of float
-        Where it is (x, y) [m].
-    scales : tuple of float
-        Smallest and largest shape scale k placed (1 = the paper shape).
-    speeds : tuple of float
-        Smallest and largest exit speed of the flow policies [m/s].
-    min_clearance : float or None
-        Smallest gap between a grown outer footprint and a static obstacle [m].
-    samples : int
-        Monte Carlo samples per policy (0: not verified).
-    worst : Verdict or None
-        The verdict with the lowest rate.
-    verdicts : tuple of Verdict
-        Every policy's verdict after the last round (empty when not verified).
-    unverified : tuple of str
-        Policies that failed their check after the last round.
-    rounds : int
-        Verification rounds run.
-    seed : int
-    """
-
-    map_name: str
-    robot_radius: float
-    route_length: float
-    flows: int
-    stops: int
-    narrowest_width: float
-    narrowest_at: tuple[float, float]
-    scales: tuple[float, float]
-    speeds: tuple[float, float]
-    min_clearance: float | None
-    samples: int
-    worst: Verdict | None
-    verdicts: tuple[Verdict, ...]
-    unverified: tuple[str, ...]
-    rounds: int
-    seed: int
-
-    @property
-    def count(self) -> int:
-        """Policies placed."""
-        return self.flows + self.stops
-
-    @property
-    def worst_rate(self) -> float | None:
-        """The lowest verification rate (None when not verified)."""
-        return None if self.worst is None else self.worst.rate
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,13 +8,10 @@ order, floats in their shortest round-trip form.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
-from ballbotnav import __version__
-from ballbotnav.io.policies import PolicySpec
-
-if TYPE_CHECKING:
-    from ballbotnav.planning.placement import PlacementReport
+from ballbotnav.geometry.policy_spec import PolicySpec
+from ballbotnav.placement.report import PlacementReport
+from ballbotnav.version import __version__
 
 __all__ = ["placement_yaml"]
 

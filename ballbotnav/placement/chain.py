@@ -2,7 +2,7 @@
 
 The chain is searched depth first. From the last placed policy (or the start) the candidates
 are policies a little further along the route, of every shape of
-:mod:`ballbotnav.planning.placement_shapes`: flow policies with their heading along the
+:mod:`ballbotnav.placement.shapes`: flow policies with their heading along the
 route, stop policies (headed as the policy before them: the robot arrives that way), flow
 policies leaving from rest headed from the rest point to their tip, and, when
 the goal is near, the goal's stop policy. A candidate is kept when
@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ballbotnav.geometry.domains import Domain, DomainArrays, gauge_local, to_local
+from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
-from ballbotnav.io.policies import PolicySpec
-from ballbotnav.planning.placement_shapes import LEVELS, Shape, shape, spec
+from ballbotnav.placement.shapes import LEVELS, Shape, shape, spec
 from ballbotnav.planning.prepares import prepares, screen_domains
 from ballbotnav.planning.roadmap import Route
 

@@ -1,0 +1,226 @@
+"""The layers a map figure is built from, planned and simulated alike: the workspace and its
+obstacles, the start and the goal (:func:`draw_map`), and policy footprints and tips."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ballbotnav.viz.canvas import COLORS, labelled_arrow, literal, outlined
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ballbotnav.geometry.domains import Domain
+    from ballbotnav.geometry.world import Map, Obstacle
+
+__all__ = [
+    "draw_footprints",
+    "draw_map",
+    "draw_tips",
+]
+
+
+_MOVING_ARROW = 4.0
+"""A moving obstacle's arrow shows how far it goes in this many seconds."""
+
+
+def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:
+    """The workspace bounds, the obstacles (with ids), the start and the goal.
+
+    A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
+    way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
+    robot's disc is drawn at the start.
+    """
+    _draw_bounds(ax, world.bounds)
+    for obstacle in world.obstacles:
+        _draw_obstacle(ax, obstacle)
+        if obstacle.moving:
+            _draw_motion_arrow(ax, obstacle)
+        _label_obstacle(ax, obstacle, world.bounds)
+    _draw_start_and_goal(ax, world, robot_radius)
+    _frame_map(ax, world.bounds)
+
+
+def _draw_bounds(ax: Axes, bounds: Sequence[float]) -> None:
+    """The workspace's outline."""
+    from matplotlib.patches import Rectangle
+
+    xmin, ymin, xmax, ymax = bounds
+    ax.add_patch(
+        Rectangle(
+            (xmin, ymin),
+            xmax - xmin,
+            ymax - ymin,
+            fill=False,
+            edgecolor="black",
+            linewidth=1.2,
+            zorder=1,
+        )
+    )
+
+
+def _draw_obstacle(ax: Axes, obstacle: Obstacle) -> None:
+    """An obstacle's polygon: solid, or faint and dashed (and in the legend) if it moves,
+    where it is at t = 0."""
+    from matplotlib.patches import Polygon
+
+    moving = obstacle.moving
+    label = f"{obstacle.id} at t = 0 (arrow: {_MOVING_ARROW:g} s of motion)"
+    ax.add_patch(
+        Polygon(
+            np.asarray(obstacle.shape.exterior.coords),
+            closed=True,
+            facecolor=COLORS["moving" if moving else "obstacle"],
+            edgecolor="black",
+            linestyle="--" if moving else "-",
+            alpha=0.45 if moving else 1.0,
+            linewidth=0.8,
+            zorder=3,
+            label=literal(label) if moving else None,
+        )
+    )
+
+
+def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> None:
+    """A moving obstacle's way: an arrow from its centre along :data:`_MOVING_ARROW` seconds
+    of its velocity, labelled with its speed."""
+    centre = obstacle.shape.representative_point()
+    base = np.array([centre.x, centre.y])
+    tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
+    labelled_arrow(
+        ax, base, tip, COLORS["moving"], 4, f"{np.hypot(*obstacle.velocity):.2g} m/s",
+        xy=(base + tip) / 2, xytext=(6, 0), textcoords="offset points", fontsize=8,
+        va="center",
+    )  # fmt: skip
+
+
+def _draw_start_and_goal(ax: Axes, world: Map, robot_radius: float | None) -> None:
+    """The start (a dot, with the robot's disc when ``robot_radius`` is given) and the goal
+    (a star in its tolerance circle)."""
+    from matplotlib.patches import Circle
+
+    start, goal = tuple(world.start_position), tuple(world.goal_position)
+    if robot_radius:
+        disc = {"facecolor": COLORS["start"], "alpha": 0.35, "edgecolor": "none", "zorder": 5}
+        ax.add_patch(Circle(start, robot_radius, **disc))
+    marker = {"markeredgecolor": "black", "zorder": 9}
+    ax.plot(*start, "o", color=COLORS["start"], markersize=8, label="start", **marker)
+    ring = {"fill": False, "edgecolor": COLORS["goal"], "linewidth": 1.0, "zorder": 5}
+    ax.add_patch(Circle(goal, max(world.goal_tolerance, 0.05), **ring))
+    ax.plot(*goal, "*", color=COLORS["goal"], markersize=15, label="goal", **marker)
+
+
+def _frame_map(ax: Axes, bounds: Sequence[float]) -> None:
+    """Limits a little beyond the map's bounds, equal aspect, axis labels in metres."""
+    xmin, ymin, xmax, ymax = bounds
+    margin = 0.02 * max(xmax - xmin, ymax - ymin)
+    ax.set_xlim(xmin - margin, xmax + margin)
+    ax.set_ylim(ymin - margin, ymax + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+_THIN = 0.04
+"""An obstacle narrower than this fraction of the map's longer side is labelled beside it."""
+
+
+def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> None:
+    """The obstacle's id in dark text with a white halo, above the paths: on the obstacle,
+    or beside it when it is too thin or small to hold the text (a wall, a post), so that
+    both stay visible."""
+    xmin, ymin, xmax, ymax = obstacle.shape.bounds
+    width, height = xmax - xmin, ymax - ymin
+    thin = _THIN * max(bounds[2] - bounds[0], bounds[3] - bounds[1])
+    style = {"fontsize": 10, "fontweight": "bold", "path_effects": outlined(), "zorder": 12}
+    centre = obstacle.shape.representative_point()
+    if min(width, height) >= thin:
+        ax.text(centre.x, centre.y, literal(obstacle.id), ha="center", va="center", **style)
+    elif width < height:  # an upright wall or a post: to its right
+        ax.annotate(
+            literal(obstacle.id),
+            (xmax, (ymin + ymax) / 2),
+            xytext=(4, 0),
+            textcoords="offset points",
+            ha="left",
+            va="center",
+            **style,
+        )
+    else:  # a lying wall: above it
+        ax.annotate(
+            literal(obstacle.id),
+            ((xmin + xmax) / 2, ymax),
+            xytext=(0, 3),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            **style,
+        )
+
+
+def draw_footprints(
+    ax: Axes,
+    domains: Sequence[Domain],
+    *,
+    color: str,
+    inner_alpha: float = 0.25,
+    outer_style: str = "--",
+    linewidth: float = 0.8,
+    zorder: float = 2,
+    label: str | None = None,
+) -> None:
+    """Inner footprints filled and outer footprints outlined, as two collections."""
+    from matplotlib.collections import PolyCollection
+
+    if not domains:
+        return
+    inner = [np.asarray(d.footprint(outer=False).exterior.coords) for d in domains]
+    outer = [np.asarray(d.footprint(outer=True).exterior.coords) for d in domains]
+    ax.add_collection(
+        PolyCollection(
+            outer,
+            facecolors="none",
+            edgecolors=color,
+            linestyles=outer_style,
+            linewidths=linewidth,
+            zorder=zorder,
+        )
+    )
+    ax.add_collection(
+        PolyCollection(
+            inner,
+            facecolors=color,
+            edgecolors=color,
+            alpha=inner_alpha,
+            linewidths=linewidth * 0.6,
+            zorder=zorder,
+            label=label,
+        )
+    )
+
+
+def draw_tips(ax: Axes, domains: Sequence[Domain], color: str, zorder: float) -> None:
+    """Goal positions: arrows along the exit velocity for flow policies, squares for stops."""
+    flows = [d for d in domains if d.kind == "flow"]
+    stops = [d for d in domains if d.kind == "stop"]
+    if flows:
+        xy = np.array([d.goal_position for d in flows])
+        uv = np.array([[np.cos(d.heading), np.sin(d.heading)] for d in flows])
+        ax.quiver(
+            xy[:, 0],
+            xy[:, 1],
+            uv[:, 0],
+            uv[:, 1],
+            color=color,
+            angles="xy",
+            scale_units="xy",
+            scale=3.0,
+            width=0.004,
+            zorder=zorder,
+        )
+    if stops:
+        xy = np.array([d.goal_position for d in stops])
+        ax.plot(xy[:, 0], xy[:, 1], "s", color=color, markersize=5, zorder=zorder)
