@@ -35,7 +35,7 @@ _PUBLIC = {
     "Ballbot": "ballbotnav.dynamics.model",
     "RobotParams": "ballbotnav.dynamics.params",
     "Map": "ballbotnav.geometry.world",
-    "Obstacle": "ballbotnav.geometry.world",
+    "Obstacle": "ballbotnav.geometry.obstacles",
     "Domain": "ballbotnav.geometry.domains",
     "PolicySpec": "ballbotnav.geometry.policy_spec",
     "Scenario": "ballbotnav.execution.scenario",
@@ -97,8 +97,9 @@ if TYPE_CHECKING:
     from ballbotnav.execution.scenario import Scenario
     from ballbotnav.execution.simulation import Simulation, simulate
     from ballbotnav.geometry.domains import Domain
+    from ballbotnav.geometry.obstacles import Obstacle
     from ballbotnav.geometry.policy_spec import PolicySpec
-    from ballbotnav.geometry.world import Map, Obstacle
+    from ballbotnav.geometry.world import Map
     from ballbotnav.io.bundled import bundled_scenario
     from ballbotnav.io.maps import load_map
     from ballbotnav.io.policies import load_policies

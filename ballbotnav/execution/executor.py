@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-import shapely
 
 from ballbotnav.control.controllers import Reference, StepLog, control_gains
 from ballbotnav.control.policy import PolicyPlanner, goal_boundary
@@ -53,8 +52,12 @@ from ballbotnav.execution.cost import RunCost
 from ballbotnav.execution.disturbances import Push, SensorNoise
 from ballbotnav.execution.events import Event, Recover, Replan, Switch, Wait
 from ballbotnav.execution.modes import Action, Ask, Mode, Outcome, Trigger, transition
+from ballbotnav.geometry import obstacle_kernels as loop_obstacles
 from ballbotnav.geometry.domains import Domain, DomainArrays
-from ballbotnav.geometry.world import MapTarget, Obstacle, ObstacleGeometry
+from ballbotnav.geometry.obstacle_field import ObstacleField
+from ballbotnav.geometry.obstacles import Obstacle, moving_kernel
+from ballbotnav.geometry.polygon_field import PolygonField
+from ballbotnav.geometry.world import MapTarget
 
 __all__ = [
     "OUTCOMES",
@@ -70,6 +73,9 @@ log = logging.getLogger(__name__)
 OUTCOMES = ("reached", "timeout", "fell", "collision", "lost", "diverged", "no-plan")
 _PROGRESS_EVERY = 250  # steps between progress reports
 _CHUNK = 512  # steps of sensor noise drawn at once (and most steps per compiled call)
+_CUTOFF_MARGIN = 0.25
+"""The compiled obstacle field is exact this far [m] beyond the robot's radius (the loop only
+asks whether the disc touches)."""
 _TRACK_SAMPLES = 16  # points of a planned stop checked against moving obstacles
 _WAIT_MARGIN = 0.1
 """Gap [m] a waiting robot's disc keeps from a moving obstacle's track: the robot follows a
@@ -183,7 +189,7 @@ def execute(
     start: np.ndarray,
     *,
     target: MapTarget | None = None,
-    obstacles: Sequence[Obstacle | shapely.Geometry] = (),
+    field: ObstacleField | None = None,
     moving_obstacles: Sequence[Obstacle] = (),
     robot_radius: float | None = None,
     options: ExecutionOptions | None = None,
@@ -204,9 +210,10 @@ def execute(
         The navigation goal: ``reached`` under the final policy within its tolerance and
         slower than ``options.reach_speed``. Without one, reaching G of the final policy
         counts (the convergence test of Sec. IV-B).
-    obstacles, moving_obstacles, robot_radius
-        Static obstacles (:class:`~ballbotnav.geometry.world.Obstacle`, or shapely
-        polygons), obstacles moving at their velocity (collisions at each step's time and,
+    field, moving_obstacles, robot_radius
+        The walls and static obstacles (the map's obstacle field,
+        :class:`~ballbotnav.geometry.obstacle_field.ObstacleField`; None: none), obstacles
+        moving at their velocity (collisions at each step's time and,
         with a replanner and ``options.look_ahead``, blocking: see the module notes) and the
         robot's disc radius [m].
     record : bool
@@ -244,7 +251,7 @@ def execute(
         bot,
         sequence,
         start,
-        _World(target, (*obstacles, *moving_obstacles), tuple(moving_obstacles), robot_radius),
+        _World(target, field, tuple(moving_obstacles), robot_radius),
         options,
         planner or PolicyPlanner(bot),
         replanner,
@@ -257,13 +264,20 @@ def execute(
 
 @dataclass(frozen=True)
 class _World:
-    """What the robots navigate: the target, every obstacle (static and moving) and the
-    moving ones alone, the robot's radius (None: its body radius)."""
+    """What the robots navigate: the target, the obstacle field (None: nothing static), the
+    moving obstacles, the robot's radius (None: its body radius)."""
 
     target: MapTarget | None
-    obstacles: tuple[Obstacle | shapely.Geometry, ...]
+    field: ObstacleField | None
     moving: tuple[Obstacle, ...]
     radius: float | None
+
+    def kernel(self, radius: float) -> loop_obstacles.ObstacleKernel:
+        """Every obstacle as the compiled loop tests it against a disc of ``radius``."""
+        field = self.field or PolygonField((), None)
+        return loop_obstacles.ObstacleKernel(
+            field.kernel(radius + _CUTOFF_MARGIN), moving_kernel(self.moving)
+        )
 
 
 @dataclass(frozen=True)
@@ -319,7 +333,7 @@ class _Run:
         self.arrays = getattr(replanner, "arrays", None) or DomainArrays.from_domains(universe)
         self.ids = tuple(d.id for d in universe)
         self.world = world
-        self.geometry = ObstacleGeometry.from_obstacles(world.obstacles)
+        self.obstacles = world.kernel(self.radius)
         moving = bool(world.moving)
         self.blocker = replanner if moving and isinstance(replanner, BlockingReplanner) else None
         self.blocked = np.zeros(len(universe), dtype=bool)
@@ -580,7 +594,7 @@ class _Run:
         look_every = max(1, round(self.options.look_period / self.options_dt))
         looking = self.blocker is not None and self.options.look_ahead is not None
         pushes = self.disturbance.push_table(B)
-        obstacles = self.geometry.arrays
+        obstacles = self.obstacles
         # One row more than steps: the final state.
         self.recording = _Recording(B, n_max + 1 if record else 0)
         k, noise_k0, noise = 0, 0, self.disturbance.noise_chunk(B)
@@ -613,7 +627,7 @@ class _Run:
         activations, then the strays, then the settled robots (each resumed in the compiled
         tests after its handling)."""
         rob, table = self.rob, self.arrays.table
-        obstacles = self.geometry.arrays
+        obstacles = self.obstacles
         entered = np.flatnonzero(rob.trigger == Trigger.ENTERED)
         if entered.size:
             self.activate(entered, rob.nxt[entered])

@@ -6,7 +6,7 @@ raised a :class:`~ballbotnav.execution.modes.Trigger` (or none is left running).
 and step it applies the pushes and the sensor noise, computes the PD tracking and PID
 balancing torques (Eqs. 14-15), integrates the model by RK4, records the step and then
 concludes it (:func:`conclude`): the furthest domain of the path containing the measured
-state, the outcomes (target, fall, divergence, collision with the exact obstacle geometry)
+state, the outcomes (target, fall, divergence, collision with the walls and the obstacles)
 and the stray and settled conditions of :mod:`ballbotnav.execution.modes`. Python handles
 the triggers (planning, replanning) and resumes the conclusion where it stopped.
 """
@@ -246,8 +246,7 @@ def conclude(table, paths, obstacles, lim, rob, b, phase):  # pragma: no cover -
     if phase <= 1:
         d = table[r.dom]
         in_outer, in_goal = outer_and_goal(d, x, y, vx, vy)
-        circles, edges, starts, velocity = obstacles
-        gap = obstacle_distance(circles, edges, starts, velocity, true[0], true[1], r.t)
+        gap = obstacle_distance(obstacles, true[0], true[1], r.t)
         if _ended(d, lim, r, near, gap):
             return 0
         r.seen |= in_goal

@@ -6,7 +6,8 @@ from the robot to its goal, and D* Lite repairs the cheapest path through the pr
 to the goal domains: only the start moved, so most of the previous search is reused. A robot
 that came to rest outside every domain is sent to the nearest *rest point*: a position where
 some domain that leads to the goal contains the robot at rest, reachable along a straight
-line that keeps the robot's disc clear of the static obstacles.
+line that keeps the robot's disc clear of the walls and static obstacles (the map's obstacle
+field).
 
 Moving obstacles (Sec. VII: dynamic obstacles) block domains for a while. At time t, a kept
 domain is *blocked* when its outer footprint, grown by the robot's radius, touches the
@@ -55,13 +56,11 @@ class GraphReplanner:
         self._search = DStarLite(plan.graph, {}, plan.goal_domains)
         # The same graph never blocked: whether a path exists but for the blocking.
         self._free = DStarLite(plan.graph, {}, plan.goal_domains)
-        self._static = plan.map.static_obstacles
+        self._field = plan.map.field
         self._moving = plan.map.moving_obstacles
         self._footprints = shapely.STRtree(self.arrays.footprints(outer=True))
         self._blocked = np.zeros(len(self.domains), dtype=bool)
         self._radius = plan.robot_radius
-        xmin, ymin, xmax, ymax = plan.map.bounds
-        self._bounds = shapely.box(xmin, ymin, xmax, ymax)
         points = [_rest_point(d) for d in self.domains]
         self._rest = np.array(
             [p for p in points if p is not None and self.replan(np.r_[p, 0.0, 0.0]) is not None]
@@ -137,17 +136,15 @@ class GraphReplanner:
         ``[x, y, vx, vy]`` with the robot's disc clear of the static obstacles and the bounds,
         and, with ``clear``, whose line (as points (n, 2)) passes ``clear``; or None."""
         here = np.asarray(external, float)[:2]
+        if not len(self._rest):
+            return None
+        free = self._field.segment_distance(here, self._rest) >= self._radius
         for k in np.argsort(np.linalg.norm(self._rest - here, axis=1), kind="stable"):
-            line = shapely.LineString([here, self._rest[k]])
-            if not self._bounds.contains(line.buffer(self._radius)) or self._hits(line):
+            if not free[k]:
                 continue
             if clear is None or clear(np.linspace(here, self._rest[k], _LINE_SAMPLES)):
                 return self._rest[k].copy()
         return None
-
-    def _hits(self, line: shapely.LineString) -> bool:
-        """Whether the robot's disc along ``line`` touches a static obstacle (circles exact)."""
-        return any(o.clearance(line) < self._radius for o in self._static)
 
 
 def _rest_point(domain: Domain) -> np.ndarray | None:

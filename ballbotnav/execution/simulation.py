@@ -110,7 +110,7 @@ def _first_step_in(push: Push, rate: float) -> float:
 
 def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: Any) -> Execution:
     """Run robots from ``starts`` (B, 8) through a plan's sequence in the scenario's world:
-    its goal as the target, its static and moving obstacles, the plan's robot radius,
+    its goal as the target, its obstacle field and moving obstacles, the plan's robot radius,
     replanning over the plan's prepares graph. ``options`` go to
     :func:`~ballbotnav.execution.executor.execute`."""
     world = scenario.map
@@ -119,7 +119,7 @@ def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: 
         plan.sequence,
         starts,
         target=world.target,
-        obstacles=world.static_obstacles,
+        field=world.field,
         moving_obstacles=world.moving_obstacles,
         robot_radius=plan.robot_radius,
         replanner=GraphReplanner(plan),
@@ -225,13 +225,13 @@ def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], 
 
 
 def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None:
-    """Smallest distance [m] between the robot's disc and an obstacle over the run (the
-    recorded steps and the final state), each moving obstacle where it was at the time; with
-    ``moving_only``, to the moving obstacles alone. None without a run or such obstacles."""
+    """Smallest distance [m] between the robot's disc and an obstacle or a wall over the run
+    (the recorded steps and the final state), each moving obstacle where it was at the time;
+    with ``moving_only``, to the moving obstacles alone. None without a run (or, with
+    ``moving_only``, without moving obstacles)."""
     ex, world = sim.execution, sim.scenario.map
-    static = () if moving_only else world.static_obstacles
     moving = world.moving_obstacles
-    if ex is None or ex.log is None or not (static or moving):
+    if ex is None or ex.log is None or (moving_only and not moving):
         return None
     n = int(ex.steps[0])
     # The recorded steps start each control step; the final state (where a collision is
@@ -240,8 +240,8 @@ def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None
     xy = external_state(y, sim.robot.ball_radius)[:, :2]
     times = np.arange(n + 1) / sim.robot.control_rate
     gaps = [obstacle.distance(xy, times).min() for obstacle in moving]
-    if static:
-        gaps.append(world.static_geometry.distance(xy).min())
+    if not moving_only:
+        gaps.append(world.field.distance(xy).min())
     return float(min(gaps) - sim.plan.robot_radius)
 
 

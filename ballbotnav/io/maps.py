@@ -21,7 +21,8 @@ from shapely.validation import explain_validity
 
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise
-from ballbotnav.geometry.world import DEFAULT_GOAL_TOLERANCE, Map, Obstacle
+from ballbotnav.geometry.obstacles import Obstacle
+from ballbotnav.geometry.world import DEFAULT_GOAL_TOLERANCE, Map
 from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
 
 __all__ = ["load_map", "load_map_scenario", "map_from_document", "read_map_document"]

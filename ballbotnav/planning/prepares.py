@@ -1,13 +1,13 @@
 """Collision filtering of policy domains and the prepares graph (paper Sec. IV-A, IV-D, V).
 
 A domain is removed when its outer footprint (the projection of D'), grown by the robot's
-radius, touches a static obstacle or leaves the workspace bounds (a moving obstacle passes:
-it blocks domains for a while during execution, see :mod:`ballbotnav.execution.replanning`). On the
-kept domains, policy i *prepares* policy j (``Φi ⪰ Φj``) when its goal set lies in j's inner
-domain, ``G(Φi) ⊂ D(Φj)``; since D is convex and G a box, that holds exactly when the 16
-corners of G lie in D. Both steps use spatial indexes (an STRtree over the obstacles, a
-KD-tree over the goal positions), so their cost grows about linearly with the number of
-policies.
+radius, touches a static obstacle or leaves the workspace bounds, as the map's obstacle field
+(:mod:`ballbotnav.geometry.obstacle_field`) says; a moving obstacle passes: it blocks domains
+for a while during execution (:mod:`ballbotnav.execution.replanning`). On the kept domains,
+policy i *prepares* policy j (``Φi ⪰ Φj``) when its goal set lies in j's inner domain,
+``G(Φi) ⊂ D(Φj)``; since D is convex and G a box, that holds exactly when the 16 corners of G
+lie in D. Both steps use spatial indexes (the field's, a KD-tree over the goal
+positions), so their cost grows about linearly with the number of policies.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
@@ -54,11 +53,11 @@ class Screening:
     in_bounds : bool
         Whether the grown outer footprint lies inside the workspace bounds.
     clearance : float or None
-        Distance from the outer footprint to the nearest static obstacle minus the robot
-        radius [m]: the gap the robot's disc keeps anywhere in D'. Negative (at most by the
-        radius) when it collides; for a domain that leaves the workspace bounds, at most minus
-        its overshoot (how far the grown footprint reaches beyond them). None when the map
-        has no static obstacles and the domain is inside the bounds.
+        Distance from the outer footprint to the nearest static obstacle or wall (the
+        bounds) minus the robot radius [m]: the gap the robot's disc keeps anywhere in D'.
+        Negative (at most by the radius) when it collides; for a domain that leaves the
+        bounds, minus its overshoot (how far the grown footprint reaches beyond them). None
+        when nothing bounds the domain (no walls, no obstacles).
     """
 
     id: str
@@ -73,11 +72,10 @@ class Screening:
 
 
 def screen_domains(domains: Sequence[Domain], world: Map, robot_radius: float) -> list[Screening]:
-    """Check every domain's outer footprint, grown by ``robot_radius``, against ``world``:
-    its bounds and its static obstacles (moving ones never remove a domain).
+    """Check every domain's outer footprint, grown by ``robot_radius``, against ``world``'s
+    obstacle field: its walls and its static obstacles (moving ones never remove a domain).
 
-    Circles are tested exactly (distance to the centre against radius plus robot radius);
-    footprints are polygons that contain the exact projection of D' (see
+    The footprints are polygons that contain the exact projection of D' (see
     :func:`~ballbotnav.geometry.domains.footprint_coords`), so the test is conservative.
 
     Returns
@@ -86,103 +84,23 @@ def screen_domains(domains: Sequence[Domain], world: Map, robot_radius: float) -
         One per domain, in the order given.
     """
     arrays = DomainArrays.from_domains(list(domains))
-    n = len(arrays)
-    footprints = arrays.footprints(outer=True)
-    xmin, ymin, xmax, ymax = world.bounds
-    box = shapely.bounds(footprints).reshape(n, 4)
-    # How far the grown footprint reaches beyond the bounds, on its worst side (<= 0 inside).
-    overshoot = np.max(
-        np.stack(
-            [
-                xmin - (box[:, 0] - robot_radius),
-                ymin - (box[:, 1] - robot_radius),
-                box[:, 2] + robot_radius - xmax,
-                box[:, 3] + robot_radius - ymax,
-            ]
-        ),
-        axis=0,
-    )
-    in_bounds = overshoot <= 0.0
-    collides: list[list[str]] = [[] for _ in range(n)]
-    clearance: NDArray[np.float64] | None = None
-    static = world.static_obstacles
-    if static:
-        cores = np.array([o.core for o in static], dtype=object)
-        inflation = np.array([o.inflation for o in static])
-        tree = shapely.STRtree(cores)
-        hit_domain, hit_obstacle = _surface_within(
-            tree, footprints, cores, inflation, np.full(n, robot_radius)
-        )
-        for k, o in sorted(zip(hit_domain.tolist(), hit_obstacle.tolist(), strict=True)):
-            collides[k].append(static[o].id)
-        clearance = _nearest_surface(tree, footprints, cores, inflation) - robot_radius
-    if not in_bounds.all():
-        # A domain that leaves the bounds shows its overshoot as a negative clearance.
-        base = np.full(n, np.inf) if clearance is None else clearance
-        clearance = np.where(in_bounds, base, np.minimum(base, -overshoot))
+    check = world.field.check_footprints(arrays.footprints(outer=True), robot_radius)
+    clearance = check.gap - robot_radius
     screened = [
         Screening(
             id=arrays.ids[k],
-            collides=tuple(collides[k]),
-            in_bounds=bool(in_bounds[k]),
-            clearance=None
-            if clearance is None or not np.isfinite(clearance[k])
-            else float(clearance[k]),
+            collides=check.touches[k],
+            in_bounds=bool(check.in_bounds[k]),
+            clearance=float(clearance[k]) if np.isfinite(clearance[k]) else None,
         )
-        for k in range(n)
+        for k in range(len(arrays))
     ]
     logger.info(
-        "collision filtering: %d of %d domains removed", sum(s.removed for s in screened), n
+        "collision filtering: %d of %d domains removed",
+        sum(s.removed for s in screened),
+        len(screened),
     )
     return screened
-
-
-def _surface_distance(
-    footprints: NDArray[np.object_],
-    cores: NDArray[np.object_],
-    inflation: NDArray[np.float64],
-    domain: NDArray[np.intp],
-    obstacle: NDArray[np.intp],
-) -> NDArray[np.float64]:
-    gap = shapely.distance(footprints[domain], cores[obstacle]) - inflation[obstacle]
-    return np.maximum(gap, 0.0)
-
-
-def _surface_within(
-    tree: shapely.STRtree,
-    footprints: NDArray[np.object_],
-    cores: NDArray[np.object_],
-    inflation: NDArray[np.float64],
-    distance: NDArray[np.float64],
-) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """Pairs (domain, obstacle) whose surfaces are within ``distance[domain]`` of each other."""
-    domain, obstacle = tree.query(
-        footprints, predicate="dwithin", distance=distance + inflation.max()
-    )
-    near = _surface_distance(footprints, cores, inflation, domain, obstacle) <= distance[domain]
-    return domain[near], obstacle[near]
-
-
-def _nearest_surface(
-    tree: shapely.STRtree,
-    footprints: NDArray[np.object_],
-    cores: NDArray[np.object_],
-    inflation: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """Distance from each footprint to the nearest obstacle surface.
-
-    The nearest core bounds the answer from above; every obstacle that could beat that bound
-    has its core within the bound plus the largest circle radius, so one more query finds it.
-    """
-    (domain, obstacle), _ = tree.query_nearest(footprints, return_distance=True)
-    bound = np.full(len(footprints), np.inf)
-    np.minimum.at(bound, domain, _surface_distance(footprints, cores, inflation, domain, obstacle))
-    domain, obstacle = tree.query(footprints, predicate="dwithin", distance=bound + inflation.max())
-    nearest = bound.copy()
-    np.minimum.at(
-        nearest, domain, _surface_distance(footprints, cores, inflation, domain, obstacle)
-    )
-    return nearest
 
 
 def prepares(first: Domain, second: Domain) -> bool:

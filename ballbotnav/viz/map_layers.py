@@ -14,7 +14,8 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from ballbotnav.geometry.domains import Domain
-    from ballbotnav.geometry.world import Map, Obstacle
+    from ballbotnav.geometry.obstacles import Obstacle
+    from ballbotnav.geometry.world import Map
 
 __all__ = [
     "draw_footprints",

@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
     from ballbotnav.execution.disturbances import Push
     from ballbotnav.execution.simulation import Simulation
-    from ballbotnav.geometry.world import Obstacle
+    from ballbotnav.geometry.obstacles import Obstacle
 
 __all__ = [
     "plot_paths",

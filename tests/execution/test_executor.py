@@ -11,6 +11,7 @@ import shapely
 from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state
 from ballbotnav.execution.executor import ExecutionOptions, execute
 from ballbotnav.geometry.domains import Domain
+from ballbotnav.geometry.polygon_field import PolygonField
 from ballbotnav.geometry.world import MapTarget
 
 
@@ -89,7 +90,9 @@ def test_an_obstacle_on_the_route_is_a_collision(
 ) -> None:
     seq = chain()
     block = shapely.Point(3.0, 0.0).buffer(0.3)
-    result = execute(bot, seq, start_at((-0.2, 0.0)), obstacles=[block], robot_radius=0.185)
+    result = execute(
+        bot, seq, start_at((-0.2, 0.0)), field=PolygonField.from_shapes([block]), robot_radius=0.185
+    )
     assert result.outcome[0] == "collision"
     x = external_state(result.final_state[0], params.ball_radius)[0]
     assert 2.4 < x < 2.6

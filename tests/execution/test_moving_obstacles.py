@@ -28,7 +28,9 @@ from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import min_clearance, simulate
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.geometry.world import MapTarget, Obstacle
+from ballbotnav.geometry.obstacles import Obstacle
+from ballbotnav.geometry.polygon_field import PolygonField
+from ballbotnav.geometry.world import MapTarget
 from ballbotnav.io.files import data_path, load_yaml, validate
 from ballbotnav.io.maps import load_map, map_from_document
 from ballbotnav.io.policies import load_policies
@@ -261,7 +263,14 @@ def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
     # One step earlier the disc had not reached the robot.
     before = external_state(hit.log.y[0, hit.steps[0] - 1], params.ball_radius)[:2]
     assert disc.distance(before, end - params.control_dt) >= 0.185
-    parked = execute(bot, seq, start, target=target, obstacles=[disc.shape], robot_radius=0.185)
+    parked = execute(
+        bot,
+        seq,
+        start,
+        target=target,
+        field=PolygonField.from_shapes([disc.shape]),
+        robot_radius=0.185,
+    )
     assert parked.outcome[0] == "reached"
 
 
@@ -286,7 +295,12 @@ def test_the_moving_scenario_reaches_the_goal_clear_of_the_obstacle(
     assert validate(summary, "summary", "summary.json") == []
     assert summary["outcome"] == "reached" and summary["goal_error"] <= 0.05
     assert summary["min_clearance_moving"] > 0.0
-    assert summary["min_clearance"] == summary["min_clearance_moving"]  # no static obstacle
+    # No static obstacle: the least clearance is the moving obstacle's or a wall's.
+    xy = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1, usecols=(1, 2))
+    xmin, ymin, xmax, ymax = load_scenario(MOVING_MAP, MOVING_POLICIES).map.bounds
+    walls = np.min([xy[:, 0] - xmin, xy[:, 1] - ymin, xmax - xy[:, 0], ymax - xy[:, 1]])
+    expected = min(summary["min_clearance_moving"], walls - summary["robot_radius"])
+    assert summary["min_clearance"] == pytest.approx(expected, abs=1e-9)
     kinds = [e["kind"] for e in summary["events"]]
     # One wait, through its whole stop (it rolls on and back before it stands), then on.
     assert kinds.count("wait") == 1 and kinds.index("wait") < kinds.index("replan")

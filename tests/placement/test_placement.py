@@ -12,7 +12,8 @@ import shapely
 import yaml
 
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.geometry.world import Map, Obstacle
+from ballbotnav.geometry.obstacles import Obstacle
+from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import policies_from_document

@@ -18,7 +18,8 @@ import pytest
 import shapely
 
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.geometry.world import Map, Obstacle
+from ballbotnav.geometry.obstacles import Obstacle
+from ballbotnav.geometry.world import Map
 from ballbotnav.planning.prepares import prepares, prepares_graph, screen_domains
 
 RADIUS = 0.25

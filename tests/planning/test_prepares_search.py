@@ -12,7 +12,8 @@ import shapely
 
 from ballbotnav.errors import NoPlanError
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.geometry.world import Map, Obstacle
+from ballbotnav.geometry.obstacles import Obstacle
+from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import load_policies
@@ -145,7 +146,10 @@ def test_circle_is_tested_exactly_with_the_robot_radius():
 def test_bounds_filtering():
     world = empty_map(bounds=(-3.0, -3.0, 3.0, 3.0))
     inside, edge = screen_domains([dom("i", 0.5, 0, 0), dom("e", 2.9, 0, 0)], world, 0.2)
-    assert inside.in_bounds and not inside.removed and inside.clearance is None
+    box = dom("i", 0.5, 0, 0).footprint().bounds
+    walls = min(box[0] + 3.0, box[1] + 3.0, 3.0 - box[2], 3.0 - box[3])
+    assert inside.in_bounds and not inside.removed
+    assert inside.clearance == pytest.approx(walls - 0.2)  # the bounds are walls
     assert not edge.in_bounds and edge.removed and edge.collides == ()
 
 

@@ -1,5 +1,6 @@
 """A domain removed for leaving the workspace bounds shows its overshoot as a negative
-clearance (issue 12 §4)."""
+clearance (issue 12 §4), and a kept one its gap to the nearest wall when no obstacle is nearer
+(the bounds are walls: issue 19 §2)."""
 
 from __future__ import annotations
 
@@ -31,7 +32,9 @@ def test_out_of_bounds_domain_has_minus_its_overshoot_as_clearance(tmp_path, obs
     assert inside.in_bounds and not out.in_bounds and out.removed
     reach = domains[1].footprint().bounds[2] + radius
     assert out.clearance == pytest.approx(-(reach - 6.0))
+    box = domains[0].footprint().bounds
+    walls = min(box[0] + 2.0, box[1] + 2.0, 6.0 - box[2], 2.0 - box[3]) - radius
     if obstacles == "[]":
-        assert inside.clearance is None
+        assert inside.clearance == pytest.approx(walls)
     else:
-        assert inside.clearance > 0
+        assert 0 < inside.clearance <= walls

@@ -1,0 +1,354 @@
+"""The obstacle field of an occupancy grid: distances as lookups, whatever the number of blobs.
+
+The blocked cells (occupied, and unknown unless the map says unknown space is free, and the
+cells any named obstacle of the scenario touches) are closed squares; the image's edge is a
+wall. Their distance is computed once, exactly, on the *lattice* of half-cells: the points
+``(i h, j h)`` of the grid frame with ``h`` half a cell. A closed square whose corners lie on
+the lattice has, for every lattice point, its nearest point on the lattice too, so the
+Euclidean distance transform of the blocked lattice points
+(:func:`scipy.ndimage.distance_transform_edt`) is the exact distance from each lattice point to
+the blocked squares. Any other point p is answered from its nearest lattice point g (a
+distance is 1-Lipschitz, and ``|p - g| <= h / sqrt 2``): ``d(g) - |p - g| <= d(p) <= d(g) +
+|p - g|``. Where the lower bound is below a cutoff (near obstacles, where it matters) the
+blocked cells within the upper bound are searched and the distance is exact; beyond the
+cutoff the lower bound is the answer, within ``sqrt 2 h`` (0.71 of a cell) of the truth and
+never above it. So a blocked cell is never shrunk, a single-cell speckle is an obstacle, and
+a disc the field calls clear is clear. The lattice is cropped to the free cells (everything
+beyond them is blocked). Queries run compiled (:mod:`ballbotnav.geometry.obstacle_kernels`),
+the same code for the executor's loop and for everything else.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from ballbotnav.geometry.obstacle_field import FootprintCheck, Nearest, ObstacleField
+from ballbotnav.geometry.obstacles import Obstacle
+from ballbotnav.geometry.occupancy import Cell, OccupancyGrid
+
+if TYPE_CHECKING:
+    from ballbotnav.geometry.obstacle_kernels import StaticKernel
+
+__all__ = ["CELL_NAMES", "GridField"]
+
+CELL_NAMES = {Cell.OCCUPIED: "occupied cells", Cell.UNKNOWN: "unknown space"}
+"""What a blocked grid cell is called in messages (named obstacles go by their ids)."""
+
+_NAMED = 3
+"""Cell kinds from here on are the named obstacles (kind ``_NAMED + k`` is obstacle k)."""
+
+_EPS = 1e-6
+"""Taken off every lattice distance [m], so that rounding to float32 never overstates one."""
+
+EXACT_BELOW = 2.0
+"""Distances below this [m] are exact; beyond it they are lower bounds (see the module
+notes). The executor's kernel uses its own cutoff, the robot's radius and a margin."""
+
+
+class GridField(ObstacleField):
+    """An occupancy grid's blocked cells, walled in by the image's edge.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+    unknown_free : bool
+        Treat unknown cells as free (``--unknown free``); by default they are obstacles: a
+        robot must not plan through space nobody has seen.
+    obstacles : sequence of Obstacle
+        Named static obstacles added to the grid's (every cell one of them touches is
+        blocked); moving ones are ignored.
+    """
+
+    def __init__(
+        self,
+        grid: OccupancyGrid,
+        *,
+        unknown_free: bool = False,
+        obstacles: Sequence[Obstacle] = (),
+    ) -> None:
+        self.grid = grid
+        self.unknown_free = unknown_free
+        self.obstacles: tuple[Obstacle, ...] = tuple(o for o in obstacles if not o.moving)
+        self.transform = grid.transform
+        self.bounds = self.transform.bounds
+        blocked = grid.blocked(unknown_free=unknown_free)
+        kinds = np.where(blocked, grid.cells, Cell.FREE).astype(np.int32)
+        for k, obstacle in enumerate(self.obstacles):
+            rows, cols = self._cells_touching(obstacle)
+            kinds[rows, cols] = _NAMED + k
+            blocked[rows, cols] = True
+        self.kinds = kinds
+        """Per cell (image order): :class:`Cell` FREE, OCCUPIED or UNKNOWN, or
+        ``3 + k`` where named obstacle k lies."""
+        self.blocked = blocked
+        self._regions: dict[float, shapely.Geometry] = {}
+        self._kernels: dict[float, StaticKernel] = {}
+
+    @property
+    def resolution(self) -> float:
+        """Side of a cell [m]."""
+        return self.transform.resolution
+
+    @property
+    def slack(self) -> float:
+        """How much less than the exact distance a query beyond :data:`EXACT_BELOW` may
+        answer, at most [m] (``sqrt 2`` half-cells)."""
+        return math.sqrt(2.0) * 0.5 * self.resolution
+
+    # -- building ---------------------------------------------------------------------------
+
+    def _cells_touching(self, obstacle: Obstacle) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """The (row, col) of every cell whose closed square meets the obstacle."""
+        t = self.transform
+        rows_total, cols_total = t.shape
+        box = np.asarray(shapely.bounds(obstacle.core.buffer(obstacle.inflation)))
+        corners = t.to_grid(
+            [[box[0], box[1]], [box[2], box[1]], [box[2], box[3]], [box[0], box[3]]]
+        )
+        lo = np.floor(corners.min(axis=0) / t.resolution).astype(int) - 1
+        hi = np.ceil(corners.max(axis=0) / t.resolution).astype(int) + 1
+        cols = np.arange(max(lo[0], 0), min(hi[0], cols_total))
+        up = np.arange(max(lo[1], 0), min(hi[1], rows_total))  # rows counted from the bottom
+        if not len(cols) or not len(up):
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        cc, uu = np.meshgrid(cols, up)
+        cc, uu = cc.reshape(-1), uu.reshape(-1)
+        squares = shapely.polygons(
+            t.from_grid(
+                np.stack(
+                    [
+                        np.stack([cc + a, uu + b], axis=-1) * t.resolution
+                        for a, b in ((0, 0), (1, 0), (1, 1), (0, 1))
+                    ],
+                    axis=1,
+                )
+            )
+        )
+        near = shapely.distance(squares, obstacle.core) <= obstacle.inflation
+        return (rows_total - 1 - uu[near]).astype(np.intp), cc[near].astype(np.intp)
+
+    @cached_property
+    def _lattice(self) -> tuple[NDArray[np.float32], int, int]:
+        """The exact distance on the cropped lattice of half-cells and the lattice index of
+        its first point ``(i0, j0)`` (see the module notes)."""
+        from scipy.ndimage import distance_transform_edt
+
+        rows, cols = self.transform.shape
+        up = self.blocked[::-1]  # row 0 the bottom one: v grows with the index
+        free_rows, free_cols = np.nonzero(~up)
+        if not len(free_rows):
+            return np.zeros((1, 1), dtype=np.float32), 0, 0
+        # One ring of blocked cells round the free ones (or the image's edge) is enough:
+        # nothing beyond it can be nearer to a free point.
+        r0, r1 = max(free_rows.min() - 1, 0), min(free_rows.max() + 1, rows - 1)
+        c0, c1 = max(free_cols.min() - 1, 0), min(free_cols.max() + 1, cols - 1)
+        window = up[r0 : r1 + 1, c0 : c1 + 1]
+        nr, nc = window.shape
+        # Each cell fills the 2 x 2 lattice points at its lower-left; its closed square also
+        # holds the points on its upper and right edges, shared with its neighbours.
+        own = np.zeros((2 * nr + 1, 2 * nc + 1), dtype=bool)
+        own[: 2 * nr, : 2 * nc] = np.repeat(np.repeat(window, 2, axis=0), 2, axis=1)
+        closed = own.copy()
+        closed[1:] |= own[:-1]
+        closed[:, 1:] |= own[:, :-1]
+        closed[1:, 1:] |= own[:-1, :-1]
+        i0, j0 = 2 * c0, 2 * r0
+        # The image's edge is a wall.
+        if j0 == 0:
+            closed[0] = True
+        if i0 == 0:
+            closed[:, 0] = True
+        if r1 == rows - 1:
+            closed[-1] = True
+        if c1 == cols - 1:
+            closed[:, -1] = True
+        h = 0.5 * self.resolution
+        exact = distance_transform_edt(~closed, sampling=h)
+        return np.maximum(exact - _EPS, 0.0).astype(np.float32), i0, j0
+
+    def _frame(self) -> tuple[float, float, float, float, float, int, int]:
+        _, i0, j0 = self._lattice
+        t = self.transform
+        return (*t.origin, math.cos(t.yaw), math.sin(t.yaw), 0.5 * t.resolution, i0, j0)
+
+    # -- distances -------------------------------------------------------------------------
+
+    def distance(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Exact below :data:`EXACT_BELOW`, a lower bound within :attr:`slack` beyond."""
+        from ballbotnav.geometry.obstacle_kernels import grid_distances
+
+        points = np.asarray(points, dtype=float)
+        flat = np.ascontiguousarray(points.reshape(-1, 2))
+        out = np.empty(len(flat))
+        grid_distances(self.kernel(EXACT_BELOW).grid, flat, out)
+        return out.reshape(points.shape[:-1])
+
+    def segment_distance(self, a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+        """A lower bound: the least distance at points every quarter cell along each
+        segment, less the eighth of a cell a point between two of them may be nearer."""
+        a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+        shape = a.shape[:-1]
+        a, b = a.reshape(-1, 2), b.reshape(-1, 2)
+        step = 0.25 * self.resolution
+        count = np.maximum(np.ceil(np.hypot(*(b - a).T) / step).astype(np.int64), 1) + 1
+        owner = np.repeat(np.arange(len(a)), count)
+        first = np.repeat(np.cumsum(count) - count, count)
+        s = ((np.arange(owner.size) - first) / (count[owner] - 1))[:, None]
+        samples = a[owner] + s * (b[owner] - a[owner])
+        least = np.full(len(a), np.inf)
+        np.minimum.at(least, owner, self.distance(samples))
+        return np.maximum(least - 0.5 * step, 0.0).reshape(shape)
+
+    # -- footprints ------------------------------------------------------------------------
+
+    def check_footprints(self, footprints: NDArray[np.object_], radius: float) -> FootprintCheck:
+        """Each footprint's gap is the least distance along its outline (sampled every half
+        cell, less the quarter cell a point between samples may be nearer) and 0 when a
+        blocked cell lies inside it; the cells it touches are found exactly, as squares."""
+        n = len(footprints)
+        rings = shapely.segmentize(shapely.get_exterior_ring(footprints), 0.5 * self.resolution)
+        coords, owner = shapely.get_coordinates(rings, return_index=True)
+        gap = np.full(n, np.inf)
+        np.minimum.at(gap, owner, self.distance(coords))
+        gap = np.maximum(gap - 0.25 * self.resolution, 0.0)
+        uv = self.transform.to_grid(coords)
+        width, height = self.transform.size
+        low, high = np.full((n, 2), np.inf), np.full((n, 2), -np.inf)
+        np.minimum.at(low, owner, uv)
+        np.maximum.at(high, owner, uv)
+        walls = np.min(np.c_[low, width - high[:, 0], height - high[:, 1]], axis=1)
+        # The outline is sampled every half cell: a point between two samples may lie a
+        # quarter cell nearer an obstacle. That much more is kept from the image's edge too.
+        spare = 0.25 * self.resolution
+        touches = []
+        for k in range(n):
+            if gap[k] > 0.0 and self._touching(footprints[k], 0.0, inside=True):
+                gap[k] = 0.0  # a blocked cell inside the footprint
+            touches.append(
+                self._touching(footprints[k], radius + spare) if gap[k] <= radius else ()
+            )
+        return FootprintCheck(
+            touches=tuple(touches),
+            gap=np.minimum(gap, walls),
+            in_bounds=walls >= radius + spare,
+        )
+
+    def _touching(
+        self, geometry: shapely.Geometry, reach: float, *, inside: bool = False
+    ) -> tuple[str, ...]:
+        """Names of the blocked cells within ``reach`` of a geometry (``inside``: only those
+        that meet it), in map order: named obstacles first, then cell kinds."""
+        rows, cols = self._blocked_near(geometry, reach)
+        if not len(rows):
+            return ()
+        squares = self._squares(rows, cols)
+        if inside:
+            near = shapely.intersects(squares, geometry)
+        else:
+            near = shapely.distance(squares, geometry) <= reach
+        kinds = sorted(set(self.kinds[rows[near], cols[near]].tolist()))
+        named = [self.obstacles[k - _NAMED].id for k in kinds if k >= _NAMED]
+        return (*named, *(CELL_NAMES[Cell(k)] for k in kinds if k < _NAMED))
+
+    def _blocked_near(self, geometry: shapely.Geometry, reach: float):
+        """(row, col) of the blocked cells whose squares may lie within ``reach`` of the
+        geometry (those in its grid-frame bounding box grown by it)."""
+        t = self.transform
+        uv = t.to_grid(shapely.get_coordinates(geometry))
+        lo = np.floor((uv.min(axis=0) - reach) / t.resolution).astype(int) - 1
+        hi = np.ceil((uv.max(axis=0) + reach) / t.resolution).astype(int) + 1
+        rows_total, cols_total = t.shape
+        c0, c1 = max(lo[0], 0), min(hi[0], cols_total)
+        u0, u1 = max(lo[1], 0), min(hi[1], rows_total)
+        if c0 >= c1 or u0 >= u1:
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        window = self.blocked[rows_total - u1 : rows_total - u0, c0:c1]
+        rows, cols = np.nonzero(window)
+        return rows + rows_total - u1, cols + c0
+
+    def _squares(self, rows: NDArray[np.intp], cols: NDArray[np.intp]) -> NDArray[np.object_]:
+        """The cells' squares as world polygons."""
+        t = self.transform
+        up = t.shape[0] - 1 - rows
+        corners = np.stack(
+            [np.stack([cols + a, up + b], axis=-1) for a, b in ((0, 0), (1, 0), (1, 1), (0, 1))],
+            axis=1,
+        )
+        return shapely.polygons(t.from_grid(corners * t.resolution))
+
+    # -- the free region -------------------------------------------------------------------
+
+    def free_region(self, radius: float) -> shapely.Geometry:
+        """The region where the lattice distance is at least the radius plus half a cell
+        (filled contours of the lattice, :mod:`contourpy`): the extra half cell covers the
+        straight edges the contours draw between lattice points."""
+        if radius not in self._regions:
+            import contourpy
+
+            lattice, i0, j0 = self._lattice
+            h = 0.5 * self.resolution
+            nj, ni = lattice.shape
+            level = radius + h
+            if nj < 2 or ni < 2 or float(lattice.max()) <= level:
+                self._regions[radius] = shapely.Polygon()
+                return self._regions[radius]
+            u, v = (np.arange(ni) + i0) * h, (np.arange(nj) + j0) * h
+            generator = contourpy.contour_generator(
+                u, v, lattice, fill_type=contourpy.FillType.OuterOffset
+            )
+            points, offsets = generator.filled(level, float(lattice.max()) + 1.0)
+            polygons = []
+            for xy, cuts in zip(points, offsets, strict=True):
+                rings = [self.transform.from_grid(xy[a:b]) for a, b in itertools.pairwise(cuts)]
+                polygons.append(shapely.Polygon(rings[0], rings[1:]))
+            region = shapely.make_valid(shapely.union_all(polygons))
+            region = shapely.simplify(region, 0.25 * self.resolution)
+            self._regions[radius] = shapely.normalize(region)
+        return self._regions[radius]
+
+    def nearest(self, points: ArrayLike) -> Nearest:
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        names, near = [], np.array(points, copy=True)
+        for k, (point, d) in enumerate(zip(points, self.distance(points), strict=True)):
+            spot = shapely.Point(point)
+            rows, cols = self._blocked_near(spot, d + 2 * self.resolution)
+            if not len(rows):
+                names.append(CELL_NAMES[Cell.OCCUPIED])
+                continue
+            squares = self._squares(rows, cols)
+            best = int(np.argmin(shapely.distance(squares, spot)))
+            kind = int(self.kinds[rows[best], cols[best]])
+            names.append(
+                self.obstacles[kind - _NAMED].id if kind >= _NAMED else CELL_NAMES[Cell(kind)]
+            )
+            near[k] = shapely.get_coordinates(shapely.shortest_line(spot, squares[best]))[1]
+        return Nearest(tuple(names), near)
+
+    # -- the executor's lattice ------------------------------------------------------------
+
+    def kernel(self, cutoff: float) -> StaticKernel:
+        """The lattice and the blocked cells, exact below ``cutoff``."""
+        from ballbotnav.geometry.obstacle_kernels import GridKernel, StaticKernel
+        from ballbotnav.geometry.polygon_field import PolygonField
+
+        if cutoff not in self._kernels:
+            lattice, _, _ = self._lattice
+            grid = GridKernel(
+                np.ascontiguousarray(lattice),
+                np.ascontiguousarray(self.blocked[::-1]),
+                self._frame(),
+                self.transform.size,
+                float(cutoff),
+            )
+            self._kernels[cutoff] = StaticKernel(
+                PolygonField((), None).kernel(cutoff).polygons, grid
+            )
+        return self._kernels[cutoff]
