@@ -2,7 +2,7 @@
 # (ballbotnav 0.1.0). Headings in degrees.
 #
 # Route: 18.10 m along the medial axis of the free space of the robot's centre (radius 0.185 m),
-#   pulled taut and smoothed; narrowest passage 2.00 m wide at (1.50, 1.00).
+#   pulled taut and smoothed; narrowest passage 2.00 m wide at (7.87, 3.99).
 # Placed: 18 policies (15 flow, 3 stop, the goal's included), shapes scaled 0.5-1
 #   from the paper's (h 1 m, ellipsoid [0.6, 0.4, 0.4, 0.45], 0.35 m/s), exit speeds 0.175-0.35 m/s;
 #   each goal set lies in the next inner domain.
