@@ -41,6 +41,7 @@ __all__ = [
     "load_document",
     "load_yaml",
     "quote",
+    "read_bytes",
     "read_text",
     "schema",
     "validate",
@@ -101,12 +102,41 @@ def _file_kind(mode: int) -> str:
     return "not a regular file"
 
 
-def read_text(path: str | os.PathLike[str], role: str = "input file") -> str:
-    """The text of a regular UTF-8 file of at most :data:`MAX_FILE_BYTES`.
+def _read_at_most(fh: io.BufferedReader, size: int, limit: int) -> bytes:
+    """Up to ``limit + 1`` bytes of a file said to hold ``size``: one read of that size (a
+    single ``read(limit + 1)`` would allocate the whole limit for a small file), then, should
+    there be more (a file of /proc says 0, a file may grow), 1 MiB at a time."""
+    first = min(size, limit) + 1
+    data = fh.read(first)
+    if len(data) < first:
+        return data
+    parts, total = [data], len(data)
+    while total <= limit:
+        chunk = fh.read(min(2**20, limit + 1 - total))
+        if not chunk:
+            break
+        parts.append(chunk)
+        total += len(chunk)
+    return b"".join(parts)
+
+
+def read_bytes(
+    path: str | os.PathLike[str],
+    role: str = "input file",
+    limit: int = MAX_FILE_BYTES,
+    *,
+    named_in: tuple[str, str] | None = None,
+    shown_as: str | None = None,
+) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes.
 
     A path that names no regular file (a directory, a FIFO, a device) is refused before it is
     opened for reading: reading a FIFO or ``/dev/zero`` would never end. ``role`` names the
     argument in the message about an empty path (e.g. ``MAP``).
+
+    A problem names the file itself, unless the path comes from a field of another file
+    (a map_server YAML's ``image``): ``named_in`` is then that file and field, and the problem
+    is reported there as ``cannot read NAME: why``, NAME being ``shown_as`` (default: the path).
 
     Raises
     ------
@@ -116,34 +146,59 @@ def read_text(path: str | os.PathLike[str], role: str = "input file") -> str:
     source = os.fspath(path)
     if isinstance(source, bytes) or source == "":
         raise InputError.single(role, "", "empty path: give a file name")
+
+    def refuse(why: str, plain: str | None = None) -> InputError:
+        if named_in is None:
+            return InputError.single(source, "", why if plain is None else plain)
+        return InputError.single(*named_in, f"cannot read {shown_as or source}: {why}")
+
+    def unreadable(exc: OSError | ValueError) -> InputError:
+        why = str(exc.strerror or exc) if isinstance(exc, OSError) else str(exc)
+        return refuse(why, f"cannot read file: {why}")
+
     try:
         before = os.stat(source)
-        if not stat.S_ISREG(before.st_mode):
-            raise InputError.single(
-                source, "", f"not a regular file ({_file_kind(before.st_mode)})"
-            )
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        raise unreadable(exc) from None
+    if not stat.S_ISREG(before.st_mode):
+        raise refuse(f"not a regular file ({_file_kind(before.st_mode)})")
+    try:
         # O_NONBLOCK: should the path become a FIFO after the check, opening it does not wait.
         fd = os.open(
             source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
         )
     except OSError as exc:
-        raise InputError.single(source, "", f"cannot read file: {exc.strerror or exc}") from None
+        raise unreadable(exc) from None
     with os.fdopen(fd, "rb") as fh:
         now = os.fstat(fh.fileno())
         if not stat.S_ISREG(now.st_mode):
-            raise InputError.single(source, "", f"not a regular file ({_file_kind(now.st_mode)})")
-        if now.st_size > MAX_FILE_BYTES:
-            raise InputError.single(
-                source, "", f"file too large ({now.st_size} bytes; at most {MAX_FILE_BYTES})"
-            )
-        data = fh.read(MAX_FILE_BYTES + 1)
-    if len(data) > MAX_FILE_BYTES:
-        raise InputError.single(source, "", f"file too large (more than {MAX_FILE_BYTES} bytes)")
+            raise refuse(f"not a regular file ({_file_kind(now.st_mode)})")
+        if now.st_size > limit:
+            raise refuse(f"file too large ({now.st_size} bytes; at most {limit})")
+        try:
+            data = _read_at_most(fh, now.st_size, limit)
+        except OSError as exc:  # a "regular" file of /proc that cannot be read (EIO, EAGAIN)
+            raise unreadable(exc) from None
+    if len(data) > limit:
+        raise refuse(f"file too large (more than {limit} bytes)")
+    return data
+
+
+def read_text(path: str | os.PathLike[str], role: str = "input file") -> str:
+    """The text of a regular UTF-8 file of at most :data:`MAX_FILE_BYTES` (read by
+    :func:`read_bytes`, which refuses what is not a regular file before opening it).
+
+    Raises
+    ------
+    InputError
+        Naming the file (or ``role`` for an empty path) and what is wrong.
+    """
+    data = read_bytes(path, role)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        where = f"byte {exc.start}"
-        raise InputError.single(source, "", f"not a UTF-8 text file (at {where})") from None
+        message = f"not a UTF-8 text file (at byte {exc.start})"
+        raise InputError.single(os.fspath(path), "", message) from None
 
 
 def load_yaml(path: str | os.PathLike[str], role: str = "input file") -> Any:
@@ -199,7 +254,8 @@ def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
         op = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=", "exclusiveMaximum": "<"}
         return path, f"must be {op[validator]} {value}, got {quote(error.instance)}"
     if validator == "enum":
-        return path, f"must be one of {', '.join(map(str, value))}, got {quote(error.instance)}"
+        options = ", ".join(map(_literal, value))
+        return path, f"must be one of {options}, got {quote(error.instance)}"
     if validator == "oneOf" and isinstance(error.instance, dict):
         keys = error.schema.get("x-oneOfKeys")
         if keys:
@@ -209,6 +265,13 @@ def _describe(error: jsonschema.ValidationError) -> tuple[list[str | int], str]:
     if validator == "maxLength":
         return path, f"must be at most {value} characters, got {len(error.instance)}"
     return path, f"not accepted by the schema ({validator} {quote(value)})"
+
+
+def _literal(value: Any) -> str:
+    """An option of an enum as a YAML author writes it (``true``, not ``True``)."""
+    if value is None or isinstance(value, bool):
+        return json.dumps(value)
+    return str(value)
 
 
 # JSON-Schema type names as a YAML author knows them (the same words _kind uses).
