@@ -14,6 +14,7 @@ import click
 
 from ballbotnav.cli.options import (
     FiniteRange,
+    query_options,
     quiet_option,
     robot_option,
     scenario_arguments,
@@ -127,6 +128,7 @@ Example (verify every kept policy, sampling until each is decided, on 2 local wo
 @click.command("check-domains", help=_HELP)
 @scenario_arguments
 @robot_option
+@query_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON document instead.")
 @click.option(
     "--strict",
@@ -201,6 +203,9 @@ def check_domains_command(
     map_path: str,
     policies_path: str,
     robot_path: str | None,
+    start: tuple[float, ...] | None,
+    goal: tuple[float, ...] | None,
+    unknown: str | None,
     as_json: bool,
     strict: bool,
     links: bool,
@@ -225,7 +230,9 @@ def check_domains_command(
         raise click.UsageError("--workers and --scheduler exclude each other")
     if no_cache and cache_dir is not None:
         raise click.UsageError("--cache and --no-cache exclude each other")
-    scenario = load_scenario(map_path, policies_path, robot_path)
+    scenario = load_scenario(
+        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
+    )
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.dynamics.model import Ballbot
     from ballbotnav.errors import BallbotnavError

@@ -24,9 +24,11 @@ __all__ = [
     "DEFAULT_OUTPUT",
     "MAX_SEED",
     "FiniteRange",
+    "Numbers",
     "configure_logging",
     "output_option",
     "path_argument",
+    "query_options",
     "quiet_option",
     "robot_option",
     "scenario_arguments",
@@ -138,6 +140,63 @@ class FiniteRange(click.FloatRange):
         if not math.isfinite(number):
             self.fail(f"{value!r} is not a finite number", param, ctx)
         return number
+
+
+class Numbers(click.ParamType):
+    """A comma-separated list of finite numbers, as many as one of ``counts``, converted by
+    ``build`` (a ValueError from it is the user's mistake, said in the message)."""
+
+    def __init__(self, name: str, counts: int | tuple[int, ...], build: Callable[..., Any]) -> None:
+        self.name, self.build = name, build
+        self.counts = (counts,) if isinstance(counts, int) else counts
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if not isinstance(value, str):
+            return value
+        try:
+            numbers = [float(v) for v in value.split(",")]
+        except ValueError:
+            numbers = []
+        if len(numbers) not in self.counts or not all(math.isfinite(v) for v in numbers):
+            counts = " or ".join(map(str, self.counts))
+            self.fail(f"expected {counts} comma-separated numbers ({self.name}), got {value!r}")
+        try:
+            return self.build(*numbers)
+        except ValueError as exc:
+            self.fail(f"{value!r}: {exc}")
+
+
+def _coordinates(*numbers: float) -> tuple[float, ...]:
+    if max(abs(v) for v in numbers) > 1e6:
+        raise ValueError("each must be within 10^6 (m, m/s)")
+    return numbers
+
+
+def query_options(command: F) -> F:
+    """``--start X,Y[,VX,VY]``, ``--goal X,Y`` (they give or replace the map's own, and are
+    required for a bare occupancy grid) and ``--unknown obstacle|free``."""
+    command = click.option(
+        "--unknown",
+        type=click.Choice(["obstacle", "free"]),
+        default=None,
+        help="What an occupancy grid's unknown cells are [default: the map's, else obstacle: "
+        "no plan through space nobody has seen].",
+    )(command)
+    command = click.option(
+        "--goal",
+        type=Numbers("X,Y", 2, _coordinates),
+        default=None,
+        metavar="X,Y",
+        help="Goal position [m]: gives or replaces the map's.",
+    )(command)
+    return click.option(
+        "--start",
+        type=Numbers("X,Y[,VX,VY]", (2, 4), _coordinates),
+        default=None,
+        metavar="X,Y[,VX,VY]",
+        help="Start position [m] (and velocity [m/s], default at rest): gives or replaces the "
+        "map's.",
+    )(command)
 
 
 def _non_empty(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:

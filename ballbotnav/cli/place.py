@@ -11,6 +11,7 @@ import click
 from ballbotnav.cli.options import (
     FiniteRange,
     path_argument,
+    query_options,
     quiet_option,
     robot_option,
     seed_option,
@@ -18,8 +19,6 @@ from ballbotnav.cli.options import (
 )
 
 if TYPE_CHECKING:
-    from ballbotnav.dynamics.params import RobotParams
-    from ballbotnav.geometry.world import Map
     from ballbotnav.placement.placer import Placement
 
 __all__ = ["describe_placement", "place_command"]
@@ -47,27 +46,6 @@ def describe_placement(placement: Placement) -> list[str]:
             f"95 %{rest}"
         )
     return lines
-
-
-def _load(map_path: str, robot_path: str | None) -> tuple[Map, RobotParams]:
-    """The map and robot, every problem in both reported at once."""
-    from ballbotnav.errors import InputError
-    from ballbotnav.io.maps import load_map
-    from ballbotnav.io.robot import load_robot
-
-    problems = []
-    world = robot = None
-    try:
-        world = load_map(map_path)
-    except InputError as exc:
-        problems.extend(exc.problems)
-    try:
-        robot = load_robot(robot_path)
-    except InputError as exc:
-        problems.extend(exc.problems)
-    if problems:
-        raise InputError(problems)
-    return world, robot
 
 
 def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) -> Path | None:
@@ -100,6 +78,7 @@ def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) 
     help="Policy file to write [default: ./<map name>-policies.yaml].",
 )
 @robot_option
+@query_options
 @click.option(
     "--speed",
     type=FiniteRange(min=0.05, max=1.0),
@@ -121,6 +100,9 @@ def place_command(
     map_path: str,
     output: Path | None,
     robot_path: str | None,
+    start: tuple[float, ...] | None,
+    goal: tuple[float, ...] | None,
+    unknown: str | None,
     speed: float | None,
     verify: int,
     seed: int,
@@ -141,7 +123,9 @@ def place_command(
         ballbotnav place maps/doorway.yaml -o doorway-policies.yaml
         ballbotnav simulate maps/doorway.yaml doorway-policies.yaml
     """
-    world, robot = _load(map_path, robot_path)
+    from ballbotnav.io.scenario import load_world
+
+    world, _, robot = load_world(map_path, robot_path, start=start, goal=goal, unknown=unknown)
     output = output or Path(f"{world.name}-policies.yaml")
     drawing = output.with_suffix(".png")
     existing = [str(path) for path in (output, drawing) if path.exists() or path.is_symlink()]

@@ -9,6 +9,7 @@ import click
 
 from ballbotnav.cli.options import (
     output_option,
+    query_options,
     quiet_option,
     robot_option,
     scenario_arguments,
@@ -43,6 +44,7 @@ def describe_plan(plan: Plan) -> list[str]:
 @scenario_arguments
 @output_option
 @robot_option
+@query_options
 @click.option("--no-plots", is_flag=True, help="Skip plan.png and prepares.png.")
 @quiet_option
 def plan_command(
@@ -50,6 +52,9 @@ def plan_command(
     policies_path: str,
     output: Path,
     robot_path: str | None,
+    start: tuple[float, ...] | None,
+    goal: tuple[float, ...] | None,
+    unknown: str | None,
     no_plots: bool,
     quiet: bool,
 ) -> None:
@@ -67,7 +72,9 @@ def plan_command(
     from ballbotnav.io.files import json_text
     from ballbotnav.io.scenario import load_scenario
 
-    scenario = load_scenario(map_path, policies_path, robot_path)
+    scenario = load_scenario(
+        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
+    )
     from ballbotnav.planning.plan import plan_navigation  # after the files: errors stay fast
 
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)

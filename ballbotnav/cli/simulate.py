@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -12,8 +10,10 @@ import click
 
 from ballbotnav.cli.options import (
     FiniteRange,
+    Numbers,
     output_option,
     path_argument,
+    query_options,
     quiet_option,
     robot_option,
     seed_option,
@@ -46,27 +46,6 @@ OUTPUTS = (
 write are removed with the new set)."""
 
 
-class _Numbers(click.ParamType):
-    """A comma-separated list of ``count`` finite numbers, converted by ``build``."""
-
-    def __init__(self, name: str, count: int, build: Callable[..., Any]) -> None:
-        self.name, self.count, self.build = name, count, build
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        if not isinstance(value, str):
-            return value
-        try:
-            numbers = [float(v) for v in value.split(",")]
-        except ValueError:
-            numbers = []
-        if len(numbers) != self.count or not all(math.isfinite(v) for v in numbers):
-            self.fail(f"expected {self.count} comma-separated numbers ({self.name}), got {value!r}")
-        try:
-            return self.build(*numbers)
-        except ValueError as exc:
-            self.fail(f"{value!r}: {exc}")
-
-
 def _push(t: float, fx: float, fy: float, duration: float) -> Push:
     from ballbotnav.execution.disturbances import MAX_PUSH_FORCE, Push
 
@@ -94,9 +73,9 @@ def _noise(angle: float, rate: float) -> SensorNoise:
     return SensorNoise(angle, rate)
 
 
-PUSH = _Numbers("T,FX,FY,DUR", 4, _push)
-NOISE = _Numbers("SIGMA_ANGLE,SIGMA_RATE", 2, _noise)
-FORCE_RANGE = _Numbers("LO,HI", 2, _force_range)
+PUSH = Numbers("T,FX,FY,DUR", 4, _push)
+NOISE = Numbers("SIGMA_ANGLE,SIGMA_RATE", 2, _noise)
+FORCE_RANGE = Numbers("LO,HI", 2, _force_range)
 
 
 def _given(ctx: click.Context, name: str) -> bool:
@@ -109,6 +88,7 @@ def _given(ctx: click.Context, name: str) -> bool:
 @path_argument("policies_path", "POLICIES]", required=False)
 @output_option
 @robot_option
+@query_options
 @click.option(
     "--duration",
     type=FiniteRange(min=0.0, min_open=True),
@@ -185,6 +165,9 @@ def simulate_command(
     policies_path: str | None,
     output: Path,
     robot_path: str | None,
+    start: tuple[float, ...] | None,
+    goal: tuple[float, ...] | None,
+    unknown: str | None,
     duration: float,
     every: int,
     seed: int,
@@ -217,7 +200,9 @@ def simulate_command(
     from ballbotnav.io.scenario import load_scenario
 
     map_path, policies_path = _scenario_paths(map_path, policies_path)
-    scenario = load_scenario(map_path, policies_path, robot_path)
+    scenario = load_scenario(
+        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
+    )
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
     from ballbotnav.execution.simulation import simulate, summary_document

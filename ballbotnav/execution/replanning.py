@@ -138,7 +138,7 @@ class GraphReplanner:
         here = np.asarray(external, float)[:2]
         if not len(self._rest):
             return None
-        free = self._field.segment_distance(here, self._rest) >= self._radius
+        free = self._field.segments_clear(here, self._rest, self._radius)
         for k in np.argsort(np.linalg.norm(self._rest - here, axis=1), kind="stable"):
             if not free[k]:
                 continue

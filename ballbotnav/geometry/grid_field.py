@@ -207,53 +207,112 @@ class GridField(ObstacleField):
         np.minimum.at(least, owner, self.distance(samples))
         return np.maximum(least - 0.5 * step, 0.0).reshape(shape)
 
+    def segments_clear(self, a: ArrayLike, b: ArrayLike, threshold: ArrayLike) -> NDArray[np.bool_]:
+        """By sphere tracing (cheap in open space); False within an eighth of a cell of the
+        threshold, never True too soon."""
+        from ballbotnav.geometry.obstacle_kernels import grid_segments_clear
+
+        a, b, threshold = np.broadcast_arrays(
+            np.asarray(a, dtype=float),
+            np.asarray(b, dtype=float),
+            np.asarray(threshold, dtype=float)[..., None],
+        )
+        shape = a.shape[:-1]
+        out = np.empty(int(np.prod(shape)), dtype=bool)
+        grid_segments_clear(
+            self.kernel(EXACT_BELOW).grid,
+            a.reshape(-1, 2).copy(),
+            b.reshape(-1, 2).copy(),
+            threshold[..., 0].reshape(-1).copy(),
+            out,
+        )
+        return out.reshape(shape)
+
     # -- footprints ------------------------------------------------------------------------
 
-    def check_footprints(self, footprints: NDArray[np.object_], radius: float) -> FootprintCheck:
-        """Each footprint's gap is the least distance along its outline (sampled every half
-        cell, less the quarter cell a point between samples may be nearer) and 0 when a
-        blocked cell lies inside it; the cells it touches are found exactly, as squares."""
+    def footprints_clear(self, footprints: NDArray[np.object_], radius: float) -> NDArray[np.bool_]:
+        """A footprint is clear when its outline keeps the radius (sphere tracing along its
+        edges, which may say no within an eighth of a cell of it), no blocked cell lies inside
+        it and it keeps the radius and that eighth from the image's edges."""
         n = len(footprints)
-        rings = shapely.segmentize(shapely.get_exterior_ring(footprints), 0.5 * self.resolution)
+        if not n:
+            return np.zeros(0, dtype=bool)
+        coords, owner = shapely.get_coordinates(
+            shapely.get_exterior_ring(footprints), return_index=True
+        )
+        clear = self._walls(coords, owner, n) >= radius + 0.125 * self.resolution
+        edge = owner[:-1] == owner[1:]
+        ok = self.segments_clear(coords[:-1][edge], coords[1:][edge], radius)
+        np.logical_and.at(clear, owner[:-1][edge], ok)
+        for k in np.flatnonzero(clear).tolist():
+            clear[k] = not self._holds_blocked(footprints[k])
+        return clear
+
+    def check_footprints(self, footprints: NDArray[np.object_], radius: float) -> FootprintCheck:
+        """Whether each footprint is removed is :meth:`footprints_clear`'s answer; its gap is
+        the least distance along its outline (sampled every quarter cell, less the eighth of a
+        cell a point between samples may be nearer; at least the radius for a clear one, which
+        the tracing certified), 0 when a blocked cell lies inside it; the cells it touches are
+        found exactly, as squares."""
+        n = len(footprints)
+        clear = self.footprints_clear(footprints, radius)
+        rings = shapely.segmentize(shapely.get_exterior_ring(footprints), 0.25 * self.resolution)
         coords, owner = shapely.get_coordinates(rings, return_index=True)
         gap = np.full(n, np.inf)
         np.minimum.at(gap, owner, self.distance(coords))
-        gap = np.maximum(gap - 0.25 * self.resolution, 0.0)
+        gap = np.maximum(gap - 0.125 * self.resolution, 0.0)
+        walls = self._walls(coords, owner, n)
+        in_bounds = walls >= radius + 0.125 * self.resolution
+        touches = []
+        for k in range(n):
+            if clear[k]:
+                gap[k] = max(gap[k], radius)
+                touches.append(())
+                continue
+            if gap[k] > 0.0 and self._holds_blocked(footprints[k]):
+                gap[k] = 0.0  # a blocked cell inside the footprint
+            gap[k] = min(gap[k], radius)
+            names = self._touching(footprints[k], radius + 0.25 * self.resolution)
+            if not names and in_bounds[k]:
+                names = (CELL_NAMES[Cell.OCCUPIED],)
+            touches.append(names)
+        return FootprintCheck(
+            touches=tuple(touches), gap=np.minimum(gap, walls), in_bounds=in_bounds
+        )
+
+    def _walls(self, coords: NDArray[np.float64], owner: NDArray[np.intp], n: int):
+        """Each polygon's distance to the image's edges, from its vertices (n,)."""
         uv = self.transform.to_grid(coords)
         width, height = self.transform.size
         low, high = np.full((n, 2), np.inf), np.full((n, 2), -np.inf)
         np.minimum.at(low, owner, uv)
         np.maximum.at(high, owner, uv)
-        walls = np.min(np.c_[low, width - high[:, 0], height - high[:, 1]], axis=1)
-        # The outline is sampled every half cell: a point between two samples may lie a
-        # quarter cell nearer an obstacle. That much more is kept from the image's edge too.
-        spare = 0.25 * self.resolution
-        touches = []
-        for k in range(n):
-            if gap[k] > 0.0 and self._touching(footprints[k], 0.0, inside=True):
-                gap[k] = 0.0  # a blocked cell inside the footprint
-            touches.append(
-                self._touching(footprints[k], radius + spare) if gap[k] <= radius else ()
-            )
-        return FootprintCheck(
-            touches=tuple(touches),
-            gap=np.minimum(gap, walls),
-            in_bounds=walls >= radius + spare,
-        )
+        return np.min(np.c_[low, width - high[:, 0], height - high[:, 1]], axis=1)
 
-    def _touching(
-        self, geometry: shapely.Geometry, reach: float, *, inside: bool = False
-    ) -> tuple[str, ...]:
-        """Names of the blocked cells within ``reach`` of a geometry (``inside``: only those
-        that meet it), in map order: named obstacles first, then cell kinds."""
+    @cached_property
+    def _summed(self) -> NDArray[np.int64]:
+        """Prefix sums of the blocked cells, (rows + 1, cols + 1): a window's count in O(1)."""
+        summed = np.zeros((self.blocked.shape[0] + 1, self.blocked.shape[1] + 1), dtype=np.int64)
+        summed[1:, 1:] = np.cumsum(np.cumsum(self.blocked, axis=0), axis=1)
+        return summed
+
+    def _holds_blocked(self, polygon: shapely.Geometry) -> bool:
+        """Whether a blocked cell lies inside a polygon whose outline touches none (then its
+        centre does)."""
+        rows, cols = self._blocked_near(polygon, 0.0)
+        if not len(rows):
+            return False
+        centres = self.transform.cell_centres(rows, cols)
+        return bool(shapely.contains_xy(polygon, centres[:, 0], centres[:, 1]).any())
+
+    def _touching(self, geometry: shapely.Geometry, reach: float) -> tuple[str, ...]:
+        """Names of the blocked cells within ``reach`` of a geometry, in map order: named
+        obstacles first, then cell kinds."""
         rows, cols = self._blocked_near(geometry, reach)
         if not len(rows):
             return ()
         squares = self._squares(rows, cols)
-        if inside:
-            near = shapely.intersects(squares, geometry)
-        else:
-            near = shapely.distance(squares, geometry) <= reach
+        near = shapely.distance(squares, geometry) <= reach
         kinds = sorted(set(self.kinds[rows[near], cols[near]].tolist()))
         named = [self.obstacles[k - _NAMED].id for k in kinds if k >= _NAMED]
         return (*named, *(CELL_NAMES[Cell(k)] for k in kinds if k < _NAMED))
@@ -270,9 +329,12 @@ class GridField(ObstacleField):
         u0, u1 = max(lo[1], 0), min(hi[1], rows_total)
         if c0 >= c1 or u0 >= u1:
             return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-        window = self.blocked[rows_total - u1 : rows_total - u0, c0:c1]
-        rows, cols = np.nonzero(window)
-        return rows + rows_total - u1, cols + c0
+        r0, r1 = rows_total - u1, rows_total - u0
+        summed = self._summed
+        if summed[r1, c1] - summed[r0, c1] - summed[r1, c0] + summed[r0, c0] == 0:
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        rows, cols = np.nonzero(self.blocked[r0:r1, c0:c1])
+        return rows + r0, cols + c0
 
     def _squares(self, rows: NDArray[np.intp], cols: NDArray[np.intp]) -> NDArray[np.object_]:
         """The cells' squares as world polygons."""

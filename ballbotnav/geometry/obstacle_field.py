@@ -111,6 +111,18 @@ class ObstacleField(ABC):
         """Smallest distance [m] from the segments a -> b ((..., 2) each, broadcast) to an
         obstacle or wall, (...)."""
 
+    def segments_clear(self, a: ArrayLike, b: ArrayLike, threshold: ArrayLike) -> NDArray[np.bool_]:
+        """Whether the segments a -> b ((..., 2) each) keep at least ``threshold`` [m] (...)
+        from every obstacle and wall; exact here, a subclass may answer False a little
+        early (never True too soon)."""
+        return self.segment_distance(a, b) >= np.asarray(threshold, dtype=float)
+
+    @abstractmethod
+    def footprints_clear(self, footprints: NDArray[np.object_], radius: float) -> NDArray[np.bool_]:
+        """Whether each footprint (shapely polygons, (n,)) grown by ``radius`` [m] touches no
+        obstacle and stays inside the bounds: the removal test, :meth:`check_footprints`'s
+        decision without its report (and cheaper)."""
+
     @abstractmethod
     def check_footprints(self, footprints: NDArray[np.object_], radius: float) -> FootprintCheck:
         """The :class:`FootprintCheck` of shapely polygons (n,) grown by ``radius`` [m]."""

@@ -36,6 +36,7 @@ __all__ = [
     "distances",
     "grid_distances",
     "grid_field_distance",
+    "grid_segments_clear",
     "moving_distance",
     "obstacle_distance",
     "polygon_field_distance",
@@ -234,17 +235,34 @@ def grid_field_distance(gk, x, y):  # pragma: no cover - compiled
     lower = lattice[lj, li] - away
     if lower >= gk.cutoff:
         return lower
-    # The nearest blocked point lies within d(g) + |p - g|: search the cells that close.
+    # The nearest blocked point lies between d(g) - |p - g| and d(g) + |p - g| from p: only
+    # the cells of that thin ring (row by row, two runs of columns) can hold it.
     width, height = gk.size
     best = max(min(u, v, width - u, height - v), 0.0)
     # (The lattice is rounded down to float32: 0.1 mm more covers it.)
-    reach = min(lattice[lj, li] + away + 1e-4, best + 1e-9)
+    outer = min(lattice[lj, li] + away + 1e-4, best + 1e-9)
+    inner = max(lower - 1e-4, 0.0)
     res = 2.0 * h
     rows, cols = gk.blocked.shape
-    c0, c1 = max(math.floor((u - reach) / res), 0), min(math.floor((u + reach) / res), cols - 1)
-    r0, r1 = max(math.floor((v - reach) / res), 0), min(math.floor((v + reach) / res), rows - 1)
+    r0 = max(math.floor((v - outer) / res), 0)
+    r1 = min(math.floor((v + outer) / res), rows - 1)
     for row in range(r0, r1 + 1):
-        for col in range(c0, c1 + 1):
+        dv = max(row * res - v, v - (row + 1) * res, 0.0)
+        if dv > outer:
+            continue
+        reach = math.sqrt(outer * outer - dv * dv)
+        free = math.sqrt(inner * inner - dv * dv) if inner > dv else 0.0
+        c0 = max(math.floor((u - reach) / res), 0)
+        c1 = min(math.floor((u + reach) / res), cols - 1)
+        # Columns wholly within ``free`` of u hold no blocked cell (d(p) >= inner).
+        f0 = math.floor((u - free) / res) + 1
+        f1 = math.ceil((u + free) / res) - 2
+        if f0 > f1:  # no column is wholly inside: one run
+            f0, f1 = c1 + 1, c1
+        for col in range(c0, min(c1, f0 - 1) + 1):
+            if gk.blocked[row, col]:
+                best = min(best, _square_distance(u, v, col, row, res))
+        for col in range(max(c0, f1 + 1), c1 + 1):
             if gk.blocked[row, col]:
                 best = min(best, _square_distance(u, v, col, row, res))
     return best
@@ -255,6 +273,33 @@ def grid_distances(gk, points, out):  # pragma: no cover - compiled
     """``out[n]``: :func:`grid_field_distance` of point n."""
     for n in range(points.shape[0]):
         out[n] = grid_field_distance(gk, points[n, 0], points[n, 1])
+
+
+@njit(cache=True)
+def grid_segments_clear(gk, a, b, threshold, out):  # pragma: no cover - compiled
+    """``out[n]``: whether every point of the segment from ``a[n]`` to ``b[n]`` keeps at least
+    ``threshold[n]`` from the grid's blocked cells and edges (False may also mean within an
+    eighth of a cell of it). Sphere tracing: from a point at distance d, every point within
+    ``d - threshold`` keeps the threshold, so the march steps that far; it steps at least a
+    quarter cell, and then asks an eighth of a cell more of each point (a point between two
+    steps is at most half a step from one of them)."""
+    least = 0.5 * gk.frame[4]
+    for n in range(a.shape[0]):
+        ax, ay = a[n, 0], a[n, 1]
+        dx, dy = b[n, 0] - ax, b[n, 1] - ay
+        length = math.hypot(dx, dy)
+        ux, uy = (dx / length, dy / length) if length > 0.0 else (0.0, 0.0)
+        want = threshold[n] + 0.5 * least
+        t, ok = 0.0, True
+        while True:
+            d = grid_field_distance(gk, ax + ux * t, ay + uy * t)
+            if d < want:
+                ok = False
+                break
+            if t >= length:
+                break
+            t = min(t + max(d - want, least), length)
+        out[n] = ok
 
 
 @njit(cache=True, inline="always")

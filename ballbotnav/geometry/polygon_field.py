@@ -111,16 +111,31 @@ class PolygonField(ObstacleField):
 
     # -- footprints ------------------------------------------------------------------------
 
+    def footprints_clear(self, footprints: NDArray[np.object_], radius: float) -> NDArray[np.bool_]:
+        n = len(footprints)
+        box = shapely.bounds(footprints).reshape(n, 4)
+        clear = self._walls(box) >= radius
+        if self._tree is not None and n:
+            near, obstacle = self._tree.query(
+                footprints, predicate="dwithin", distance=radius + self._grow
+            )
+            hit = self._gap(footprints, near, obstacle) <= radius
+            clear[near[hit]] = False
+        return clear
+
+    def _walls(self, box: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Distance from bounding boxes (n, 4) to the walls (negative beyond them)."""
+        if self.bounds is None:
+            return np.full(len(box), np.inf)
+        xmin, ymin, xmax, ymax = self.bounds
+        sides = [box[:, 0] - xmin, box[:, 1] - ymin, xmax - box[:, 2], ymax - box[:, 3]]
+        return np.min(np.stack(sides), axis=0)
+
     def check_footprints(self, footprints: NDArray[np.object_], radius: float) -> FootprintCheck:
         """Circles are tested exactly; footprints are polygons (containing the exact
         projection of D', see :func:`~ballbotnav.geometry.domains.footprint_coords`)."""
         n = len(footprints)
-        box = shapely.bounds(footprints).reshape(n, 4)
-        walls = np.full(n, np.inf)
-        if self.bounds is not None:
-            xmin, ymin, xmax, ymax = self.bounds
-            sides = [box[:, 0] - xmin, box[:, 1] - ymin, xmax - box[:, 2], ymax - box[:, 3]]
-            walls = np.min(np.stack(sides), axis=0)
+        walls = self._walls(shapely.bounds(footprints).reshape(n, 4))
         touches: list[list[int]] = [[] for _ in range(n)]
         if self._tree is not None:
             near, obstacle = self._tree.query(

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from ballbotnav.geometry.obstacles import Obstacle
 
 if TYPE_CHECKING:
+    from ballbotnav.dynamics.params import RobotParams
     from ballbotnav.geometry.grid_field import GridField
     from ballbotnav.geometry.obstacle_field import ObstacleField
 
@@ -41,9 +42,10 @@ class Map:
         ``(xmin, ymin, xmax, ymax)`` [m]: walls (an occupancy grid's are its image's edges,
         these its bounding rectangle).
     start_position, start_velocity : ndarray, shape (2,)
-        The start state [m, m/s].
+        The start state [m, m/s]; the position is None when the file gives none (a bare
+        occupancy grid: the command line's ``--start`` gives it).
     goal_position : ndarray, shape (2,)
-        Where the robot must come to rest [m].
+        Where the robot must come to rest [m]; None when the file gives none (``--goal``).
     goal_tolerance : float
         Stop policies whose goal is this close to ``goal_position`` serve the goal [m].
     obstacles : tuple of Obstacle
@@ -57,13 +59,18 @@ class Map:
 
     name: str
     bounds: tuple[float, float, float, float]
-    start_position: NDArray[np.float64]
+    start_position: NDArray[np.float64] | None
     start_velocity: NDArray[np.float64]
-    goal_position: NDArray[np.float64]
+    goal_position: NDArray[np.float64] | None
     goal_tolerance: float = DEFAULT_GOAL_TOLERANCE
     obstacles: tuple[Obstacle, ...] = ()
     robot_radius: float | None = None
     occupancy: GridField | None = None
+
+    def disc_radius(self, robot: RobotParams) -> float:
+        """The radius [m] of the robot's disc, which collision checks and clearances use: the
+        map's ``robot_radius``, else the robot's body radius."""
+        return robot.body_radius if self.robot_radius is None else float(self.robot_radius)
 
     @property
     def start_state(self) -> NDArray[np.float64]:

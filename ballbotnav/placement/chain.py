@@ -8,7 +8,8 @@ policies leaving from rest headed from the rest point to their tip, and, when
 the goal is near, the goal's stop policy. A candidate is kept when
 
 - its outer footprint, grown by the robot radius plus a spare, passes the removal test of
-  ``plan`` (:func:`~ballbotnav.planning.prepares.screen_domains`), and
+  ``plan`` (the map's obstacle field's
+  :meth:`~ballbotnav.geometry.obstacle_field.ObstacleField.footprints_clear`), and
 - it is linked: the previous goal set lies in its inner domain D with margin (every corner of
   G at D's gauge <= ``LINK_GAUGE``, then :func:`~ballbotnav.planning.prepares.prepares`
   exactly), or, for the first policy, the start state lies deep in it (gauge <=
@@ -31,7 +32,7 @@ from ballbotnav.geometry.domains import Domain, DomainArrays, gauge_local, to_lo
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
 from ballbotnav.placement.shapes import LEVELS, Shape, shape, spec
-from ballbotnav.planning.prepares import prepares, screen_domains
+from ballbotnav.planning.prepares import prepares
 from ballbotnav.planning.roadmap import Route
 
 __all__ = ["LINK_GAUGE", "START_GAUGE", "ChainSearch", "Link", "NoChainError"]
@@ -217,11 +218,12 @@ class ChainSearch:
         if not candidates:
             return []
         domains = [Domain.from_policy(c.spec) for c in candidates]
-        screening = screen_domains(domains, self.world, self.radius + self.spare)
+        footprints = DomainArrays.from_domains(domains).footprints(outer=True)
+        clear = self.world.field.footprints_clear(footprints, self.radius + self.spare)
         kept = [
             Link(c.spec, d, c.form, c.s)
-            for c, d, sc in zip(candidates, domains, screening, strict=True)
-            if not sc.removed
+            for c, d, ok in zip(candidates, domains, clear.tolist(), strict=True)
+            if ok
         ]
         if not kept:
             return []

@@ -274,7 +274,7 @@ def place(
     top = DEFAULT_SPEED if speed is None else float(speed)
     if not top > 0.0 or verify < 0:
         raise ValueError("speed must be > 0 and verify >= 0")
-    radius = world.robot_radius if world.robot_radius is not None else robot.body_radius
+    radius = world.disc_radius(robot)
     space = free_space(world, radius)
     roadmap = build_roadmap(space)
     path = _route(world, space, roadmap)

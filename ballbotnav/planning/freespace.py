@@ -56,6 +56,11 @@ class FreeSpace:
         negative for a segment on which the disc collides."""
         return self.field.segment_distance(a, b) - self.radius
 
+    def segments_clear(self, a: ArrayLike, b: ArrayLike, need: ArrayLike) -> NDArray[np.bool_]:
+        """Whether the disc keeps a clearance of at least ``need`` [m] all along the segments
+        from ``a`` to ``b`` (cheaper than :meth:`segment_clearance` on a grid)."""
+        return self.field.segments_clear(a, b, np.asarray(need, dtype=float) + self.radius)
+
     def passage_width(self, points: ArrayLike) -> NDArray[np.float64]:
         """Width [m] of the passage through points ``(n, 2)`` of the free space: across it
         along the line from the nearest obstacle or wall through the point to the first one

@@ -175,7 +175,7 @@ def plan_navigation(
     """
     domains = tuple(p if isinstance(p, Domain) else Domain.from_policy(p) for p in policies)
     robot = robot or RobotParams.default()
-    radius = world.robot_radius if world.robot_radius is not None else robot.body_radius
+    radius = world.disc_radius(robot)
     screening = tuple(screen_domains(domains, world, radius))
     kept = [d for d, s in zip(domains, screening, strict=True) if not s.removed]
     graph = prepares_graph(kept)

@@ -162,20 +162,35 @@ def route(roadmap: Roadmap, start: ArrayLike, goal: ArrayLike) -> NDArray[np.flo
 
 
 def pull_taut(space: FreeSpace, path: ArrayLike, wanted: float) -> NDArray[np.float64]:
-    """``path`` (K, 2) with its detours cut: from each kept vertex, the farthest later vertex
-    reached by a segment whose clearance is at least ``wanted`` [m], or at least the
-    smallest clearance of the vertices it replaces (so a narrow passage keeps its middle)."""
+    """``path`` (K, 2) with its detours cut: from each kept vertex, a farther vertex reached
+    by a segment whose clearance is at least ``wanted`` [m], or at least the smallest
+    clearance of the vertices it replaces (so a narrow passage keeps its middle).
+
+    The farther vertex is found by galloping (the 1st, 2nd, 4th, ... later vertex) and then
+    bisection: the end of the first run of reachable vertices, in O(log K) segment tests a
+    step, where testing every later vertex costs O(K) (a medial-axis path on a building-sized
+    grid has about ten vertices a metre).
+    """
     path = np.asarray(path, dtype=float)
     vertex_clearance = space.clearance(path)
     kept = [0]
     i = 0
     while i < len(path) - 1:
-        later = np.arange(i + 1, len(path))
-        gaps = space.segment_clearance(path[i], path[later])
-        passed = np.minimum.accumulate(vertex_clearance[later])
-        need = np.minimum(wanted, np.minimum(passed, vertex_clearance[i]) - 1e-9)
-        ok = np.flatnonzero(gaps >= np.maximum(need, 0.0))
-        i = int(later[ok[-1]]) if ok.size else i + 1
+        passed = np.minimum.accumulate(vertex_clearance[i + 1 :])
+        need = np.maximum(np.minimum(wanted, np.minimum(passed, vertex_clearance[i]) - 1e-9), 0.0)
+
+        def reaches(step: int, i: int = i, need: NDArray[np.float64] = need) -> bool:
+            return bool(space.segments_clear(path[i], path[i + step], need[step - 1]))
+
+        last = len(path) - 1 - i
+        good, step = 0, 1
+        while step <= last and reaches(step):
+            good, step = step, min(2 * step, last) if step < last else last + 1
+        bad = min(step, last + 1)
+        while bad - good > 1:
+            middle = (good + bad) // 2
+            good, bad = (middle, bad) if reaches(middle) else (good, middle)
+        i += max(good, 1)
         kept.append(i)
     return path[kept]
 

@@ -35,7 +35,7 @@ CASES = [
         "missing-start",
         "map",
         GOOD_MAP.replace("start: {position: [1, 1]}\n", ""),
-        [("start", "missing required field")],
+        [("start", "missing: give it in the map file (start: position) or --start X,Y")],
     ),
     (
         "bounds-type",

@@ -16,14 +16,14 @@ from ballbotnav.io.maps import load_map_scenario
 def test_every_unknown_and_missing_field_is_reported(tmp_path: Path) -> None:
     path = tmp_path / "m.yaml"
     path.write_text(
-        "bounds: [0, 0, 1, 1]\nfoo: 1\nbar: 2\nstart: {position: [0.5, 0.5], spin: 3}\n"
+        "bounds: [0, 0, 1, 1]\nfoo: 1\nbar: 2\nstart: {position: [0.5, 0.5], spin: 3}\ngoal: {}\n"
     )
     with pytest.raises(InputError) as err:
         load_document(path, "map")
     lines = {(p.field, p.message) for p in err.value.problems}
     assert ("foo", "unknown field") in lines and ("bar", "unknown field") in lines
     assert ("start.spin", "unknown field") in lines
-    assert ("goal", "missing required field") in lines
+    assert ("goal.position", "missing required field") in lines
     assert all(str(p).startswith(f"{path}: ") for p in err.value.problems)
 
 
