@@ -62,7 +62,10 @@ def with_query(
     for point, field, option in zip(points, QUERY_FIELDS, _OPTIONS, strict=True):
         if required and point is None:
             where = field.split(".")[0]
-            message = f"missing: give it in the map file ({where}: position) or {option} X,Y"
+            if world.occupancy is not None and world.occupancy.grid.source == source:
+                message = f"missing: a bare occupancy grid has none, give {option} X,Y"
+            else:
+                message = f"missing: give it in the map file ({where}: position) or {option} X,Y"
             problems.append(Problem(source, where, message))
     fields = tuple(
         option if given is not None else field

@@ -8,17 +8,21 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ballbotnav.geometry.occupancy import Cell
 from ballbotnav.viz.canvas import COLORS, labelled_arrow, literal, outlined
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from ballbotnav.geometry.domains import Domain
+    from ballbotnav.geometry.grid_field import GridField
     from ballbotnav.geometry.obstacles import Obstacle
     from ballbotnav.geometry.world import Map
 
 __all__ = [
+    "GRID_SHADES",
     "draw_footprints",
+    "draw_grid",
     "draw_map",
     "draw_tips",
 ]
@@ -29,12 +33,16 @@ _MOVING_ARROW = 4.0
 
 
 def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:
-    """The workspace bounds, the obstacles (with ids), the start and the goal.
+    """The workspace bounds (or the occupancy grid, as RViz shows one: occupied black,
+    unknown grey, free white), the named obstacles (with ids; a grid's blobs go unlabelled),
+    the start and the goal.
 
     A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
     way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
     robot's disc is drawn at the start.
     """
+    if world.occupancy is not None:
+        draw_grid(ax, world.occupancy)
     _draw_bounds(ax, world.bounds)
     for obstacle in world.obstacles:
         _draw_obstacle(ax, obstacle)
@@ -43,6 +51,35 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
         _label_obstacle(ax, obstacle, world.bounds)
     _draw_start_and_goal(ax, world, robot_radius)
     _frame_map(ax, world.bounds)
+
+
+GRID_SHADES = {Cell.FREE: 1.0, Cell.OCCUPIED: 0.0, Cell.UNKNOWN: 0.8}
+"""Grey levels of a grid's cells as drawn (RViz's and map_saver's: unknown is 205/255)."""
+
+
+def draw_grid(ax: Axes, field: GridField, *, alpha: float = 1.0, zorder: float = 0.0) -> None:
+    """An occupancy grid as an image under everything else, placed by its transform (its
+    yaw included)."""
+    from matplotlib.transforms import Affine2D
+
+    t = field.transform
+    shades = np.zeros(len(Cell))
+    for cell, shade in GRID_SHADES.items():
+        shades[cell] = shade
+    width, height = t.size
+    placed = Affine2D().rotate(t.yaw).translate(*t.origin) + ax.transData
+    ax.imshow(
+        shades[field.grid.cells],
+        cmap="gray",
+        vmin=0.0,
+        vmax=1.0,
+        extent=(0.0, width, 0.0, height),
+        origin="upper",
+        interpolation="nearest",
+        alpha=alpha,
+        zorder=zorder,
+        transform=placed,
+    )
 
 
 def _draw_bounds(ax: Axes, bounds: Sequence[float]) -> None:

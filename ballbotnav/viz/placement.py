@@ -40,7 +40,8 @@ def _draw_free_space(ax: Axes, placement: Placement) -> None:
                 facecolor=_FREE,
                 edgecolor="#9dc183",
                 linewidth=0.6,
-                zorder=0,
+                alpha=0.7,
+                zorder=0.5,  # over an occupancy grid's image
                 label="free space of the centre" if k == 0 else None,
             )
         )

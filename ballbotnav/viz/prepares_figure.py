@@ -16,6 +16,7 @@ from ballbotnav.viz.canvas import (
     literal,
     new_axes,
 )
+from ballbotnav.viz.map_layers import draw_grid
 
 if TYPE_CHECKING:
     from collections.abc import Hashable
@@ -123,6 +124,8 @@ def plot_prepares(plan: Plan, *, ax: Axes | None = None) -> Figure:
     ax = new_axes(ax, bounds=plan.map.bounds, extra_width=LEGEND_WIDTH)
     graph = plan.graph
     position = _spread(graph)
+    if plan.map.occupancy is not None:
+        draw_grid(ax, plan.map.occupancy, alpha=0.25)
     for obstacle in plan.map.obstacles:
         xy = np.asarray(obstacle.shape.exterior.coords)
         ax.fill(xy[:, 0], xy[:, 1], color=COLORS["obstacle"], alpha=0.15, zorder=0)
