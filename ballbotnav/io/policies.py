@@ -4,7 +4,9 @@ A policy-placement file (YAML, ``schemas/policies.schema.json``) lists policies,
 ``stop`` (comes to rest at its goal, paper Sec. IV-C (i)) or ``flow`` (passes through its goal
 at ``speed`` along ``heading``, Sec. IV-C (ii)). Every field of ``defaults`` can be overridden
 per policy. After the schema, the semantic checks: unique ids, a stop policy gives no speed,
-a flow policy has a speed > 0, and every domain parameter is given somewhere.
+a flow policy has a speed > 0, and every domain parameter is given somewhere. A file written
+by ``ballbotnav place`` names the map it was placed for (``map``), which
+:func:`~ballbotnav.io.scenario.load_scenario` checks against the map it is loaded with.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from ballbotnav.errors import InputError, Problem
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
 
-__all__ = ["BUILTIN_DEFAULTS", "load_policies", "policies_from_document"]
+__all__ = ["BUILTIN_DEFAULTS", "load_policies", "policies_from_document", "read_policies_document"]
 
 BUILTIN_DEFAULTS: dict[str, Any] = {"outer_scale": 1.75, "goal_set": (0.08, 0.08)}
 """Defaults that apply when neither the policy nor the file's ``defaults`` give the field."""
@@ -64,8 +66,10 @@ def _build(item: dict[str, Any], speed: float, defaults: dict[str, Any]) -> Poli
     )
 
 
-def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
-    """Validate a parsed policy-placement document and merge the defaults into each policy.
+def read_policies_document(doc: Any, source: str) -> tuple[tuple[PolicySpec, ...], str | None]:
+    """Validate a parsed policy-placement document, merge the defaults into each policy and
+    say which map it was placed for (its ``map`` field; None when it names none, as a
+    hand-written file may not).
 
     The semantic checks run on every policy the schema accepted, so one pass reports every
     problem.
@@ -75,6 +79,23 @@ def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
     InputError
         Listing every problem, each naming ``source`` and the field.
     """
+    return _policies(doc, source), doc.get("map")
+
+
+def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
+    """The policies of a parsed policy-placement document (see
+    :func:`read_policies_document`).
+
+    Raises
+    ------
+    InputError
+        Listing every problem, each naming ``source`` and the field.
+    """
+    return _policies(doc, source)
+
+
+def _policies(doc: Any, source: str) -> tuple[PolicySpec, ...]:
+    """The checked policies of a document (:func:`read_policies_document`)."""
     problems = validate(doc, "policies", source)
     blocked = blocked_by(problems)
     if blocked("policies", inner=False):

@@ -1,5 +1,6 @@
-"""The text of a placed policy file: a header saying what was placed and measured, then
-one line per policy, every field written out (no defaults), numbers as rounded when placed.
+"""The text of a placed policy file: a header saying what was placed and measured, the map
+it was placed for (``map: NAME``, checked when the file is loaded with a map), then one line
+per policy, every field written out (no defaults), numbers as rounded when placed.
 
 The same placement always gives the same bytes: policies in route order, fields in a fixed
 order, floats in their shortest round-trip form.
@@ -7,6 +8,8 @@ order, floats in their shortest round-trip form.
 
 from __future__ import annotations
 
+import json
+import re
 from collections.abc import Sequence
 
 from ballbotnav.geometry.policy_spec import PolicySpec
@@ -19,6 +22,19 @@ __all__ = ["placement_yaml"]
 def _num(value: float) -> str:
     text = repr(round(float(value), 6) + 0.0)
     return text[:-2] if text.endswith(".0") else text
+
+
+_PLAIN = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
+_SPECIAL = {"y", "n", "yes", "no", "on", "off", "true", "false", "null", "nan", "inf"}
+"""Words YAML 1.1 reads as something other than a string (in any letter case)."""
+
+
+def _text(value: str) -> str:
+    """A string as a YAML scalar that reads back as the same string: plain when it is a
+    plain word, else double-quoted (JSON's quoting is YAML's)."""
+    if _PLAIN.fullmatch(value) and value.lower() not in _SPECIAL:
+        return value
+    return json.dumps(value, ensure_ascii=False)
 
 
 def _list(values: Sequence[float]) -> str:
@@ -86,5 +102,5 @@ def _header(report: PlacementReport) -> list[str]:
 def placement_yaml(policies: Sequence[PolicySpec], report: PlacementReport) -> str:
     """The policy-placement file of ``policies`` with the header of ``report``."""
     header = [("# " + line).rstrip() for line in _header(report)]
-    body = ["policies:", *(policy_line(p) for p in policies)]
+    body = [f"map: {_text(report.map_name)}", "policies:", *(policy_line(p) for p in policies)]
     return "\n".join([*header, *body]) + "\n"

@@ -8,6 +8,7 @@
 #   each goal set lies in the next inner domain.
 #   Every outer footprint, grown by the robot radius, clears the obstacles by >= 0.060 m.
 # Verified: no (placed with --verify 0).
+map: corridor
 policies:
   - {id: P01, type: flow, goal: [2.7, 2], heading: 0, speed: 0.35, ellipsoid: [0.6, 0.4, 0.5, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}
   - {id: P02, type: flow, goal: [3.763, 2], heading: 0, speed: 0.297, ellipsoid: [0.51, 0.34, 0.34, 0.383], cone_length: 0.85, outer_scale: 1.75, goal_set: [0.068, 0.068]}

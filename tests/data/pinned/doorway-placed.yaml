@@ -8,6 +8,7 @@
 #   each goal set lies in the next inner domain.
 #   Every outer footprint, grown by the robot radius, clears the obstacles by >= 0.052 m.
 # Verified: no (placed with --verify 0).
+map: doorway
 policies:
   - {id: P01, type: flow, goal: [2.633, 1.896], heading: 19.29, speed: 0.35, ellipsoid: [0.6, 0.4, 0.5, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}
   - {id: P02, type: flow, goal: [3.812, 2.309], heading: 19.29, speed: 0.35, ellipsoid: [0.6, 0.4, 0.4, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}

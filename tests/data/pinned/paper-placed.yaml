@@ -8,6 +8,7 @@
 #   each goal set lies in the next inner domain.
 #   Every outer footprint, grown by the robot radius, clears the obstacles by >= 0.114 m.
 # Verified: no (placed with --verify 0).
+map: paper
 policies:
   - {id: P01, type: flow, goal: [1.119, 0.433], heading: 21.17, speed: 0.35, ellipsoid: [0.6, 0.4, 0.5, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}
   - {id: P02, type: flow, goal: [2.284, 0.887], heading: 21.32, speed: 0.35, ellipsoid: [0.6, 0.4, 0.4, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}

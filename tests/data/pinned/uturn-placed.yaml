@@ -8,6 +8,7 @@
 #   each goal set lies in the next inner domain.
 #   Every outer footprint, grown by the robot radius, clears the obstacles by >= 0.056 m.
 # Verified: no (placed with --verify 0).
+map: uturn
 policies:
   - {id: P01, type: flow, goal: [2.2, 1.003], heading: 0.12, speed: 0.35, ellipsoid: [0.6, 0.4, 0.5, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}
   - {id: P02, type: flow, goal: [3.45, 1.005], heading: 0.12, speed: 0.35, ellipsoid: [0.6, 0.4, 0.4, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}
