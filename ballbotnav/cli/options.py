@@ -75,22 +75,27 @@ _HANDLER = _StderrHandler()
 _HANDLER.setFormatter(logging.Formatter("%(levelname)s: %(name)s: %(message)s"))
 
 
-def configure_logging(verbose: int) -> None:
-    """Diagnostics on stderr: warnings by default, info with ``-v``, debug with ``-vv``;
-    Python warnings become ``ballbotnav.warnings`` info records."""
+def configure_logging(verbose: int, *, quiet: bool = False) -> None:
+    """Diagnostics on stderr: warnings by default, info with ``-v``, debug with ``-vv``, only
+    errors when ``quiet`` (``-q``, which wins over ``-v``); Python warnings become
+    ``ballbotnav.warnings`` info records."""
     root = logging.getLogger()
     if _HANDLER not in root.handlers:
         root.addHandler(_HANDLER)
-    root.setLevel(logging.WARNING - 10 * min(verbose, 2))
+    root.setLevel(logging.ERROR if quiet else logging.WARNING - 10 * min(verbose, 2))
     warnings.showwarning = _log_warning
+
+
+def _configure(root: click.Context) -> None:
+    """The logging of the ``-v`` and ``-q`` given so far, before and after the subcommand."""
+    configure_logging(root.meta.get(_VERBOSITY, 0), quiet=root.meta.get(_QUIET, False))
 
 
 def _add_verbosity(ctx: click.Context, _param: click.Parameter, value: int) -> int:
     """Count ``-v`` given before and after the subcommand together."""
     root = ctx.find_root()
-    total = root.meta.get(_VERBOSITY, 0) + value
-    root.meta[_VERBOSITY] = total
-    configure_logging(total)
+    root.meta[_VERBOSITY] = root.meta.get(_VERBOSITY, 0) + value
+    _configure(root)
     return value
 
 
@@ -110,13 +115,14 @@ def _quiet(ctx: click.Context, _param: click.Parameter, value: bool) -> bool:
     """``-q`` given before or after the subcommand."""
     root = ctx.find_root()
     root.meta[_QUIET] = quiet = bool(value or root.meta.get(_QUIET, False))
+    _configure(root)
     return quiet
 
 
 def quiet_option(command: F, *, expose_value: bool = True) -> F:
-    """``-q/--quiet``: the command prints nothing but errors (no summary, no progress bar);
-    its exit status and output files are the same. Accepted before the subcommand as well
-    (on the group, with ``expose_value=False``)."""
+    """``-q/--quiet``: the command prints nothing but errors (no summary, no progress bar,
+    no warnings, even with ``-v``); its exit status and output files are the same. Accepted
+    before the subcommand as well (on the group, with ``expose_value=False``)."""
     return click.option(
         "-q",
         "--quiet",

@@ -48,3 +48,19 @@ def test_quiet_still_says_why_a_command_failed():
     result = run("place", CLOSED, "--verify", "0", "--no-plots", "-q")
     assert result.exit_code == 1
     assert result.stdout == "" and result.stderr.startswith("error: ")
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_quiet_prints_no_warning(tmp_path, where):
+    """A push after the end of the run is warned of, but -q prints nothing but errors."""
+    args = ["simulate", "--push", "400,20,0,0.5", "--duration", "2", "--no-plots"]
+    args += ["-o", str(tmp_path)]
+    loud = run(*args)
+    assert "WARNING" in loud.stderr and "push at 400 s" in loud.stderr
+    quiet = run(*(["-q", *args] if where == "before" else [*args, "-q"]))
+    assert quiet.exit_code == loud.exit_code == 1
+    assert quiet.stdout == ""
+    assert quiet.stderr == "error: the robot did not reach the goal: timeout\n"
+    # -q wins over -v, wherever each is given.
+    both = run("-v", *args, "-q") if where == "before" else run("-q", *args, "-v")
+    assert both.stderr == quiet.stderr

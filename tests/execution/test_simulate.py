@@ -316,7 +316,7 @@ def test_the_map_scenario_section_disturbs_the_run_and_options_replace_its_entri
 
 
 def test_a_push_after_the_run_ended_is_said_not_applied(tmp_path: Path) -> None:
-    args = ["simulate", "-o", str(tmp_path), "--no-plots", "-q", "--duration", "5"]
+    args = ["simulate", "-o", str(tmp_path), "--no-plots", "--duration", "5"]
     result = CliRunner().invoke(cli, [*args, "--push", "2,10,0,0.5", "--push", "7,10,0,0.5"])
     assert "the push at 7 s was not applied: the run ended at 5 s" in result.stderr
     assert "the push at 2 s" not in result.stderr
@@ -326,7 +326,7 @@ def test_a_push_after_the_run_ended_is_said_not_applied(tmp_path: Path) -> None:
 
 def test_a_push_between_two_control_steps_never_acts_and_is_said_so(tmp_path: Path) -> None:
     """0.5 ms from 1.0001 s holds no step start (every 2 ms): the run is the unpushed one."""
-    args = ["simulate", "--no-plots", "-q", "--duration", "1.2"]
+    args = ["simulate", "--no-plots", "--duration", "1.2"]
     alone = CliRunner().invoke(cli, [*args, "-o", str(tmp_path / "alone")])
     pushed = CliRunner().invoke(
         cli, [*args, "-o", str(tmp_path / "pushed"), "--push", "1.0001,40,0,0.0005"]
