@@ -228,9 +228,9 @@ def check_domains_command(
     scenario = load_scenario(map_path, policies_path, robot_path)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.dynamics.model import Ballbot
-    from ballbotnav.errors import BallbotnavError
+    from ballbotnav.errors import BallbotnavError, InputError
     from ballbotnav.execution.convergence import DEFAULT_LEAN
-    from ballbotnav.execution.montecarlo import DaskEngine, Engine, InProcessEngine
+    from ballbotnav.execution.montecarlo import ClusterError, DaskEngine, Engine, InProcessEngine
     from ballbotnav.io.cache import ResultCache, default_cache_dir
     from ballbotnav.io.check_report import check_document, check_failures, check_table
     from ballbotnav.planning.diagnosis import why_not
@@ -251,19 +251,27 @@ def check_domains_command(
             else DaskEngine(workers=workers, scheduler=scheduler)
         )
         cache = None if no_cache else ResultCache(cache_dir or default_cache_dir())
-        verification = _verify(
-            plan,
-            Ballbot(scenario.robot),
-            samples=None if samples == "auto" else int(samples),
-            max_samples=max_samples,
-            seed=seed,
-            confidence=confidence,
-            min_rate=min_rate,
-            lean=None if upright else (lean or DEFAULT_LEAN),
-            engine=engine,
-            cache=cache,
-            quiet=quiet,
-        )
+        try:
+            verification = _verify(
+                plan,
+                Ballbot(scenario.robot),
+                samples=None if samples == "auto" else int(samples),
+                max_samples=max_samples,
+                seed=seed,
+                confidence=confidence,
+                min_rate=min_rate,
+                lean=None if upright else (lean or DEFAULT_LEAN),
+                engine=engine,
+                cache=cache,
+                quiet=quiet,
+            )
+        except ClusterError as exc:
+            # An address to correct, or the extra to install: bad input, not a failed check
+            # (exit 1 would say that the verification ran and failed).
+            if exc.address is None and not exc.missing:
+                raise
+            option = "--scheduler" if scheduler is not None else "--workers"
+            raise InputError.single(option, "", str(exc)) from None
     if as_json:
         document = check_document(
             plan,

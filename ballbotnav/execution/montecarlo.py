@@ -19,6 +19,7 @@ work, such as one policy's next look, while other tasks still run:
 
 from __future__ import annotations
 
+import asyncio
 import hashlib
 import itertools
 import logging
@@ -209,8 +210,23 @@ class InProcessEngine:
         return None
 
 
+CONNECT_TIMEOUT = 3.0
+"""Seconds to wait for a running scheduler to answer (a scheduler that is up answers in
+milliseconds; an address where none listens is retried until then)."""
+
+
 class ClusterError(BallbotnavError):
-    """The Dask cluster could not be started or reached, or ``distributed`` is missing."""
+    """The Dask cluster could not be started or reached, or ``distributed`` is missing.
+
+    ``address`` is the scheduler's address when one that was given could not be reached
+    (an address to correct), None otherwise; ``missing`` says that ``distributed`` is not
+    installed.
+    """
+
+    def __init__(self, message: str, *, address: str | None = None, missing: bool = False):
+        super().__init__(message)
+        self.address = address
+        self.missing = missing
 
 
 class DaskEngine:
@@ -222,15 +238,24 @@ class DaskEngine:
         Start a ``LocalCluster`` of this many single-threaded worker processes.
     scheduler : str, optional
         Address of a running scheduler (``tcp://host:8786``) instead.
+    connect_timeout : float
+        Seconds to wait for the scheduler to answer (:data:`CONNECT_TIMEOUT`).
 
     Use as a context manager; the local cluster is shut down on exit.
     """
 
-    def __init__(self, *, workers: int | None = None, scheduler: str | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        workers: int | None = None,
+        scheduler: str | None = None,
+        connect_timeout: float = CONNECT_TIMEOUT,
+    ) -> None:
         if (workers is None) == (scheduler is None):
             raise ValueError("give exactly one of workers and scheduler")
         self.workers = workers
         self.scheduler = scheduler
+        self.connect_timeout = connect_timeout
         self.client: Any = None
         self.cluster: Any = None
         self._tasks: dict[str, Any] = {}
@@ -241,25 +266,44 @@ class DaskEngine:
             from distributed import Client, LocalCluster
         except ImportError as exc:
             raise ClusterError(
-                "a cluster needs dask's 'distributed' (pip install 'ballbotnav[cluster]')"
+                "a cluster needs dask's 'distributed' (pip install 'ballbotnav[cluster]')",
+                missing=True,
             ) from exc
         # The scheduler of a LocalCluster runs here and logs every start at INFO.
         logging.getLogger("distributed").setLevel(logging.WARNING)
+        if self.scheduler is not None:
+            self.client = self._connect(Client, self.scheduler)
+            return self
         try:
-            if self.scheduler is not None:
-                self.client = Client(self.scheduler, timeout="10s")
-            else:
-                self.cluster = LocalCluster(
-                    n_workers=self.workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                )
-                self.client = Client(self.cluster)
+            self.cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
+            self.client = Client(self.cluster)
         except (OSError, TimeoutError) as exc:
             self.__exit__(None, None, None)
-            raise ClusterError(f"cannot reach the Dask cluster: {exc}") from exc
+            raise ClusterError(f"cannot start a local Dask cluster: {exc}") from exc
         return self
+
+    def _connect(self, client: Callable[..., Any], address: str) -> Any:
+        """A client of the scheduler at ``address`` (ClusterError naming it if there is
+        none, or the address is not one)."""
+        try:
+            return client(address, timeout=f"{self.connect_timeout:g}s")
+        except ValueError as exc:  # no port, an unknown scheme
+            why = f"not a scheduler address ({exc}): give tcp://HOST:PORT"
+        except (OSError, TimeoutError, asyncio.CancelledError):
+            why = (
+                f"no answer within {self.connect_timeout:g} s (is 'dask scheduler' running "
+                "there, and the port open?)"
+            )
+        except Exception as exc:  # whatever else the client met on its way there
+            why = f"{type(exc).__name__}: {exc}"
+        raise ClusterError(
+            f"cannot reach the Dask scheduler at {address}: {why}", address=address
+        ) from None
 
     def __exit__(
         self,
