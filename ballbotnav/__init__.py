@@ -51,6 +51,7 @@ _PUBLIC = {
     "check_plan": "ballbotnav.planning.plan",
     "Simulation": "ballbotnav.execution.simulation",
     "simulate": "ballbotnav.execution.simulation",
+    "write_run": "ballbotnav.viz.run_outputs",
     "Disturbances": "ballbotnav.execution.disturbances",
     "Push": "ballbotnav.execution.disturbances",
     "ExecutionOptions": "ballbotnav.execution.executor",
@@ -86,6 +87,7 @@ __all__ = [
     "place",
     "plan_navigation",
     "simulate",
+    "write_run",
 ]
 
 if TYPE_CHECKING:
@@ -106,6 +108,7 @@ if TYPE_CHECKING:
     from ballbotnav.io.scenario import load_scenario
     from ballbotnav.placement.placer import Placement, place
     from ballbotnav.planning.plan import Plan, check_plan, plan_navigation
+    from ballbotnav.viz.run_outputs import write_run
 
 
 def __getattr__(name: str) -> Any:

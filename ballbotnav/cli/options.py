@@ -33,6 +33,7 @@ __all__ = [
     "seed_option",
     "verbose_option",
     "write_outputs",
+    "writing_to",
 ]
 
 DEFAULT_OUTPUT = Path("ballbotnav-out")
@@ -204,20 +205,28 @@ def output_option(command: F) -> F:
 
 
 @contextmanager
+def writing_to(directory: str | Path) -> Iterator[None]:
+    """An error while writing output files in the block is a failed task: ``error: cannot
+    write to DIR: ...``, exit 1."""
+    from ballbotnav.errors import BallbotnavError
+
+    try:
+        yield
+    except OSError as exc:
+        raise BallbotnavError(f"cannot write to {directory}: {exc.strerror or exc}") from None
+
+
+@contextmanager
 def write_outputs(directory: str | Path, replaces: Sequence[str] = ()) -> Iterator[OutputSet]:
     """The run's :class:`~ballbotnav.io.outputs.OutputSet`: every file added in the block is
-    written when it ends, or none is (an error while writing them is a failed task,
-    ``error: cannot write to DIR: ...``, exit 1); ``replaces``: every file the command may
-    write, whose stale copies from an earlier run go."""
-    from ballbotnav.errors import BallbotnavError
+    written when it ends, or none is (an error while writing them: see :func:`writing_to`);
+    ``replaces``: every file the command may write, whose stale copies from an earlier run
+    go."""
     from ballbotnav.io.outputs import OutputSet
 
     out = OutputSet(directory, replaces)
-    try:
-        with out:
-            yield out
-    except OSError as exc:
-        raise BallbotnavError(f"cannot write to {directory}: {exc.strerror or exc}") from None
+    with writing_to(directory), out:
+        yield out
 
 
 def seed_option(help_text: str) -> Callable[[F], F]:

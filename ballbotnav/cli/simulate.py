@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -17,7 +16,7 @@ from ballbotnav.cli.options import (
     quiet_option,
     robot_option,
     seed_option,
-    write_outputs,
+    writing_to,
 )
 from ballbotnav.cli.progress import Progress
 
@@ -26,24 +25,11 @@ if TYPE_CHECKING:
     from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise
     from ballbotnav.execution.scenario import Scenario
     from ballbotnav.execution.simulation import Simulation
-    from ballbotnav.io.outputs import OutputSet
 
 __all__ = ["simulate_command"]
 
 MAX_EVERY = 10**9
 """The largest ``--every`` (anything larger keeps the first step only, as this does)."""
-OUTPUTS = (
-    "trajectory.csv",
-    "summary.json",
-    "prepares.png",
-    "paths.png",
-    "positions.png",
-    "body_angles.png",
-    "run.gif",
-    "run.mp4",
-)
-"""Every file a run may write to its directory (an earlier run's that this one does not
-write are removed with the new set)."""
 
 
 class _Numbers(click.ParamType):
@@ -220,14 +206,14 @@ def simulate_command(
     scenario = load_scenario(map_path, policies_path, robot_path)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
-    from ballbotnav.execution.simulation import simulate, summary_document
+    from ballbotnav.execution.simulation import simulate
+    from ballbotnav.viz.run_outputs import write_run
 
     _check_cost(duration, every, scenario.robot)
     disturbances = _disturbances(ctx, scenario, no_scenario=no_scenario)
     if look_ahead is None:
         look_ahead = ExecutionOptions.look_ahead
     options = ExecutionOptions(duration=duration, look_ahead=look_ahead)
-    started = time.perf_counter()
     with Progress(duration, "simulating", unit="s", hidden=quiet) as bar:
         sim = simulate(
             scenario,
@@ -237,14 +223,10 @@ def simulate_command(
             progress=lambda t, policy: bar.update_to(t, f"policy {policy}"),
         )
         bar.finish(sim.outcome)
-    wall_time = time.perf_counter() - started
-    summary = summary_document(
-        sim, map_path=map_path, policies_path=policies_path, seed=seed, wall_time=wall_time
-    )
-    with write_outputs(output, OUTPUTS) as out:
-        _write_outputs(out, sim, summary, every=every, plots=not no_plots, animate=animate)
+    with writing_to(output):
+        write_run(sim, output, every=every, plots=not no_plots, animate=animate)
     if not quiet:
-        _report(sim, summary, wall_time, output)
+        _report(sim, output)
     if not sim.plan.success:
         raise sim.plan.no_plan_error()
     if sim.outcome != "reached":
@@ -311,55 +293,19 @@ def _disturbances(ctx: click.Context, scenario: Scenario, *, no_scenario: bool) 
     )
 
 
-def _write_outputs(
-    out: OutputSet,
-    sim: Simulation,
-    summary: dict[str, Any],
-    *,
-    every: int,
-    plots: bool,
-    animate: bool,
-) -> None:
-    """Stage the run's files: trajectory, summary, figures and the animation."""
-    from ballbotnav.errors import BallbotnavError
-    from ballbotnav.execution.simulation import trajectory_table
-    from ballbotnav.io.files import json_text, write_csv
-
-    try:
-        summary_text = json_text(summary)
-    except ValueError:
-        raise BallbotnavError("the simulation diverged: its state is no longer finite") from None
-    write_csv(out.staged("trajectory.csv"), *trajectory_table(sim, every))
-    out.write("summary.json", summary_text)
-    if plots:
-        from ballbotnav.viz.canvas import png_bytes
-        from ballbotnav.viz.paths_figure import plot_paths
-        from ballbotnav.viz.prepares_figure import plot_prepares
-        from ballbotnav.viz.time_plots import plot_body_angles, plot_positions
-
-        out.write("prepares.png", png_bytes(plot_prepares(sim.plan)))
-        if sim.execution is not None:
-            out.write("paths.png", png_bytes(plot_paths(sim)))
-            out.write("positions.png", png_bytes(plot_positions(sim)))
-            out.write("body_angles.png", png_bytes(plot_body_angles(sim)))
-    if animate and sim.execution is not None:
-        from ballbotnav.viz.animation import animate_run
-
-        for name, data in animate_run(sim).items():
-            out.write(name, data)
-
-
-def _report(sim: Simulation, summary: dict[str, Any], wall_time: float, output: Path) -> None:
+def _report(sim: Simulation, output: Path) -> None:
     click.echo(f"outcome: {sim.outcome}")
     if sim.plan.success:
         click.echo(f"planned: {' -> '.join(sim.plan.path)}")
-    executed = summary["executed"]
+    ex = sim.execution
+    executed = [] if ex is None else ex.executed[0]
     if executed != list(sim.plan.path):
-        replans = summary["replans"]
+        replans = int(ex.replans[0]) if ex is not None else 0
         click.echo(f"ran:     {' -> '.join(executed)} ({replans} replan{'s' * (replans != 1)})")
+    max_lean = 0.0 if ex is None else math.degrees(float(ex.max_lean[0]))
+    duration = 0.0 if ex is None else float(ex.end_time[0])
     click.echo(
-        f"goal error {summary['goal_error']:.3f} m, "
-        f"max lean {summary['max_lean_deg']:.1f} deg, "
-        f"simulated {summary['duration']:.1f} s in {wall_time:.1f} s"
+        f"goal error {sim.goal_error:.3f} m, max lean {max_lean:.1f} deg, "
+        f"simulated {duration:.1f} s in {sim.wall_time:.1f} s"
     )
     click.echo(f"wrote {output}/")

@@ -121,7 +121,11 @@ class Execution:
     """The result of running a batch of robots (B of them) through a policy sequence.
 
     ``outcome`` (B,) strings from :data:`OUTCOMES`; ``end_time`` (B,) [s], a whole number of
-    control steps; ``executed`` the policy ids each robot activated, in order; ``switches``
+    control steps; ``final_state`` (B, 8) each robot's whole joint state ``[q, qd]`` at the
+    end (``q = [theta_x, theta_y, phi_x, phi_y]``; the ball's ``(x, y, vx, vy)`` is
+    :func:`~ballbotnav.dynamics.model.external_state` of it, as
+    :attr:`Simulation.final_state <ballbotnav.execution.simulation.Simulation.final_state>`
+    gives it); ``executed`` the policy ids each robot activated, in order; ``switches``
     per robot :class:`~ballbotnav.execution.events.Switch` records ``(t, source, target)``
     with ``source`` None at the start (or after station keeping). With recording, ``log``
     holds the per-step signals (B, n, ...) and ``policy`` (B, n) the index into ``sequence``

@@ -23,3 +23,8 @@ class Scenario:
     robot: RobotParams
     disturbances: Disturbances = field(default_factory=Disturbances)
     """The map file's ``scenario`` section: what ``ballbotnav simulate`` disturbs runs with."""
+    map_path: str | None = None
+    """The map file it was read from (None when made in memory), as ``summary.json`` says."""
+    policies_path: str | None = None
+    """The policy file it was read from (None when made in memory: policies placed by
+    :func:`~ballbotnav.placement.placer.place`, say)."""

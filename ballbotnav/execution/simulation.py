@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -65,7 +66,7 @@ TRAJECTORY_COLUMNS = (
 class Simulation:
     """A planned and executed scenario: the plan, the execution (None without a plan), the
     limits and look-ahead it ran with, and the disturbances (``plant``: the simulated robot's
-    parameters)."""
+    parameters), drawn from ``seed``; ``wall_time`` [s] of planning and executing it."""
 
     scenario: Scenario
     plan: Plan
@@ -75,6 +76,8 @@ class Simulation:
     sensor_noise: SensorNoise | None = None
     plant: RobotParams | None = None
     model_error: float = 0.0
+    seed: int = 0
+    wall_time: float = 0.0
 
     @property
     def outcome(self) -> str:
@@ -85,6 +88,21 @@ class Simulation:
     @property
     def robot(self) -> RobotParams:
         return self.scenario.robot
+
+    @property
+    def final_state(self) -> np.ndarray:
+        """The ball's state ``(x, y, vx, vy)`` [m, m/s] at the end of the run (the start
+        state without a plan): ``summary.json``'s ``final_state``. The robot's whole joint
+        state is ``execution.final_state[0]``."""
+        world = self.scenario.map
+        if self.execution is None:
+            return np.concatenate([world.start_position, world.start_velocity]).astype(float)
+        return external_state(self.execution.final_state[0], self.robot.ball_radius)
+
+    @property
+    def goal_error(self) -> float:
+        """Distance [m] from the ball's final position to the map's goal."""
+        return float(np.linalg.norm(self.final_state[:2] - self.scenario.map.goal_position))
 
     @property
     def applied_pushes(self) -> tuple[Push, ...]:
@@ -152,6 +170,7 @@ def simulate(
     are drawn from ``seed``. ``progress(t, policy_id)`` is called now and then with the
     simulated time.
     """
+    started = time.perf_counter()
     options = options or ExecutionOptions()
     disturbances = scenario.disturbances if disturbances is None else disturbances
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
@@ -169,9 +188,12 @@ def simulate(
         "sensor_noise": sensor_noise,
         "plant": plant,
         "model_error": model_error,
+        "seed": seed,
     }
     if not plan.success:
-        return Simulation(scenario, plan, None, **disturbed)
+        return Simulation(
+            scenario, plan, None, wall_time=time.perf_counter() - started, **disturbed
+        )
     y0 = upright_states(world.start_state, robot.ball_radius)
     execution = execute_plan(
         scenario,
@@ -185,7 +207,9 @@ def simulate(
         sensor_noise=sensor_noise,
         rng=np.random.default_rng([seed, 1]),
     )
-    sim = Simulation(scenario, plan, execution, **disturbed)
+    sim = Simulation(
+        scenario, plan, execution, wall_time=time.perf_counter() - started, **disturbed
+    )
     end = float(execution.end_time[0])
     for push in sorted(set(sim.pushes) - set(sim.applied_pushes), key=lambda p: p.t):
         why = (
@@ -260,19 +284,25 @@ def _events(sim: Simulation) -> list[dict[str, Any]]:
 
 
 def summary_document(
-    sim: Simulation, *, map_path: str, policies_path: str, seed: int, wall_time: float
+    sim: Simulation,
+    *,
+    map_path: str | None = None,
+    policies_path: str | None = None,
+    seed: int | None = None,
+    wall_time: float | None = None,
 ) -> dict[str, Any]:
-    """The ``summary.json`` document (``schemas/summary.schema.json``)."""
-    world, robot, ex = sim.scenario.map, sim.robot, sim.execution
+    """The ``summary.json`` document (``schemas/summary.schema.json``). The files, seed and
+    wall time are the simulation's (its scenario's files, null when it was made in memory)
+    unless given."""
+    robot, ex = sim.robot, sim.execution
     base: dict[str, Any] = {
-        "map": map_path,
-        "policies": policies_path,
+        "map": sim.scenario.map_path if map_path is None else map_path,
+        "policies": sim.scenario.policies_path if policies_path is None else policies_path,
         "outcome": sim.outcome,
         "reached_goal": sim.outcome == "reached",
         "planned_path": list(sim.plan.path),
     }
     if ex is None:
-        state = np.concatenate([world.start_position, world.start_velocity])
         rest: dict[str, Any] = {
             "time_to_goal": None,
             "executed": [],
@@ -283,7 +313,6 @@ def summary_document(
             "reason": sim.plan.reason,
         }
     else:
-        state = external_state(ex.final_state[0], robot.ball_radius)
         rest = {
             "time_to_goal": float(ex.end_time[0]) if sim.outcome == "reached" else None,
             "executed": ex.executed[0],
@@ -296,8 +325,8 @@ def summary_document(
     return {
         **base,
         "time_to_goal": rest["time_to_goal"],
-        "goal_error": float(np.linalg.norm(state[:2] - world.goal_position)),
-        "final_state": dict(zip(("x", "y", "vx", "vy"), map(float, state), strict=True)),
+        "goal_error": sim.goal_error,
+        "final_state": dict(zip(("x", "y", "vx", "vy"), map(float, sim.final_state), strict=True)),
         "executed": rest["executed"],
         "switches": rest["switches"],
         "replans": int(ex.replans[0]) if ex is not None else 0,
@@ -315,8 +344,8 @@ def summary_document(
         "duration": rest["duration"],
         "steps": rest["steps"],
         "control_dt": robot.control_dt,
-        "wall_time": wall_time,
-        "seed": seed,
+        "wall_time": sim.wall_time if wall_time is None else wall_time,
+        "seed": sim.seed if seed is None else seed,
         "no_plan_reason": rest["reason"],
         "robot": robot.to_document(),
     }

@@ -98,4 +98,11 @@ def load_scenario(
     if problems:
         raise InputError(problems)
     (world, disturbances), (policies, _) = read_map, read_policies
-    return Scenario(map=world, policies=policies, robot=robot, disturbances=disturbances)
+    return Scenario(
+        map=world,
+        policies=policies,
+        robot=robot,
+        disturbances=disturbances,
+        map_path=os.fspath(map_path),
+        policies_path=os.fspath(policies_path),
+    )
