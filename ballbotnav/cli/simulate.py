@@ -80,6 +80,26 @@ def _noise(angle: float, rate: float) -> SensorNoise:
     return SensorNoise(angle, rate)
 
 
+class _CsvRate(click.ParamType):
+    """``full`` (every control step: None) or a finite rate > 0 [Hz]."""
+
+    name = "HZ|full"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if value is None or isinstance(value, float):
+            return value
+        if str(value).strip().lower() == "full":
+            return "full"
+        try:
+            rate = float(value)
+        except ValueError:
+            rate = math.nan
+        if not (math.isfinite(rate) and 0 < rate <= 1e6):
+            self.fail(f"expected a rate in Hz (> 0) or 'full', got {value!r}", param, ctx)
+        return rate
+
+
+RATE = _CsvRate()
 PUSH = _Numbers("T,FX,FY,DUR", 4, _push)
 NOISE = _Numbers("SIGMA_ANGLE,SIGMA_RATE", 2, _noise)
 FORCE_RANGE = _Numbers("LO,HI", 2, _force_range)
@@ -103,11 +123,19 @@ def _given(ctx: click.Context, name: str) -> bool:
     help="Longest simulated time [s].",
 )
 @click.option(
+    "--csv-rate",
+    type=RATE,
+    default=None,
+    metavar="HZ|full",
+    help="Rows a second in trajectory.csv (full: every control step; the final state "
+    "always).  [default: 50]",
+)
+@click.option(
     "--every",
     type=click.IntRange(1, MAX_EVERY),
-    default=1,
-    show_default=True,
-    help="Keep every N-th control step in trajectory.csv.",
+    default=None,
+    metavar="N",
+    help="Keep every N-th control step in trajectory.csv instead (1: every step).",
 )
 @seed_option("Seed of every random choice (recorded in summary.json).")
 @click.option(
@@ -172,7 +200,8 @@ def simulate_command(
     output: Path,
     robot_path: str | None,
     duration: float,
-    every: int,
+    csv_rate: float | str | None,
+    every: int | None,
     seed: int,
     push_specs: tuple[Push, ...],
     random_pushes: int,
@@ -189,7 +218,8 @@ def simulate_command(
 
     With no MAP and POLICIES, runs the bundled paper scenario. The disturbances are the map's
     `scenario` section (unless --no-scenario), each entry replaced by its option when one is
-    given. Writes DIR/trajectory.csv, DIR/summary.json and the figures paths.png,
+    given. Writes DIR/trajectory.csv (50 rows a second, the final state last; --csv-rate full
+    for every control step), DIR/summary.json and the figures paths.png,
     positions.png, body_angles.png and prepares.png (with --animate, run.gif too), all or
     none of them. A run whose recording would need more than 1 GiB is refused up front.
     Exit 0 when the goal is reached, 1 for any other outcome, 2 on bad input.
@@ -202,13 +232,18 @@ def simulate_command(
     """
     from ballbotnav.io.scenario import load_scenario
 
+    if csv_rate is not None and every is not None:
+        raise click.UsageError("--csv-rate and --every exclude each other")
     map_path, policies_path = _scenario_paths(map_path, policies_path)
     scenario = load_scenario(map_path, policies_path, robot_path)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
-    from ballbotnav.execution.simulation import simulate
+    from ballbotnav.execution.simulation import CSV_RATE, csv_every, simulate
     from ballbotnav.viz.run_outputs import write_run
 
+    if every is None:
+        rate = None if csv_rate == "full" else CSV_RATE if csv_rate is None else csv_rate
+        every = csv_every(rate, scenario.robot.control_rate)
     _check_cost(duration, every, scenario.robot)
     disturbances = _disturbances(ctx, scenario, no_scenario=no_scenario)
     if look_ahead is None:
@@ -266,7 +301,7 @@ def _check_cost(duration: float, every: int, robot: RobotParams) -> None:
         f"{cost}, about {need / 2**30:.3g} GiB of recording (at most "
         f"{MEMORY_BUDGET / 2**30:g} GiB): give a --duration of at most "
         f"{cost.longest_simulation(every):.4g} s"
-        + ("" if every > 1 else " (a little more with --every N)"),
+        + ("" if every > 1 else " (a little more with a lower --csv-rate)"),
         param_hint="'--duration'",
     )
 

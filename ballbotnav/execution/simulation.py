@@ -25,8 +25,10 @@ from ballbotnav.execution.scenario import Scenario
 from ballbotnav.planning.plan import Plan, plan_navigation
 
 __all__ = [
+    "CSV_RATE",
     "TRAJECTORY_COLUMNS",
     "Simulation",
+    "csv_every",
     "execute_plan",
     "push_horizon",
     "simulate",
@@ -60,6 +62,21 @@ TRAJECTORY_COLUMNS = (
     "vx_des",
     "vy_des",
 )
+
+
+CSV_RATE = 50.0
+"""Rows per simulated second [Hz] ``trajectory.csv`` keeps by default: every 10th step at
+500 Hz (every step made 21.6 MB for a 104 s run), the final state always."""
+
+
+def csv_every(rate: float | None, control_rate: float) -> int:
+    """The steps between two rows of ``trajectory.csv`` for ``rate`` rows per second (None:
+    every step) at ``control_rate`` [Hz]: the nearest whole number, at least 1."""
+    if rate is None:
+        return 1
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError(f"a CSV rate must be a finite number > 0, got {rate!r}")
+    return max(1, round(control_rate / rate))
 
 
 @dataclass(frozen=True, eq=False)

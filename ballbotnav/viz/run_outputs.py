@@ -12,7 +12,13 @@ import os
 from pathlib import Path
 
 from ballbotnav.errors import BallbotnavError
-from ballbotnav.execution.simulation import Simulation, summary_document, trajectory_table
+from ballbotnav.execution.simulation import (
+    CSV_RATE,
+    Simulation,
+    csv_every,
+    summary_document,
+    trajectory_table,
+)
 from ballbotnav.io.files import json_text, write_csv
 from ballbotnav.io.outputs import OutputSet
 from ballbotnav.viz.canvas import png_bytes
@@ -41,7 +47,7 @@ def write_run(
     sim: Simulation,
     directory: str | os.PathLike[str],
     *,
-    every: int = 1,
+    every: int | None = None,
     plots: bool = True,
     animate: bool = False,
     map_path: str | None = None,
@@ -51,8 +57,10 @@ def write_run(
 
     Parameters
     ----------
-    every : int
-        Keep every ``every``-th control step in ``trajectory.csv`` (the final state always).
+    every : int, optional
+        Keep every ``every``-th control step in ``trajectory.csv`` (1: every one); by default
+        :data:`~ballbotnav.execution.simulation.CSV_RATE` rows a second (every 10th step at
+        500 Hz). The final state is always the last row.
     plots : bool
         Write the figures (``paths.png``, ``positions.png``, ``body_angles.png`` and
         ``prepares.png``; a run without a plan has only ``prepares.png``).
@@ -74,6 +82,8 @@ def write_run(
     OSError
         When the files cannot be written; ``directory`` is then as it was.
     """
+    if every is None:
+        every = csv_every(CSV_RATE, sim.robot.control_rate)
     if every < 1:
         raise ValueError(f"every must be at least 1, got {every}")
     summary = summary_document(sim, map_path=map_path, policies_path=policies_path)

@@ -271,9 +271,9 @@ def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
 @pytest.fixture(scope="module")
 def moving_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("moving")
-    result = CliRunner().invoke(
-        cli, ["simulate", str(MOVING_MAP), str(MOVING_POLICIES), "-o", str(out), "--quiet"]
-    )
+    args = ["simulate", str(MOVING_MAP), str(MOVING_POLICIES), "-o", str(out), "--quiet"]
+    # Every step written: the clearance is recomputed from them.
+    result = CliRunner().invoke(cli, [*args, "--csv-rate", "full"])
     assert result.exit_code == 0, result.output
     return out, json.loads((out / "summary.json").read_text())
 

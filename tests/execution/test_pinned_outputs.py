@@ -2,8 +2,9 @@
 scenarios give the plans, summaries and trajectories they gave before.
 
 The pins in ``tests/data/pinned`` were written by ``ballbotnav simulate`` / ``plan`` before
-any module moved: every 200th control step of the trajectory and its last row, the summary
-without ``wall_time`` and the paper plan. Numbers must agree to 1e-9; everything else exactly.
+any module moved: every 200th control step of the trajectory (written at full rate) and its
+last row, the summary without ``wall_time`` and the paper plan. Numbers must agree to 1e-9;
+everything else exactly.
 """
 
 from __future__ import annotations
@@ -54,9 +55,9 @@ def _rows(path: Path) -> list[list[str]]:
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_simulate_outputs_are_the_pinned_ones(name: str, tmp_path: Path) -> None:
-    result = CliRunner().invoke(
-        cli, ["simulate", *RUNS[name], "-o", str(tmp_path), "--no-plots", "--quiet"]
-    )
+    # Every step written (the default rate keeps a tenth of them): every 200th is compared.
+    args = ["simulate", *RUNS[name], "-o", str(tmp_path), "--no-plots", "--quiet"]
+    result = CliRunner().invoke(cli, [*args, "--csv-rate", "full"])
     assert result.exit_code == 0, result.output
     summary = json.loads((tmp_path / "summary.json").read_text())
     summary.pop("wall_time")

@@ -34,7 +34,7 @@ def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
 @pytest.fixture(scope="module")
 def paper_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str]:
     out = tmp_path_factory.mktemp("paper")
-    code, stdout, _ = _run(["simulate", "-o", str(out), "--quiet"])
+    code, stdout, _ = _run(["simulate", "-o", str(out), "--quiet", "--csv-rate", "full"])
     return out, code, stdout
 
 
@@ -113,7 +113,7 @@ def test_same_inputs_give_identical_outputs(
     paper_run: tuple[Path, int, str], tmp_path: Path
 ) -> None:
     first, _, _ = paper_run
-    code, _, _ = _run(["simulate", "-o", str(tmp_path), "--quiet"])
+    code, _, _ = _run(["simulate", "-o", str(tmp_path), "--quiet", "--csv-rate", "full"])
     assert code == 0
     for name in ("trajectory.csv", "paths.png", "positions.png", "body_angles.png", "prepares.png"):
         assert (first / name).read_bytes() == (tmp_path / name).read_bytes(), name
@@ -154,9 +154,8 @@ def test_recorded_trajectory_obeys_the_body_equation_of_motion(
     d/dt p_theta = tau with p_theta = alpha dtheta + (alpha + beta cos phi) dphi."""
     world, policies = _straight_scenario(tmp_path)
     out = tmp_path / "out"
-    code, _, _ = _run(
-        ["simulate", str(world), str(policies), "-o", str(out), "--quiet", "--no-plots"]
-    )
+    args = ["simulate", str(world), str(policies), "-o", str(out), "--quiet", "--no-plots"]
+    code, _, _ = _run([*args, "--csv-rate", "full"])
     assert code == 0
     header, rows = _read_csv(out / "trajectory.csv")
     col = {name: i for i, name in enumerate(header)}
@@ -191,32 +190,51 @@ def test_recorded_trajectory_obeys_the_body_equation_of_motion(
     assert max(drift) > 1e-2
 
 
-def test_every_keeps_every_nth_step(tmp_path: Path) -> None:
+def _csv(tmp_path: Path, name: str, *options: str) -> list[list[str]]:
+    """The rows of trajectory.csv of the straight scenario simulated with ``options``."""
     world, policies = _straight_scenario(tmp_path)
-    full, sparse = tmp_path / "full", tmp_path / "sparse"
-    assert (
-        _run(["simulate", str(world), str(policies), "-o", str(full), "-q", "--no-plots"])[0] == 0
-    )
-    assert (
-        _run(
-            [
-                "simulate",
-                str(world),
-                str(policies),
-                "-o",
-                str(sparse),
-                "-q",
-                "--no-plots",
-                "--every",
-                "10",
-            ]
-        )[0]
-        == 0
-    )
-    _, rows_full = _read_csv(full / "trajectory.csv")
-    _, rows_sparse = _read_csv(sparse / "trajectory.csv")
+    out = tmp_path / name
+    args = ["simulate", str(world), str(policies), "-o", str(out), "-q", "--no-plots"]
+    assert _run([*args, *options])[0] == 0
+    return _read_csv(out / "trajectory.csv")[1]
+
+
+def test_the_default_csv_keeps_50_rows_a_second_and_the_final_state(tmp_path: Path) -> None:
+    """Every 500 Hz step made 21.6 MB for a 104 s run; by default a row every 20 ms."""
+    full = _csv(tmp_path, "full", "--csv-rate", "full")
+    default = _csv(tmp_path, "default")
+    assert default == full[:-1][::10] + full[-1:]
+    t = np.array([float(row[0]) for row in default])
+    np.testing.assert_allclose(np.diff(t[:-1]), 0.02, rtol=1e-9)
+    summary = json.loads((tmp_path / "default" / "summary.json").read_text())
+    assert t[-1] == summary["duration"]  # the final state, the one summary.json reports
+    assert [float(v) for v in default[-1][1:5]] == list(summary["final_state"].values())
+
+
+def test_csv_rate_and_every_keep_the_steps_asked_for(tmp_path: Path) -> None:
+    full = _csv(tmp_path, "full", "--csv-rate", "full")
+    assert len(full) == json.loads((tmp_path / "full" / "summary.json").read_text())["steps"] + 1
+    assert _csv(tmp_path, "every1", "--every", "1") == full
+    assert _csv(tmp_path, "rate500", "--csv-rate", "500") == full
     # Every tenth step, and the final state last.
-    assert rows_sparse == rows_full[:-1][::10] + rows_full[-1:]
+    assert _csv(tmp_path, "every10", "--every", "10") == full[:-1][::10] + full[-1:]
+    assert _csv(tmp_path, "rate100", "--csv-rate", "100") == full[:-1][::5] + full[-1:]
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--csv-rate", "0"], "Invalid value for '--csv-rate'"),
+        (["--csv-rate", "-5"], "Invalid value for '--csv-rate'"),
+        (["--csv-rate", "nan"], "Invalid value for '--csv-rate'"),
+        (["--csv-rate", "fast"], "Invalid value for '--csv-rate'"),
+        (["--csv-rate", "full", "--every", "2"], "--csv-rate and --every exclude each other"),
+    ],
+)
+def test_bad_csv_rates_are_usage_errors(tmp_path: Path, options, message) -> None:
+    code, _, stderr = _run(["simulate", "-o", str(tmp_path / "out"), *options])
+    assert code == 2 and message in stderr
+    assert not (tmp_path / "out").exists()
 
 
 def test_timeout_exits_1_with_the_outcome(tmp_path: Path) -> None:
