@@ -3,14 +3,19 @@
 A command stages every file of its run in a hidden directory next to the output directory
 and moves them in place only once all of them are written (:class:`OutputSet`), so that an
 error half way (a figure that fails, a full disk) leaves the output directory as it was: no
-command leaves a partial output set. :func:`check_output_dir` finds an output directory that
-cannot be written before any work is done.
+command leaves a partial output set. A run killed before it could clean up (SIGKILL, a power
+cut) leaves its staging directory behind; its name holds the process's host and id, so the
+next run into the same place removes it once that process is gone. :func:`check_output_dir`
+finds an output directory that cannot be written before any work is done.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import re
 import shutil
+import socket
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
@@ -18,7 +23,7 @@ from types import TracebackType
 
 from ballbotnav.errors import InputError
 
-__all__ = ["OutputSet", "check_output_dir"]
+__all__ = ["OutputSet", "check_output_dir", "sweep_stale_staging"]
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -57,6 +62,55 @@ def check_output_dir(directory: str | os.PathLike[str]) -> Path:
     os.close(fd)
     os.unlink(probe)
     return path
+
+
+_HOST = hashlib.sha256(socket.gethostname().encode("utf-8")).hexdigest()[:8]
+"""This machine, in staging directories' names (a shared disk may serve several)."""
+
+
+def _stage_prefix(directory: Path, pid: int | None = None) -> str:
+    """The name a staging directory for ``directory`` starts with: ``.NAME.staging-HOST-PID-``
+    (this process's id by default)."""
+    return f".{directory.name}.staging-{_HOST}-{os.getpid() if pid is None else pid}-"
+
+
+def _gone(pid: int) -> bool:
+    """Whether no process of id ``pid`` is running here (a zombie, killed but not yet
+    reaped, counts as gone)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except (PermissionError, OverflowError):
+        return False  # another user's process (or an id no process can have: kept)
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().rpartition(")")[2].split()[0] == "Z"
+    except (OSError, IndexError):
+        return False
+
+
+def sweep_stale_staging(directory: str | os.PathLike[str]) -> list[Path]:
+    """Remove the staging directories of ``directory`` left by runs on this machine whose
+    process is gone (killed before it could clean up); never one of a running process, of
+    another machine or of another output directory. Returns those removed."""
+    directory = Path(directory)
+    parent = directory.absolute().parent
+    pattern = re.compile(re.escape(f".{directory.name}.staging-{_HOST}-") + r"(\d+)-")
+    removed = []
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return []
+    for entry in entries:
+        match = pattern.match(entry.name)
+        if match is None or not entry.is_dir(follow_symlinks=False):
+            continue
+        pid = int(match.group(1))
+        if pid != os.getpid() and _gone(pid):
+            shutil.rmtree(entry.path, ignore_errors=True)
+            removed.append(Path(entry.path))
+    return removed
 
 
 def _umask() -> int:
@@ -113,9 +167,8 @@ class OutputSet:
         if self._stage is None:
             parent = self.directory.absolute().parent
             parent.mkdir(parents=True, exist_ok=True)
-            self._stage = Path(
-                tempfile.mkdtemp(dir=parent, prefix=f".{self.directory.name}.staging-")
-            )
+            sweep_stale_staging(self.directory)
+            self._stage = Path(tempfile.mkdtemp(dir=parent, prefix=_stage_prefix(self.directory)))
         return self._stage
 
     def staged(self, name: str) -> Path:
