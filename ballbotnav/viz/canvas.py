@@ -8,6 +8,7 @@ pyplot, on the Agg canvas), draws, and returns the figure; nothing is ever shown
 
 from __future__ import annotations
 
+import functools
 import io
 import os
 from collections.abc import Sequence
@@ -27,6 +28,7 @@ __all__ = [
     "DPI",
     "LABELS_UP_TO",
     "LEGEND_WIDTH",
+    "distinct_colors",
     "fit_legends",
     "labelled_arrow",
     "legend_beside",
@@ -54,6 +56,61 @@ COLORS = {
 
 
 DPI = 120
+
+
+def _lab(rgb: np.ndarray) -> np.ndarray:
+    """CIELAB (D65) of sRGB colours (n, 3): distances in it are colour differences as seen."""
+    linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    to_xyz = np.array(
+        [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
+    )
+    xyz = linear @ to_xyz.T / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[:, 1] - 16, 500 * (f[:, 0] - f[:, 1]), 200 * (f[:, 1] - f[:, 2])], 1)
+
+
+def _candidates(hues: int) -> np.ndarray:
+    """Colours (n, 3) a key may use: ``hues`` hues at a few saturations and values, neither
+    too light to see on white nor greyish (grey is station keeping's)."""
+    from matplotlib.colors import hsv_to_rgb
+
+    h, s, v = np.meshgrid(
+        np.arange(hues) / hues, [0.5, 0.75, 1.0], [0.45, 0.65, 0.85, 1.0], indexing="ij"
+    )
+    rgb = hsv_to_rgb(np.stack([h, s, v], -1).reshape(-1, 3))
+    lab = _lab(rgb)
+    return rgb[(lab[:, 0] > 30) & (lab[:, 0] < 85) & (np.hypot(lab[:, 1], lab[:, 2]) > 25)]
+
+
+@functools.lru_cache(maxsize=8)
+def distinct_colors(count: int) -> tuple[tuple[float, float, float, float], ...]:
+    """``count`` colours that look different: tab10's (but its grey, station keeping's),
+    then tab20's lighter ones; past those 18, each next colour is the candidate farthest (in
+    CIELAB) from every colour taken so far, so that no two look alike (pairs differ by 16 or
+    more up to 40 colours, where 2.3 is barely seen; golden-ratio hues of one colour map
+    came round to 5.8 at 19). A colour does not depend on ``count`` (the first n are the
+    same for any count); none repeats."""
+    from matplotlib import colormaps
+
+    dark, light = colormaps["tab10"], colormaps["tab20"]
+    palette = [dark(k) for k in range(10) if k != 7]
+    palette += [light(2 * k + 1) for k in range(10) if k != 7]
+    chosen = [tuple(float(c) for c in p) for p in palette[:count]]
+    taken = _lab(np.array([c[:3] for c in chosen])) if chosen else np.zeros((0, 3))
+    for hues in (72, 360, 1440, 5760):
+        if len(chosen) >= count:
+            break
+        rgb = _candidates(hues)
+        lab = _lab(rgb)
+        gap = np.full(len(rgb), np.inf)
+        for t in taken:
+            gap = np.minimum(gap, np.linalg.norm(lab - t, axis=1))
+        while len(chosen) < count and np.isfinite(gap).any() and gap.max() > 0:
+            k = int(np.argmax(gap))
+            chosen.append((*(float(c) for c in rgb[k]), 1.0))
+            taken = np.vstack([taken, lab[k]])
+            gap = np.minimum(gap, np.linalg.norm(lab - lab[k], axis=1))
+    return tuple(chosen)
 
 
 LEGEND_WIDTH = 1.9

@@ -11,6 +11,7 @@ import numpy as np
 from ballbotnav.viz.canvas import (
     COLORS,
     LEGEND_WIDTH,
+    distinct_colors,
     fit_legends,
     labelled_arrow,
     legend_beside,
@@ -41,22 +42,6 @@ closest one)."""
 
 _HOLDING = "#808080"
 """Colour of the ball path while no policy is active (station keeping)."""
-
-
-def _policy_colors(count: int) -> list[tuple[float, ...]]:
-    """``count`` distinct colours: tab10's, then tab20's lighter ones; for more policies than
-    those 18, as many hues of a continuous map, taken in golden-ratio steps so that
-    policies next to each other on a route differ (none repeats: the key stays unambiguous)."""
-    from matplotlib import colormaps
-
-    dark, light = colormaps["tab10"], colormaps["tab20"]
-    # tab10's grey (7) is left out: grey is station keeping's.
-    palette = [dark(k) for k in range(10) if k != 7]
-    palette += [light(2 * k + 1) for k in range(10) if k != 7]
-    if count <= len(palette):
-        return palette[:count]
-    hues = colormaps["turbo"]
-    return [hues(0.05 + 0.9 * ((k * 0.618034) % 1.0)) for k in range(count)]
 
 
 def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
@@ -163,7 +148,7 @@ def _draw_policies(
     sequence = list(sim.execution.sequence)
     active = [sequence[k] for k in np.unique(pol) if k >= 0]
     ran = list(dict.fromkeys([*sim.execution.executed[0], *active]))
-    palette = _policy_colors(len(ran))
+    palette = distinct_colors(len(ran))
     colour = {pid: palette[k] for k, pid in enumerate(ran)}
     unused = [pid for pid in dict.fromkeys(sim.plan.path) if pid not in colour]
     if unused:

@@ -174,10 +174,30 @@ def test_body_angles_draw_the_lean_limit(room_run) -> None:
         assert f"lean limit ±{limit:g}°" in labels
 
 
-def test_every_policy_gets_its_own_colour_however_many_there_are():
-    from ballbotnav.viz.paths_figure import _policy_colors
+def _lab(rgb) -> np.ndarray:
+    """CIELAB (D65) of sRGB colours, for colour differences as seen (CIE76)."""
+    c = np.asarray(rgb, float)[..., :3]
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    xyz = linear @ np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722],
+                             [0.0193, 0.1192, 0.9505]]).T / [0.95047, 1.0, 1.08883]  # fmt: skip
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[:, 1] - 16, 500 * (f[:, 0] - f[:, 1]), 200 * (f[:, 1] - f[:, 2])], 1)
 
-    for count in (5, 18, 19, 40):
-        colours = _policy_colors(count)
+
+def test_every_policy_gets_a_colour_told_apart_however_many_there_are():
+    """Past 18 policies the golden-ratio hues of one colour map came round to nearly the
+    same colour (the corridor's P01 and P14, P04 and P17: a difference of 5.8 in CIELAB,
+    where 2.3 is barely seen): every pair of the key must differ clearly (>= 15)."""
+    from ballbotnav.viz.canvas import distinct_colors
+
+    grey = _lab([[0.5, 0.5, 0.5]])  # station keeping's
+    for count in (5, 18, 19, 22, 30, 40):
+        colours = distinct_colors(count)
         assert len(colours) == count and len(set(colours)) == count, count
-    assert _policy_colors(5) == _policy_colors(18)[:5]  # few policies keep the tab palette
+        lab = _lab(colours)
+        gaps = np.linalg.norm(lab[:, None] - lab[None], axis=-1)
+        np.fill_diagonal(gaps, np.inf)
+        assert gaps.min() >= 15, (count, gaps.min())
+        assert np.linalg.norm(lab - grey, axis=-1).min() >= 15, count
+    assert distinct_colors(5) == distinct_colors(40)[:5]  # a colour does not depend on the count
+    assert len(set(distinct_colors(1000))) == 1000
