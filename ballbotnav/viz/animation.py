@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ballbotnav.viz.canvas import COLORS, literal, new_axes
-from ballbotnav.viz.map_layers import draw_footprints, draw_map
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view
 from ballbotnav.viz.signals import run_signals
 
 if TYPE_CHECKING:
@@ -87,10 +87,11 @@ class _Scene:
 
         self.sim = sim
         world = sim.plan.map
-        ax: Axes = new_axes(None, _figsize(world.bounds))
+        view = map_view(world)
+        ax: Axes = new_axes(None, _figsize(view))
         self.ax, self.figure = ax, ax.figure
         self.figure.set_dpi(_DPI)
-        draw_map(ax, world)  # moving obstacles faint where they start, as a reference
+        draw_map(ax, world, view=view)  # moving obstacles faint where they start, as a reference
         ex = sim.execution
         self.ids = list(ex.sequence)
         planned = list(dict.fromkeys([*sim.plan.path, *ex.executed[0]]))

@@ -20,6 +20,7 @@ __all__ = [
     "draw_footprints",
     "draw_map",
     "draw_tips",
+    "map_view",
 ]
 
 
@@ -27,8 +28,30 @@ _MOVING_ARROW = 4.0
 """A moving obstacle's arrow shows how far it goes in this many seconds."""
 
 
-def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:
-    """The workspace bounds, the obstacles (with ids), the start and the goal.
+def map_view(world: Map, shapes: Sequence[object] = ()) -> tuple[float, float, float, float]:
+    """The region a map figure shows, ``(xmin, ymin, xmax, ymax)``: the map's bounds, each
+    moving obstacle where it is at t = 0 with its arrow (it may start outside the bounds,
+    entering later) and the shapely ``shapes`` (more of what the figure draws)."""
+    xmin, ymin, xmax, ymax = world.bounds
+    boxes = [shape.bounds for shape in shapes]
+    for obstacle in world.moving_obstacles:
+        boxes.append(obstacle.shape_at(0.0).bounds)
+        tip = _arrow_ends(obstacle)[1]
+        boxes.append((tip[0], tip[1], tip[0], tip[1]))
+    for x0, y0, x1, y1 in boxes:
+        xmin, ymin, xmax, ymax = min(xmin, x0), min(ymin, y0), max(xmax, x1), max(ymax, y1)
+    return (xmin, ymin, xmax, ymax)
+
+
+def draw_map(
+    ax: Axes,
+    world: Map,
+    *,
+    robot_radius: float | None = None,
+    view: Sequence[float] | None = None,
+) -> None:
+    """The workspace bounds, the obstacles (with ids), the start and the goal, framing
+    ``view`` (default :func:`map_view`: the bounds and where the moving obstacles start).
 
     A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
     way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
@@ -41,7 +64,7 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
             _draw_motion_arrow(ax, obstacle)
         _label_obstacle(ax, obstacle, world.bounds)
     _draw_start_and_goal(ax, world, robot_radius)
-    _frame_map(ax, world.bounds)
+    _frame_map(ax, map_view(world) if view is None else view)
 
 
 def _draw_bounds(ax: Axes, bounds: Sequence[float]) -> None:
@@ -84,12 +107,17 @@ def _draw_obstacle(ax: Axes, obstacle: Obstacle) -> None:
     )
 
 
+def _arrow_ends(obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
+    """Where a moving obstacle's arrow starts (its centre at t = 0) and ends."""
+    centre = obstacle.shape.representative_point()
+    base = np.array([centre.x, centre.y])
+    return base, base + _MOVING_ARROW * np.asarray(obstacle.velocity)
+
+
 def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> None:
     """A moving obstacle's way: an arrow from its centre along :data:`_MOVING_ARROW` seconds
     of its velocity, labelled with its speed."""
-    centre = obstacle.shape.representative_point()
-    base = np.array([centre.x, centre.y])
-    tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
+    base, tip = _arrow_ends(obstacle)
     labelled_arrow(
         ax, base, tip, COLORS["moving"], 4, f"{np.hypot(*obstacle.velocity):.2g} m/s",
         xy=(base + tip) / 2, xytext=(6, 0), textcoords="offset points", fontsize=8,
@@ -114,7 +142,7 @@ def _draw_start_and_goal(ax: Axes, world: Map, robot_radius: float | None) -> No
 
 
 def _frame_map(ax: Axes, bounds: Sequence[float]) -> None:
-    """Limits a little beyond the map's bounds, equal aspect, axis labels in metres."""
+    """Limits a little beyond ``bounds`` (the view), equal aspect, axis labels in metres."""
     xmin, ymin, xmax, ymax = bounds
     margin = 0.02 * max(xmax - xmin, ymax - ymin)
     ax.set_xlim(xmin - margin, xmax + margin)

@@ -19,7 +19,7 @@ from ballbotnav.viz.canvas import (
     new_axes,
     outlined,
 )
-from ballbotnav.viz.map_layers import draw_footprints, draw_map
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view
 from ballbotnav.viz.signals import run_signals
 
 if TYPE_CHECKING:
@@ -56,17 +56,23 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     at t = 0 (see :func:`draw_map`), along its track at a few times (outlines labelled with
     the time) and where it came closest to the robot (with the robot's disc at that time).
     """
-    ax = new_axes(ax, bounds=sim.plan.map.bounds, extra_width=LEGEND_WIDTH)
-    draw_map(ax, sim.plan.map, robot_radius=sim.plan.robot_radius)
+    world = sim.plan.map
     sig = run_signals(sim)
     xy, pol = sig["ext"][:, :2], sig["policy"]
+    moving = world.moving_obstacles
+    closest = [_closest(o, sig["t"], xy, sim.plan.robot_radius) for o in moving]
+    # The view holds each moving obstacle where it started and where it came closest.
+    nearest = [o.shape_at(sig["t"][k]) for o, (k, _) in zip(moving, closest, strict=True)]
+    view = map_view(world, nearest)
+    ax = new_axes(ax, bounds=view, extra_width=LEGEND_WIDTH)
+    draw_map(ax, world, robot_radius=sim.plan.robot_radius, view=view)
     colour = _draw_policies(ax, sim, xy, pol)
     replans = [e.t for e in sim.execution.events[0] if e.kind in ("replan", "recover", "wait")]
     # A moving obstacle is drawn where it was when the robot replanned or waited, so that the
     # two can be matched by their time labels; evenly over the run if it never did.
     snapshots = replans or list(np.linspace(0.0, sig["t"][-1], _MOVING_SNAPSHOTS + 1)[1:])
-    for obstacle in sim.plan.map.moving_obstacles:
-        _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots)
+    for obstacle, near in zip(moving, closest, strict=True):
+        _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots, near)
     dt = sim.robot.control_dt
     switches = [_step_at(s.t, xy, dt) for s in sim.execution.switches[0][1:]]
     if switches:
@@ -83,8 +89,8 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     count = f"{len(set(ran))} policies" + (
         f" ({len(ran)} activations)" if len(set(ran)) != len(ran) else ""
     )
-    ax.set_title(literal(f"{sim.plan.map.name}: {summary}, {count}"), fontsize=10)
-    fit_legends(ax, sim.plan.map.bounds)
+    ax.set_title(literal(f"{world.name}: {summary}, {count}"), fontsize=10)
+    fit_legends(ax, view)
     return ax.figure
 
 
@@ -222,6 +228,16 @@ def _policy_key(ax: Axes, colour: dict[str, tuple[float, ...]], *, holding: bool
     )
 
 
+def _closest(
+    obstacle: Obstacle, t: np.ndarray, xy: np.ndarray, robot_radius: float
+) -> tuple[int, float]:
+    """The step at which a moving obstacle came closest to the robot's disc (ball positions
+    ``xy`` (n, 2) at times ``t`` (n,)) and the gap [m] then."""
+    gap = obstacle.distance(xy, t) - robot_radius
+    k = int(np.argmin(gap))
+    return k, float(gap[k])
+
+
 def _draw_moving(
     ax: Axes,
     obstacle: Obstacle,
@@ -229,10 +245,11 @@ def _draw_moving(
     xy: np.ndarray,
     robot_radius: float,
     snapshots: Sequence[float],
+    closest: tuple[int, float],
 ) -> None:
     """A moving obstacle over a run whose ball positions ``xy`` (n, 2) were at times ``t``
     (n,): its track, outlines at the times ``snapshots`` [s] and where it came closest to
-    the robot."""
+    the robot (``closest``: the step and the gap, :func:`_closest`)."""
     import shapely
     from matplotlib.patches import Circle, Polygon
 
@@ -256,8 +273,7 @@ def _draw_moving(
             color=color,
             zorder=4,
         )
-    gap = obstacle.distance(xy, t) - robot_radius
-    k = int(np.argmin(gap))
+    k, gap = closest
     outline = np.asarray(obstacle.shape_at(t[k]).exterior.coords)
     ax.add_patch(
         Polygon(
@@ -268,7 +284,7 @@ def _draw_moving(
             edgecolor="black",
             linewidth=0.8,
             zorder=4,
-            label=literal(f"{obstacle.id} closest: {gap[k]:.2f} m at {t[k]:.1f} s"),
+            label=literal(f"{obstacle.id} closest: {gap:.2f} m at {t[k]:.1f} s"),
         )
     )
     ax.add_patch(

@@ -9,7 +9,7 @@ import numpy as np
 
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.viz.canvas import COLORS, fit_legends, legend_beside, new_axes
-from ballbotnav.viz.map_layers import draw_footprints, draw_map
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -61,7 +61,8 @@ def _draw_roadmap(ax: Axes, placement: Placement) -> None:
 def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
     """Free space, roadmap, route, placed domains (numbered in route order), start, goal."""
     world = placement.space.world
-    ax = new_axes(ax, bounds=world.bounds)
+    view = map_view(world)
+    ax = new_axes(ax, bounds=view)
     _draw_free_space(ax, placement)
     _draw_roadmap(ax, placement)
     domains = [Domain.from_policy(p) for p in placement.policies]
@@ -71,7 +72,7 @@ def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
         marker = "s" if d.kind == "stop" else "o"
         ax.plot(x, y, marker, ms=3, color=COLORS["path"], zorder=5)
         ax.annotate(d.id, (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points")
-    draw_map(ax, world, robot_radius=placement.space.radius)
+    draw_map(ax, world, robot_radius=placement.space.radius, view=view)
     r = placement.report
     ax.set_title(
         f"{world.name}: {r.count} policies placed ({r.stops} stop), route {r.route_length:.1f} m,"
@@ -79,5 +80,5 @@ def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
         fontsize=8,
     )
     legend_beside(ax)
-    fit_legends(ax, world.bounds)
+    fit_legends(ax, view)
     return ax.figure

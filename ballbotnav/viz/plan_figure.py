@@ -17,7 +17,7 @@ from ballbotnav.viz.canvas import (
     new_axes,
     outlined,
 )
-from ballbotnav.viz.map_layers import draw_footprints, draw_map, draw_tips
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, draw_tips, map_view
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -37,15 +37,16 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
     dotted, the sequence blue, numbered in execution order and named, joined start-to-goal by
     a line through the goals. The figure takes the map's aspect ratio, the legend beside it.
     """
-    ax = new_axes(ax, bounds=plan.map.bounds, extra_width=LEGEND_WIDTH)
-    draw_map(ax, plan.map, robot_radius=plan.robot_radius)
+    view = map_view(plan.map)
+    ax = new_axes(ax, bounds=view, extra_width=LEGEND_WIDTH)
+    draw_map(ax, plan.map, robot_radius=plan.robot_radius, view=view)
     _draw_plan_domains(ax, plan)
     _draw_route(ax, plan)
     if len(plan.domains) <= LABELS_UP_TO:
         _label_off_path(ax, plan)
     legend_beside(ax)
     ax.set_title(literal(f"{plan.map.name}: {_plan_summary(plan)}"), fontsize=10)
-    fit_legends(ax, plan.map.bounds)
+    fit_legends(ax, view)
     return ax.figure
 
 

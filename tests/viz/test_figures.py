@@ -201,3 +201,49 @@ def test_every_policy_gets_a_colour_told_apart_however_many_there_are():
         assert np.linalg.norm(lab - grey, axis=-1).min() >= 15, count
     assert distinct_colors(5) == distinct_colors(40)[:5]  # a colour does not depend on the count
     assert len(set(distinct_colors(1000))) == 1000
+
+
+@pytest.fixture(scope="module")
+def entering(tmp_path_factory: pytest.TempPathFactory, make_room):
+    """The room with a cart that enters it from below the map: at t = 0 it is outside the
+    bounds, 2.5 m below them."""
+    from ballbotnav.execution.simulation import simulate
+
+    folder = tmp_path_factory.mktemp("entering")
+    room = make_room(folder)
+    text = (folder / "room.yaml").read_text()
+    cart = "  - {id: cart, circle: {center: [6, -2.5], radius: 0.3}, velocity: [0, 0.05]}\n"
+    (folder / "room.yaml").write_text(text + cart)
+    scenario = load_scenario(folder / "room.yaml", folder / "room-policies.yaml")
+    assert scenario.map.moving_obstacles and room.map.bounds == scenario.map.bounds
+    return simulate(scenario)
+
+
+def _inside(ax, box) -> bool:
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    return x0 <= box[0] and box[2] <= x1 and y0 <= box[1] and box[3] <= y1
+
+
+def test_a_moving_obstacle_is_on_the_plot_where_it_starts(entering) -> None:
+    from ballbotnav.viz.animation import _Scene
+
+    sim = entering
+    (cart,) = sim.scenario.map.moving_obstacles
+    start = cart.shape_at(0.0).bounds
+    figures = [plan_figure.plot_plan(sim.plan), paths_figure.plot_paths(sim)]
+    for figure in [*figures, _Scene(sim).figure]:
+        ax = figure.axes[0]
+        assert _inside(ax, start), ax.get_ylim()
+        label = next(t for t in _texts(figure) if t.get_text() == "cart")
+        box = label.get_window_extent()
+        frame = ax.get_window_extent()
+        assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0, "cart's label"
+        # The map keeps its aspect: the figure grows with the view.
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        assert frame.width / frame.height == pytest.approx((x1 - x0) / (y1 - y0), rel=0.03)
+    # paths.png shows where it came closest too.
+    ax = figures[1].axes[0]
+    t = np.arange(int(sim.execution.steps[0])) * sim.robot.control_dt
+    xy = paths_figure.run_signals(sim)["ext"][:, :2]
+    k = int(np.argmin(cart.distance(xy, t)))
+    assert _inside(ax, cart.shape_at(t[k]).bounds)
