@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ballbotnav.viz.canvas import COLORS, literal, new_axes
-from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view
+from ballbotnav.viz.canvas import COLORS, literal, new_axes, place_labels
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view, markers
 from ballbotnav.viz.signals import run_signals
 
 if TYPE_CHECKING:
@@ -91,7 +91,8 @@ class _Scene:
         ax: Axes = new_axes(None, _figsize(view))
         self.ax, self.figure = ax, ax.figure
         self.figure.set_dpi(_DPI)
-        draw_map(ax, world, view=view)  # moving obstacles faint where they start, as a reference
+        # Moving obstacles faint where they start, as a reference.
+        labels = draw_map(ax, world, view=view)
         ex = sim.execution
         self.ids = list(ex.sequence)
         planned = list(dict.fromkeys([*sim.plan.path, *ex.executed[0]]))
@@ -129,6 +130,7 @@ class _Scene:
         for artist in [self.lean, *self.pushes]:
             ax.add_patch(artist)
         self.title = ax.set_title(" ", fontsize=10, animated=True)
+        place_labels(ax, labels, avoid=markers(world))
         self.figure.canvas.draw()
         self.background = self.figure.canvas.copy_from_bbox(self.figure.bbox)
         self.outlines = {

@@ -21,6 +21,7 @@ from ballbotnav.io.files import atomic_write
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.text import Text
 
 
 __all__ = [
@@ -37,6 +38,7 @@ __all__ = [
     "new_axes",
     "new_figure",
     "outlined",
+    "place_labels",
     "png_bytes",
     "save_figure",
 ]
@@ -205,9 +207,9 @@ def outlined(color: str = "white", width: float = 2.5) -> list:
 
 def labelled_arrow(
     ax: Axes, tail: np.ndarray, head: np.ndarray, color: str, zorder: float, label: str, **text
-) -> None:
+) -> Text:
     """An arrow from ``tail`` to ``head`` with a ``label`` in its colour (placed by the
-    annotation keywords ``text``: where and how the label is drawn)."""
+    annotation keywords ``text``: where and how the label is drawn); returns the label."""
     ax.annotate(
         "",
         head,
@@ -215,7 +217,89 @@ def labelled_arrow(
         arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.5},
         zorder=zorder,
     )
-    ax.annotate(label, color=color, zorder=zorder, **text)
+    return ax.annotate(label, color=color, zorder=zorder, **text)
+
+
+_STEPS = (0, 1, -1, 2, -2, 3, -3, 4, -4)
+"""Candidate shifts of a label, in steps of its own size (see :func:`place_labels`)."""
+_PAD = 2.0
+"""Points kept between two labels."""
+
+
+def place_labels(
+    ax: Axes,
+    labels: Sequence[Text],
+    *,
+    avoid: Sequence[tuple[float, float]] = (),
+    avoid_radius: float = 7.0,
+) -> None:
+    """Move the ``labels`` (texts and annotations of ``ax``) so that none overlaps another.
+
+    Labels are placed in order, each where it was drawn if that is free, else at the nearest
+    free place among shifts by whole label heights (stacked above or below) and half label
+    widths, staying inside the axes where it can; one that finds no free place takes the one
+    it overlaps least. ``avoid`` are data points (markers: the start, the goal) that no label
+    may cover, within ``avoid_radius`` points. Call it last, once the figure has its final
+    size (a map figure's: after :func:`fit_legends`): the placement is measured as drawn.
+    The labels leave the layout (a label moved past the axes' edge does not shrink them).
+    """
+    labels = [t for t in labels if t.get_visible() and t.get_text()]
+    if not labels:
+        return
+    figure = ax.figure
+    for label in labels:
+        label.set_in_layout(False)
+    figure.canvas.draw()  # the final layout: where everything is, in pixels
+    renderer = figure.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    pad = _PAD * figure.dpi / 72
+    reach = avoid_radius * figure.dpi / 72
+    taken = [
+        (x - reach, y - reach, x + reach, y + reach)
+        for x, y in (ax.transData.transform(p) for p in avoid)
+    ]
+    steps = np.array([(i, j) for j in _STEPS for i in _STEPS], dtype=float)
+    for label in labels:
+        box = label.get_window_extent(renderer)
+        shifts = steps * [box.width / 2 + pad, box.height + pad]
+        shifts = shifts[np.argsort(np.hypot(*shifts.T), kind="stable")]
+        boxes = np.array([box.x0, box.y0, box.x1, box.y1]) + np.tile(shifts, 2)
+        overlap = _overlap(boxes, np.array(taken).reshape(-1, 4), pad)
+        inside = (
+            (boxes[:, 0] >= frame.x0)
+            & (boxes[:, 1] >= frame.y0)
+            & (boxes[:, 2] <= frame.x1)
+            & (boxes[:, 3] <= frame.y1)
+        )
+        free = np.flatnonzero((overlap == 0) & inside)
+        if free.size == 0:
+            free = np.flatnonzero(overlap == 0)
+        best = free[0] if free.size else int(np.argmin(overlap + (~inside) * overlap.max()))
+        if best:
+            _shift(label, shifts[best])
+        taken.append(tuple(boxes[best]))
+
+
+def _overlap(boxes: np.ndarray, taken: np.ndarray, pad: float) -> np.ndarray:
+    """The area (n,) each box (n, 4) shares with the ``taken`` ones (m, 4), each grown by
+    ``pad``."""
+    if not len(taken):
+        return np.zeros(len(boxes))
+    w = np.minimum(boxes[:, None, 2], taken[None, :, 2] + pad) - np.maximum(
+        boxes[:, None, 0], taken[None, :, 0] - pad
+    )
+    h = np.minimum(boxes[:, None, 3], taken[None, :, 3] + pad) - np.maximum(
+        boxes[:, None, 1], taken[None, :, 1] - pad
+    )
+    return (np.clip(w, 0, None) * np.clip(h, 0, None)).sum(axis=1)
+
+
+def _shift(label: Text, pixels: np.ndarray) -> None:
+    """Move a text (or an annotation's text) by ``pixels`` on the canvas, in the
+    coordinates it is placed in (data, or points from its anchor)."""
+    transform = label.get_transform()
+    at = transform.transform(label.get_position())
+    label.set_position(tuple(transform.inverted().transform(at + pixels)))
 
 
 def png_bytes(figure: Figure) -> bytes:

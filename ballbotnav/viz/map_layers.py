@@ -12,6 +12,7 @@ from ballbotnav.viz.canvas import COLORS, labelled_arrow, literal, outlined
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.text import Text
 
     from ballbotnav.geometry.domains import Domain
     from ballbotnav.geometry.world import Map, Obstacle
@@ -21,6 +22,7 @@ __all__ = [
     "draw_map",
     "draw_tips",
     "map_view",
+    "markers",
 ]
 
 
@@ -49,22 +51,31 @@ def draw_map(
     *,
     robot_radius: float | None = None,
     view: Sequence[float] | None = None,
-) -> None:
+) -> list[Text]:
     """The workspace bounds, the obstacles (with ids), the start and the goal, framing
     ``view`` (default :func:`map_view`: the bounds and where the moving obstacles start).
+    Returns the labels drawn (the obstacles' ids, the moving ones' speeds), for
+    :func:`~ballbotnav.viz.canvas.place_labels`.
 
     A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
     way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
     robot's disc is drawn at the start.
     """
     _draw_bounds(ax, world.bounds)
+    ids, speeds = [], []
     for obstacle in world.obstacles:
         _draw_obstacle(ax, obstacle)
         if obstacle.moving:
-            _draw_motion_arrow(ax, obstacle)
-        _label_obstacle(ax, obstacle, world.bounds)
+            speeds.append(_draw_motion_arrow(ax, obstacle))
+        ids.append(_label_obstacle(ax, obstacle, world.bounds))
     _draw_start_and_goal(ax, world, robot_radius)
     _frame_map(ax, map_view(world) if view is None else view)
+    return ids + speeds
+
+
+def markers(world: Map) -> list[tuple[float, float]]:
+    """Where the start and goal markers are, which labels should not cover."""
+    return [tuple(map(float, world.start_position)), tuple(map(float, world.goal_position))]
 
 
 def _draw_bounds(ax: Axes, bounds: Sequence[float]) -> None:
@@ -114,11 +125,11 @@ def _arrow_ends(obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
     return base, base + _MOVING_ARROW * np.asarray(obstacle.velocity)
 
 
-def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> None:
+def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> Text:
     """A moving obstacle's way: an arrow from its centre along :data:`_MOVING_ARROW` seconds
     of its velocity, labelled with its speed."""
     base, tip = _arrow_ends(obstacle)
-    labelled_arrow(
+    return labelled_arrow(
         ax, base, tip, COLORS["moving"], 4, f"{np.hypot(*obstacle.velocity):.2g} m/s",
         xy=(base + tip) / 2, xytext=(6, 0), textcoords="offset points", fontsize=8,
         va="center",
@@ -156,7 +167,7 @@ _THIN = 0.04
 """An obstacle narrower than this fraction of the map's longer side is labelled beside it."""
 
 
-def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> None:
+def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> Text:
     """The obstacle's id in dark text with a white halo, above the paths: on the obstacle,
     or beside it when it is too thin or small to hold the text (a wall, a post), so that
     both stay visible."""
@@ -166,9 +177,9 @@ def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> No
     style = {"fontsize": 10, "fontweight": "bold", "path_effects": outlined(), "zorder": 12}
     centre = obstacle.shape.representative_point()
     if min(width, height) >= thin:
-        ax.text(centre.x, centre.y, literal(obstacle.id), ha="center", va="center", **style)
-    elif width < height:  # an upright wall or a post: to its right
-        ax.annotate(
+        return ax.text(centre.x, centre.y, literal(obstacle.id), ha="center", va="center", **style)
+    if width < height:  # an upright wall or a post: to its right
+        return ax.annotate(
             literal(obstacle.id),
             (xmax, (ymin + ymax) / 2),
             xytext=(4, 0),
@@ -177,16 +188,16 @@ def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> No
             va="center",
             **style,
         )
-    else:  # a lying wall: above it
-        ax.annotate(
-            literal(obstacle.id),
-            ((xmin + xmax) / 2, ymax),
-            xytext=(0, 3),
-            textcoords="offset points",
-            ha="center",
-            va="bottom",
-            **style,
-        )
+    # a lying wall: above it
+    return ax.annotate(
+        literal(obstacle.id),
+        ((xmin + xmax) / 2, ymax),
+        xytext=(0, 3),
+        textcoords="offset points",
+        ha="center",
+        va="bottom",
+        **style,
+    )
 
 
 def draw_footprints(

@@ -18,13 +18,15 @@ from ballbotnav.viz.canvas import (
     literal,
     new_axes,
     outlined,
+    place_labels,
 )
-from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view, markers
 from ballbotnav.viz.signals import run_signals
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.text import Text
 
     from ballbotnav.execution.disturbances import Push
     from ballbotnav.execution.simulation import Simulation
@@ -65,21 +67,22 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     nearest = [o.shape_at(sig["t"][k]) for o, (k, _) in zip(moving, closest, strict=True)]
     view = map_view(world, nearest)
     ax = new_axes(ax, bounds=view, extra_width=LEGEND_WIDTH)
-    draw_map(ax, world, robot_radius=sim.plan.robot_radius, view=view)
-    colour = _draw_policies(ax, sim, xy, pol)
+    labels = draw_map(ax, world, robot_radius=sim.plan.robot_radius, view=view)
+    colour, tips = _draw_policies(ax, sim, xy, pol)
     replans = [e.t for e in sim.execution.events[0] if e.kind in ("replan", "recover", "wait")]
     # A moving obstacle is drawn where it was when the robot replanned or waited, so that the
     # two can be matched by their time labels; evenly over the run if it never did.
     snapshots = replans or list(np.linspace(0.0, sig["t"][-1], _MOVING_SNAPSHOTS + 1)[1:])
+    times = []
     for obstacle, near in zip(moving, closest, strict=True):
-        _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots, near)
+        times += _draw_moving(ax, obstacle, sig["t"], xy, sim.plan.robot_radius, snapshots, near)
     dt = sim.robot.control_dt
     switches = [_step_at(s.t, xy, dt) for s in sim.execution.switches[0][1:]]
     if switches:
         ax.plot(*xy[switches].T, "o", color="black", markersize=3.5, zorder=9, label="switch")
     ax.plot(*xy[-1], "X", color="black", markersize=8, zorder=10, label="end")
-    _draw_pushes(ax, sim.pushes, xy, dt)
-    _draw_replans(ax, replans, xy, dt)
+    pushes = _draw_pushes(ax, sim.pushes, xy, dt)
+    events = _draw_replans(ax, replans, xy, dt)
     legend_beside(ax, loc="outside right lower")
     _policy_key(ax, colour, holding=bool((pol < 0).any()))
     summary = sim.outcome
@@ -91,6 +94,9 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     )
     ax.set_title(literal(f"{world.name}: {summary}, {count}"), fontsize=10)
     fit_legends(ax, view)
+    # Obstacle ids first (they stay where they are drawn), then the policies, pushes, events.
+    diamonds = [tuple(xy[_step_at(t, xy, dt)]) for t in replans]
+    place_labels(ax, [*labels, *tips, *pushes, *events, *times], avoid=[*markers(world), *diamonds])
     return ax.figure
 
 
@@ -100,24 +106,28 @@ def _step_at(t: float, xy: np.ndarray, dt: float) -> int:
     return min(round(t / dt), len(xy) - 1)
 
 
-def _draw_pushes(ax: Axes, pushes: Sequence[Push], xy: np.ndarray, dt: float) -> None:
+def _draw_pushes(ax: Axes, pushes: Sequence[Push], xy: np.ndarray, dt: float) -> list[Text]:
     """Each push as a red arrow (1 cm per 0.5 N) ending where the ball (at ``xy``, every
-    ``dt`` [s]) was when it began, labelled at its tail with its time and force."""
+    ``dt`` [s]) was when it began, labelled at its tail with its time and force; returns
+    the labels."""
+    labels = []
     for n, push in enumerate(pushes):
         where = xy[_step_at(push.t, xy, dt)]
         tail = where - 0.02 * np.array([push.fx, push.fy])
-        labelled_arrow(
+        label = labelled_arrow(
             ax, tail, where, COLORS["removed"], 11,
             f"{push.t:.1f} s, {np.hypot(push.fx, push.fy):.0f} N",
             xy=tail, fontsize=7, ha="center", va="center", path_effects=outlined(),
         )  # fmt: skip
+        labels.append(label)
         ax.plot([], [], color=COLORS["removed"], label="push" if n == 0 else None)
+    return labels
 
 
-def _draw_replans(ax: Axes, times: Sequence[float], xy: np.ndarray, dt: float) -> None:
+def _draw_replans(ax: Axes, times: Sequence[float], xy: np.ndarray, dt: float) -> list[Text]:
     """Red diamonds where the ball (at ``xy``, every ``dt`` [s]) was when the robot
-    replanned, recovered or began to wait, with the time below them (alternately lower, so
-    that close ones stay apart)."""
+    replanned, recovered or began to wait, with the time below them; returns the labels."""
+    labels = []
     for n, t in enumerate(times):
         where = xy[_step_at(t, xy, dt)]
         ax.plot(
@@ -129,26 +139,29 @@ def _draw_replans(ax: Axes, times: Sequence[float], xy: np.ndarray, dt: float) -
             zorder=11,
             label="replan / recover / wait" if n == 0 else None,
         )
-        ax.annotate(
+        label = ax.annotate(
             f"{t:.1f} s",
             where,
-            xytext=(0, -8 - 8 * (n % 2)),
+            xytext=(0, -8),
             textcoords="offset points",
             ha="center",
             va="top",
             fontsize=7,
             color=COLORS["removed"],
+            path_effects=outlined(width=2.0),
             zorder=11,
         )
+        labels.append(label)
+    return labels
 
 
 def _draw_policies(
     ax: Axes, sim: Simulation, xy: np.ndarray, pol: np.ndarray
-) -> dict[str, tuple[float, ...]]:
+) -> tuple[dict[str, tuple[float, ...]], list[Text]]:
     """Each policy that was active in its colour: footprints, id at the tip and the
     stretch of the path ``xy`` it was active for (``pol``: index into the executed sequence
     per step, -1 while station keeping); planned policies that never ran in grey. Returns
-    the colour of each policy that was active, in the order they ran."""
+    the colour of each policy that was active, in the order they ran, and the ids drawn."""
     from matplotlib.collections import LineCollection
 
     sequence = list(sim.execution.sequence)
@@ -167,6 +180,7 @@ def _draw_policies(
             linewidth=0.7,
             label="planned, not run",
         )
+    labels = []
     for pid in [*unused, *ran]:
         domain = sim.plan.domain(pid)
         tint = colour.get(pid, _HOLDING)
@@ -174,7 +188,7 @@ def _draw_policies(
             draw_footprints(
                 ax, [domain], color=tint, inner_alpha=0.18, outer_style="-", linewidth=0.7
             )
-        ax.annotate(
+        label = ax.annotate(
             literal(pid),
             domain.goal_position,
             xytext=(0, 6),
@@ -187,6 +201,7 @@ def _draw_policies(
             path_effects=outlined(width=2.0),
             zorder=12,
         )
+        labels.append(label)
     segments = np.stack([xy[:-1], xy[1:]], axis=1)
     ax.add_collection(
         LineCollection(
@@ -196,7 +211,7 @@ def _draw_policies(
             zorder=8,
         )
     )
-    return colour
+    return colour, labels
 
 
 _ENTRY_HEIGHT = 0.19
@@ -246,10 +261,11 @@ def _draw_moving(
     robot_radius: float,
     snapshots: Sequence[float],
     closest: tuple[int, float],
-) -> None:
+) -> list[Text]:
     """A moving obstacle over a run whose ball positions ``xy`` (n, 2) were at times ``t``
     (n,): its track, outlines at the times ``snapshots`` [s] and where it came closest to
-    the robot (``closest``: the step and the gap, :func:`_closest`)."""
+    the robot (``closest``: the step and the gap, :func:`_closest`); returns the time
+    labels."""
     import shapely
     from matplotlib.patches import Circle, Polygon
 
@@ -257,12 +273,13 @@ def _draw_moving(
     start = np.asarray(obstacle.shape.centroid.coords[0])
     track = start + obstacle.offset(np.array([0.0, t[-1]]))
     ax.plot(track[:, 0], track[:, 1], ":", color=color, linewidth=1.0, zorder=3)
+    labels = []
     for when in snapshots:
         outline = np.asarray(obstacle.shape_at(when).exterior.coords)
         ax.add_patch(
             Polygon(outline, closed=True, fill=False, edgecolor=color, linewidth=0.7, zorder=3)
         )
-        ax.annotate(
+        label = ax.annotate(
             f"{when:.1f} s",
             (outline[:, 0].max(), start[1] + obstacle.offset(when)[1]),
             xytext=(3, 0),
@@ -273,6 +290,7 @@ def _draw_moving(
             color=color,
             zorder=4,
         )
+        labels.append(label)
     k, gap = closest
     outline = np.asarray(obstacle.shape_at(t[k]).exterior.coords)
     ax.add_patch(
@@ -294,3 +312,4 @@ def _draw_moving(
     gap_line = shapely.shortest_line(shapely.Point(xy[k]), obstacle.shape_at(t[k]))
     line = np.asarray(gap_line.coords)
     ax.plot(line[:, 0], line[:, 1], "--", color="black", linewidth=0.7, zorder=9)
+    return labels

@@ -8,8 +8,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ballbotnav.geometry.domains import Domain
-from ballbotnav.viz.canvas import COLORS, fit_legends, legend_beside, new_axes
-from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view
+from ballbotnav.viz.canvas import (
+    COLORS,
+    fit_legends,
+    legend_beside,
+    literal,
+    new_axes,
+    place_labels,
+)
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, map_view, markers
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -67,12 +74,17 @@ def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
     _draw_roadmap(ax, placement)
     domains = [Domain.from_policy(p) for p in placement.policies]
     draw_footprints(ax, domains, color=COLORS["domain"], zorder=3, label="placed domains")
+    labels = []
     for d in domains:
         x, y = d.goal_position
         marker = "s" if d.kind == "stop" else "o"
         ax.plot(x, y, marker, ms=3, color=COLORS["path"], zorder=5)
-        ax.annotate(d.id, (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points")
-    draw_map(ax, world, robot_radius=placement.space.radius, view=view)
+        labels.append(
+            ax.annotate(
+                literal(d.id), (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points"
+            )
+        )
+    labels = draw_map(ax, world, robot_radius=placement.space.radius, view=view) + labels
     r = placement.report
     ax.set_title(
         f"{world.name}: {r.count} policies placed ({r.stops} stop), route {r.route_length:.1f} m,"
@@ -81,4 +93,5 @@ def plot_placement(placement: Placement, *, ax: Axes | None = None) -> Figure:
     )
     legend_beside(ax)
     fit_legends(ax, view)
+    place_labels(ax, labels, avoid=markers(world))
     return ax.figure

@@ -16,12 +16,14 @@ from ballbotnav.viz.canvas import (
     literal,
     new_axes,
     outlined,
+    place_labels,
 )
-from ballbotnav.viz.map_layers import draw_footprints, draw_map, draw_tips, map_view
+from ballbotnav.viz.map_layers import draw_footprints, draw_map, draw_tips, map_view, markers
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.text import Text
 
     from ballbotnav.planning.plan import Plan
 
@@ -39,14 +41,15 @@ def plot_plan(plan: Plan, *, ax: Axes | None = None) -> Figure:
     """
     view = map_view(plan.map)
     ax = new_axes(ax, bounds=view, extra_width=LEGEND_WIDTH)
-    draw_map(ax, plan.map, robot_radius=plan.robot_radius, view=view)
+    labels = draw_map(ax, plan.map, robot_radius=plan.robot_radius, view=view)
     _draw_plan_domains(ax, plan)
-    _draw_route(ax, plan)
+    labels += _draw_route(ax, plan)
     if len(plan.domains) <= LABELS_UP_TO:
-        _label_off_path(ax, plan)
+        labels += _label_off_path(ax, plan)
     legend_beside(ax)
     ax.set_title(literal(f"{plan.map.name}: {_plan_summary(plan)}"), fontsize=10)
     fit_legends(ax, view)
+    place_labels(ax, labels, avoid=markers(plan.map))
     return ax.figure
 
 
@@ -80,15 +83,15 @@ def _draw_plan_domains(ax: Axes, plan: Plan) -> None:
     draw_tips(ax, sequence, COLORS["path"], zorder=7)
 
 
-def _draw_route(ax: Axes, plan: Plan) -> None:
+def _draw_route(ax: Axes, plan: Plan) -> list[Text]:
     """The planned sequence as a line from the start through its goals, each goal numbered
-    in execution order and named."""
+    in execution order and named; returns the labels."""
     sequence = list(plan.sequence)
     if not sequence:
-        return
+        return []
     route = np.array([plan.map.start_position] + [d.goal_position for d in sequence])
     ax.plot(route[:, 0], route[:, 1], "-", color=COLORS["path"], linewidth=1.5, alpha=0.8, zorder=8)
-    for k, d in enumerate(sequence, start=1):
+    return [
         ax.annotate(
             literal(f"{k} {d.id}"),
             d.goal_position,
@@ -100,22 +103,27 @@ def _draw_route(ax: Axes, plan: Plan) -> None:
             path_effects=outlined(width=2.0),
             zorder=10,
         )
+        for k, d in enumerate(sequence, start=1)
+    ]
 
 
-def _label_off_path(ax: Axes, plan: Plan) -> None:
-    """The ids of the domains off the planned path beside their goals (removed ones red)."""
+def _label_off_path(ax: Axes, plan: Plan) -> list[Text]:
+    """The ids of the domains off the planned path beside their goals (removed ones red);
+    returns the labels."""
     on_path, removed = set(plan.path), set(plan.removed)
-    for d in plan.domains:
-        if d.id not in on_path:
-            ax.annotate(
-                literal(d.id),
-                d.goal_position,
-                xytext=(4, -10),
-                textcoords="offset points",
-                fontsize=7,
-                color=COLORS["removed"] if d.id in removed else "#555555",
-                zorder=10,
-            )
+    return [
+        ax.annotate(
+            literal(d.id),
+            d.goal_position,
+            xytext=(4, -10),
+            textcoords="offset points",
+            fontsize=7,
+            color=COLORS["removed"] if d.id in removed else "#555555",
+            zorder=10,
+        )
+        for d in plan.domains
+        if d.id not in on_path
+    ]
 
 
 def _plan_summary(plan: Plan) -> str:

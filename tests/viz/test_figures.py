@@ -247,3 +247,92 @@ def test_a_moving_obstacle_is_on_the_plot_where_it_starts(entering) -> None:
     xy = paths_figure.run_signals(sim)["ext"][:, :2]
     k = int(np.argmin(cart.distance(xy, t)))
     assert _inside(ax, cart.shape_at(t[k]).bounds)
+
+
+CLUTTER = """\
+name: clutter
+bounds: [-1, 0, 11, 6]
+start: {position: [1, 3]}
+goal: {position: [8, 3]}
+obstacles:
+  - {id: roomB, circle: {center: [5, 5.0], radius: 0.04}}
+  - {id: pillarB1, circle: {center: [5, 5.1], radius: 0.04}}
+  - {id: all, circle: {center: [5.02, 5.2], radius: 0.04}}
+  - {id: crate, polygon: [[3, 0.4], [3.6, 0.4], [3.6, 0.9], [3, 0.9]]}
+  - {id: box2, polygon: [[3.1, 0.95], [3.7, 0.95], [3.7, 1.3], [3.1, 1.3]]}
+  - {id: cart, circle: {center: [9.6, -1.5], radius: 0.3}, velocity: [0, 0.3]}
+"""
+CLUTTER_POLICIES = """\
+defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0, speed: 0.3,
+           goal_set: [0.05, 0.05]}
+policies:
+  - {id: F1, type: flow, goal: [2.2, 3], heading: 0}
+  - {id: F2, type: flow, goal: [3.7, 3], heading: 0}
+  - {id: F3, type: flow, goal: [5.2, 3], heading: 0}
+  - {id: F4, type: flow, goal: [6.7, 3], heading: 0}
+  - {id: S, type: stop, goal: [8, 3], heading: 0, cone_length: 0.5,
+     ellipsoid: [1.1, 0.5, 1.5, 1.0]}
+"""
+
+
+@pytest.fixture(scope="module")
+def cluttered(tmp_path_factory: pytest.TempPathFactory):
+    """A map made to crowd labels: three posts 10 cm apart (their ids drawn beside them, on
+    top of one another: 'roomBpillarB1all'), two blocks touching, a cart entering the map,
+    and three pushes 0.1 s apart at one spot, which the robot recovers from there."""
+    from ballbotnav.execution.disturbances import Disturbances, Push
+    from ballbotnav.execution.simulation import simulate
+
+    folder = tmp_path_factory.mktemp("clutter")
+    (folder / "clutter.yaml").write_text(CLUTTER)
+    (folder / "clutter-policies.yaml").write_text(CLUTTER_POLICIES)
+    scenario = load_scenario(folder / "clutter.yaml", folder / "clutter-policies.yaml")
+    pushes = tuple(Push(t, 40.0, 0.0, 0.5) for t in (4.0, 4.1, 4.2))
+    sim = simulate(scenario, disturbances=Disturbances(pushes=pushes))
+    assert sim.outcome == "reached"
+    events = [e.t for e in sim.execution.events[0] if e.kind in ("recover", "replan")]
+    assert len(events) >= 3
+    return sim
+
+
+def _worst_overlap(figure) -> tuple[float, str, str]:
+    """The largest area [px^2] two drawn labels of the map share, and which."""
+    figure.canvas.draw()
+    ax = figure.axes[0]
+    renderer = figure.canvas.get_renderer()
+    texts = [t for t in ax.texts if t.get_visible() and t.get_text()]
+    boxes = [t.get_window_extent(renderer) for t in texts]
+    worst = (0.0, "", "")
+    for i, a in enumerate(boxes):
+        for j in range(i):
+            b = boxes[j]
+            w = min(a.x1, b.x1) - max(a.x0, b.x0)
+            h = min(a.y1, b.y1) - max(a.y0, b.y0)
+            if w > 0 and h > 0 and w * h > worst[0]:
+                worst = (w * h, texts[i].get_text(), texts[j].get_text())
+    return worst
+
+
+def test_labels_do_not_overlap_on_a_crowded_map(cluttered) -> None:
+    """Obstacle ids, policy ids, push, recovery and replan times: every label is read."""
+    from ballbotnav.placement.placer import place
+    from ballbotnav.viz.animation import _Scene
+    from ballbotnav.viz.placement import plot_placement
+
+    sim = cluttered
+    figures = {
+        "plan": plan_figure.plot_plan(sim.plan),
+        "paths": paths_figure.plot_paths(sim),
+        "placement": plot_placement(place(sim.scenario.map, verify=0)),
+        "animation": _Scene(sim).figure,
+    }
+    for name, figure in figures.items():
+        area, a, b = _worst_overlap(figure)
+        assert area < 1.0, f"{name}: {a!r} and {b!r} share {area:.0f} px^2"
+    # Each label stays near what it names: within a few label heights.
+    ax = figures["paths"].axes[0]
+    post = next(t for t in ax.texts if t.get_text() == "all")
+    box = post.get_window_extent()
+    anchor = ax.transData.transform((5.06, 5.2))
+    assert abs((box.y0 + box.y1) / 2 - anchor[1]) < 5 * box.height
+    assert box.x0 - 5 * box.height < anchor[0] < box.x1 + 5 * box.height
