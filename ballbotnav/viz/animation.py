@@ -1,9 +1,10 @@
 """An animation of a simulated run, seen from above (``ballbotnav simulate --animate``).
 
-The map and the planned domains are drawn once; each frame then draws over them the active
-policy's domain (highlighted), the ball's trail, the robot's disc with an arrow for its lean,
-the moving obstacles where they are and the pushes while they act, with the time, the
-active policy and the playback speed in the title. The run is played faster than real time
+The map and the planned domains are drawn once, with a key beside the map; each frame then
+draws over them the active policy's domain (highlighted), the ball's trail, the robot's disc
+with an arrow for its lean, the moving obstacles where they are, the pushes while they act
+and the goal (above the robot that reaches it), with the time, the active policy and the
+playback speed in the title. The run is played faster than real time
 so that the animation lasts at most :data:`MAX_SECONDS`. Frames become a GIF (Pillow, which
 matplotlib installs), and also an MP4 when ``ffmpeg`` is on the PATH; both byte-identical for
 identical runs.
@@ -46,6 +47,8 @@ _PUSH_SHOWN = 1.0
 """A push stays drawn at least this long [s of simulated time], to be seen at speed."""
 _LEAN_ARROW = 3.0
 """The lean arrow is this many robot radii long at the lean limit."""
+_KEY_WIDTH = 2.3
+"""Inches beside the map for the key."""
 
 
 @dataclass(frozen=True)
@@ -111,7 +114,12 @@ class _Scene:
         self.active_inner.set(facecolor=COLORS["path"], alpha=0.3, edgecolor="none")
         self.trail = Line2D([], [], color=COLORS["path"], linewidth=1.8, animated=True, zorder=8)
         self.disc = Circle((0, 0), radius, animated=True, zorder=9)
-        self.disc.set(facecolor=COLORS["goal"], edgecolor="black", alpha=0.8)
+        self.disc.set(facecolor=COLORS["robot"], edgecolor="black", alpha=0.8)
+        # The goal once more, above the robot: at the end the robot stands on it.
+        (self.goal,) = ax.plot(
+            *world.goal_position, "*", color=COLORS["goal"], markersize=15,
+            markeredgecolor="black", animated=True, zorder=12,
+        )  # fmt: skip
         self.lean = FancyArrowPatch((0, 0), (0, 0), arrowstyle="-|>", mutation_scale=10)
         self.lean.set(color="black", linewidth=1.5, animated=True, zorder=10)
         self.moving = [
@@ -130,6 +138,7 @@ class _Scene:
         for artist in [self.lean, *self.pushes]:
             ax.add_patch(artist)
         self.title = ax.set_title(" ", fontsize=10, animated=True)
+        self._key(ax, bool(sim.pushes))
         place_labels(ax, labels, avoid=markers(world))
         self.figure.canvas.draw()
         self.background = self.figure.canvas.copy_from_bbox(self.figure.bbox)
@@ -140,6 +149,37 @@ class _Scene:
             ]
             for pid in dict.fromkeys(self.ids)
         }
+
+    def _key(self, ax: Axes, pushed: bool) -> None:
+        """The key beside the map: what the colours and markers of the frames mean."""
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Patch
+
+        handles, labels = ax.get_legend_handles_labels()  # start, goal, moving at t = 0
+        limit = math.degrees(self.sim.robot.lean_limit)
+        lean = f"lean ({_LEAN_ARROW:g} radii at the {limit:g}° limit)"
+        entries = [
+            (Line2D([], [], marker="o", linestyle="", markersize=9, color=COLORS["robot"],
+                    markeredgecolor="black"), "robot"),
+            (Line2D([], [], marker=">", color="black", linewidth=1.5), lean),
+            (Line2D([], [], color=COLORS["path"], linewidth=1.8), "trail"),
+            (Patch(facecolor=COLORS["path"], alpha=0.45, edgecolor=COLORS["path"]),
+             "active policy: D filled, D' outlined"),
+            (Patch(facecolor=COLORS["domain"], alpha=0.2, edgecolor=COLORS["domain"]),
+             "planned domains"),
+        ]  # fmt: skip
+        if self.moving:
+            entries.append((Patch(facecolor=COLORS["moving"], edgecolor="black"), "moving, now"))
+        if pushed:
+            entries.append((Line2D([], [], color=COLORS["removed"], linewidth=2.5), "push"))
+        self.figure.legend(
+            [*(h for h, _ in entries), *handles],
+            [*(label for _, label in entries), *labels],
+            loc="outside right upper",
+            fontsize=7,
+            numpoints=1,
+            framealpha=0.9,
+        )
 
     def frames(self, timing: Timing) -> Iterator[np.ndarray]:
         """Each frame as an RGB array, in order."""
@@ -165,6 +205,7 @@ class _Scene:
             self.disc,
             self.lean,
             *self.pushes,
+            self.goal,
             self.title,
         ]
 
@@ -200,10 +241,11 @@ class _Scene:
 
 
 def _figsize(bounds: tuple[float, float, float, float]) -> tuple[float, float]:
-    """The animation's size in inches: the map's aspect, pixel sizes even (for video)."""
+    """The animation's size in inches: the map's aspect and the key beside it, pixel sizes
+    even (for video)."""
     xmin, ymin, xmax, ymax = bounds
     scale = _SIDE / max(xmax - xmin, ymax - ymin)
-    width = (xmax - xmin) * scale + 0.9
+    width = (xmax - xmin) * scale + 0.9 + _KEY_WIDTH
     height = (ymax - ymin) * scale + 0.8
     return (2 * round(width * _DPI / 2) / _DPI, 2 * round(height * _DPI / 2) / _DPI)
 

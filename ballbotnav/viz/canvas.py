@@ -53,6 +53,7 @@ COLORS = {
     "goal": "#ff7f0e",
     "edge": "#9a9a9a",
     "moving": "#9467bd",
+    "robot": "#e377c2",
 }
 """The palette shared by every figure."""
 

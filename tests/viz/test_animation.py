@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from matplotlib.colors import to_rgb
 from PIL import Image
 
 from ballbotnav.cli import cli
@@ -80,8 +81,10 @@ def test_the_gif_lasts_under_20_s_is_small_and_reproducible(pushed_run) -> None:
     assert gif.info["duration"] == 1000 / FPS and gif.info["loop"] == 0
     assert gif.n_frames * gif.info["duration"] / 1000 < 20
     assert len(first["run.gif"]) < 10 * 2**20
-    w, h = gif.size
-    assert w / h == pytest.approx(12.9 / 8.8, rel=0.05)  # the room's aspect, with its labels
+    scene = animation._Scene(pushed_run)
+    assert gif.size == scene.figure.canvas.get_width_height()
+    box = scene.ax.get_window_extent()
+    assert box.width / box.height == pytest.approx(12.48 / 8.48, rel=0.02)  # the room's view
     gif.seek(0)
     start = np.asarray(gif.convert("RGB"))
     gif.seek(gif.n_frames - 1)
@@ -142,3 +145,34 @@ def test_a_failing_animation_leaves_no_partial_output(
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert (out / "summary.json").read_text() == "previous run\n"
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
+
+
+@pytest.mark.slow
+def test_the_animation_has_a_key_of_what_it_draws(pushed_run) -> None:
+    """The GIF said nothing of what its colours and markers mean."""
+    scene = animation._Scene(pushed_run)
+    (key,) = scene.figure.legends
+    labels = [t.get_text() for t in key.get_texts()]
+    for entry in ("robot", "lean", "trail", "active policy", "planned", "push", "start", "goal"):
+        assert any(entry in label for label in labels), (entry, labels)
+    box, frame = key.get_window_extent(), scene.ax.get_window_extent()
+    assert box.x0 >= frame.x1  # beside the map, hiding none of it
+    width, height = scene.figure.canvas.get_width_height()
+    assert width % 2 == 0 and height % 2 == 0  # a video's frame
+
+
+@pytest.mark.slow
+def test_the_goal_stays_visible_under_the_robot_at_the_end(pushed_run) -> None:
+    """At the end the robot stands on the goal: the goal's star is drawn above its disc."""
+    sim = pushed_run
+    assert sim.outcome == "reached"
+    scene = animation._Scene(sim)
+    timing = frame_timing(float(sim.execution.end_time[0]))
+    *_, last = scene.frames(timing)
+    x, y = scene.ax.transData.transform(sim.scenario.map.goal_position)
+    height = last.shape[0]
+    pixel = last[round(height - y), round(x)] / 255
+
+    assert np.allclose(pixel, to_rgb(animation.COLORS["goal"]), atol=0.06), pixel
+    disc = scene.disc.get_facecolor()[:3]
+    assert not np.allclose(disc, to_rgb(animation.COLORS["goal"]), atol=0.1)  # told apart
