@@ -1,11 +1,12 @@
 """A control policy's parameters as a policy-placement file gives them, defaults merged in:
-what :meth:`~ballbotnav.geometry.domains.Domain.from_policy` builds a domain from."""
+what :meth:`~ballbotnav.geometry.domains.Domain.from_policy` builds a domain from; and the
+defaults a policy takes when its file gives none (:data:`POLICY_DEFAULTS`)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["PolicySpec"]
+__all__ = ["POLICY_DEFAULTS", "PolicyDefaults", "PolicySpec"]
 
 
 @dataclass(frozen=True)
@@ -41,3 +42,26 @@ class PolicySpec:
     cone_length: float
     outer_scale: float
     goal_set: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class PolicyDefaults:
+    """The domain parameters a policy takes when neither it nor its file's ``defaults``
+    give them: what policy files are read with (:mod:`ballbotnav.io.policies`) and the
+    measured paper shape that placement scales (:mod:`ballbotnav.placement.shapes`).
+
+    Attributes
+    ----------
+    outer_scale : float
+        D' is D scaled by this about its reference point (below 1.75 tracking errors near
+        the tip often leave D').
+    goal_set : tuple of float
+        ``(eps_p, eps_v)`` [m, m/s]: with 5 cm a flow run can miss G altogether.
+    """
+
+    outer_scale: float = 1.75
+    goal_set: tuple[float, float] = (0.08, 0.08)
+
+
+POLICY_DEFAULTS = PolicyDefaults()
+"""The one set of built-in policy defaults."""

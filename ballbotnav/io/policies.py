@@ -11,17 +11,15 @@ by ``ballbotnav place`` names the map it was placed for (``map``), which
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from typing import Any
 
 from ballbotnav.errors import InputError, Problem
-from ballbotnav.geometry.policy_spec import PolicySpec
+from ballbotnav.geometry.policy_spec import POLICY_DEFAULTS, PolicySpec
 from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
 
-__all__ = ["BUILTIN_DEFAULTS", "load_policies", "policies_from_document", "read_policies_document"]
-
-BUILTIN_DEFAULTS: dict[str, Any] = {"outer_scale": 1.75, "goal_set": (0.08, 0.08)}
-"""Defaults that apply when neither the policy nor the file's ``defaults`` give the field."""
+__all__ = ["load_policies", "policies_from_document", "read_policies_document"]
 
 _REQUIRED = ("ellipsoid", "cone_length")
 
@@ -101,8 +99,9 @@ def _policies(doc: Any, source: str) -> tuple[PolicySpec, ...]:
     if blocked("policies", inner=False):
         raise InputError(problems)
     given = {} if blocked("defaults", inner=False) else doc.get("defaults", {})
+    # The built-in defaults apply when neither the policy nor the file's defaults give one.
     defaults = {
-        **BUILTIN_DEFAULTS,
+        **dataclasses.asdict(POLICY_DEFAULTS),
         **{k: v for k, v in given.items() if not blocked(f"defaults.{k}")},
     }
     converted = {k: _converted(k, v) for k, v in defaults.items() if k != "speed"}

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ballbotnav.geometry.policy_spec import PolicySpec
+from ballbotnav.geometry.policy_spec import POLICY_DEFAULTS, PolicySpec
 
 __all__ = ["LEVELS", "ROLES", "Shape", "shape", "spec"]
 
@@ -29,8 +29,10 @@ one that leaves from rest, which must hold a state a whole exit
 speed below its goal velocity (from the start state itself, 0.5 as measured; after a stop,
 from its whole goal set, 0.6); and a stop policy, which must brake from the exit speed."""
 
-_PAPER = {"cone_length": 1.0, "a_u": 0.6, "a_v": 0.4, "a_dv": 0.45, "goal_set": 0.08}
-_OUTER_SCALE = 1.75
+_PAPER = {"cone_length": 1.0, "a_u": 0.6, "a_v": 0.4, "a_dv": 0.45}
+_GOAL_SET, _OUTER_SCALE = POLICY_DEFAULTS.goal_set, POLICY_DEFAULTS.outer_scale
+"""The paper shape's goal set and outer scale are the built-in defaults (the goal set's
+velocity half-width in proportion to its position half-width, scaled with the exit speed)."""
 _STOP_OUTER_SCALE = 2.0
 """A stop brakes from the exit speed while an entering lean settles: with the flow shape's
 1.75 the doorway's goal stop converged in 0.94 of leaning runs, with 2.0 (the bundled paper
@@ -67,7 +69,7 @@ def _r(value: float) -> float:
 def shape(level: int, role: str, top_speed: float) -> Shape:
     """The shape of ``level`` in ``role``, the exit speed scaled from ``top_speed`` [m/s]."""
     k = LEVELS[level]
-    eps = _r(_PAPER["goal_set"] * k)
+    eps = _r(_GOAL_SET[0] * k)
     return Shape(
         level=level,
         role=role,
@@ -80,7 +82,7 @@ def shape(level: int, role: str, top_speed: float) -> Shape:
         ),
         speed=0.0 if role == "stop" else _r(top_speed * k),
         outer_scale=_STOP_OUTER_SCALE if role == "stop" else _OUTER_SCALE,
-        goal_set=(eps, _r(eps * top_speed / 0.35)),
+        goal_set=(eps, _r(eps * (_GOAL_SET[1] / _GOAL_SET[0]) * top_speed / 0.35)),
     )
 
 

@@ -171,3 +171,33 @@ def test_a_repeated_id_is_reported_even_when_its_obstacle_has_another_problem(tm
         load_map(path)
     fields = [p.field for p in info.value.problems]
     assert "obstacles[1].id" in fields and len(fields) == 3, fields
+
+
+def test_the_builtin_policy_defaults_are_one_frozen_record_loading_and_placement_share(tmp_path):
+    """BUILTIN_DEFAULTS was a mutable module dict, and placement repeated its numbers."""
+    import dataclasses
+
+    from ballbotnav.geometry.policy_spec import POLICY_DEFAULTS
+    from ballbotnav.io import policies
+    from ballbotnav.placement.shapes import shape
+
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        POLICY_DEFAULTS.outer_scale = 3.0  # type: ignore[misc]
+    assert not hasattr(policies, "BUILTIN_DEFAULTS")
+    path = write(
+        tmp_path,
+        "p.yaml",
+        """
+        policies:
+          - {id: A, type: flow, goal: [1, 0], heading: 0, speed: 0.3, ellipsoid: [1, 1, 1, 1],
+             cone_length: 1}
+        """,
+    )
+    (spec,) = load_policies(path)
+    assert (spec.outer_scale, spec.goal_set) == (
+        POLICY_DEFAULTS.outer_scale,
+        POLICY_DEFAULTS.goal_set,
+    )
+    full = shape(0, "flow", 0.35)  # the paper shape, at full size
+    assert full.outer_scale == POLICY_DEFAULTS.outer_scale
+    assert full.goal_set == POLICY_DEFAULTS.goal_set
