@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import Enum
 
 import numpy as np
 
@@ -34,7 +35,7 @@ from ballbotnav.placement.shapes import LEVELS, Shape, shape, spec
 from ballbotnav.planning.prepares import prepares, screen_domains
 from ballbotnav.planning.roadmap import Route
 
-__all__ = ["LINK_GAUGE", "START_GAUGE", "ChainSearch", "Link", "NoChainError"]
+__all__ = ["LINK_GAUGE", "START_GAUGE", "ChainSearch", "Link", "NoChainError", "Role"]
 
 LINK_GAUGE = 0.9
 """Largest gauge, in the next inner domain, of a corner of a goal set it must hold."""
@@ -58,14 +59,25 @@ route (a successful search needs about one per policy: 1-3 per metre)."""
 _BUDGET_PER_METRE = 5.0
 
 
+class Role(Enum):
+    """What a candidate is to the chain (how it is shaped is its :class:`Shape`'s role)."""
+
+    STEP = "step"
+    """A policy on the way."""
+    GOAL = "goal"
+    """The goal's stop policy: the chain ends with it."""
+
+
 @dataclass(frozen=True, eq=False)
 class Link:
-    """One placed policy: its spec (temporary id), domain, shape and arclength [m]."""
+    """One placed policy: its spec (a temporary id, its shape's role), domain, shape,
+    arclength [m] and role in the chain."""
 
     spec: PolicySpec
     domain: Domain
     form: Shape
     s: float
+    role: Role = Role.STEP
 
     @property
     def key(self) -> tuple[str, int, int, int]:
@@ -118,7 +130,7 @@ class ChainSearch:
                     self.dead.add(chain.pop().key)
                 continue
             self.farthest = max(self.farthest, child.s)
-            if child.spec.id == "goal":
+            if child.role is Role.GOAL:
                 return [*chain, child]
             if child.key in self.dead:
                 continue
@@ -150,8 +162,11 @@ class ChainSearch:
                 low = max(low, level)
         return range(low, len(LEVELS))
 
-    def _candidate(self, form: Shape, s: float, tip: np.ndarray, heading: float, pid: str):
-        return Link(spec(pid, (float(tip[0]), float(tip[1])), heading, form), None, form, s)
+    def _candidate(
+        self, form: Shape, s: float, tip: np.ndarray, heading: float, role: Role = Role.STEP
+    ) -> Link:
+        policy = spec(form.role, (float(tip[0]), float(tip[1])), heading, form)
+        return Link(policy, None, form, s, role)
 
     def _flow_candidates(self, prev: Link | None, resting: bool) -> list[Link]:
         s0 = 0.0 if prev is None else prev.s
@@ -169,7 +184,7 @@ class ChainSearch:
                 heading = self._heading(s, h)
                 if resting:
                     heading = self._chord(prev, tip, heading)
-                out.append(self._candidate(form, s, tip, heading, "flow"))
+                out.append(self._candidate(form, s, tip, heading))
         return out
 
     def _chord(self, prev: Link | None, tip: np.ndarray, heading: float) -> float:
@@ -190,7 +205,7 @@ class ChainSearch:
                 if s > self.route.length or level not in self._levels(s, prev):
                     continue
                 tip = self.route.point(s)
-                out.append(self._candidate(form, s, tip, prev.domain.heading, "stop"))
+                out.append(self._candidate(form, s, tip, prev.domain.heading))
         return out
 
     def _goal_candidates(self, prev: Link | None) -> list[Link]:
@@ -206,7 +221,7 @@ class ChainSearch:
             if prev is not None:
                 headings.append(prev.domain.heading)
             for heading in headings:
-                out.append(self._candidate(form, end, tip, float(heading), "goal"))
+                out.append(self._candidate(form, end, tip, float(heading), Role.GOAL))
         return out
 
     def _heading(self, s: float, cone_length: float) -> float:
@@ -219,7 +234,7 @@ class ChainSearch:
         domains = [Domain.from_policy(c.spec) for c in candidates]
         screening = screen_domains(domains, self.world, self.radius + self.spare)
         kept = [
-            Link(c.spec, d, c.form, c.s)
+            Link(c.spec, d, c.form, c.s, c.role)
             for c, d, sc in zip(candidates, domains, screening, strict=True)
             if not sc.removed
         ]

@@ -271,3 +271,19 @@ def test_the_passage_width_is_wall_to_wall_not_twice_the_gap_to_the_nearest_wall
     assert door.passage_width(np.array([[6.0, 2.0], [6.0, 1.8]])) == pytest.approx(
         [1.2, 1.2], abs=0.01
     )
+
+
+def test_the_chain_ends_with_the_candidate_whose_role_is_the_goal():
+    """The search told the goal's stop policy by its temporary id "goal"; it has a role."""
+    from ballbotnav.placement.chain import ChainSearch, Role
+    from ballbotnav.placement.placer import DEFAULT_SPEED, _route
+    from ballbotnav.planning.roadmap import build_roadmap
+
+    world = bundled("doorway")
+    space = free_space(world, RADIUS)
+    route = _route(world, space, build_roadmap(space))
+    chain = ChainSearch(world, route, RADIUS, SPARE, DEFAULT_SPEED).run()
+    assert [link.role for link in chain] == [Role.STEP] * (len(chain) - 1) + [Role.GOAL]
+    goal = chain[-1]
+    assert goal.spec.kind == "stop" and goal.spec.goal == tuple(world.goal_position)
+    assert all(link.spec.id != "goal" for link in chain)  # ids are only names
