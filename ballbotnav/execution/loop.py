@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from ballbotnav.control.controllers import control_torque, record_step
 from ballbotnav.dynamics.model import push_generalized_force, rk4_into
+from ballbotnav.execution.modes import Mode, Outcome, Trigger
 from ballbotnav.geometry.domains import (
     gauge_kernel,
     in_goal_kernel,
@@ -49,10 +50,16 @@ MAX_RATE = 1.0e3
 """Largest angular rate [rad/s] of a physical state: beyond it (100 m/s for a 0.1 m ball)
 the integration has diverged."""
 
-# The values of modes.Mode, Trigger and Outcome the compiled code uses.
-_FOLLOWING, _RECOVERING, _WAITING, _DONE = 1, 2, 3, 4
-_ENTERED, _STRAYED, _SETTLED = 1, 2, 3
-_RUNNING, _REACHED, _FELL, _COLLISION, _DIVERGED = 0, 1, 3, 4, 6
+# The members of modes.Mode, Trigger and Outcome the compiled code uses, as the plain ints
+# numba freezes into it (module-level constants), taken from the enums.
+_FOLLOWING, _RECOVERING, _WAITING, _DONE = (
+    int(m) for m in (Mode.FOLLOWING, Mode.RECOVERING, Mode.WAITING, Mode.DONE)
+)
+_ENTERED, _STRAYED, _SETTLED = (int(t) for t in (Trigger.ENTERED, Trigger.STRAYED, Trigger.SETTLED))
+_RUNNING, _REACHED, _FELL, _COLLISION, _DIVERGED = (
+    int(o)
+    for o in (Outcome.RUNNING, Outcome.REACHED, Outcome.FELL, Outcome.COLLISION, Outcome.DIVERGED)
+)
 
 
 ROBOT = np.dtype(

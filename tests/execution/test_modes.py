@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from ballbotnav.execution.modes import Action, Ask, Mode, transition
+from ballbotnav.execution.modes import Action, Ask, Mode, Outcome, Trigger, transition
 
 
 def _after(mode: Mode, ask: Ask, *, path=False, blocking=False, returned=False) -> Action:
@@ -41,3 +41,30 @@ def test_a_wait_the_blocking_no_longer_explains_ends_in_station_keeping() -> Non
 def test_no_path_at_the_start_or_at_a_look_is_lost() -> None:
     assert _after(Mode.HOLDING, Ask.START) is Action.LOST
     assert _after(Mode.FOLLOWING, Ask.LOOK) is Action.LOST
+
+
+def test_the_compiled_loop_takes_its_modes_triggers_and_outcomes_from_the_enums() -> None:
+    """loop.py re-declared them as bare ints, and nothing tied them to the enums: a member
+    renumbered here would have changed its meaning in the compiled code only."""
+    import ast
+    import inspect
+
+    from ballbotnav.execution import loop
+
+    members = {m.name: m for enum in (Mode, Trigger, Outcome) for m in enum}
+    tree = ast.parse(inspect.getsource(loop))
+    mirrored = {}
+    for node in tree.body:
+        if isinstance(node, ast.Assign):
+            for target in node.targets:
+                names = target.elts if isinstance(target, ast.Tuple) else [target]
+                for name in names:
+                    if isinstance(name, ast.Name) and name.id.lstrip("_") in members:
+                        mirrored[name.id] = node.value
+    used = {"_FOLLOWING", "_RECOVERING", "_WAITING", "_DONE", "_ENTERED", "_STRAYED"}
+    used |= {"_SETTLED", "_RUNNING", "_REACHED", "_FELL", "_COLLISION", "_DIVERGED"}
+    assert used <= set(mirrored)
+    for name, value in mirrored.items():
+        assert getattr(loop, name) == members[name.lstrip("_")], name
+        literals = [n for n in ast.walk(value) if isinstance(n, ast.Constant)]
+        assert not any(isinstance(n.value, int) for n in literals), f"{name}: a bare int"
