@@ -44,12 +44,13 @@ def main() -> None:
     logging.disable(logging.WARNING)
     baseline, base_wall = run_batch(runs, seed, pushed=False)
     outcome, wall = run_batch(runs, seed)
-    counts = {k: int((outcome == k).sum()) for k in sorted(set(outcome))}
+    counts = {k.label: int((outcome == k).sum()) for k in sorted(set(outcome))}
     print(
         f"{runs} pushed runs (seed {seed}): reached {counts.get('reached', 0) / runs:.0%}, "
         f"collisions {counts.get('collision', 0)}, falls {counts.get('fell', 0)}; {counts}"
     )
-    print(f"unpushed batch: {dict(zip(*np.unique(baseline, return_counts=True), strict=False))}")
+    unpushed = {k.label: int((baseline == k).sum()) for k in sorted(set(baseline))}
+    print(f"unpushed batch: {unpushed}")
     print(f"wall {wall:.1f} s, {wall / base_wall:.2f}x the unpushed batch ({base_wall:.1f} s)")
 
 

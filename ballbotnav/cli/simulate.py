@@ -238,6 +238,7 @@ def simulate_command(
     scenario = load_scenario(map_path, policies_path, robot_path)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
+    from ballbotnav.execution.modes import Outcome
     from ballbotnav.execution.simulation import CSV_RATE, csv_every, simulate
     from ballbotnav.viz.run_outputs import write_run
 
@@ -257,17 +258,17 @@ def simulate_command(
             seed=seed,
             progress=lambda t, policy: bar.update_to(t, f"policy {policy}"),
         )
-        bar.finish(sim.outcome)
+        bar.finish(sim.outcome.label)
     with writing_to(output):
         write_run(sim, output, every=every, plots=not no_plots, animate=animate)
     if not quiet:
         _report(sim, output)
     if not sim.plan.success:
         raise sim.plan.no_plan_error()
-    if sim.outcome != "reached":
+    if sim.outcome is not Outcome.REACHED:
         from ballbotnav.errors import BallbotnavError
 
-        raise BallbotnavError(f"the robot did not reach the goal: {sim.outcome}")
+        raise BallbotnavError(f"the robot did not reach the goal: {sim.outcome.label}")
 
 
 def _scenario_paths(map_path: str | None, policies_path: str | None) -> tuple[str, str]:
@@ -329,7 +330,7 @@ def _disturbances(ctx: click.Context, scenario: Scenario, *, no_scenario: bool) 
 
 
 def _report(sim: Simulation, output: Path) -> None:
-    click.echo(f"outcome: {sim.outcome}")
+    click.echo(f"outcome: {sim.outcome.label}")
     if sim.plan.success:
         click.echo(f"planned: {' -> '.join(sim.plan.path)}")
     ex = sim.execution

@@ -35,6 +35,7 @@ from ballbotnav.control.policy import PolicyPlanner
 from ballbotnav.dynamics.model import Ballbot, upright_states
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.executor import ExecutionOptions, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.montecarlo import (
     BLOCK_SIZE,
     Block,
@@ -167,12 +168,12 @@ def _counts(
     bot: Ballbot, domain: Domain, states: NDArray[np.float64], **kwargs: Any
 ) -> BlockResult:
     run = execute(bot, [domain], states, **kwargs)
-    reached = run.outcome == "reached"
+    reached = run.outcome == Outcome.REACHED
     return BlockResult(
         count=len(states),
         converged=int(reached.sum()),
-        left_outer=int((run.outcome == "lost").sum()),
-        fell=int(np.isin(run.outcome, ("fell", "diverged")).sum()),
+        left_outer=int((run.outcome == Outcome.LOST).sum()),
+        fell=int(((run.outcome == Outcome.FELL) | (run.outcome == Outcome.DIVERGED)).sum()),
         worst_time=float(run.end_time[reached].max()) if reached.any() else None,
     )
 

@@ -67,7 +67,8 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-OUTCOMES = ("reached", "timeout", "fell", "collision", "lost", "diverged", "no-plan")
+OUTCOMES = tuple(o.label for o in Outcome if o is not Outcome.RUNNING)
+"""The outcomes' names in documents (``summary.json``): ``reached`` ... ``no-plan``."""
 _PROGRESS_EVERY = 250  # steps between progress reports
 _CHUNK = 512  # steps of sensor noise drawn at once (and most steps per compiled call)
 _TRACK_SAMPLES = 16  # points of a planned stop checked against moving obstacles
@@ -120,7 +121,8 @@ class ExecutionOptions:
 class Execution:
     """The result of running a batch of robots (B of them) through a policy sequence.
 
-    ``outcome`` (B,) strings from :data:`OUTCOMES`; ``end_time`` (B,) [s], a whole number of
+    ``outcome`` (B,) each robot's :class:`~ballbotnav.execution.modes.Outcome` (an object
+    array: ``outcome == Outcome.REACHED`` is a mask); ``end_time`` (B,) [s], a whole number of
     control steps; ``final_state`` (B, 8) each robot's whole joint state ``[q, qd]`` at the
     end (``q = [theta_x, theta_y, phi_x, phi_y]``; the ball's ``(x, y, vx, vy)`` is
     :func:`~ballbotnav.dynamics.model.external_state` of it, as
@@ -639,7 +641,7 @@ class _Run:
         rob = self.rob
         result = Execution(
             sequence=self.ids,
-            outcome=np.array([Outcome(o).label for o in rob.outcome]),
+            outcome=np.array([Outcome(o) for o in rob.outcome], dtype=object),
             end_time=rob.end_time.copy(),
             final_state=rob.y.copy(),
             executed=self.executed,

@@ -50,7 +50,9 @@ class Trigger(IntEnum):
 
 
 class Outcome(IntEnum):
-    """How a robot's run ended (``RUNNING`` until it has); names as in ``summary.json``."""
+    """How a robot's run ended (``RUNNING`` until it has; ``NO_PLAN`` for a simulation that
+    found no plan to run). Its :attr:`label` is its name in ``summary.json`` and on the
+    command line, what ``str`` and formatting give."""
 
     RUNNING = 0
     REACHED = 1
@@ -59,11 +61,18 @@ class Outcome(IntEnum):
     COLLISION = 4
     LOST = 5
     DIVERGED = 6
+    NO_PLAN = 7
 
     @property
     def label(self) -> str:
-        """The outcome's name in results and ``summary.json``."""
-        return self.name.lower()
+        """The outcome's name in documents: ``reached``, ..., ``no-plan``."""
+        return self.name.lower().replace("_", "-")
+
+    def __str__(self) -> str:
+        return self.label
+
+    def __format__(self, spec: str) -> str:
+        return format(self.label, spec)
 
 
 class Ask(Enum):

@@ -20,6 +20,7 @@ from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise, perturb_robot
 from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.planning.plan import Plan, plan_navigation
@@ -97,10 +98,11 @@ class Simulation:
     wall_time: float = 0.0
 
     @property
-    def outcome(self) -> str:
-        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost``, ``diverged`` or
-        ``no-plan``."""
-        return "no-plan" if self.execution is None else str(self.execution.outcome[0])
+    def outcome(self) -> Outcome:
+        """How the run ended: :class:`~ballbotnav.execution.modes.Outcome` ``REACHED``,
+        ``TIMEOUT``, ``FELL``, ``COLLISION``, ``LOST``, ``DIVERGED``, or ``NO_PLAN`` (its
+        ``label`` is ``summary.json``'s ``outcome``)."""
+        return Outcome.NO_PLAN if self.execution is None else self.execution.outcome[0]
 
     @property
     def robot(self) -> RobotParams:
@@ -233,7 +235,7 @@ def simulate(
             f"it lies between two control steps ({push.duration:g} s, shorter than the "
             f"{robot.control_dt:g} s step)"
             if push.t < end
-            else f"the run ended at {end:g} s ({sim.outcome})"
+            else f"the run ended at {end:g} s ({sim.outcome.label})"
         )
         log.warning("the push at %g s was not applied: %s", push.t, why)
     return sim
@@ -315,8 +317,8 @@ def summary_document(
     base: dict[str, Any] = {
         "map": sim.scenario.map_path if map_path is None else map_path,
         "policies": sim.scenario.policies_path if policies_path is None else policies_path,
-        "outcome": sim.outcome,
-        "reached_goal": sim.outcome == "reached",
+        "outcome": sim.outcome.label,
+        "reached_goal": sim.outcome is Outcome.REACHED,
         "planned_path": list(sim.plan.path),
     }
     if ex is None:
@@ -331,7 +333,7 @@ def summary_document(
         }
     else:
         rest = {
-            "time_to_goal": float(ex.end_time[0]) if sim.outcome == "reached" else None,
+            "time_to_goal": float(ex.end_time[0]) if sim.outcome is Outcome.REACHED else None,
             "executed": ex.executed[0],
             "switches": [s.to_document() for s in ex.switches[0]],
             "duration": float(ex.end_time[0]),

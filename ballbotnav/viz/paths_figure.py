@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.viz.canvas import (
     COLORS,
     LEGEND_WIDTH,
@@ -85,8 +86,8 @@ def plot_paths(sim: Simulation, *, ax: Axes | None = None) -> Figure:
     events = _draw_replans(ax, replans, xy, dt)
     legend_beside(ax, loc="outside right lower")
     _policy_key(ax, colour, holding=bool((pol < 0).any()))
-    summary = sim.outcome
-    if sim.outcome == "reached":
+    summary = sim.outcome.label
+    if sim.outcome is Outcome.REACHED:
         summary += f" in {sim.execution.end_time[0]:.1f} s"
     ran = sim.execution.executed[0]
     count = f"{len(set(ran))} policies" + (

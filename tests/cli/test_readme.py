@@ -48,7 +48,7 @@ def test_conventions_has_the_library_example_and_the_common_path() -> None:
 def test_the_library_example_runs_from_another_directory(tmp_path: Path) -> None:
     example = _examples()[0]
     script = example + (
-        "\nassert sim.outcome == 'reached', sim.outcome\nprint(sim.plan.path)\n"
+        "\nassert sim.outcome.label == 'reached', sim.outcome\nprint(sim.plan.path)\n"
         "from ballbotnav.execution.events import Switch\n"
         "assert isinstance(sim.execution.switches[0][1], Switch)\n"
         "assert sim.final_state.shape == (4,) and sim.goal_error <= 0.05\n"
@@ -63,7 +63,7 @@ def test_the_library_example_runs_from_another_directory(tmp_path: Path) -> None
 def test_the_common_path_example_writes_the_outputs_of_simulate(tmp_path: Path) -> None:
     """Bare map -> place -> simulate -> the run's files, as the README shows it."""
     example = _examples()[1]
-    script = example + "\nassert sim.outcome == 'reached', sim.outcome\n"
+    script = example + "\nassert sim.outcome.label == 'reached', sim.outcome\n"
     done = _run(script, tmp_path)
     assert done.returncode == 0, done.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["doorway-out"]

@@ -14,6 +14,7 @@ from ballbotnav.cli import cli
 from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state, upright_states
 from ballbotnav.execution.convergence import check_convergence
 from ballbotnav.execution.executor import execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.files import data_path, validate
 
@@ -41,9 +42,9 @@ def test_counts_add_up_and_agree_with_the_executor(bot: Ballbot, params: RobotPa
     # The same samples through the executor directly give the same outcomes.
     states = upright_states(domain.sample(24, np.random.default_rng(7)), params.ball_radius)
     run = execute(bot, [domain], states)
-    assert (run.outcome == "reached").sum() == result.converged
-    assert (run.outcome == "lost").sum() == result.left_outer
-    reached = run.outcome == "reached"
+    assert (run.outcome == Outcome.REACHED).sum() == result.converged
+    assert (run.outcome == Outcome.LOST).sum() == result.left_outer
+    reached = run.outcome == Outcome.REACHED
     if reached.any():
         assert result.worst_time == run.end_time[reached].max()
         final = external_state(run.final_state[reached], params.ball_radius)

@@ -13,6 +13,7 @@ from click.testing import CliRunner
 from ballbotnav.cli import cli
 from ballbotnav.dynamics.model import RobotParams, external_state, upright_states
 from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.simulation import execute_plan
 from ballbotnav.io.files import data_path, validate
 from ballbotnav.io.scenario import load_scenario
@@ -29,7 +30,7 @@ def test_paper_scenario_survives_a_20_newton_push_in_each_of_8_directions() -> N
     angles = np.arange(8) * math.pi / 4
     pushes = [[Push(mid, 20 * math.cos(a), 20 * math.sin(a), 0.5)] for a in angles] + [[]]
     run = execute_plan(scenario, plan, starts, pushes=pushes, record=True)
-    assert list(run.outcome) == ["reached"] * 9
+    assert list(run.outcome) == [Outcome.REACHED] * 9
     # The pushes really moved the robots: half a second later each is displaced along its
     # push relative to the unpushed robot (the last one).
     k = round((mid + 0.5) / scenario.robot.control_dt)
@@ -156,7 +157,7 @@ def test_random_pushes_fall_inside_the_run() -> None:
 
     scenario = load_scenario(*bundled_scenario("paper").paths)
     sim = simulate(scenario, disturbances=Disturbances(random_pushes=6), seed=4)
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     horizon = push_horizon(sim.plan, 300.0)
     end = float(sim.execution.end_time[0])
     assert 0.5 * end < horizon < end

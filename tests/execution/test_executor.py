@@ -10,6 +10,7 @@ import shapely
 
 from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state
 from ballbotnav.execution.executor import ExecutionOptions, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.world import MapTarget
 
@@ -24,7 +25,7 @@ def test_flow_chain_runs_through_without_stopping_and_stops_at_the_end(
     goal = seq[-1].goal_position
     u = goal / np.linalg.norm(goal)
     result = execute(bot, seq, start_at(tuple(-0.2 * u)), target=MapTarget(goal, 0.05), record=True)
-    assert result.outcome[0] == "reached"
+    assert result.outcome[0] == Outcome.REACHED
     assert result.executed[0] == [d.id for d in seq]
     ext = external_state(result.log.y[0], params.ball_radius)
     for t, before, after in result.switches[0][1:]:
@@ -63,7 +64,9 @@ def test_a_start_outside_every_domain_is_lost_at_once(
     bot: Ballbot, chain: Callable[..., list[Domain]], start_at: Callable[..., np.ndarray]
 ) -> None:
     result = execute(bot, chain(), start_at((0.0, 3.0)))
-    assert result.outcome[0] == "lost" and result.end_time[0] == 0.0 and result.executed[0] == []
+    assert (
+        result.outcome[0] == Outcome.LOST and result.end_time[0] == 0.0 and result.executed[0] == []
+    )
 
 
 def test_batch_execution_equals_single_runs(
@@ -78,7 +81,7 @@ def test_batch_execution_equals_single_runs(
         assert one.outcome[0] == batch.outcome[i]
         assert one.executed[0] == batch.executed[i]
         np.testing.assert_allclose(one.final_state[0], batch.final_state[i], atol=1e-9)
-    assert list(batch.outcome) == ["reached", "reached", "lost"]
+    assert list(batch.outcome) == [Outcome.REACHED, Outcome.REACHED, Outcome.LOST]
 
 
 def test_an_obstacle_on_the_route_is_a_collision(
@@ -90,7 +93,7 @@ def test_an_obstacle_on_the_route_is_a_collision(
     seq = chain()
     block = shapely.Point(3.0, 0.0).buffer(0.3)
     result = execute(bot, seq, start_at((-0.2, 0.0)), obstacles=[block], robot_radius=0.185)
-    assert result.outcome[0] == "collision"
+    assert result.outcome[0] == Outcome.COLLISION
     x = external_state(result.final_state[0], params.ball_radius)[0]
     assert 2.4 < x < 2.6
 
@@ -103,7 +106,7 @@ def test_without_a_target_reaching_the_goal_set_ends_the_run(
 ) -> None:
     stop = chain()[-1]
     result = execute(bot, [stop], start_at((4.4, 0.1)), record=True)
-    assert result.outcome[0] == "reached"
+    assert result.outcome[0] == Outcome.REACHED
     final = external_state(result.final_state[0], params.ball_radius)
     assert stop.in_goal_set(final)
     # It ended as soon as it arrived: one step earlier it was not yet in the goal set.
@@ -115,7 +118,7 @@ def test_timeout_when_time_runs_out(
     bot: Ballbot, chain: Callable[..., list[Domain]], start_at: Callable[..., np.ndarray]
 ) -> None:
     result = execute(bot, chain(), start_at((-0.2, 0.0)), options=ExecutionOptions(duration=2.0))
-    assert result.outcome[0] == "timeout" and result.end_time[0] >= 2.0 - 1e-9
+    assert result.outcome[0] == Outcome.TIMEOUT and result.end_time[0] >= 2.0 - 1e-9
 
 
 def test_a_final_policy_that_reached_its_goal_set_is_not_lost_when_nudged_out(
@@ -140,4 +143,21 @@ def test_a_final_policy_that_reached_its_goal_set_is_not_lost_when_nudged_out(
     after = external_state(nudged.log.y[0, : nudged.steps[0]], params.ball_radius)
     left = ~stop.contains(after, outer=True) & ~stop.in_goal_set(after)
     assert left[round(first_in_goal / params.control_dt) :].any(), "the push should leave D'"
-    assert nudged.outcome[0] == "reached"
+    assert nudged.outcome[0] == Outcome.REACHED
+
+
+def test_outcomes_are_typed_their_names_only_in_documents(
+    bot: Ballbot, chain: Callable[..., list[Domain]], start_at: Callable[..., np.ndarray]
+) -> None:
+    """Outcomes left the executor as strings and were counted by comparing strings."""
+    from ballbotnav.execution.executor import OUTCOMES
+
+    batch = execute(bot, chain(), np.concatenate([start_at((0.0, 0.0)), start_at((0.0, 3.0))]))
+    assert all(type(o) is Outcome for o in batch.outcome)
+    assert list(batch.outcome) == [Outcome.REACHED, Outcome.LOST]
+    assert (batch.outcome == Outcome.REACHED).tolist() == [True, False]
+    # The names, where documents and the command line need them.
+    assert OUTCOMES == ("reached", "timeout", "fell", "collision", "lost", "diverged", "no-plan")
+    assert tuple(o.label for o in Outcome if o is not Outcome.RUNNING) == OUTCOMES
+    assert str(Outcome.NO_PLAN) == f"{Outcome.NO_PLAN}" == "no-plan"
+    assert f"{Outcome.REACHED:>9}" == "  reached"

@@ -24,6 +24,7 @@ from ballbotnav.errors import NoPlanError
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan, Wait
 from ballbotnav.execution.executor import ExecutionOptions, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import min_clearance, simulate
@@ -254,7 +255,7 @@ def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
     hit = execute(
         bot, seq, start, target=target, moving_obstacles=[disc], robot_radius=0.185, record=True
     )
-    assert hit.outcome[0] == "collision"
+    assert hit.outcome[0] == Outcome.COLLISION
     end = float(hit.end_time[0])
     where = external_state(hit.final_state[0], params.ball_radius)[:2]
     assert disc.distance(where, end) < 0.185
@@ -262,7 +263,7 @@ def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
     before = external_state(hit.log.y[0, hit.steps[0] - 1], params.ball_radius)[:2]
     assert disc.distance(before, end - params.control_dt) >= 0.185
     parked = execute(bot, seq, start, target=target, obstacles=[disc.shape], robot_radius=0.185)
-    assert parked.outcome[0] == "reached"
+    assert parked.outcome[0] == Outcome.REACHED
 
 
 # --- the scenario --------------------------------------------------------------------------
@@ -310,7 +311,7 @@ def test_without_looking_ahead_the_robot_collides() -> None:
     """The same run with the obstacle unknown to the robot (no blocking): it meets it."""
     scenario = load_scenario(MOVING_MAP, MOVING_POLICIES)
     blind = simulate(scenario, ExecutionOptions(look_ahead=None))
-    assert blind.outcome == "collision"
+    assert blind.outcome is Outcome.COLLISION
     assert blind.execution.events[0] == []
     assert min_clearance(blind, moving_only=True) < 0.01
 
@@ -324,7 +325,7 @@ def test_a_robot_does_not_wait_in_the_obstacle_s_track(params: RobotParams) -> N
     late = dataclasses.replace(m, core=shapely.Point(5.0, -6.2))
     world = dataclasses.replace(scenario.map, obstacles=(late,))
     sim = simulate(Scenario(world, scenario.policies, scenario.robot))
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     assert min_clearance(sim, moving_only=True) > 0.0
     ex = sim.execution
     wait = next(e.t for e in ex.events[0] if isinstance(e, Wait))
@@ -357,7 +358,7 @@ def test_a_robot_pushed_into_the_track_waits_off_it(params: RobotParams) -> None
     world = dataclasses.replace(scenario.map, obstacles=(late,))
     push = Disturbances(pushes=(Push(13.0, 0.0, -100.0, 0.5),))
     sim = simulate(Scenario(world, scenario.policies, scenario.robot), disturbances=push)
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     assert min_clearance(sim, moving_only=True) > 0.1
     kinds = [e.kind for e in sim.execution.events[0]]
     assert kinds.index("recover") < kinds.index("wait") < kinds.index("replan")
@@ -398,11 +399,11 @@ def test_the_reroute_scenario_takes_the_other_route() -> None:
     )
     sim = simulate(scenario)
     assert sim.plan.path[0] == "U1" and sim.plan.path[-1] == "GU"
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     replans = [e.path for e in sim.execution.events[0] if isinstance(e, Replan)]
     assert replans and replans[0][-1] == "GL"
     assert sim.execution.executed[0][-1] == "GL"
     assert not {"U4", "U5", "U6", "U7", "U8"} & set(sim.execution.executed[0])
     assert min_clearance(sim, moving_only=True) > 1.0
     blind = simulate(scenario, ExecutionOptions(look_ahead=None))
-    assert blind.outcome == "collision"
+    assert blind.outcome is Outcome.COLLISION

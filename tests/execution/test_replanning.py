@@ -12,6 +12,7 @@ import pytest
 from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.executor import execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.simulation import execute_plan, simulate
 from ballbotnav.geometry.domains import Domain
@@ -73,7 +74,7 @@ def test_a_push_that_throws_the_robot_off_its_path_is_recovered() -> None:
     domain again and still reaches the goal."""
     start = upright_states(SCENARIO.map.start_state, R)
     run = execute_plan(SCENARIO, PLAN, start, pushes=[[Push(20.0, 60.0, 0.0, 0.5)]])
-    assert run.outcome[0] == "reached"
+    assert run.outcome[0] == Outcome.REACHED
     kinds = [e.kind for e in run.events[0]]
     assert "recover" in kinds
     final = external_state(run.final_state[0], R)
@@ -114,21 +115,21 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
     # push) where no domain contains it at rest.
     push = [[Push(0.5, 0.0, 30.0, 3.0)]]
     run = execute(bot, [small], start, pushes=push, replanner=OnlyThisDomain())
-    assert run.outcome[0] == "lost"
+    assert run.outcome[0] == Outcome.LOST
     kinds = [e.kind for e in run.events[0]]
     assert "recover" in kinds and kinds[-1] == "recover"
     assert run.end_time[0] > run.events[0][-1].t + 0.5
     final = external_state(run.final_state[0], R)
     assert np.linalg.norm(final[2:]) < 0.02 and not small.contains(final)
     plain = execute(bot, [small], start, pushes=push)
-    assert plain.outcome[0] == "lost" and plain.end_time[0] < run.events[0][0].t + 0.1
+    assert plain.outcome[0] == Outcome.LOST and plain.end_time[0] < run.events[0][0].t + 0.1
     assert plain.events[0] == []
 
 
 def test_simulate_replans_and_records_it() -> None:
     pushes = (Push(20.0, 40.0, 0.0, 0.5), Push(30.0, 0.0, 50.0, 0.5))
     sim = simulate(SCENARIO, disturbances=Disturbances(pushes=pushes))
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     events = [e.kind for e in sim.execution.events[0]]
     assert "recover" in events or "replan" in events
 
@@ -152,4 +153,4 @@ def test_ten_random_pushes_all_recovered() -> None:
     pushes = [random_pushes(1, (10.0, 40.0), (1.0, 40.0), rng) for _ in range(10)]
     start = np.repeat(upright_states(SCENARIO.map.start_state, R), 10, 0)
     run = execute_plan(SCENARIO, PLAN, start, pushes=pushes)
-    assert list(run.outcome) == ["reached"] * 10
+    assert list(run.outcome) == [Outcome.REACHED] * 10

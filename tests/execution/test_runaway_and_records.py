@@ -19,6 +19,7 @@ from ballbotnav.errors import InputError
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan
 from ballbotnav.execution.executor import ExecutionOptions, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.simulation import simulate, summary_document
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.world import MapTarget
@@ -48,7 +49,7 @@ def test_a_meaningless_model_diverges_at_a_step_with_a_physical_final_state(
     seq = chain()
     bot = Ballbot(wild)
     run = execute(bot, seq, start_at((-0.2, 0.0)), target=MapTarget(seq[-1].goal_position, 0.05))
-    assert run.outcome[0] == "diverged"
+    assert run.outcome[0] == Outcome.DIVERGED
     # It is caught at once, not after the lean has grown to 1e16 degrees.
     assert run.steps[0] < 50 and run.end_time[0] == run.steps[0] * wild.control_dt
     assert np.isfinite(run.final_state).all()
@@ -65,7 +66,7 @@ def test_the_default_robot_does_not_diverge_when_it_falls(
     start[0, 0] -= start[0, 2]
     start[0, 4] -= start[0, 6]
     run = execute(bot, [stop], start)
-    assert run.outcome[0] == "fell" and run.steps[0] < 10
+    assert run.outcome[0] == Outcome.FELL and run.steps[0] < 10
 
 
 def test_a_run_of_years_or_gigabytes_is_refused_up_front(
@@ -99,7 +100,7 @@ def test_summary_lists_only_the_pushes_applied_and_times_are_whole_steps() -> No
     late = Push(1000.0, 20.0, 0.0, 0.5)
     sim = simulate(SCENARIO, disturbances=Disturbances(pushes=(Push(5.0, 20.0, 0.0, 0.5), late)))
     summary = _summary(sim)
-    assert sim.outcome == "reached" and summary["duration"] < 1000.0
+    assert sim.outcome is Outcome.REACHED and summary["duration"] < 1000.0
     assert summary["pushes"] == [{"t": 5.0, "fx": 20.0, "fy": 0.0, "duration": 0.5}]
     assert [e["t"] for e in summary["events"] if e["kind"] == "push"] == [5.0]
     rate = SCENARIO.robot.control_rate

@@ -18,6 +18,7 @@ import pytest
 from ballbotnav.dynamics.model import Ballbot, external_state
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.executor import ExecutionOptions, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.world import MapTarget
 
@@ -91,7 +92,7 @@ def test_entering_two_later_domains_at_once_switches_to_the_furthest(
     c = dataclasses.replace(b, id="C", outer_scale=1.5)
     seq = [_stop("A", 1.0), b, c]
     result = execute(bot, seq, at_rest(-0.2), target=MapTarget(c.goal_position, 0.05))
-    assert result.outcome[0] == "reached"
+    assert result.outcome[0] == Outcome.REACHED
     assert result.executed[0] == ["A", "C"]
     (t0, _, _), (t1, before, after) = result.switches[0]
     assert t0 == 0.0 and (before, after) == ("A", "C") and t1 > 0.0
@@ -109,7 +110,7 @@ def test_every_switch_goes_to_the_furthest_domain_that_contains_the_state(
     result = execute(
         bot, seq, at_rest(-0.3), target=MapTarget(seq[-1].goal_position, 0.05), record=True
     )
-    assert result.outcome[0] == "reached"
+    assert result.outcome[0] == Outcome.REACHED
     ext = external_state(result.log.y[0, : result.steps[0]], params.ball_radius)
     switches = result.switches[0]
     assert len(switches) >= 2
@@ -151,7 +152,7 @@ def test_leaving_d_but_not_d_prime_is_not_lost(
     before_goal = ext[: np.flatnonzero(d.in_goal_set(ext))[0]]
     assert (~d.contains(before_goal)).sum() > 20  # out of D for a while ...
     assert d.contains(before_goal, outer=True).all()  # ... never out of D'
-    assert result.outcome[0] == "reached"
+    assert result.outcome[0] == Outcome.REACHED
 
 
 def test_leaving_d_prime_ends_the_run_lost_at_once(
@@ -160,7 +161,7 @@ def test_leaving_d_prime_ends_the_run_lost_at_once(
     """Without a replanner, the step the state leaves D' and G of the only policy (and every
     D) ends the run lost, at that step's time."""
     d, result, ext = _pushed(bot, at_rest, 300.0)
-    assert result.outcome[0] == "lost"
+    assert result.outcome[0] == Outcome.LOST
     assert (d.contains(ext, outer=True) | d.in_goal_set(ext)).all()  # inside until the end
     final = external_state(result.final_state[0], params.ball_radius)
     assert not d.contains(final, outer=True) and not d.in_goal_set(final)
@@ -174,7 +175,7 @@ def test_reaching_a_goal_set_wider_in_speed_than_in_position(
     position and eps_v in velocity: here the robot arrives still faster than eps_p."""
     d = _stop("S", 1.0, goal_set=(0.05, 0.2))
     result = execute(bot, [d], at_rest(0.2), record=True)
-    assert result.outcome[0] == "reached"
+    assert result.outcome[0] == Outcome.REACHED
     final = external_state(result.final_state[0], params.ball_radius)
     assert d.in_goal_set(final) and abs(d.local(final)[2]) > 0.05
     before = external_state(result.log.y[0, result.steps[0] - 1], params.ball_radius)

@@ -12,6 +12,7 @@ import pytest
 from ballbotnav.dynamics.model import Ballbot, upright_states
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.executor import ExecutionOptions, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.robot import closed_loop_poles
 
@@ -49,5 +50,5 @@ def test_an_unstable_closed_loop_pole_means_the_robot_cannot_hold_itself_up(
     start[0, 2] = math.radians(0.5)
     start[0, 0] -= start[0, 2]
     run = execute(Ballbot(robot), [STOP], start, options=ExecutionOptions(duration=20.0))
-    assert (run.outcome[0] == "reached") == (not unstable), run.outcome[0]
+    assert (run.outcome[0] == Outcome.REACHED) == (not unstable), run.outcome[0]
     assert unstable == bool(change)

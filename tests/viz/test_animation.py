@@ -15,6 +15,7 @@ from PIL import Image
 
 from ballbotnav.cli import cli
 from ballbotnav.execution.disturbances import Disturbances, Push
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.viz import animation
 from ballbotnav.viz.animation import FPS, MAX_SECONDS, animate_run, frame_timing
 
@@ -165,7 +166,7 @@ def test_the_animation_has_a_key_of_what_it_draws(pushed_run) -> None:
 def test_the_goal_stays_visible_under_the_robot_at_the_end(pushed_run) -> None:
     """At the end the robot stands on the goal: the goal's star is drawn above its disc."""
     sim = pushed_run
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     scene = animation._Scene(sim)
     timing = frame_timing(float(sim.execution.end_time[0]))
     *_, last = scene.frames(timing)

@@ -11,6 +11,7 @@ import pytest
 from matplotlib import cbook
 from matplotlib.collections import LineCollection, PathCollection
 
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.bundled import bundled_scenario
 from ballbotnav.io.scenario import load_scenario
@@ -31,7 +32,7 @@ def room_run(tmp_path_factory: pytest.TempPathFactory, make_room):
     from ballbotnav.execution.simulation import simulate
 
     sim = simulate(make_room(tmp_path_factory.mktemp("run")))
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     return sim
 
 
@@ -289,7 +290,7 @@ def cluttered(tmp_path_factory: pytest.TempPathFactory):
     scenario = load_scenario(folder / "clutter.yaml", folder / "clutter-policies.yaml")
     pushes = tuple(Push(t, 40.0, 0.0, 0.5) for t in (4.0, 4.1, 4.2))
     sim = simulate(scenario, disturbances=Disturbances(pushes=pushes))
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     events = [e.t for e in sim.execution.events[0] if e.kind in ("recover", "replan")]
     assert len(events) >= 3
     return sim

@@ -12,6 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from ballbotnav.cli import cli
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.simulation import Simulation, simulate, summary_document
 from ballbotnav.viz import run_outputs
 from ballbotnav.viz.run_outputs import write_run
@@ -62,7 +63,7 @@ def test_without_a_plan_the_final_state_is_the_start(tmp_path, make_room) -> Non
     world = scenario.map
     # The goal's stop policy alone does not cover the start.
     sim = simulate(replace(scenario, policies=scenario.policies[-1:]))
-    assert sim.execution is None and sim.outcome == "no-plan"
+    assert sim.execution is None and sim.outcome is Outcome.NO_PLAN
     assert sim.final_state.tolist() == [*world.start_position, *world.start_velocity]
     assert sim.goal_error == pytest.approx(np.hypot(*(world.start_position - world.goal_position)))
     assert summary_document(sim)["goal_error"] == sim.goal_error
