@@ -6,6 +6,10 @@ from time ``t`` for ``duration`` seconds (the IJRR 2014 experiments pushed the b
 forces with :meth:`ballbotnav.dynamics.model.Ballbot.push_force`. Sensor noise is added to the state
 the controllers and the switching see; model error makes the simulated robot differ from the
 nominal one the planners and controllers use.
+
+Each kind of draw has a random stream of its own (:func:`stream`), keyed by the run's seed,
+what it draws for (:class:`Stream`) and the robot: the pushes and the model error of a seed
+draw different numbers, and a robot's draws do not depend on the other robots of its batch.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from enum import IntEnum
 from typing import Any
 
 import numpy as np
@@ -26,9 +31,11 @@ __all__ = [
     "Disturbances",
     "Push",
     "SensorNoise",
+    "Stream",
     "perturb_robot",
     "push_forces",
     "random_pushes",
+    "stream",
 ]
 
 MAX_PUSH_FORCE = 1.0e4
@@ -37,6 +44,24 @@ MAX_RANDOM_PUSHES = 1000
 """Most random pushes accepted in one run."""
 MAX_SENSOR_NOISE = (1.0, 10.0)
 """Largest sensor-noise standard deviations accepted [rad, rad/s]."""
+
+
+class Stream(IntEnum):
+    """What a random stream draws for (the second word of its key)."""
+
+    PUSHES = 1
+    MODEL_ERROR = 2
+    SENSOR_NOISE = 3
+
+
+def stream(seed: int, purpose: Stream, robot: int = 0) -> np.random.Generator:
+    """The random stream of ``purpose`` for robot ``robot`` of a run seeded ``seed``: a
+    :class:`numpy.random.SeedSequence` of the seed with the spawn key ``(purpose, robot)``,
+    so streams of distinct keys are independent (``default_rng([seed, 0])`` is
+    ``default_rng(seed)``: numpy ignores trailing zero words of a seed, not of a key of
+    fixed length)."""
+    key = (int(purpose), int(robot))
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=key))
 
 
 @dataclass(frozen=True)
@@ -98,6 +123,11 @@ class SensorNoise:
         scale = np.repeat([self.sigma_angle, self.sigma_rate], 4)
         return rng.normal(size=(batch, 8)) * scale
 
+    def steps(self, rng: np.random.Generator, steps: int) -> np.ndarray:
+        """One robot's noise (steps, 8) for its next ``steps`` control steps, in order: the
+        draws one :meth:`sample` of one robot per step would make."""
+        return self.sample(rng, steps)
+
     def to_document(self) -> dict[str, Any]:
         return {"sigma_angle": self.sigma_angle, "sigma_rate": self.sigma_rate}
 
@@ -122,11 +152,11 @@ class Disturbances:
     def all_pushes(self, horizon: float, seed: int) -> list[Push]:
         """The given pushes and the random ones, sorted by time. Random pushes (0.5 s each)
         start between 1 s and ``horizon`` [s] (the part of the run they must fall in), drawn
-        from ``seed``."""
+        from the pushes' stream of ``seed`` (:func:`stream`)."""
         extra: list[Push] = []
         if self.random_pushes:
             window = (1.0, max(1.0, horizon))
-            rng = np.random.default_rng(seed)
+            rng = stream(seed, Stream.PUSHES)
             extra = random_pushes(self.random_pushes, self.push_force, window, rng)
         return sorted([*self.pushes, *extra], key=lambda p: p.t)
 

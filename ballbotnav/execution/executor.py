@@ -198,9 +198,9 @@ def execute(
     progress: Progress | None = None,
     pushes: Sequence[Sequence[Push]] | None = None,
     replanner: Replanner | None = None,
-    plant: Ballbot | None = None,
+    plant: Ballbot | Sequence[Ballbot] | None = None,
     sensor_noise: SensorNoise | None = None,
-    rng: np.random.Generator | None = None,
+    rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
 ) -> Execution:
     """Run robots from ``start`` states (B, 8) through the policy ``sequence``.
 
@@ -227,11 +227,13 @@ def execute(
         stops where it is and asks again, then from the nearest rest point, and only then
         is ``lost`` (waiting instead when moving obstacles' blocking is why, with a
         :class:`BlockingReplanner`). ``sequence`` must be made of ``replanner.domains``.
-    plant : Ballbot, optional
+    plant : Ballbot or sequence of Ballbot, optional
         The simulated robot when it differs from ``bot``, the nominal model of the planners
-        and controllers (model error).
+        and controllers (model error): one for every robot, or ``plant[b]`` robot b's.
     sensor_noise, rng : SensorNoise, numpy.random.Generator, optional
-        Noise on the state the controllers and the switching see, drawn from ``rng``.
+        Noise on the state the controllers and the switching see. Each robot draws it from
+        a stream of its own: ``rng[b]`` for a sequence of generators, else the b-th child
+        of ``rng.spawn(B)``; so a robot's noise does not depend on its batch.
 
     Raises
     ------
@@ -243,8 +245,17 @@ def execute(
     if sensor_noise is not None and rng is None:
         raise ValueError("sensor noise needs a random generator")
     start = np.ascontiguousarray(np.atleast_2d(np.asarray(start, float)))
-    if pushes is not None and len(pushes) != len(start):
-        raise ValueError(f"pushes must list the pushes of each of the {len(start)} robots")
+    B = len(start)
+    if pushes is not None and len(pushes) != B:
+        raise ValueError(f"pushes must list the pushes of each of the {B} robots")
+    plants = [plant or bot] * B if plant is None or isinstance(plant, Ballbot) else list(plant)
+    if len(plants) != B:
+        raise ValueError(f"plant must be one robot or one for each of the {B} robots")
+    streams = None
+    if sensor_noise is not None:
+        streams = list(rng.spawn(B)) if isinstance(rng, np.random.Generator) else list(rng)
+        if len(streams) != B:
+            raise ValueError(f"rng must be one generator or one for each of the {B} robots")
     RunCost(options.duration, bot.params.control_rate, len(start)).check_execution(record)
     run = _Run(
         bot,
@@ -254,7 +265,7 @@ def execute(
         options,
         planner or PolicyPlanner(bot),
         replanner,
-        _Disturbance(pushes, plant or bot, sensor_noise, rng),
+        _Disturbance(pushes, plants, sensor_noise, streams),
     )
     run.start()
     run.loop(record, progress)
@@ -274,12 +285,13 @@ class _World:
 
 @dataclass(frozen=True)
 class _Disturbance:
-    """Pushes per robot (or None), the simulated robot and the sensor noise from ``rng``."""
+    """Pushes per robot (or None), the simulated robot of each robot and the sensor noise,
+    from each robot's own stream."""
 
     pushes: Sequence[Sequence[Push]] | None
-    plant: Ballbot
+    plants: Sequence[Ballbot]
     noise: SensorNoise | None
-    rng: np.random.Generator | None
+    streams: Sequence[np.random.Generator] | None
 
     def push_table(self, robots: int) -> np.ndarray:
         """The pushes as (B, M, 4) rows ``[t, fx, fy, duration]`` (zero forces past each
@@ -292,11 +304,11 @@ class _Disturbance:
         return table
 
     def noise_chunk(self, robots: int) -> np.ndarray:
-        """The sensor noise of the next :data:`_CHUNK` steps (chunk, B, 8): drawn in order,
-        so the stream is the one that steps drawing ``SensorNoise.sample`` each would give."""
+        """The sensor noise of the next :data:`_CHUNK` steps (chunk, B, 8): each robot's
+        drawn in order from its own stream (:meth:`SensorNoise.steps`)."""
         if self.noise is None:
             return np.zeros((_CHUNK, robots, 8))
-        return np.stack([self.noise.sample(self.rng, robots) for _ in range(_CHUNK)])
+        return np.stack([self.noise.steps(rng, _CHUNK) for rng in self.streams], axis=1)
 
 
 class _Run:
@@ -339,10 +351,12 @@ class _Run:
             else (*(float(v) for v in target.position), float(target.tolerance)),
             float(self.radius),
         )
-        plant = disturbance.plant
+        # Each robot's simulated plant in its record; the controller is the nominal robot's.
+        self.rob.p = [plant.p for plant in disturbance.plants]
+        self.rob.fr = [plant.friction for plant in disturbance.plants]
         self.plant = loop.Plant(
-            plant.p, plant.friction, control_gains(bot), float(rp.torque_limit or 0.0),
-            float(rp.control_rate), float(self.r), float(rp.com_height),
+            control_gains(bot), float(rp.torque_limit or 0.0), float(rp.control_rate),
+            float(self.r), float(rp.com_height),
         )  # fmt: skip
         B = len(start)
         self.executed: list[list[str]] = [[] for _ in range(B)]

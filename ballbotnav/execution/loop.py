@@ -87,6 +87,8 @@ ROBOT = np.dtype(
         ("meas", np.float64, (8,)),
         ("ext", np.float64, (4,)),
         ("true", np.float64, (4,)),
+        ("p", np.float64, (9,)),
+        ("fr", np.float64, (3,)),
     ],
     align=True,
 )
@@ -99,9 +101,11 @@ batch's ``paths``, indices into the domains, -1 past its end) ``active`` (positi
 policy reached), ``hold_until`` (end of station keeping), ``retry_at``; ``outcome``,
 ``end_time``, ``max_lean``; ``trigger`` and ``nxt`` (the position entered); the measured
 state ``meas`` (8) and the measured and true external states ``ext``, ``true`` (4) after the
-last step. The batch is an array of these records (a ``numpy.recarray`` in Python, so that
-``rob.t`` is every robot's time): a record is a pointer into it, which compiled code passes
-without the reference counting that each array argument costs."""
+last step; the simulated robot's kernel vectors ``p`` (9) and ``fr`` (3)
+(:attr:`~ballbotnav.dynamics.model.Ballbot.p`, ``friction``: each robot has its own plant,
+model error drawn per robot). The batch is an array of these records (a ``numpy.recarray``
+in Python, so that ``rob.t`` is every robot's time): a record is a pointer into it, which
+compiled code passes without the reference counting that each array argument costs."""
 
 
 def robots(n: int) -> np.recarray:
@@ -110,13 +114,12 @@ def robots(n: int) -> np.recarray:
 
 
 class Plant(NamedTuple):
-    """The simulated robot (``p``, ``fr``: its kernel vectors) under the nominal robot's
-    controller (``gains``, ``tau_limit``, 0 for none) at ``rate`` [Hz]; ``push`` ``(r, l)``
-    of the nominal model for the pushes' generalized forces and ``r`` for the external state.
-    The vectors are tuples, passed without reference counting."""
+    """What every robot of a batch shares: the nominal robot's controller (``gains``,
+    ``tau_limit``, 0 for none) at ``rate`` [Hz]; ``(r, l)`` of the nominal model for the
+    pushes' generalized forces and ``r`` for the external state. The simulated robots
+    (``p``, ``fr``) are each robot's record's. The vectors are tuples, passed without
+    reference counting."""
 
-    p: tuple[float, ...]
-    fr: tuple[float, ...]
     gains: tuple[float, ...]
     tau_limit: float
     rate: float
@@ -162,7 +165,7 @@ def advance(
             running = True
             z = noise[k - noise_k0, b]
             u = control_torque(
-                plant.p[0], plant.gains, plant.tau_limit, dt, r.y, z, r.integ, r.coef, r.dur,
+                r.p[0], plant.gains, plant.tau_limit, dt, r.y, z, r.integ, r.coef, r.dur,
                 r.t - r.t0, r.K,
             )  # fmt: skip
             if record:
@@ -196,10 +199,12 @@ def _integrate(plant, r, z, u, fx, fy):  # pragma: no cover - compiled
     """Integrate robot record ``r`` over one control step under the torque of ``u`` and the
     push ``(fx, fy)``, then measure it with the noise ``z``; a state that left the physical
     range ends it ``diverged`` at the state before the step."""
-    y = r.y
+    y, q, f = r.y, r.p, r.fr
     before = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7])
     force = push_generalized_force(plant.r, plant.l, y[2], y[3], fx, fy)
-    rk4_into(plant.p, plant.fr, y, (u[0], u[1]), force, 1.0 / plant.rate, y)
+    # The robot's own plant, as tuples (registers, not arrays, in the kernels).
+    p = (q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8])
+    rk4_into(p, (f[0], f[1], f[2]), y, (u[0], u[1]), force, 1.0 / plant.rate, y)
     lean = math.hypot(y[2], y[3])
     if not _physical(y, lean):
         for i in range(8):
@@ -346,7 +351,7 @@ def final_row(plant, rob, rec, b):  # pragma: no cover - compiled
     r = rob[b]
     k = r.steps
     u = control_torque(
-        plant.p[0], plant.gains, plant.tau_limit, 1.0 / plant.rate, r.y, np.zeros(8),
+        r.p[0], plant.gains, plant.tau_limit, 1.0 / plant.rate, r.y, np.zeros(8),
         r.integ.copy(), r.coef, r.dur, r.t - r.t0, r.K,
     )  # fmt: skip
     record_step(r.y, u, rec.y[b, k], rec.u[b, k])

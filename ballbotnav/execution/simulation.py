@@ -18,7 +18,14 @@ import numpy as np
 
 from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.dynamics.params import RobotParams
-from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise, perturb_robot
+from ballbotnav.execution.disturbances import (
+    Disturbances,
+    Push,
+    SensorNoise,
+    Stream,
+    perturb_robot,
+    stream,
+)
 from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress, execute
 from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.replanning import GraphReplanner
@@ -186,8 +193,9 @@ def simulate(
     ``disturbances`` (by default the map's ``scenario`` section) push the robot on the way,
     give the controllers a noisy state and make the simulated robot's masses, inertias and
     centre-of-mass height differ from the nominal ones; random pushes, noise and model error
-    are drawn from ``seed``. ``progress(t, policy_id)`` is called now and then with the
-    simulated time.
+    are drawn from ``seed``, each from its own stream
+    (:func:`~ballbotnav.execution.disturbances.stream`). ``progress(t, policy_id)`` is called
+    now and then with the simulated time.
     """
     started = time.perf_counter()
     options = options or ExecutionOptions()
@@ -197,7 +205,7 @@ def simulate(
     sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     world, robot = scenario.map, scenario.robot
     plant = (
-        perturb_robot(robot, model_error, np.random.default_rng([seed, 0]))
+        perturb_robot(robot, model_error, stream(seed, Stream.MODEL_ERROR))
         if model_error
         else robot
     )
@@ -224,7 +232,7 @@ def simulate(
         pushes=[list(pushes)] if pushes else None,
         plant=Ballbot(plant) if model_error else None,
         sensor_noise=sensor_noise,
-        rng=np.random.default_rng([seed, 1]),
+        rng=stream(seed, Stream.SENSOR_NOISE),
     )
     sim = Simulation(
         scenario, plan, execution, wall_time=time.perf_counter() - started, **disturbed
