@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -17,7 +17,7 @@ from ballbotnav.cli.options import (
     quiet_option,
     robot_option,
     seed_option,
-    write_outputs,
+    writing_to,
 )
 from ballbotnav.cli.progress import Progress
 
@@ -26,24 +26,11 @@ if TYPE_CHECKING:
     from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise
     from ballbotnav.execution.scenario import Scenario
     from ballbotnav.execution.simulation import Simulation
-    from ballbotnav.io.outputs import OutputSet
 
 __all__ = ["simulate_command"]
 
 MAX_EVERY = 10**9
 """The largest ``--every`` (anything larger keeps the first step only, as this does)."""
-OUTPUTS = (
-    "trajectory.csv",
-    "summary.json",
-    "prepares.png",
-    "paths.png",
-    "positions.png",
-    "body_angles.png",
-    "run.gif",
-    "run.mp4",
-)
-"""Every file a run may write to its directory (an earlier run's that this one does not
-write are removed with the new set)."""
 
 
 def _push(t: float, fx: float, fy: float, duration: float) -> Push:
@@ -73,6 +60,26 @@ def _noise(angle: float, rate: float) -> SensorNoise:
     return SensorNoise(angle, rate)
 
 
+class _CsvRate(click.ParamType):
+    """``full`` (every control step: None) or a finite rate > 0 [Hz]."""
+
+    name = "HZ|full"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if value is None or isinstance(value, float):
+            return value
+        if str(value).strip().lower() == "full":
+            return "full"
+        try:
+            rate = float(value)
+        except ValueError:
+            rate = math.nan
+        if not (math.isfinite(rate) and 0 < rate <= 1e6):
+            self.fail(f"expected a rate in Hz (> 0) or 'full', got {value!r}", param, ctx)
+        return rate
+
+
+RATE = _CsvRate()
 PUSH = Numbers("T,FX,FY,DUR", 4, _push)
 NOISE = Numbers("SIGMA_ANGLE,SIGMA_RATE", 2, _noise)
 FORCE_RANGE = Numbers("LO,HI", 2, _force_range)
@@ -97,11 +104,19 @@ def _given(ctx: click.Context, name: str) -> bool:
     help="Longest simulated time [s].",
 )
 @click.option(
+    "--csv-rate",
+    type=RATE,
+    default=None,
+    metavar="HZ|full",
+    help="Rows a second in trajectory.csv (full: every control step; the final state "
+    "always).  [default: 50]",
+)
+@click.option(
     "--every",
     type=click.IntRange(1, MAX_EVERY),
-    default=1,
-    show_default=True,
-    help="Keep every N-th control step in trajectory.csv.",
+    default=None,
+    metavar="N",
+    help="Keep every N-th control step in trajectory.csv instead (1: every step).",
 )
 @seed_option("Seed of every random choice (recorded in summary.json).")
 @click.option(
@@ -169,7 +184,8 @@ def simulate_command(
     goal: tuple[float, ...] | None,
     unknown: str | None,
     duration: float,
-    every: int,
+    csv_rate: float | str | None,
+    every: int | None,
     seed: int,
     push_specs: tuple[Push, ...],
     random_pushes: int,
@@ -186,7 +202,8 @@ def simulate_command(
 
     With no MAP and POLICIES, runs the bundled paper scenario. The disturbances are the map's
     `scenario` section (unless --no-scenario), each entry replaced by its option when one is
-    given. Writes DIR/trajectory.csv, DIR/summary.json and the figures paths.png,
+    given. Writes DIR/trajectory.csv (50 rows a second, the final state last; --csv-rate full
+    for every control step), DIR/summary.json and the figures paths.png,
     positions.png, body_angles.png and prepares.png (with --animate, run.gif too), all or
     none of them. A run whose recording would need more than 1 GiB is refused up front.
     Exit 0 when the goal is reached, 1 for any other outcome, 2 on bad input.
@@ -199,20 +216,26 @@ def simulate_command(
     """
     from ballbotnav.io.scenario import load_scenario
 
+    if csv_rate is not None and every is not None:
+        raise click.UsageError("--csv-rate and --every exclude each other")
     map_path, policies_path = _scenario_paths(map_path, policies_path)
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
     )
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
-    from ballbotnav.execution.simulation import simulate, summary_document
+    from ballbotnav.execution.modes import Outcome
+    from ballbotnav.execution.simulation import CSV_RATE, csv_every, simulate
+    from ballbotnav.viz.run_outputs import write_run
 
+    if every is None:
+        rate = None if csv_rate == "full" else CSV_RATE if csv_rate is None else csv_rate
+        every = csv_every(rate, scenario.robot.control_rate)
     _check_cost(duration, every, scenario.robot)
     disturbances = _disturbances(ctx, scenario, no_scenario=no_scenario)
     if look_ahead is None:
         look_ahead = ExecutionOptions.look_ahead
     options = ExecutionOptions(duration=duration, look_ahead=look_ahead)
-    started = time.perf_counter()
     with Progress(duration, "simulating", unit="s", hidden=quiet) as bar:
         sim = simulate(
             scenario,
@@ -221,21 +244,17 @@ def simulate_command(
             seed=seed,
             progress=lambda t, policy: bar.update_to(t, f"policy {policy}"),
         )
-        bar.finish(sim.outcome)
-    wall_time = time.perf_counter() - started
-    summary = summary_document(
-        sim, map_path=map_path, policies_path=policies_path, seed=seed, wall_time=wall_time
-    )
-    with write_outputs(output, OUTPUTS) as out:
-        _write_outputs(out, sim, summary, every=every, plots=not no_plots, animate=animate)
+        bar.finish(sim.outcome.label)
+    with writing_to(output):
+        write_run(sim, output, every=every, plots=not no_plots, animate=animate)
     if not quiet:
-        _report(sim, summary, wall_time, output)
+        _report(sim, output)
     if not sim.plan.success:
         raise sim.plan.no_plan_error()
-    if sim.outcome != "reached":
+    if sim.outcome is not Outcome.REACHED:
         from ballbotnav.errors import BallbotnavError
 
-        raise BallbotnavError(f"the robot did not reach the goal: {sim.outcome}")
+        raise BallbotnavError(f"the robot did not reach the goal: {sim.outcome.label}")
 
 
 def _scenario_paths(map_path: str | None, policies_path: str | None) -> tuple[str, str]:
@@ -269,7 +288,7 @@ def _check_cost(duration: float, every: int, robot: RobotParams) -> None:
         f"{cost}, about {need / 2**30:.3g} GiB of recording (at most "
         f"{MEMORY_BUDGET / 2**30:g} GiB): give a --duration of at most "
         f"{cost.longest_simulation(every):.4g} s"
-        + ("" if every > 1 else " (a little more with --every N)"),
+        + ("" if every > 1 else " (a little more with a lower --csv-rate)"),
         param_hint="'--duration'",
     )
 
@@ -296,55 +315,19 @@ def _disturbances(ctx: click.Context, scenario: Scenario, *, no_scenario: bool) 
     )
 
 
-def _write_outputs(
-    out: OutputSet,
-    sim: Simulation,
-    summary: dict[str, Any],
-    *,
-    every: int,
-    plots: bool,
-    animate: bool,
-) -> None:
-    """Stage the run's files: trajectory, summary, figures and the animation."""
-    from ballbotnav.errors import BallbotnavError
-    from ballbotnav.execution.simulation import trajectory_table
-    from ballbotnav.io.files import json_text, write_csv
-
-    try:
-        summary_text = json_text(summary)
-    except ValueError:
-        raise BallbotnavError("the simulation diverged: its state is no longer finite") from None
-    write_csv(out.staged("trajectory.csv"), *trajectory_table(sim, every))
-    out.write("summary.json", summary_text)
-    if plots:
-        from ballbotnav.viz.canvas import png_bytes
-        from ballbotnav.viz.paths_figure import plot_paths
-        from ballbotnav.viz.prepares_figure import plot_prepares
-        from ballbotnav.viz.time_plots import plot_body_angles, plot_positions
-
-        out.write("prepares.png", png_bytes(plot_prepares(sim.plan)))
-        if sim.execution is not None:
-            out.write("paths.png", png_bytes(plot_paths(sim)))
-            out.write("positions.png", png_bytes(plot_positions(sim)))
-            out.write("body_angles.png", png_bytes(plot_body_angles(sim)))
-    if animate and sim.execution is not None:
-        from ballbotnav.viz.animation import animate_run
-
-        for name, data in animate_run(sim).items():
-            out.write(name, data)
-
-
-def _report(sim: Simulation, summary: dict[str, Any], wall_time: float, output: Path) -> None:
-    click.echo(f"outcome: {sim.outcome}")
+def _report(sim: Simulation, output: Path) -> None:
+    click.echo(f"outcome: {sim.outcome.label}")
     if sim.plan.success:
         click.echo(f"planned: {' -> '.join(sim.plan.path)}")
-    executed = summary["executed"]
+    ex = sim.execution
+    executed = [] if ex is None else ex.executed[0]
     if executed != list(sim.plan.path):
-        replans = summary["replans"]
+        replans = int(ex.replans[0]) if ex is not None else 0
         click.echo(f"ran:     {' -> '.join(executed)} ({replans} replan{'s' * (replans != 1)})")
+    max_lean = 0.0 if ex is None else math.degrees(float(ex.max_lean[0]))
+    duration = 0.0 if ex is None else float(ex.end_time[0])
     click.echo(
-        f"goal error {summary['goal_error']:.3f} m, "
-        f"max lean {summary['max_lean_deg']:.1f} deg, "
-        f"simulated {summary['duration']:.1f} s in {wall_time:.1f} s"
+        f"goal error {sim.goal_error:.3f} m, max lean {max_lean:.1f} deg, "
+        f"simulated {duration:.1f} s in {sim.wall_time:.1f} s"
     )
     click.echo(f"wrote {output}/")

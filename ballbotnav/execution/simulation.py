@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,15 +18,25 @@ import numpy as np
 
 from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.dynamics.params import RobotParams
-from ballbotnav.execution.disturbances import Disturbances, Push, SensorNoise, perturb_robot
+from ballbotnav.execution.disturbances import (
+    Disturbances,
+    Push,
+    SensorNoise,
+    Stream,
+    perturb_robot,
+    stream,
+)
 from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.planning.plan import Plan, plan_navigation
 
 __all__ = [
+    "CSV_RATE",
     "TRAJECTORY_COLUMNS",
     "Simulation",
+    "csv_every",
     "execute_plan",
     "push_horizon",
     "simulate",
@@ -61,11 +72,26 @@ TRAJECTORY_COLUMNS = (
 )
 
 
+CSV_RATE = 50.0
+"""Rows per simulated second [Hz] ``trajectory.csv`` keeps by default: every 10th step at
+500 Hz (every step made 21.6 MB for a 104 s run), the final state always."""
+
+
+def csv_every(rate: float | None, control_rate: float) -> int:
+    """The steps between two rows of ``trajectory.csv`` for ``rate`` rows per second (None:
+    every step) at ``control_rate`` [Hz]: the nearest whole number, at least 1."""
+    if rate is None:
+        return 1
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError(f"a CSV rate must be a finite number > 0, got {rate!r}")
+    return max(1, round(control_rate / rate))
+
+
 @dataclass(frozen=True, eq=False)
 class Simulation:
     """A planned and executed scenario: the plan, the execution (None without a plan), the
     limits and look-ahead it ran with, and the disturbances (``plant``: the simulated robot's
-    parameters)."""
+    parameters), drawn from ``seed``; ``wall_time`` [s] of planning and executing it."""
 
     scenario: Scenario
     plan: Plan
@@ -75,16 +101,34 @@ class Simulation:
     sensor_noise: SensorNoise | None = None
     plant: RobotParams | None = None
     model_error: float = 0.0
+    seed: int = 0
+    wall_time: float = 0.0
 
     @property
-    def outcome(self) -> str:
-        """``reached``, ``timeout``, ``fell``, ``collision``, ``lost``, ``diverged`` or
-        ``no-plan``."""
-        return "no-plan" if self.execution is None else str(self.execution.outcome[0])
+    def outcome(self) -> Outcome:
+        """How the run ended: :class:`~ballbotnav.execution.modes.Outcome` ``REACHED``,
+        ``TIMEOUT``, ``FELL``, ``COLLISION``, ``LOST``, ``DIVERGED``, or ``NO_PLAN`` (its
+        ``label`` is ``summary.json``'s ``outcome``)."""
+        return Outcome.NO_PLAN if self.execution is None else self.execution.outcome[0]
 
     @property
     def robot(self) -> RobotParams:
         return self.scenario.robot
+
+    @property
+    def final_state(self) -> np.ndarray:
+        """The ball's state ``(x, y, vx, vy)`` [m, m/s] at the end of the run (the start
+        state without a plan): ``summary.json``'s ``final_state``. The robot's whole joint
+        state is ``execution.final_state[0]``."""
+        world = self.scenario.map
+        if self.execution is None:
+            return np.concatenate([world.start_position, world.start_velocity]).astype(float)
+        return external_state(self.execution.final_state[0], self.robot.ball_radius)
+
+    @property
+    def goal_error(self) -> float:
+        """Distance [m] from the ball's final position to the map's goal."""
+        return float(np.linalg.norm(self.final_state[:2] - self.scenario.map.goal_position))
 
     @property
     def applied_pushes(self) -> tuple[Push, ...]:
@@ -149,9 +193,11 @@ def simulate(
     ``disturbances`` (by default the map's ``scenario`` section) push the robot on the way,
     give the controllers a noisy state and make the simulated robot's masses, inertias and
     centre-of-mass height differ from the nominal ones; random pushes, noise and model error
-    are drawn from ``seed``. ``progress(t, policy_id)`` is called now and then with the
-    simulated time.
+    are drawn from ``seed``, each from its own stream
+    (:func:`~ballbotnav.execution.disturbances.stream`). ``progress(t, policy_id)`` is called
+    now and then with the simulated time.
     """
+    started = time.perf_counter()
     options = options or ExecutionOptions()
     disturbances = scenario.disturbances if disturbances is None else disturbances
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
@@ -159,7 +205,7 @@ def simulate(
     sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     world, robot = scenario.map, scenario.robot
     plant = (
-        perturb_robot(robot, model_error, np.random.default_rng([seed, 0]))
+        perturb_robot(robot, model_error, stream(seed, Stream.MODEL_ERROR))
         if model_error
         else robot
     )
@@ -169,9 +215,12 @@ def simulate(
         "sensor_noise": sensor_noise,
         "plant": plant,
         "model_error": model_error,
+        "seed": seed,
     }
     if not plan.success:
-        return Simulation(scenario, plan, None, **disturbed)
+        return Simulation(
+            scenario, plan, None, wall_time=time.perf_counter() - started, **disturbed
+        )
     y0 = upright_states(world.start_state, robot.ball_radius)
     execution = execute_plan(
         scenario,
@@ -183,16 +232,18 @@ def simulate(
         pushes=[list(pushes)] if pushes else None,
         plant=Ballbot(plant) if model_error else None,
         sensor_noise=sensor_noise,
-        rng=np.random.default_rng([seed, 1]),
+        rng=stream(seed, Stream.SENSOR_NOISE),
     )
-    sim = Simulation(scenario, plan, execution, **disturbed)
+    sim = Simulation(
+        scenario, plan, execution, wall_time=time.perf_counter() - started, **disturbed
+    )
     end = float(execution.end_time[0])
     for push in sorted(set(sim.pushes) - set(sim.applied_pushes), key=lambda p: p.t):
         why = (
             f"it lies between two control steps ({push.duration:g} s, shorter than the "
             f"{robot.control_dt:g} s step)"
             if push.t < end
-            else f"the run ended at {end:g} s ({sim.outcome})"
+            else f"the run ended at {end:g} s ({sim.outcome.label})"
         )
         log.warning("the push at %g s was not applied: %s", push.t, why)
     return sim
@@ -260,19 +311,25 @@ def _events(sim: Simulation) -> list[dict[str, Any]]:
 
 
 def summary_document(
-    sim: Simulation, *, map_path: str, policies_path: str, seed: int, wall_time: float
+    sim: Simulation,
+    *,
+    map_path: str | None = None,
+    policies_path: str | None = None,
+    seed: int | None = None,
+    wall_time: float | None = None,
 ) -> dict[str, Any]:
-    """The ``summary.json`` document (``schemas/summary.schema.json``)."""
-    world, robot, ex = sim.scenario.map, sim.robot, sim.execution
+    """The ``summary.json`` document (``schemas/summary.schema.json``). The files, seed and
+    wall time are the simulation's (its scenario's files, null when it was made in memory)
+    unless given."""
+    robot, ex = sim.robot, sim.execution
     base: dict[str, Any] = {
-        "map": map_path,
-        "policies": policies_path,
-        "outcome": sim.outcome,
-        "reached_goal": sim.outcome == "reached",
+        "map": sim.scenario.map_path if map_path is None else map_path,
+        "policies": sim.scenario.policies_path if policies_path is None else policies_path,
+        "outcome": sim.outcome.label,
+        "reached_goal": sim.outcome is Outcome.REACHED,
         "planned_path": list(sim.plan.path),
     }
     if ex is None:
-        state = np.concatenate([world.start_position, world.start_velocity])
         rest: dict[str, Any] = {
             "time_to_goal": None,
             "executed": [],
@@ -283,9 +340,8 @@ def summary_document(
             "reason": sim.plan.reason,
         }
     else:
-        state = external_state(ex.final_state[0], robot.ball_radius)
         rest = {
-            "time_to_goal": float(ex.end_time[0]) if sim.outcome == "reached" else None,
+            "time_to_goal": float(ex.end_time[0]) if sim.outcome is Outcome.REACHED else None,
             "executed": ex.executed[0],
             "switches": [s.to_document() for s in ex.switches[0]],
             "duration": float(ex.end_time[0]),
@@ -296,8 +352,8 @@ def summary_document(
     return {
         **base,
         "time_to_goal": rest["time_to_goal"],
-        "goal_error": float(np.linalg.norm(state[:2] - world.goal_position)),
-        "final_state": dict(zip(("x", "y", "vx", "vy"), map(float, state), strict=True)),
+        "goal_error": sim.goal_error,
+        "final_state": dict(zip(("x", "y", "vx", "vy"), map(float, sim.final_state), strict=True)),
         "executed": rest["executed"],
         "switches": rest["switches"],
         "replans": int(ex.replans[0]) if ex is not None else 0,
@@ -315,8 +371,8 @@ def summary_document(
         "duration": rest["duration"],
         "steps": rest["steps"],
         "control_dt": robot.control_dt,
-        "wall_time": wall_time,
-        "seed": seed,
+        "wall_time": sim.wall_time if wall_time is None else wall_time,
+        "seed": sim.seed if seed is None else seed,
         "no_plan_reason": rest["reason"],
         "robot": robot.to_document(),
     }

@@ -30,7 +30,7 @@ from ballbotnav.geometry.obstacles import Obstacle
 from ballbotnav.geometry.occupancy import OccupancyGrid
 from ballbotnav.geometry.polygon_field import PolygonField
 from ballbotnav.geometry.world import DEFAULT_GOAL_TOLERANCE, Map
-from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
+from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, read_bytes, validate
 from ballbotnav.io.map_server import (
     is_map_server_document,
     load_occupancy_grid,
@@ -152,7 +152,8 @@ def read_map_document(
         if lo > hi:
             message = f"needs lo <= hi, got [{lo:g}, {hi:g}]"
             problems.append(Problem(source, "scenario.random_pushes.force", message))
-    unknown = unknown or doc.get("occupancy", {}).get("unknown", "obstacle")
+    section = {} if blocked("occupancy") else doc.get("occupancy", {})
+    unknown = unknown or section.get("unknown", "obstacle")
     static = [o for o in obstacles if not o.moving]
     grid_field = None
     if grid is not None:
@@ -160,9 +161,8 @@ def read_map_document(
     field = grid_field or PolygonField(static, bounds)
     points = {f: _position(doc, f) for f in QUERY_FIELDS if not blocked(f)}
     moving = [o for o in obstacles if o.moving]
-    problems += point_problems(
-        points, bounds, field, moving, source, radius=doc.get("robot_radius")
-    )
+    radius = None if blocked("robot_radius") else doc.get("robot_radius")
+    problems += point_problems(points, bounds, field, moving, source, radius=radius)
     if problems:
         raise InputError(problems)
     start, goal = doc.get("start"), doc.get("goal")
@@ -204,7 +204,10 @@ def _occupancy(section: dict[str, Any], source: str) -> tuple[OccupancyGrid | No
     if not path.is_absolute():
         path = Path(source).parent / path
     try:
-        return load_occupancy_grid(path, role=f"{source}: occupancy.map"), []
+        # A grid file that cannot be read is this file's field's problem; one that can
+        # speaks for itself.
+        read_bytes(path, named_in=(source, "occupancy.map"), shown_as=section["map"])
+        return load_occupancy_grid(path), []
     except InputError as exc:
         return None, list(exc.problems)
 

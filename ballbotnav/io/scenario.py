@@ -1,5 +1,6 @@
 """Loading a navigation problem's inputs together: map, policies, robot, and the start and goal
-the command line may give (every problem in every file reported at once).
+the command line may give (every problem in every file reported at once), and whether the
+policies were placed for this map.
 
 A map file may leave out its start and goal (a bare occupancy grid has neither); the command
 line's ``--start X,Y[,VX,VY]`` and ``--goal X,Y`` give or replace them. Either way they are
@@ -10,8 +11,9 @@ there clear of every wall, obstacle and blocked grid cell.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -22,8 +24,9 @@ from ballbotnav.execution.disturbances import Disturbances
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
-from ballbotnav.io.maps import QUERY_FIELDS, load_map_scenario, query_problems
-from ballbotnav.io.policies import load_policies
+from ballbotnav.io.files import load_yaml, quote, validate
+from ballbotnav.io.maps import QUERY_FIELDS, query_problems, read_map_document
+from ballbotnav.io.policies import read_policies_document
 from ballbotnav.io.robot import load_robot
 
 __all__ = ["load_scenario", "load_world", "with_query"]
@@ -78,6 +81,33 @@ def with_query(
     return world
 
 
+def _read(
+    path: str | os.PathLike[str], role: str, build: Callable[[Any, str], Any], problems: list
+) -> tuple[Any, Any]:
+    """The parsed document of ``path`` (None if unreadable) and what ``build`` makes of it
+    (None if it is refused), their problems added to ``problems``."""
+    try:
+        document = load_yaml(path, role)
+    except InputError as exc:
+        problems.extend(exc.problems)
+        return None, None
+    try:
+        return document, build(document, os.fspath(path))
+    except InputError as exc:
+        problems.extend(exc.problems)
+        return document, None
+
+
+def _swapped(map_doc: Any, policies_doc: Any) -> bool:
+    """Whether the map argument holds a policy file and the policies argument a map."""
+    return (
+        map_doc is not None
+        and policies_doc is not None
+        and not validate(map_doc, "policies", "")
+        and not validate(policies_doc, "map", "")
+    )
+
+
 def _load(
     map_path: str | os.PathLike[str],
     policies_path: str | os.PathLike[str] | None,
@@ -86,27 +116,48 @@ def _load(
     roles: tuple[str, str, str],
 ) -> tuple[Map, Disturbances, tuple[PolicySpec, ...] | None, RobotParams]:
     """The map, the policies (None without a path), the robot and the start and goal, every
-    problem of every file reported together, in the order of the arguments."""
-    problems: list[Problem] = []
-    world = disturbances = policies = robot = None
-    try:
-        world, disturbances = load_map_scenario(map_path, roles[0], unknown=query["unknown"])
-    except InputError as exc:
-        problems.extend(exc.problems)
+    problem of every file reported together, in the order of the arguments; one problem only
+    when the map and the policy file were given the wrong way round."""
+    map_problems: list[Problem] = []
+    policy_problems: list[Problem] = []
+    build = functools.partial(read_map_document, unknown=query["unknown"])
+    map_doc, read_map = _read(map_path, roles[0], build, map_problems)
+    read_policies = None
     if policies_path is not None:
-        try:
-            policies = load_policies(policies_path, roles[1])
-        except InputError as exc:
-            problems.extend(exc.problems)
+        policies_doc, read_policies = _read(
+            policies_path, roles[1], read_policies_document, policy_problems
+        )
+        if map_problems and policy_problems and _swapped(map_doc, policies_doc):
+            raise InputError.single(
+                os.fspath(map_path),
+                "",
+                f"this is a policy file, and {roles[1]} ({os.fspath(policies_path)}) a map: "
+                f"were {roles[0]} and {roles[1]} swapped? ({roles[0]} comes first)",
+            )
+    problems = map_problems + policy_problems
+    if read_map is not None and read_policies is not None:
+        world, placed_for = read_map[0], read_policies[1]
+        if placed_for is not None and placed_for != world.name:
+            problems.append(
+                Problem(
+                    os.fspath(policies_path),
+                    "map",
+                    f"placed for map {quote(placed_for)}, not {quote(world.name)} (the name of "
+                    f"{os.fspath(map_path)}): place policies for it with 'ballbotnav place "
+                    f"{os.fspath(map_path)}'",
+                )
+            )
+    robot = None
     try:
         robot = load_robot(robot_path, roles[2])
     except InputError as exc:
         problems.extend(exc.problems)
-    if world is not None:
+    world = None
+    if read_map is not None:
         try:
             world = with_query(
-                world,
-                str(map_path),
+                read_map[0],
+                os.fspath(map_path),
                 start=query["start"],
                 goal=query["goal"],
                 robot=robot,
@@ -116,7 +167,8 @@ def _load(
             problems.extend(exc.problems)
     if problems:
         raise InputError(problems)
-    return world, disturbances, policies, robot
+    policies = None if read_policies is None else read_policies[0]
+    return world, read_map[1], policies, robot
 
 
 def load_world(
@@ -159,14 +211,25 @@ def load_scenario(
     """Load a map, a policy-placement file and an optional robot file, the start and goal
     given or replaced as :func:`load_world` does (both required).
 
-    ``roles`` name the three arguments in the message about an empty path (by default the
-    command line's: ``MAP``, ``POLICIES`` and ``--robot``).
+    ``roles`` name the three arguments in the messages about an empty path and swapped
+    arguments (by default the command line's: ``MAP``, ``POLICIES`` and ``--robot``).
+
+    A policy file that names the map it was placed for (``map``, as ``ballbotnav place``
+    writes it) is refused with a map of another name; one that names none is taken as it is.
 
     Raises
     ------
     InputError
-        Every problem in every file (all files are read even when one is bad).
+        Every problem in every file (all files are read even when one is bad); one problem
+        only when the map and the policy file were given the wrong way round.
     """
     query = {"start": start, "goal": goal, "unknown": unknown, "required": True}
     world, disturbances, policies, robot = _load(map_path, policies_path, robot_path, query, roles)
-    return Scenario(map=world, policies=policies, robot=robot, disturbances=disturbances)
+    return Scenario(
+        map=world,
+        policies=policies,
+        robot=robot,
+        disturbances=disturbances,
+        map_path=os.fspath(map_path),
+        policies_path=os.fspath(policies_path),
+    )

@@ -8,6 +8,7 @@ pyplot, on the Agg canvas), draws, and returns the figure; nothing is ever shown
 
 from __future__ import annotations
 
+import functools
 import io
 import os
 from collections.abc import Sequence
@@ -20,6 +21,7 @@ from ballbotnav.io.files import atomic_write
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.text import Text
 
 
 __all__ = [
@@ -27,6 +29,7 @@ __all__ = [
     "DPI",
     "LABELS_UP_TO",
     "LEGEND_WIDTH",
+    "distinct_colors",
     "fit_legends",
     "labelled_arrow",
     "legend_beside",
@@ -35,6 +38,7 @@ __all__ = [
     "new_axes",
     "new_figure",
     "outlined",
+    "place_labels",
     "png_bytes",
     "save_figure",
 ]
@@ -49,11 +53,67 @@ COLORS = {
     "goal": "#ff7f0e",
     "edge": "#9a9a9a",
     "moving": "#9467bd",
+    "robot": "#e377c2",
 }
 """The palette shared by every figure."""
 
 
 DPI = 120
+
+
+def _lab(rgb: np.ndarray) -> np.ndarray:
+    """CIELAB (D65) of sRGB colours (n, 3): distances in it are colour differences as seen."""
+    linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    to_xyz = np.array(
+        [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
+    )
+    xyz = linear @ to_xyz.T / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[:, 1] - 16, 500 * (f[:, 0] - f[:, 1]), 200 * (f[:, 1] - f[:, 2])], 1)
+
+
+def _candidates(hues: int) -> np.ndarray:
+    """Colours (n, 3) a key may use: ``hues`` hues at a few saturations and values, neither
+    too light to see on white nor greyish (grey is station keeping's)."""
+    from matplotlib.colors import hsv_to_rgb
+
+    h, s, v = np.meshgrid(
+        np.arange(hues) / hues, [0.5, 0.75, 1.0], [0.45, 0.65, 0.85, 1.0], indexing="ij"
+    )
+    rgb = hsv_to_rgb(np.stack([h, s, v], -1).reshape(-1, 3))
+    lab = _lab(rgb)
+    return rgb[(lab[:, 0] > 30) & (lab[:, 0] < 85) & (np.hypot(lab[:, 1], lab[:, 2]) > 25)]
+
+
+@functools.lru_cache(maxsize=8)
+def distinct_colors(count: int) -> tuple[tuple[float, float, float, float], ...]:
+    """``count`` colours that look different: tab10's (but its grey, station keeping's),
+    then tab20's lighter ones; past those 18, each next colour is the candidate farthest (in
+    CIELAB) from every colour taken so far, so that no two look alike (pairs differ by 16 or
+    more up to 40 colours, where 2.3 is barely seen; golden-ratio hues of one colour map
+    came round to 5.8 at 19). A colour does not depend on ``count`` (the first n are the
+    same for any count); none repeats."""
+    from matplotlib import colormaps
+
+    dark, light = colormaps["tab10"], colormaps["tab20"]
+    palette = [dark(k) for k in range(10) if k != 7]
+    palette += [light(2 * k + 1) for k in range(10) if k != 7]
+    chosen = [tuple(float(c) for c in p) for p in palette[:count]]
+    taken = _lab(np.array([c[:3] for c in chosen])) if chosen else np.zeros((0, 3))
+    for hues in (72, 360, 1440, 5760):
+        if len(chosen) >= count:
+            break
+        rgb = _candidates(hues)
+        lab = _lab(rgb)
+        gap = np.full(len(rgb), np.inf)
+        for t in taken:
+            gap = np.minimum(gap, np.linalg.norm(lab - t, axis=1))
+        while len(chosen) < count and np.isfinite(gap).any() and gap.max() > 0:
+            k = int(np.argmax(gap))
+            chosen.append((*(float(c) for c in rgb[k]), 1.0))
+            taken = np.vstack([taken, lab[k]])
+            gap = np.minimum(gap, np.linalg.norm(lab - lab[k], axis=1))
+    return tuple(chosen)
 
 
 LEGEND_WIDTH = 1.9
@@ -148,9 +208,9 @@ def outlined(color: str = "white", width: float = 2.5) -> list:
 
 def labelled_arrow(
     ax: Axes, tail: np.ndarray, head: np.ndarray, color: str, zorder: float, label: str, **text
-) -> None:
+) -> Text:
     """An arrow from ``tail`` to ``head`` with a ``label`` in its colour (placed by the
-    annotation keywords ``text``: where and how the label is drawn)."""
+    annotation keywords ``text``: where and how the label is drawn); returns the label."""
     ax.annotate(
         "",
         head,
@@ -158,7 +218,89 @@ def labelled_arrow(
         arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.5},
         zorder=zorder,
     )
-    ax.annotate(label, color=color, zorder=zorder, **text)
+    return ax.annotate(label, color=color, zorder=zorder, **text)
+
+
+_STEPS = (0, 1, -1, 2, -2, 3, -3, 4, -4)
+"""Candidate shifts of a label, in steps of its own size (see :func:`place_labels`)."""
+_PAD = 2.0
+"""Points kept between two labels."""
+
+
+def place_labels(
+    ax: Axes,
+    labels: Sequence[Text],
+    *,
+    avoid: Sequence[tuple[float, float]] = (),
+    avoid_radius: float = 7.0,
+) -> None:
+    """Move the ``labels`` (texts and annotations of ``ax``) so that none overlaps another.
+
+    Labels are placed in order, each where it was drawn if that is free, else at the nearest
+    free place among shifts by whole label heights (stacked above or below) and half label
+    widths, staying inside the axes where it can; one that finds no free place takes the one
+    it overlaps least. ``avoid`` are data points (markers: the start, the goal) that no label
+    may cover, within ``avoid_radius`` points. Call it last, once the figure has its final
+    size (a map figure's: after :func:`fit_legends`): the placement is measured as drawn.
+    The labels leave the layout (a label moved past the axes' edge does not shrink them).
+    """
+    labels = [t for t in labels if t.get_visible() and t.get_text()]
+    if not labels:
+        return
+    figure = ax.figure
+    for label in labels:
+        label.set_in_layout(False)
+    figure.canvas.draw()  # the final layout: where everything is, in pixels
+    renderer = figure.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    pad = _PAD * figure.dpi / 72
+    reach = avoid_radius * figure.dpi / 72
+    taken = [
+        (x - reach, y - reach, x + reach, y + reach)
+        for x, y in (ax.transData.transform(p) for p in avoid)
+    ]
+    steps = np.array([(i, j) for j in _STEPS for i in _STEPS], dtype=float)
+    for label in labels:
+        box = label.get_window_extent(renderer)
+        shifts = steps * [box.width / 2 + pad, box.height + pad]
+        shifts = shifts[np.argsort(np.hypot(*shifts.T), kind="stable")]
+        boxes = np.array([box.x0, box.y0, box.x1, box.y1]) + np.tile(shifts, 2)
+        overlap = _overlap(boxes, np.array(taken).reshape(-1, 4), pad)
+        inside = (
+            (boxes[:, 0] >= frame.x0)
+            & (boxes[:, 1] >= frame.y0)
+            & (boxes[:, 2] <= frame.x1)
+            & (boxes[:, 3] <= frame.y1)
+        )
+        free = np.flatnonzero((overlap == 0) & inside)
+        if free.size == 0:
+            free = np.flatnonzero(overlap == 0)
+        best = free[0] if free.size else int(np.argmin(overlap + (~inside) * overlap.max()))
+        if best:
+            _shift(label, shifts[best])
+        taken.append(tuple(boxes[best]))
+
+
+def _overlap(boxes: np.ndarray, taken: np.ndarray, pad: float) -> np.ndarray:
+    """The area (n,) each box (n, 4) shares with the ``taken`` ones (m, 4), each grown by
+    ``pad``."""
+    if not len(taken):
+        return np.zeros(len(boxes))
+    w = np.minimum(boxes[:, None, 2], taken[None, :, 2] + pad) - np.maximum(
+        boxes[:, None, 0], taken[None, :, 0] - pad
+    )
+    h = np.minimum(boxes[:, None, 3], taken[None, :, 3] + pad) - np.maximum(
+        boxes[:, None, 1], taken[None, :, 1] - pad
+    )
+    return (np.clip(w, 0, None) * np.clip(h, 0, None)).sum(axis=1)
+
+
+def _shift(label: Text, pixels: np.ndarray) -> None:
+    """Move a text (or an annotation's text) by ``pixels`` on the canvas, in the
+    coordinates it is placed in (data, or points from its anchor)."""
+    transform = label.get_transform()
+    at = transform.transform(label.get_position())
+    label.set_position(tuple(transform.inverted().transform(at + pixels)))
 
 
 def png_bytes(figure: Figure) -> bytes:

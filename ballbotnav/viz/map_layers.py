@@ -13,6 +13,7 @@ from ballbotnav.viz.canvas import COLORS, labelled_arrow, literal, outlined
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.text import Text
 
     from ballbotnav.geometry.domains import Domain
     from ballbotnav.geometry.grid_field import GridField
@@ -25,6 +26,8 @@ __all__ = [
     "draw_grid",
     "draw_map",
     "draw_tips",
+    "map_view",
+    "markers",
 ]
 
 
@@ -32,10 +35,34 @@ _MOVING_ARROW = 4.0
 """A moving obstacle's arrow shows how far it goes in this many seconds."""
 
 
-def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None:
+def map_view(world: Map, shapes: Sequence[object] = ()) -> tuple[float, float, float, float]:
+    """The region a map figure shows, ``(xmin, ymin, xmax, ymax)``: the map's bounds, each
+    moving obstacle where it is at t = 0 with its arrow (it may start outside the bounds,
+    entering later) and the shapely ``shapes`` (more of what the figure draws)."""
+    xmin, ymin, xmax, ymax = world.bounds
+    boxes = [shape.bounds for shape in shapes]
+    for obstacle in world.moving_obstacles:
+        boxes.append(obstacle.shape_at(0.0).bounds)
+        tip = _arrow_ends(obstacle)[1]
+        boxes.append((tip[0], tip[1], tip[0], tip[1]))
+    for x0, y0, x1, y1 in boxes:
+        xmin, ymin, xmax, ymax = min(xmin, x0), min(ymin, y0), max(xmax, x1), max(ymax, y1)
+    return (xmin, ymin, xmax, ymax)
+
+
+def draw_map(
+    ax: Axes,
+    world: Map,
+    *,
+    robot_radius: float | None = None,
+    view: Sequence[float] | None = None,
+) -> list[Text]:
     """The workspace bounds (or the occupancy grid, as RViz shows one: occupied black,
     unknown grey, free white), the named obstacles (with ids; a grid's blobs go unlabelled),
-    the start and the goal.
+    the start and the goal, framing ``view`` (default :func:`map_view`: the bounds and where
+    the moving obstacles start).
+    Returns the labels drawn (the obstacles' ids, the moving ones' speeds), for
+    :func:`~ballbotnav.viz.canvas.place_labels`.
 
     A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
     way it goes (its velocity over 4 s, labelled with its speed). With ``robot_radius``, the
@@ -44,13 +71,20 @@ def draw_map(ax: Axes, world: Map, *, robot_radius: float | None = None) -> None
     if world.occupancy is not None:
         draw_grid(ax, world.occupancy)
     _draw_bounds(ax, world.bounds)
+    ids, speeds = [], []
     for obstacle in world.obstacles:
         _draw_obstacle(ax, obstacle)
         if obstacle.moving:
-            _draw_motion_arrow(ax, obstacle)
-        _label_obstacle(ax, obstacle, world.bounds)
+            speeds.append(_draw_motion_arrow(ax, obstacle))
+        ids.append(_label_obstacle(ax, obstacle, world.bounds))
     _draw_start_and_goal(ax, world, robot_radius)
-    _frame_map(ax, world.bounds)
+    _frame_map(ax, map_view(world) if view is None else view)
+    return ids + speeds
+
+
+def markers(world: Map) -> list[tuple[float, float]]:
+    """Where the start and goal markers are, which labels should not cover."""
+    return [tuple(map(float, world.start_position)), tuple(map(float, world.goal_position))]
 
 
 GRID_SHADES = {Cell.FREE: 1.0, Cell.OCCUPIED: 0.0, Cell.UNKNOWN: 0.8}
@@ -122,13 +156,18 @@ def _draw_obstacle(ax: Axes, obstacle: Obstacle) -> None:
     )
 
 
-def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> None:
-    """A moving obstacle's way: an arrow from its centre along :data:`_MOVING_ARROW` seconds
-    of its velocity, labelled with its speed."""
+def _arrow_ends(obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
+    """Where a moving obstacle's arrow starts (its centre at t = 0) and ends."""
     centre = obstacle.shape.representative_point()
     base = np.array([centre.x, centre.y])
-    tip = base + _MOVING_ARROW * np.asarray(obstacle.velocity)
-    labelled_arrow(
+    return base, base + _MOVING_ARROW * np.asarray(obstacle.velocity)
+
+
+def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> Text:
+    """A moving obstacle's way: an arrow from its centre along :data:`_MOVING_ARROW` seconds
+    of its velocity, labelled with its speed."""
+    base, tip = _arrow_ends(obstacle)
+    return labelled_arrow(
         ax, base, tip, COLORS["moving"], 4, f"{np.hypot(*obstacle.velocity):.2g} m/s",
         xy=(base + tip) / 2, xytext=(6, 0), textcoords="offset points", fontsize=8,
         va="center",
@@ -152,7 +191,7 @@ def _draw_start_and_goal(ax: Axes, world: Map, robot_radius: float | None) -> No
 
 
 def _frame_map(ax: Axes, bounds: Sequence[float]) -> None:
-    """Limits a little beyond the map's bounds, equal aspect, axis labels in metres."""
+    """Limits a little beyond ``bounds`` (the view), equal aspect, axis labels in metres."""
     xmin, ymin, xmax, ymax = bounds
     margin = 0.02 * max(xmax - xmin, ymax - ymin)
     ax.set_xlim(xmin - margin, xmax + margin)
@@ -166,7 +205,7 @@ _THIN = 0.04
 """An obstacle narrower than this fraction of the map's longer side is labelled beside it."""
 
 
-def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> None:
+def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> Text:
     """The obstacle's id in dark text with a white halo, above the paths: on the obstacle,
     or beside it when it is too thin or small to hold the text (a wall, a post), so that
     both stay visible."""
@@ -176,9 +215,9 @@ def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> No
     style = {"fontsize": 10, "fontweight": "bold", "path_effects": outlined(), "zorder": 12}
     centre = obstacle.shape.representative_point()
     if min(width, height) >= thin:
-        ax.text(centre.x, centre.y, literal(obstacle.id), ha="center", va="center", **style)
-    elif width < height:  # an upright wall or a post: to its right
-        ax.annotate(
+        return ax.text(centre.x, centre.y, literal(obstacle.id), ha="center", va="center", **style)
+    if width < height:  # an upright wall or a post: to its right
+        return ax.annotate(
             literal(obstacle.id),
             (xmax, (ymin + ymax) / 2),
             xytext=(4, 0),
@@ -187,16 +226,16 @@ def _label_obstacle(ax: Axes, obstacle: Obstacle, bounds: Sequence[float]) -> No
             va="center",
             **style,
         )
-    else:  # a lying wall: above it
-        ax.annotate(
-            literal(obstacle.id),
-            ((xmin + xmax) / 2, ymax),
-            xytext=(0, 3),
-            textcoords="offset points",
-            ha="center",
-            va="bottom",
-            **style,
-        )
+    # a lying wall: above it
+    return ax.annotate(
+        literal(obstacle.id),
+        ((xmin + xmax) / 2, ymax),
+        xytext=(0, 3),
+        textcoords="offset points",
+        ha="center",
+        va="bottom",
+        **style,
+    )
 
 
 def draw_footprints(

@@ -24,6 +24,7 @@ from ballbotnav.errors import NoPlanError
 from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.events import Replan, Wait
 from ballbotnav.execution.executor import ExecutionOptions, execute
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import min_clearance, simulate
@@ -256,7 +257,7 @@ def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
     hit = execute(
         bot, seq, start, target=target, moving_obstacles=[disc], robot_radius=0.185, record=True
     )
-    assert hit.outcome[0] == "collision"
+    assert hit.outcome[0] == Outcome.COLLISION
     end = float(hit.end_time[0])
     where = external_state(hit.final_state[0], params.ball_radius)[:2]
     assert disc.distance(where, end) < 0.185
@@ -271,7 +272,7 @@ def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
         field=PolygonField.from_shapes([disc.shape]),
         robot_radius=0.185,
     )
-    assert parked.outcome[0] == "reached"
+    assert parked.outcome[0] == Outcome.REACHED
 
 
 # --- the scenario --------------------------------------------------------------------------
@@ -280,9 +281,9 @@ def test_the_executor_collides_with_a_moving_obstacle_where_it_has_moved(
 @pytest.fixture(scope="module")
 def moving_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("moving")
-    result = CliRunner().invoke(
-        cli, ["simulate", str(MOVING_MAP), str(MOVING_POLICIES), "-o", str(out), "--quiet"]
-    )
+    args = ["simulate", str(MOVING_MAP), str(MOVING_POLICIES), "-o", str(out), "--quiet"]
+    # Every step written: the clearance is recomputed from them.
+    result = CliRunner().invoke(cli, [*args, "--csv-rate", "full"])
     assert result.exit_code == 0, result.output
     return out, json.loads((out / "summary.json").read_text())
 
@@ -324,7 +325,7 @@ def test_without_looking_ahead_the_robot_collides() -> None:
     """The same run with the obstacle unknown to the robot (no blocking): it meets it."""
     scenario = load_scenario(MOVING_MAP, MOVING_POLICIES)
     blind = simulate(scenario, ExecutionOptions(look_ahead=None))
-    assert blind.outcome == "collision"
+    assert blind.outcome is Outcome.COLLISION
     assert blind.execution.events[0] == []
     assert min_clearance(blind, moving_only=True) < 0.01
 
@@ -338,7 +339,7 @@ def test_a_robot_does_not_wait_in_the_obstacle_s_track(params: RobotParams) -> N
     late = dataclasses.replace(m, core=shapely.Point(5.0, -6.2))
     world = dataclasses.replace(scenario.map, obstacles=(late,))
     sim = simulate(Scenario(world, scenario.policies, scenario.robot))
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     assert min_clearance(sim, moving_only=True) > 0.0
     ex = sim.execution
     wait = next(e.t for e in ex.events[0] if isinstance(e, Wait))
@@ -371,7 +372,7 @@ def test_a_robot_pushed_into_the_track_waits_off_it(params: RobotParams) -> None
     world = dataclasses.replace(scenario.map, obstacles=(late,))
     push = Disturbances(pushes=(Push(13.0, 0.0, -100.0, 0.5),))
     sim = simulate(Scenario(world, scenario.policies, scenario.robot), disturbances=push)
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     assert min_clearance(sim, moving_only=True) > 0.1
     kinds = [e.kind for e in sim.execution.events[0]]
     assert kinds.index("recover") < kinds.index("wait") < kinds.index("replan")
@@ -412,11 +413,11 @@ def test_the_reroute_scenario_takes_the_other_route() -> None:
     )
     sim = simulate(scenario)
     assert sim.plan.path[0] == "U1" and sim.plan.path[-1] == "GU"
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     replans = [e.path for e in sim.execution.events[0] if isinstance(e, Replan)]
     assert replans and replans[0][-1] == "GL"
     assert sim.execution.executed[0][-1] == "GL"
     assert not {"U4", "U5", "U6", "U7", "U8"} & set(sim.execution.executed[0])
     assert min_clearance(sim, moving_only=True) > 1.0
     blind = simulate(scenario, ExecutionOptions(look_ahead=None))
-    assert blind.outcome == "collision"
+    assert blind.outcome is Outcome.COLLISION

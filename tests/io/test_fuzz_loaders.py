@@ -8,6 +8,7 @@ name the file, fit on one short line and are distinct; never another exception, 
 from __future__ import annotations
 
 import json
+import shutil
 import signal
 import warnings
 from pathlib import Path
@@ -138,9 +139,15 @@ def _loader(name):
     return load_policies if name.endswith("-policies") else load_map_scenario
 
 
+def _with_grids(folder: Path) -> Path:
+    """A folder holding the bundled occupancy grids where the bundled maps name them."""
+    shutil.copytree(data_path("maps") / "grids", folder / "grids")
+    return folder
+
+
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
-    return tmp_path_factory.mktemp("fuzz")
+    return _with_grids(tmp_path_factory.mktemp("fuzz"))
 
 
 def _ring(signum, frame):
@@ -178,7 +185,7 @@ def test_mutated_bundled_files_fail_only_as_input_errors(folder: Path, case):
 @pytest.mark.parametrize("path", BUNDLED, ids=[p.name for p in BUNDLED])
 def test_the_bundled_files_load_the_same_as_json(tmp_path, path):
     loader = _loader(path.stem)
-    as_json = tmp_path / f"{path.stem}.json"
+    as_json = _with_grids(tmp_path) / f"{path.stem}.json"
     as_json.write_text(json.dumps(load_yaml(path)))
     assert load_yaml(as_json) == yaml.load(path.read_text(), Loader=yaml.CSafeLoader)
     from ballbotnav.io.files import _checker

@@ -11,6 +11,7 @@ import pytest
 from matplotlib import cbook
 from matplotlib.collections import LineCollection, PathCollection
 
+from ballbotnav.execution.modes import Outcome
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.io.bundled import bundled_scenario
 from ballbotnav.io.scenario import load_scenario
@@ -31,7 +32,7 @@ def room_run(tmp_path_factory: pytest.TempPathFactory, make_room):
     from ballbotnav.execution.simulation import simulate
 
     sim = simulate(make_room(tmp_path_factory.mktemp("run")))
-    assert sim.outcome == "reached"
+    assert sim.outcome is Outcome.REACHED
     return sim
 
 
@@ -174,10 +175,165 @@ def test_body_angles_draw_the_lean_limit(room_run) -> None:
         assert f"lean limit ±{limit:g}°" in labels
 
 
-def test_every_policy_gets_its_own_colour_however_many_there_are():
-    from ballbotnav.viz.paths_figure import _policy_colors
+def _lab(rgb) -> np.ndarray:
+    """CIELAB (D65) of sRGB colours, for colour differences as seen (CIE76)."""
+    c = np.asarray(rgb, float)[..., :3]
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    xyz = linear @ np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722],
+                             [0.0193, 0.1192, 0.9505]]).T / [0.95047, 1.0, 1.08883]  # fmt: skip
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[:, 1] - 16, 500 * (f[:, 0] - f[:, 1]), 200 * (f[:, 1] - f[:, 2])], 1)
 
-    for count in (5, 18, 19, 40):
-        colours = _policy_colors(count)
+
+def test_every_policy_gets_a_colour_told_apart_however_many_there_are():
+    """Past 18 policies the golden-ratio hues of one colour map came round to nearly the
+    same colour (the corridor's P01 and P14, P04 and P17: a difference of 5.8 in CIELAB,
+    where 2.3 is barely seen): every pair of the key must differ clearly (>= 15)."""
+    from ballbotnav.viz.canvas import distinct_colors
+
+    grey = _lab([[0.5, 0.5, 0.5]])  # station keeping's
+    for count in (5, 18, 19, 22, 30, 40):
+        colours = distinct_colors(count)
         assert len(colours) == count and len(set(colours)) == count, count
-    assert _policy_colors(5) == _policy_colors(18)[:5]  # few policies keep the tab palette
+        lab = _lab(colours)
+        gaps = np.linalg.norm(lab[:, None] - lab[None], axis=-1)
+        np.fill_diagonal(gaps, np.inf)
+        assert gaps.min() >= 15, (count, gaps.min())
+        assert np.linalg.norm(lab - grey, axis=-1).min() >= 15, count
+    assert distinct_colors(5) == distinct_colors(40)[:5]  # a colour does not depend on the count
+    assert len(set(distinct_colors(1000))) == 1000
+
+
+@pytest.fixture(scope="module")
+def entering(tmp_path_factory: pytest.TempPathFactory, make_room):
+    """The room with a cart that enters it from below the map: at t = 0 it is outside the
+    bounds, 2.5 m below them."""
+    from ballbotnav.execution.simulation import simulate
+
+    folder = tmp_path_factory.mktemp("entering")
+    room = make_room(folder)
+    text = (folder / "room.yaml").read_text()
+    cart = "  - {id: cart, circle: {center: [6, -2.5], radius: 0.3}, velocity: [0, 0.05]}\n"
+    (folder / "room.yaml").write_text(text + cart)
+    scenario = load_scenario(folder / "room.yaml", folder / "room-policies.yaml")
+    assert scenario.map.moving_obstacles and room.map.bounds == scenario.map.bounds
+    return simulate(scenario)
+
+
+def _inside(ax, box) -> bool:
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    return x0 <= box[0] and box[2] <= x1 and y0 <= box[1] and box[3] <= y1
+
+
+def test_a_moving_obstacle_is_on_the_plot_where_it_starts(entering) -> None:
+    from ballbotnav.viz.animation import _Scene
+
+    sim = entering
+    (cart,) = sim.scenario.map.moving_obstacles
+    start = cart.shape_at(0.0).bounds
+    figures = [plan_figure.plot_plan(sim.plan), paths_figure.plot_paths(sim)]
+    for figure in [*figures, _Scene(sim).figure]:
+        ax = figure.axes[0]
+        assert _inside(ax, start), ax.get_ylim()
+        label = next(t for t in _texts(figure) if t.get_text() == "cart")
+        box = label.get_window_extent()
+        frame = ax.get_window_extent()
+        assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0, "cart's label"
+        # The map keeps its aspect: the figure grows with the view.
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        assert frame.width / frame.height == pytest.approx((x1 - x0) / (y1 - y0), rel=0.03)
+    # paths.png shows where it came closest too.
+    ax = figures[1].axes[0]
+    t = np.arange(int(sim.execution.steps[0])) * sim.robot.control_dt
+    xy = paths_figure.run_signals(sim)["ext"][:, :2]
+    k = int(np.argmin(cart.distance(xy, t)))
+    assert _inside(ax, cart.shape_at(t[k]).bounds)
+
+
+CLUTTER = """\
+name: clutter
+bounds: [-1, 0, 11, 6]
+start: {position: [1, 3]}
+goal: {position: [8, 3]}
+obstacles:
+  - {id: roomB, circle: {center: [5, 5.0], radius: 0.04}}
+  - {id: pillarB1, circle: {center: [5, 5.1], radius: 0.04}}
+  - {id: all, circle: {center: [5.02, 5.2], radius: 0.04}}
+  - {id: crate, polygon: [[3, 0.4], [3.6, 0.4], [3.6, 0.9], [3, 0.9]]}
+  - {id: box2, polygon: [[3.1, 0.95], [3.7, 0.95], [3.7, 1.3], [3.1, 1.3]]}
+  - {id: cart, circle: {center: [9.6, -1.5], radius: 0.3}, velocity: [0, 0.3]}
+"""
+CLUTTER_POLICIES = """\
+defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0, speed: 0.3,
+           goal_set: [0.05, 0.05]}
+policies:
+  - {id: F1, type: flow, goal: [2.2, 3], heading: 0}
+  - {id: F2, type: flow, goal: [3.7, 3], heading: 0}
+  - {id: F3, type: flow, goal: [5.2, 3], heading: 0}
+  - {id: F4, type: flow, goal: [6.7, 3], heading: 0}
+  - {id: S, type: stop, goal: [8, 3], heading: 0, cone_length: 0.5,
+     ellipsoid: [1.1, 0.5, 1.5, 1.0]}
+"""
+
+
+@pytest.fixture(scope="module")
+def cluttered(tmp_path_factory: pytest.TempPathFactory):
+    """A map made to crowd labels: three posts 10 cm apart (their ids drawn beside them, on
+    top of one another: 'roomBpillarB1all'), two blocks touching, a cart entering the map,
+    and three pushes 0.1 s apart at one spot, which the robot recovers from there."""
+    from ballbotnav.execution.disturbances import Disturbances, Push
+    from ballbotnav.execution.simulation import simulate
+
+    folder = tmp_path_factory.mktemp("clutter")
+    (folder / "clutter.yaml").write_text(CLUTTER)
+    (folder / "clutter-policies.yaml").write_text(CLUTTER_POLICIES)
+    scenario = load_scenario(folder / "clutter.yaml", folder / "clutter-policies.yaml")
+    pushes = tuple(Push(t, 40.0, 0.0, 0.5) for t in (4.0, 4.1, 4.2))
+    sim = simulate(scenario, disturbances=Disturbances(pushes=pushes))
+    assert sim.outcome is Outcome.REACHED
+    events = [e.t for e in sim.execution.events[0] if e.kind in ("recover", "replan")]
+    assert len(events) >= 3
+    return sim
+
+
+def _worst_overlap(figure) -> tuple[float, str, str]:
+    """The largest area [px^2] two drawn labels of the map share, and which."""
+    figure.canvas.draw()
+    ax = figure.axes[0]
+    renderer = figure.canvas.get_renderer()
+    texts = [t for t in ax.texts if t.get_visible() and t.get_text()]
+    boxes = [t.get_window_extent(renderer) for t in texts]
+    worst = (0.0, "", "")
+    for i, a in enumerate(boxes):
+        for j in range(i):
+            b = boxes[j]
+            w = min(a.x1, b.x1) - max(a.x0, b.x0)
+            h = min(a.y1, b.y1) - max(a.y0, b.y0)
+            if w > 0 and h > 0 and w * h > worst[0]:
+                worst = (w * h, texts[i].get_text(), texts[j].get_text())
+    return worst
+
+
+def test_labels_do_not_overlap_on_a_crowded_map(cluttered) -> None:
+    """Obstacle ids, policy ids, push, recovery and replan times: every label is read."""
+    from ballbotnav.placement.placer import place
+    from ballbotnav.viz.animation import _Scene
+    from ballbotnav.viz.placement import plot_placement
+
+    sim = cluttered
+    figures = {
+        "plan": plan_figure.plot_plan(sim.plan),
+        "paths": paths_figure.plot_paths(sim),
+        "placement": plot_placement(place(sim.scenario.map, verify=0)),
+        "animation": _Scene(sim).figure,
+    }
+    for name, figure in figures.items():
+        area, a, b = _worst_overlap(figure)
+        assert area < 1.0, f"{name}: {a!r} and {b!r} share {area:.0f} px^2"
+    # Each label stays near what it names: within a few label heights.
+    ax = figures["paths"].axes[0]
+    post = next(t for t in ax.texts if t.get_text() == "all")
+    box = post.get_window_extent()
+    anchor = ax.transData.transform((5.06, 5.2))
+    assert abs((box.y0 + box.y1) / 2 - anchor[1]) < 5 * box.height
+    assert box.x0 - 5 * box.height < anchor[0] < box.x1 + 5 * box.height
