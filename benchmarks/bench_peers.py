@@ -354,7 +354,7 @@ def ours_sources(world: Map, robot: RobotParams, args: argparse.Namespace) -> li
     sources.append(
         PolicySource(
             PLACED,
-            lambda seed: place(world, robot, verify=0, seed=seed).policies,
+            lambda seed: place(world, robot, verify=None, seed=seed).policies,
             lambda: place(world, robot, verify=args.verify, seed=args.seed).policies,
         )
     )

@@ -21,19 +21,27 @@ if TYPE_CHECKING:
     from ballbotnav.io.outputs import OutputSet
 
 __all__ = [
+    "DEFAULT_LEAN_TEXT",
     "DEFAULT_OUTPUT",
+    "MAX_SAMPLES",
     "MAX_SEED",
     "FiniteRange",
+    "Lean",
     "Numbers",
+    "Samples",
+    "check_settings",
     "configure_logging",
     "output_option",
     "path_argument",
+    "pop_verification",
     "query_options",
     "quiet_option",
     "robot_option",
     "scenario_arguments",
     "seed_option",
     "verbose_option",
+    "verification_engine",
+    "verification_options",
     "write_outputs",
     "writing_to",
 ]
@@ -297,3 +305,217 @@ def seed_option(help_text: str) -> Callable[[F], F]:
         show_default=True,
         help=help_text,
     )
+
+
+MAX_SAMPLES = 100_000
+"""Most samples per policy a run may ask for: at about 1 ms a sample here, 100 000 samples
+of 25 policies already take 40 minutes (more for longer policies)."""
+_SECONDS_PER_SAMPLE = 0.001  # bench_check.py: 1.0-1.4 ms a sample of a paper policy
+DEFAULT_LEAN_TEXT = "0.75,1.25"
+"""``execution.convergence.DEFAULT_LEAN`` as the help shows it (without importing it)."""
+
+
+class Samples(click.ParamType):
+    """``auto`` or a whole number of samples in ``[0, MAX_SAMPLES]``."""
+
+    name = "N|auto"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if value is None or value == "auto" or isinstance(value, int):
+            number = value
+        else:
+            try:
+                number = int(str(value), 10)
+            except ValueError:
+                self.fail(f"{value!r} is neither a whole number nor 'auto'", param, ctx)
+        if isinstance(number, int) and number < 0:
+            self.fail(f"{number} is negative: give a count of samples, or 'auto'", param, ctx)
+        if isinstance(number, int) and number > MAX_SAMPLES:
+            hours = number * _SECONDS_PER_SAMPLE / 3600.0
+            self.fail(
+                f"{number} is not in 0..{MAX_SAMPLES} (at about {_SECONDS_PER_SAMPLE * 1e3:g} ms "
+                f"a sample, {number} samples of one policy would take {hours:.3g} h); "
+                "use --samples auto to draw only what the verdict needs",
+                param,
+                ctx,
+            )
+        return number
+
+
+class Lean(click.ParamType):
+    """``DEG,DEG_PER_S``: half-widths of the sampled lean and lean rate."""
+
+    name = "DEG,DEG_PER_S"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, tuple):
+            return value
+        try:
+            lean, rate = (float(v) for v in str(value).split(","))
+        except ValueError:
+            self.fail(f"{value!r} is not two numbers DEG,DEG_PER_S", param, ctx)
+        if not (math.isfinite(lean) and math.isfinite(rate) and lean >= 0 and rate >= 0):
+            self.fail(f"{value!r}: both must be finite and not negative", param, ctx)
+        if lean >= 30.0 or rate > 360.0:
+            self.fail(f"{value!r}: at most 30° (a fall) and 360°/s", param, ctx)
+        return (lean, rate)
+
+
+def verification_options(*, samples_default: int | str, samples_help: str) -> Callable[[F], F]:
+    """The Monte Carlo check's options, the same for ``check-domains`` and ``place``:
+    ``--samples``, ``--max-samples``, ``--seed``, ``--confidence``, ``--min-rate``,
+    ``--lean``/``--upright``, ``--sequence-target``, ``--workers``/``--scheduler`` and
+    ``--cache``/``--no-cache``."""
+
+    def add(command: F) -> F:
+        for option in reversed(
+            [
+                click.option(
+                    "--samples",
+                    type=Samples(),
+                    default=samples_default,
+                    show_default=True,
+                    help=samples_help,
+                ),
+                click.option(
+                    "--max-samples",
+                    type=click.IntRange(1, MAX_SAMPLES),
+                    default=2000,
+                    show_default=True,
+                    help="With --samples auto: most samples per policy.",
+                ),
+                seed_option("Seed of the samples."),
+                click.option(
+                    "--confidence",
+                    type=FiniteRange(0.0, 1.0, min_open=True, max_open=True),
+                    default=0.95,
+                    show_default=True,
+                    help="Confidence of the bounds (with auto: over all its looks).",
+                ),
+                click.option(
+                    "--min-rate",
+                    type=FiniteRange(0.0, 1.0),
+                    default=0.95,
+                    show_default=True,
+                    help="Convergence probability a policy must be verified to reach.",
+                ),
+                click.option(
+                    "--lean",
+                    type=Lean(),
+                    default=None,
+                    help="Half-widths of the sampled body lean [deg] and lean rate [deg/s] "
+                    f"per axis, at entry [default: {DEFAULT_LEAN_TEXT}, what placed runs meet].",
+                ),
+                click.option(
+                    "--upright", is_flag=True, help="Sample upright, not rotating bodies."
+                ),
+                click.option(
+                    "--sequence-target",
+                    type=FiniteRange(0.0, 1.0),
+                    default=0.9,
+                    show_default=True,
+                    help="Probability of reaching the goal the end-to-end check must verify "
+                    "(a lower bound at --confidence).",
+                ),
+                click.option(
+                    "--workers",
+                    type=click.IntRange(1, 256),
+                    default=None,
+                    help="Run the samples on a local Dask cluster of N processes.",
+                ),
+                click.option(
+                    "--scheduler",
+                    metavar="ADDR",
+                    default=None,
+                    help="Run the samples on the Dask cluster of this scheduler (tcp://host:8786).",
+                ),
+                click.option(
+                    "--cache",
+                    "cache_dir",
+                    type=click.Path(file_okay=False, path_type=Path),
+                    default=None,
+                    help="Directory of cached results [default: the user's cache dir, "
+                    "$XDG_CACHE_HOME/ballbotnav].",
+                ),
+                click.option(
+                    "--no-cache", is_flag=True, help="Neither read nor write cached results."
+                ),
+            ]
+        ):
+            command = option(command)
+        return command
+
+    return add
+
+
+_VERIFICATION = (
+    "samples",
+    "max_samples",
+    "seed",
+    "confidence",
+    "min_rate",
+    "lean",
+    "upright",
+    "sequence_target",
+    "workers",
+    "scheduler",
+    "cache_dir",
+    "no_cache",
+)
+
+
+def pop_verification(params: dict[str, Any]) -> dict[str, Any]:
+    """Take the verification options out of a command's parameters (checking the pairs that
+    exclude each other)."""
+    taken = {name: params.pop(name) for name in _VERIFICATION}
+    for a, b, first, second in (
+        ("upright", "lean", "--upright", "--lean"),
+        ("workers", "scheduler", "--workers", "--scheduler"),
+        ("no_cache", "cache_dir", "--no-cache", "--cache"),
+    ):
+        if taken[a] and taken[b] is not None:
+            raise click.UsageError(f"{first} and {second} exclude each other")
+    return taken
+
+
+def check_settings(options: dict[str, Any]) -> Any:
+    """The :class:`~ballbotnav.execution.convergence.CheckSettings` of the verification
+    options (None for ``--samples 0``: no Monte Carlo check)."""
+    from ballbotnav.execution.convergence import DEFAULT_LEAN, CheckSettings
+
+    if options["samples"] == 0:
+        return None
+    return CheckSettings(
+        samples=None if options["samples"] == "auto" else int(options["samples"]),
+        max_samples=options["max_samples"],
+        seed=options["seed"],
+        confidence=options["confidence"],
+        min_rate=options["min_rate"],
+        lean=None if options["upright"] else (options["lean"] or DEFAULT_LEAN),
+    )
+
+
+@contextmanager
+def verification_engine(options: dict[str, Any]) -> Iterator[tuple[Any, Any]]:
+    """The engine (entered) and the result cache of the verification options; a cluster that
+    cannot be reached (or ``distributed`` missing) is bad input naming the option."""
+    from ballbotnav.errors import InputError
+    from ballbotnav.execution.montecarlo import ClusterError, DaskEngine, InProcessEngine
+    from ballbotnav.io.cache import ResultCache, default_cache_dir
+
+    workers, scheduler = options["workers"], options["scheduler"]
+    local = workers is None and scheduler is None
+    engine = InProcessEngine() if local else DaskEngine(workers=workers, scheduler=scheduler)
+    cache = (
+        None if options["no_cache"] else ResultCache(options["cache_dir"] or default_cache_dir())
+    )
+    try:
+        with engine:
+            yield engine, cache
+    except ClusterError as exc:
+        # An address to correct, or the extra to install: bad input, not a failed check
+        # (exit 1 would say that the verification ran and failed).
+        if exc.address is None and not exc.missing:
+            raise
+        option = "--scheduler" if scheduler is not None else "--workers"
+        raise InputError.single(option, "", str(exc)) from None

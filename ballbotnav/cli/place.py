@@ -4,22 +4,25 @@ and a drawing of the placement."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from ballbotnav.cli.options import (
     FiniteRange,
+    check_settings,
     path_argument,
+    pop_verification,
     query_options,
     quiet_option,
     robot_option,
-    seed_option,
+    verification_engine,
+    verification_options,
     write_outputs,
 )
 
 if TYPE_CHECKING:
-    from ballbotnav.placement.placer import Placement
+    from ballbotnav.placement.placer import Placement, PlacementError
 
 __all__ = ["describe_placement", "place_command"]
 
@@ -29,22 +32,21 @@ def describe_placement(placement: Placement) -> list[str]:
     r = placement.report
     lines = [
         f"placed {r.count} policies ({r.flows} flow, {r.stops} stop) along {r.route_length:.2f}"
-        f" m; narrowest passage {r.narrowest_width:.2f} m at "
-        f"({r.narrowest_at[0]:.2f}, {r.narrowest_at[1]:.2f})"
+        f" m; narrowest passage {r.narrowest.text()}"
     ]
-    if r.worst is not None:
+    for number, attempt in enumerate(placement.attempts[:-1], start=1):
+        lines.append(f"  {attempt.text(number)}")
+    v = r.verification
+    if v is not None:
         w = r.worst
-        verified = sum(v.status == "verified" for v in r.verdicts)
-        rest = (
-            ""
-            if verified == len(r.verdicts)
-            else " (the rest undecided: check-domains --samples auto decides them)"
-        )
+        verified = sum(c.verdict == "verified" for c in v.mc.values())
         lines.append(
-            f"checked with {r.samples} samples each in {r.rounds} round(s): worst "
-            f"{w.id} {w.converged}/{w.samples}; {verified} of {len(r.verdicts)} verified at "
-            f"95 %{rest}"
+            f"checked as check-domains --samples auto checks, in {r.rounds} round(s): "
+            f"{verified} of {len(v.mc)} verified (worst {w.id} {w.converged}/{w.samples}, "
+            f"lower bound {w.lower:.3f})"
         )
+        if v.sequence is not None:
+            lines.append(v.sequence.text())
     return lines
 
 
@@ -85,14 +87,11 @@ def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) 
     default=None,
     help="Exit speed of the full-size flow policies, m/s [default: 0.35].",
 )
-@click.option(
-    "--verify",
-    type=click.IntRange(min=0, max=100_000),
-    default=100,
-    show_default=True,
-    help="Monte Carlo samples per placed policy (0: no verification).",
+@verification_options(
+    samples_default="auto",
+    samples_help="Monte Carlo samples per placed policy, or 'auto' (as check-domains --samples "
+    "auto: until each is verified or refuted); 0: no verification.",
 )
-@seed_option("Seed of the verification samples.")
 @click.option("--no-plots", is_flag=True, help="Skip the drawing <FILE stem>.png.")
 @click.option("--force", is_flag=True, help="Replace the policy file and drawing if they exist.")
 @quiet_option
@@ -104,17 +103,23 @@ def place_command(
     goal: tuple[float, ...] | None,
     unknown: str | None,
     speed: float | None,
-    verify: int,
-    seed: int,
     no_plots: bool,
     force: bool,
     quiet: bool,
+    **verification: Any,
 ) -> None:
     """Place control policies from the map's start to its goal and write the policy file.
 
-    Exit 0 when the placement links the start to the goal, 1 when none can (no file is
-    written; the reason and where are said on stderr), 2 on bad input. The policy file and
-    its drawing are written together or not at all; an existing policy file or drawing (a
+    Up to four routes are tried, soonest first, each only through passages the narrowest
+    domain fits. Every placed policy is checked as check-domains --samples auto checks it
+    (leaning entries, the same engines and cache), and then whole navigations from the start
+    (end to end: the probability of reaching the goal verified against --sequence-target);
+    failed policies are replaced by smaller ones, or the next route is tried.
+
+    Exit 0 when a placement links the start to the goal and is verified, 1 when none can:
+    no policy file is written, the drawing shows the routes tried and their binding
+    passages, and stderr says what stopped each; 2 on bad input. The policy file and its
+    drawing are written together or not at all; an existing policy file or drawing (a
     hand-made one, say) is replaced only with --force.
 
     Example (then plan, simulate or check the placed file):
@@ -125,6 +130,7 @@ def place_command(
     """
     from ballbotnav.io.scenario import load_world
 
+    options = pop_verification(verification)
     world, _, robot = load_world(map_path, robot_path, start=start, goal=goal, unknown=unknown)
     output = output or Path(f"{world.name}-policies.yaml")
     drawing = output.with_suffix(".png")
@@ -134,9 +140,31 @@ def place_command(
             f"{' and '.join(existing)} exist{'s' * (len(existing) == 1)}: give --force to "
             "replace the policy file and its drawing, or -o another file"
         )
-    from ballbotnav.placement.placer import place  # after the files: errors stay fast
+    # After the files: errors stay fast.
+    from ballbotnav.cli.progress import Progress
+    from ballbotnav.placement.placer import PlacementError, place
 
-    placement = place(world, robot, speed=speed, verify=verify, seed=seed)
+    with (
+        Progress(1.0, "placing", hidden=True) as _,
+        verification_engine(options) as (
+            engine,
+            cache,
+        ),
+    ):
+        try:
+            placement = place(
+                world,
+                robot,
+                speed=speed,
+                verify=check_settings(options),
+                target=options["sequence_target"],
+                engine=engine,
+                cache=cache,
+            )
+        except PlacementError as exc:
+            if not no_plots and exc.space is not None:
+                _write_failure(exc, output, drawing)
+            raise
     with write_outputs(output.parent, (output.name, drawing.name)) as out:
         out.write(output.name, placement.to_yaml())
         if not no_plots:
@@ -148,3 +176,14 @@ def place_command(
         for line in describe_placement(placement):
             click.echo(line)
         click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))
+
+
+def _write_failure(error: PlacementError, output: Path, drawing: Path) -> None:
+    """Write the drawing of a failed placement (what it tried); the policy file of an
+    earlier run goes with it, so that the two never disagree."""
+    from ballbotnav.viz.canvas import png_bytes
+    from ballbotnav.viz.placement import plot_failure
+
+    with write_outputs(output.parent, (output.name, drawing.name)) as out:
+        out.write(drawing.name, png_bytes(plot_failure(error)))
+    click.echo(f"wrote {drawing} (what was tried and why not)", err=True)

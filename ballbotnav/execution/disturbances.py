@@ -149,16 +149,23 @@ class Disturbances:
     sensor_noise: SensorNoise | None = None
     model_error: float = 0.0
 
-    def all_pushes(self, horizon: float, seed: int) -> list[Push]:
+    def all_pushes(self, horizon: float, seed: int, robot: int = 0) -> list[Push]:
         """The given pushes and the random ones, sorted by time. Random pushes (0.5 s each)
         start between 1 s and ``horizon`` [s] (the part of the run they must fall in), drawn
-        from the pushes' stream of ``seed`` (:func:`stream`)."""
+        from robot ``robot``'s pushes' stream of ``seed`` (:func:`stream`)."""
         extra: list[Push] = []
         if self.random_pushes:
             window = (1.0, max(1.0, horizon))
-            rng = stream(seed, Stream.PUSHES)
+            rng = stream(seed, Stream.PUSHES, robot)
             extra = random_pushes(self.random_pushes, self.push_force, window, rng)
         return sorted([*self.pushes, *extra], key=lambda p: p.t)
+
+    def plant(self, robot: RobotParams, seed: int, index: int = 0) -> RobotParams:
+        """The robot simulated as robot ``index`` of a run seeded ``seed``: the nominal one,
+        or with model error, perturbed from its model-error stream."""
+        if not self.model_error:
+            return robot
+        return perturb_robot(robot, self.model_error, stream(seed, Stream.MODEL_ERROR, index))
 
 
 def perturb_robot(params: RobotParams, fraction: float, rng: np.random.Generator) -> RobotParams:

@@ -23,7 +23,6 @@ from ballbotnav.execution.disturbances import (
     Push,
     SensorNoise,
     Stream,
-    perturb_robot,
     stream,
 )
 from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress, execute
@@ -38,6 +37,7 @@ __all__ = [
     "Simulation",
     "csv_every",
     "execute_plan",
+    "navigate",
     "push_horizon",
     "simulate",
     "summary_document",
@@ -204,11 +204,7 @@ def simulate(
     pushes = disturbances.all_pushes(push_horizon(plan, options.duration), seed)
     sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     world, robot = scenario.map, scenario.robot
-    plant = (
-        perturb_robot(robot, model_error, stream(seed, Stream.MODEL_ERROR))
-        if model_error
-        else robot
-    )
+    plant = disturbances.plant(robot, seed)
     disturbed = {
         "options": options,
         "pushes": tuple(pushes),
@@ -247,6 +243,37 @@ def simulate(
         )
         log.warning("the push at %g s was not applied: %s", push.t, why)
     return sim
+
+
+def navigate(
+    scenario: Scenario,
+    plan: Plan,
+    starts: np.ndarray,
+    disturbances: Disturbances,
+    seed: int,
+    options: ExecutionOptions | None = None,
+) -> np.ndarray:
+    """Run whole navigations from ``starts`` (B, 8) through a plan, as :func:`simulate` runs
+    one (without recording): robot b draws its random pushes, model error and sensor noise
+    from streams of its own, ``(seed, purpose, b)``, so its run does not depend on the
+    batch. Returns the outcomes (B,)."""
+    options = options or ExecutionOptions()
+    horizon = push_horizon(plan, options.duration)
+    robots = range(len(starts))
+    pushes = [disturbances.all_pushes(horizon, seed, b) for b in robots]
+    execution = execute_plan(
+        scenario,
+        plan,
+        starts,
+        options=options,
+        pushes=pushes if any(pushes) else None,
+        plant=[Ballbot(disturbances.plant(scenario.robot, seed, b)) for b in robots]
+        if disturbances.model_error
+        else None,
+        sensor_noise=disturbances.sensor_noise,
+        rng=[stream(seed, Stream.SENSOR_NOISE, b) for b in robots],
+    )
+    return execution.outcome
 
 
 def trajectory_table(sim: Simulation, every: int = 1) -> tuple[tuple[str, ...], list[list[Any]]]:

@@ -98,6 +98,21 @@ class GridField(ObstacleField):
         return self.transform.resolution
 
     @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """What a figure shows: the cells somebody has seen (free or occupied) and half a
+        metre round them, within the image (a SLAM map is mostly unknown space)."""
+        rows, cols = np.nonzero(self.grid.cells != Cell.UNKNOWN)
+        if not len(rows):
+            return self.bounds
+        corners = self._squares(
+            np.array([rows.min(), rows.max()]), np.array([cols.min(), cols.max()])
+        )
+        xmin, ymin, xmax, ymax = shapely.bounds(shapely.union_all(corners)).tolist()
+        b = self.bounds
+        m = 0.5
+        return (max(xmin - m, b[0]), max(ymin - m, b[1]), min(xmax + m, b[2]), min(ymax + m, b[3]))
+
+    @property
     def slack(self) -> float:
         """How much less than the exact distance a query beyond :data:`EXACT_BELOW` may
         answer, at most [m] (``sqrt 2`` half-cells)."""

@@ -4,15 +4,12 @@ verification, and why the check fails."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
-
-from ballbotnav.execution.convergence import ConvergenceCheck, SequenceCertificate
-from ballbotnav.execution.statistics import SequentialRule
+from ballbotnav.execution.convergence import ConvergenceCheck
+from ballbotnav.execution.verification import Verification
 from ballbotnav.planning.diagnosis import LinkDiagnosis
 from ballbotnav.planning.plan import DomainCheck, Plan
 
-__all__ = ["Verification", "check_document", "check_failures", "check_table"]
+__all__ = ["check_document", "check_failures", "check_table"]
 
 _COLUMNS = (
     "id",
@@ -36,57 +33,6 @@ _MC_COLUMNS = (
     "verdict",
     "worst_time",
 )
-
-
-@dataclass(frozen=True)
-class Verification:
-    """The Monte Carlo settings of a run and its results (``mc`` by policy id)."""
-
-    samples: int | None
-    max_samples: int
-    seed: int
-    confidence: float
-    min_rate: float
-    lean: tuple[float, float] | None
-    mc: dict[str, ConvergenceCheck]
-    certificate: SequenceCertificate | None
-
-    @property
-    def rule(self) -> SequentialRule:
-        if self.samples is None:
-            return SequentialRule(self.confidence, self.min_rate, self.max_samples)
-        return SequentialRule.fixed(self.samples, self.confidence, self.min_rate)
-
-    def to_document(self) -> dict[str, Any]:
-        return {
-            "samples": "auto" if self.samples is None else self.samples,
-            "max_samples": self.max_samples if self.samples is None else self.samples,
-            "seed": self.seed,
-            "confidence": self.confidence,
-            "level": self.rule.level,
-            "looks": list(self.rule.schedule),
-            "min_rate": self.min_rate,
-            "lean": None
-            if self.lean is None
-            else {"lean_deg": self.lean[0], "lean_rate_deg_s": self.lean[1]},
-        }
-
-    def describe(self) -> str:
-        if self.samples is None:
-            how = (
-                f"--samples auto: looks at {', '.join(map(str, self.rule.schedule))} samples, "
-                f"bounds at {self.rule.level:.4f} per look for {self.confidence:g} overall"
-            )
-        else:
-            how = f"{self.samples} samples per policy, bounds at confidence {self.confidence:g}"
-        shape = (
-            "upright"
-            if self.lean is None
-            else f"lean uniform in ±{self.lean[0]:g}° and ±{self.lean[1]:g}°/s per axis"
-        )
-        return (
-            f"Monte Carlo: {how}; {shape}; seed {self.seed}; verified: lower >= {self.min_rate:g}"
-        )
 
 
 def _yes(flag: bool) -> str:
@@ -163,11 +109,14 @@ def check_table(
         lines.append(f"sequence: {' -> '.join(plan.path)} (cost {plan.cost:.2f} m)")
     else:
         lines.append(f"sequence: none ({plan.message})")
+    sequence = verification.sequence if verification is not None else None
+    if sequence is not None:
+        lines.append(sequence.text())
     certificate = verification.certificate if verification is not None else None
     if certificate is not None:
         lines.append(
-            f"certificate: P(every policy of the sequence converges) >= {certificate.lower:.3f} "
-            f"at {certificate.confidence:g} confidence"
+            f"union bound (secondary): P(every policy of the sequence converges) >= "
+            f"{certificate.lower:.3f} at {certificate.confidence:g} confidence"
         )
     return lines + _why_not_lines(diagnoses or [])
 
@@ -201,8 +150,11 @@ def check_document(
         "path_exists": plan.success,
         "path": list(plan.path),
         "reason": plan.reason,
-        "min_rate": verification.min_rate if verification is not None else None,
+        "min_rate": verification.settings.min_rate if verification is not None else None,
         "sampling": verification.to_document() if verification is not None else None,
+        "sequence": None
+        if verification is None or verification.sequence is None
+        else verification.sequence.to_document(),
         "certificate": None if certificate is None else certificate.to_document(),
         "why_not": [d.to_document() for d in diagnoses or []],
         "failures": failures,
@@ -226,10 +178,18 @@ def check_failures(
             if c.verdict != "verified"
         ]
         if weak:
+            settings = verification.settings
             failures.append(
                 f"{len(weak)} policies not verified to converge in at least "
-                f"{verification.min_rate:.0%} of runs at {verification.confidence:g} "
+                f"{settings.min_rate:.0%} of runs at {settings.confidence:g} "
                 "confidence: " + ", ".join(weak)
+            )
+        sequence = verification.sequence
+        if sequence is not None and sequence.verdict != "verified":
+            failures.append(
+                f"the whole navigation is {sequence.verdict}: {sequence.reached} of "
+                f"{sequence.runs} runs reached the goal, P(reach) >= {sequence.lower:.3f}, "
+                f"{sequence.target:g} asked"
             )
     if strict:
         removed = [r.id for r in rows if r.removed]

@@ -17,8 +17,10 @@ the goal is near, the goal's stop policy. A candidate is kept when
   (a velocity change of 2 v sin(Δψ/2)) is admitted exactly when the next domain holds it.
 
 Per shape the farthest candidate is tried first, larger shapes before smaller, flow before
-stop; a stop is followed by a policy that leaves from rest. A state that led nowhere is not
-tried again, and the search gives up after a bounded number of expansions.
+stop; a stop is followed by a policy that leaves from rest or, near the start and the goal,
+by a smaller stop headed from its rest point (a hop: how a robot close to a wall gets away
+from it, or to a goal beside it). A state that led nowhere is not tried again, and the
+search gives up after a bounded number of expansions.
 """
 
 from __future__ import annotations
@@ -32,11 +34,26 @@ import numpy as np
 from ballbotnav.geometry.domains import Domain, DomainArrays, gauge_local, to_local
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
-from ballbotnav.placement.shapes import LEVELS, Shape, shape, spec
+from ballbotnav.placement.shapes import LEVELS, WAY_LEVELS, Shape, role_levels, shape, spec
 from ballbotnav.planning.prepares import prepares
 from ballbotnav.planning.roadmap import Route
 
-__all__ = ["LINK_GAUGE", "START_GAUGE", "ChainSearch", "Link", "NoChainError", "Role"]
+__all__ = [
+    "END_REACH",
+    "LEAVE_STEPS",
+    "LINK_GAUGE",
+    "START_GAUGE",
+    "ChainSearch",
+    "Link",
+    "NoChainError",
+    "Role",
+]
+
+END_REACH = 1.5
+"""How far along the route from the start and from the goal the end shapes
+(:data:`~ballbotnav.placement.shapes.END_LEVELS`) may be placed [m]: far enough to grow from
+the smallest to the way's (0.1 + 0.15 + 0.2 + 0.25 m), near enough that the way is not crawled
+with them."""
 
 LINK_GAUGE = 0.9
 """Largest gauge, in the next inner domain, of a corner of a goal set it must hold."""
@@ -47,7 +64,7 @@ START_GAUGE = 0.8
 _STEPS = (1.25, 1.15, 1.05, 0.95, 0.85, 0.75, 0.65, 0.55, 0.45)
 """Candidate tip spacings, in cone lengths of the candidate's shape."""
 
-_LEAVE_STEPS = (1.2, 1.1, 1.0, 0.9)
+LEAVE_STEPS = (1.2, 1.1, 1.0, 0.9)
 """Candidate spacings after rest (the start or a stop): the rest state in the cap."""
 
 _WINDOW = 0.4
@@ -101,13 +118,15 @@ class ChainSearch:
     """The depth-first search of a policy chain along ``route``.
 
     ``floors`` are ``(s_lo, s_hi, level)``: tips between s_lo and s_hi [m] use shapes of
-    that level or smaller (verification sets them where policies failed).
+    that level or smaller (verification sets them where policies failed). End shapes keep
+    ``end_spare`` from the obstacles, the others ``spare`` [m].
     """
 
     world: Map
     route: Route
     radius: float
     spare: float
+    end_spare: float
     top_speed: float
     floors: Sequence[tuple[float, float, int]] = ()
     expansions: int = 0
@@ -149,19 +168,31 @@ class ChainSearch:
             return goal[:1]
         resting = prev is None or prev.form.role == "stop"
         flows = self._best(self._kept(prev, self._flow_candidates(prev, resting)))
+        stops = self._best(self._kept(prev, self._stop_candidates(prev, resting)))
         if resting:
-            return flows
-        stops = self._best(self._kept(prev, self._stop_candidates(prev)))
+            # From rest, a stop only where no flow fits: a hop away from a wall.
+            return flows + [c for c in stops if c.form.end]
         level = prev.form.level
         near = [c for c in flows if c.form.level <= level + 2]
         return near + stops + [c for c in flows if c.form.level > level + 2]
 
-    def _levels(self, s: float, prev: Link | None) -> range:
-        low = 0 if prev is None else max(0, prev.form.level - 1)
+    def _levels(self, s: float, prev: Link | None, role: str) -> list[int]:
+        """The levels a tip of ``role`` at ``s`` may have: at most one larger than the
+        previous one's (after an end shape, up to the way's smallest), no larger than a floor
+        there, end shapes only near the start and the goal and as
+        :func:`~ballbotnav.placement.shapes.role_levels` allows."""
+        if prev is None:
+            low = 0
+        elif prev.form.end:  # from an end shape, up to the way's smallest
+            low = min(prev.form.level - 1, len(WAY_LEVELS) - 1)
+        else:
+            low = max(0, prev.form.level - 1)
         for s_lo, s_hi, level in self.floors:
             if s_lo <= s <= s_hi:
                 low = max(low, level)
-        return range(low, len(LEVELS))
+        near_end = min(s, self.route.length - s) <= END_REACH
+        high = len(LEVELS) if near_end else len(WAY_LEVELS)
+        return [level for level in role_levels(role) if low <= level < high]
 
     def _candidate(
         self, form: Shape, s: float, tip: np.ndarray, heading: float, role: Role = Role.STEP
@@ -177,9 +208,9 @@ class ChainSearch:
             role = "start" if prev is None else "leave" if resting else "flow"
             form = shape(level, role, self.top_speed)
             h = form.cone_length
-            for step in _LEAVE_STEPS if resting else _STEPS:
+            for step in LEAVE_STEPS if resting else _STEPS:
                 s = s0 + step * h
-                if s > end - 0.3 * h or level not in self._levels(s, prev):
+                if s > end - 0.3 * h or level not in self._levels(s, prev, role):
                     continue
                 tip = self.route.point(s)
                 heading = self._heading(s, h)
@@ -197,16 +228,21 @@ class ChainSearch:
             return heading
         return float(np.arctan2(chord[1], chord[0]))
 
-    def _stop_candidates(self, prev: Link) -> list[Link]:
+    def _stop_candidates(self, prev: Link | None, resting: bool) -> list[Link]:
+        """Stops headed as the policy before them, or from rest along the chord."""
+        s0 = 0.0 if prev is None else prev.s
         out = []
         for level in range(len(LEVELS)):
             form = shape(level, "stop", self.top_speed)
-            for step in _STEPS:
-                s = prev.s + step * form.cone_length
-                if s > self.route.length or level not in self._levels(s, prev):
+            for step in LEAVE_STEPS if resting else _STEPS:
+                s = s0 + step * form.cone_length
+                if s > self.route.length or level not in self._levels(s, prev, "stop"):
                     continue
                 tip = self.route.point(s)
-                out.append(self._candidate(form, s, tip, prev.domain.heading))
+                heading = prev.domain.heading if prev is not None else 0.0
+                if resting:
+                    heading = self._chord(prev, tip, self._heading(s, form.cone_length))
+                out.append(self._candidate(form, s, tip, heading))
         return out
 
     def _goal_candidates(self, prev: Link | None) -> list[Link]:
@@ -221,6 +257,8 @@ class ChainSearch:
             headings = [self._heading(end, form.cone_length)]
             if prev is not None:
                 headings.append(prev.domain.heading)
+            if prev is None or prev.form.role == "stop":
+                headings.append(self._chord(prev, tip, headings[0]))
             for heading in headings:
                 out.append(self._candidate(form, end, tip, float(heading), Role.GOAL))
         return out
@@ -234,7 +272,13 @@ class ChainSearch:
             return []
         domains = [Domain.from_policy(c.spec) for c in candidates]
         footprints = DomainArrays.from_domains(domains).footprints(outer=True)
-        clear = self.world.field.footprints_clear(footprints, self.radius + self.spare)
+        end = np.array([c.form.end for c in candidates])
+        clear = np.zeros(len(candidates), dtype=bool)
+        for group, spare in ((end, self.end_spare), (~end, self.spare)):
+            if group.any():
+                clear[group] = self.world.field.footprints_clear(
+                    footprints[group], self.radius + spare
+                )
         kept = [
             Link(c.spec, d, c.form, c.s, c.role)
             for c, d, ok in zip(candidates, domains, clear.tolist(), strict=True)

@@ -1,42 +1,63 @@
-"""Automatic policy placement (``ballbotnav place``): verified policies along a route.
+"""Automatic policy placement (``ballbotnav place``): verified policies along the way that fits.
 
 :func:`place` builds the free space of the robot's centre
-(:mod:`~ballbotnav.planning.freespace`), its medial-axis roadmap and the clearance-weighted
-route from the start to the goal, pulled taut where the domains keep their room and smoothed
-(:mod:`~ballbotnav.planning.roadmap`); then a chain of policies along it, each sized to the
-free space and preparing the next (:mod:`.chain`, shapes from :mod:`.shapes`); then, with
-``verify`` > 0, the Monte Carlo check of every policy (:mod:`.verify`): the policies that
-fail are replaced by smaller, slower ones and checked again, a bounded number of rounds. The
-result is accepted unchanged by ``plan``, ``simulate`` and ``check-domains``: nothing placed
-is removed by the collision filtering (it is placed with :data:`SPARE` to spare)."""
+(:mod:`~ballbotnav.planning.freespace`) and its medial-axis roadmap
+(:mod:`~ballbotnav.planning.roadmap`), then up to :data:`ROUTES` distinct ways from the start
+to the goal through passages the narrowest domain fits (:mod:`~ballbotnav.planning.routes`),
+each pulled taut and smoothed into a route and ranked by the time it should take (its length
+at the speeds its clearance allows). Along the routes in that order it places a chain of
+policies, each sized to the free space and preparing the next (:mod:`.chain`, shapes from
+:mod:`.shapes`), and verifies it as ``check-domains --samples auto`` would
+(:mod:`ballbotnav.execution.verification`: every policy alone, leaning, and then whole
+navigations from the start): policies that fail are replaced by smaller, slower ones and
+checked again, a bounded number of rounds. The first route whose chain is verified is the
+placement. When none is, the :class:`PlacementError` says for each route tried what stopped
+it (its binding passage: width, the obstacles either side, the clearance needed; or the
+policy that failed and how) and carries the routes, so that the drawing shows them.
+
+The result is accepted unchanged by ``plan``, ``simulate`` and ``check-domains``: nothing
+placed is removed by the collision filtering (it is placed with :data:`SPARE` to spare), and
+``check-domains --samples auto`` on the written file gives the verdict place gave.
+"""
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-import shapely
-from numpy.typing import NDArray
 
-from ballbotnav.dynamics.model import Ballbot
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
+from ballbotnav.execution.convergence import CheckSettings
+from ballbotnav.execution.montecarlo import Engine, InProcessEngine, ResultStore
+from ballbotnav.execution.scenario import Scenario
+from ballbotnav.execution.sequence_check import DEFAULT_TARGET
+from ballbotnav.execution.verification import Verification, verify_plan
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
-from ballbotnav.placement.chain import ChainSearch, Link, NoChainError
+from ballbotnav.placement.chain import END_REACH, LEAVE_STEPS, ChainSearch, Link, NoChainError
 from ballbotnav.placement.report import PlacementReport
-from ballbotnav.placement.shapes import LEVELS, shape
+from ballbotnav.placement.shapes import LEVELS, WAY_LEVELS, shape, spec
 from ballbotnav.placement.text import placement_yaml
-from ballbotnav.placement.verify import Verdict, verdict
 from ballbotnav.planning.freespace import FreeSpace, free_space
+from ballbotnav.planning.plan import plan_navigation
 from ballbotnav.planning.prepares import screen_domains
 from ballbotnav.planning.roadmap import Roadmap, Route, build_roadmap, pull_taut, smooth
-from ballbotnav.planning.roadmap import route as roadmap_route
+from ballbotnav.planning.routes import Passage, binding_passage, exits, ways
 
-__all__ = ["DEFAULT_SPEED", "SPARE", "Placement", "PlacementError", "place"]
+__all__ = [
+    "DEFAULT_CHECK",
+    "DEFAULT_SPEED",
+    "ROUTES",
+    "SPARE",
+    "Placement",
+    "PlacementError",
+    "RouteAttempt",
+    "place",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -46,28 +67,52 @@ DEFAULT_SPEED = 0.35
 SPARE = 0.05
 """Room every grown outer footprint keeps from the obstacles and bounds [m]."""
 
+END_SPARE = 0.02
+"""Room the end shapes' grown outer footprints keep [m]: what lets a robot 0.1 m clear of a
+wall leave and arrive (their outer domains are already wider than the way's)."""
+
+DEFAULT_CHECK = CheckSettings()
+"""How placed policies are checked by default: as ``check-domains --samples auto``."""
+
 ROUNDS = 3
-"""Verification rounds: each replaces the failing policies by smaller ones."""
+"""Verification rounds of a route: each replaces the failing policies by smaller ones."""
+
+ROUTES = 4
+"""Distinct routes tried, soonest first."""
 
 LONGEST_ROUTE = 1000.0
 """Longest route placed [m] (about a thousand policies): a longer one is refused rather than
 searched for minutes."""
 
-_PROFILE_STEP = 0.05
-"""Spacing of the route points whose clearance and passage width are measured [m]."""
 
-_END = 0.5
-"""Length at each end of the route left out of those measures [m]."""
+@dataclass(frozen=True, eq=False)
+class RouteAttempt:
+    """One route tried: its points, its binding passage, the time it should take at the
+    speeds its clearance allows [s], and what became of it (``reason`` None: placed)."""
+
+    route: Route
+    passage: Passage
+    time: float
+    reason: str | None = None
+    message: str = ""
+
+    def text(self, number: int) -> str:
+        """The attempt in a line."""
+        time = f", ~{self.time:.0f} s" if self.time else ""
+        return f"route {number} ({self.route.length:.1f} m{time}): {self.message or 'placed'}"
 
 
 class PlacementError(BallbotnavError):
-    """No placement links the start to the goal: ``reason`` says why, ``where`` (x, y) where.
+    """No placement links the start to the goal: ``reason`` says why, ``where`` (x, y) where;
+    ``attempts`` are the routes tried (for the drawing), ``space`` and ``roadmap`` what they
+    were built on (None when it never got that far).
 
     ``reason`` is one of :attr:`REASONS`.
     """
 
     REASONS = (
         "start-blocked",
+        "goal-blocked",
         "goal-unreachable",
         "too-narrow",
         "too-long",
@@ -75,132 +120,225 @@ class PlacementError(BallbotnavError):
         "unverified",
     )
 
-    def __init__(self, reason: str, message: str, where: tuple[float, float] | None) -> None:
+    def __init__(
+        self,
+        reason: str,
+        message: str,
+        where: tuple[float, float] | None,
+        *,
+        attempts: Sequence[RouteAttempt] = (),
+        space: FreeSpace | None = None,
+        roadmap: Roadmap | None = None,
+    ) -> None:
         if reason not in self.REASONS:
             raise ValueError(f"unknown placement failure {reason!r}")
         self.reason = reason
         self.where = where
+        self.attempts = tuple(attempts)
+        self.space = space
+        self.roadmap = roadmap
         super().__init__(message)
 
 
 @dataclass(frozen=True, eq=False)
 class Placement:
-    """The result of :func:`place`: the policies, the report and what they were built on."""
+    """The result of :func:`place`: the policies, the report and what they were built on
+    (``attempts``: every route tried, this one last)."""
 
     policies: tuple[PolicySpec, ...]
     report: PlacementReport
     space: FreeSpace
     roadmap: Roadmap
     route: Route
+    attempts: tuple[RouteAttempt, ...] = field(default=())
 
     def to_yaml(self) -> str:
         """The policy-placement file, its header saying what was placed and measured."""
         return placement_yaml(self.policies, self.report)
 
 
+@dataclass(frozen=True)
+class _Job:
+    """What a placement is asked: where, for which robot, how fast, how it is checked."""
+
+    world: Map
+    robot: RobotParams
+    top: float
+    settings: CheckSettings | None
+    target: float | None
+    engine: Engine
+    cache: ResultStore | None
+
+
 def _point(p: Sequence[float]) -> str:
     return f"({p[0]:.2f}, {p[1]:.2f})"
 
 
-def _route(world: Map, space: FreeSpace, roadmap: Roadmap) -> Route:
-    """The route from the start to the goal (PlacementError when there is none)."""
+def _need(top_speed: float) -> float:
+    """Clearance the narrowest shape needs on each side [m]."""
+    return shape(len(WAY_LEVELS) - 1, "flow", top_speed).outer_half_width + SPARE
+
+
+def _estimate(space: FreeSpace, route: Route, top: float) -> float:
+    """The time [s] the route should take: each stretch at the exit speed of the largest
+    shape that fits its clearance (the speed scales with the shape)."""
+    s = np.linspace(0.0, route.length, max(2, int(route.length / 0.1) + 1))
+    clearance = space.clearance(route.point(s))
+    full = shape(0, "flow", top).outer_half_width + SPARE
+    scale = np.clip(clearance / full, LEVELS[-1], LEVELS[0])
+    return float(np.trapezoid(1.0 / (top * scale), s))
+
+
+def _routes(job: _Job, space: FreeSpace, roadmap: Roadmap) -> list[RouteAttempt]:
+    """The routes to try, soonest first (PlacementError when no way is wide enough)."""
+    world, top = job.world, job.top
     start, goal = world.start_position, world.goal_position
-    radius = space.radius
-    for name, p, reason in (("start", start, "start-blocked"), ("goal", goal, "goal-unreachable")):
-        if not bool(space.contains(p)):
-            raise PlacementError(
-                reason,
-                f"the {name} {_point(p)} is not in the free space: the robot's disc "
-                f"(radius {radius:g} m) there touches an obstacle or a bound",
-                (float(p[0]), float(p[1])),
-            )
-    component = space.component(start)
-    path = roadmap_route(roadmap, start, goal)
-    if path is None or component is None or not component.covers(shapely.Point(goal)):
+    found = ways(roadmap, start, goal, count=ROUTES, need=_need(top))
+    wanted = shape(0, "flow", DEFAULT_SPEED).outer_half_width + 2 * SPARE
+    options = []
+    for points in found:
+        route = Route(smooth(space, _taut(space, points, wanted, _need(top)), wanted))
+        passage = binding_passage(space, route, ends=END_REACH)
+        options.append(RouteAttempt(route, passage, _estimate(space, route, top)))
+    if options:
+        return sorted(options, key=lambda o: o.time)
+    narrow = [
+        RouteAttempt(route := Route(points), binding_passage(space, route), 0.0)
+        for points in ways(roadmap, start, goal, count=ROUTES)
+    ]
+    if not narrow:
         raise PlacementError(
             "goal-unreachable",
             f"the goal {_point(goal)} is not reachable in free space from the start "
             f"{_point(start)}: no way between them is wide enough for the robot's disc "
-            f"(radius {radius:g} m)",
+            f"(radius {space.radius:g} m)",
             (float(goal[0]), float(goal[1])),
+            space=space,
+            roadmap=roadmap,
         )
-    wanted = shape(0, "flow", DEFAULT_SPEED).outer_half_width + 2 * SPARE
-    return Route(smooth(space, pull_taut(space, path, wanted), wanted))
+    attempts = [replace(a, reason="too-narrow", message=_passage_text(a.passage)) for a in narrow]
+    where = attempts[0].passage.where
+    raise PlacementError(
+        "too-narrow",
+        f"no way from the start to the goal is wide enough: {_need_text(space, top)}"
+        + "".join(f"\n  {a.text(k + 1)}" for k, a in enumerate(attempts)),
+        where,
+        attempts=attempts,
+        space=space,
+        roadmap=roadmap,
+    )
 
 
-def _profile(route: Route) -> NDArray[np.float64]:
-    """Points every :data:`_PROFILE_STEP` m along the route, leaving out its first and last
-    :data:`_END` m: a start or goal near a wall is no passage (the chain search judges them)."""
-    lo, hi = (_END, route.length - _END) if route.length > 2 * _END else (0.0, route.length)
-    return route.point(np.linspace(lo, hi, max(2, int((hi - lo) / _PROFILE_STEP) + 1)))
+def _taut(space: FreeSpace, points: np.ndarray, wanted: float, clear: float) -> np.ndarray:
+    """The way pulled taut (:func:`~ballbotnav.planning.roadmap.pull_taut`) after its exit
+    (:func:`~ballbotnav.planning.routes.exits`): a start nearer than ``clear`` [m] to an
+    obstacle is left straight away from it."""
+    head = exits(space, points, clear, END_REACH)
+    if not len(head):
+        return pull_taut(space, points, wanted)
+    # The way's first vertices, less clear than the exit, are what it replaces: kept, their
+    # clearance would let the taut line graze the walls the exit leaves.
+    rest = points[1:]
+    low = space.clearance(rest) < float(space.clearance(head)[0])
+    first = len(rest) - 1 if low.all() else int(np.argmin(low))
+    taut = pull_taut(space, np.concatenate([head, rest[first:]]), wanted)
+    return np.concatenate([points[:1], taut])
 
 
-def _tightest(space: FreeSpace, points: NDArray[np.float64]) -> tuple[float, tuple[float, float]]:
-    """The smallest clearance [m] at the points and where it is."""
+def _need_text(space: FreeSpace, top: float) -> str:
+    """What the narrowest domain needs, in words."""
+    r = space.radius
+    return (
+        f"the narrowest domain needs {_need(top):.2f} m of clearance on each side of the "
+        f"robot's disc (its outer half-width {_need(top) - SPARE:.2f} m and {SPARE:g} m "
+        f"spare), a passage {2 * (_need(top) + r):.2f} m wide with the robot's {2 * r:g} m"
+    )
+
+
+def _passage_text(passage: Passage) -> str:
+    """A passage and the clearance it leaves, in words."""
+    return (
+        f"a passage {passage.text()}, where the robot's disc keeps {passage.clearance:.2f} m "
+        "from each side"
+    )
+
+
+def _too_narrow_text(passage: Passage, space: FreeSpace, top: float) -> str:
+    """Why a passage is too narrow: its width and what makes it, and what is needed."""
+    return f"{_passage_text(passage)}; {_need_text(space, top)}"
+
+
+def _chain(job: _Job, space: FreeSpace, route: Route, floors) -> list[Link]:
+    """The policy chain along ``route`` (PlacementError where none can be placed)."""
+    search = ChainSearch(job.world, route, space.radius, SPARE, END_SPARE, job.top, floors)
+    try:
+        return _named(search.run())
+    except NoChainError as exc:
+        raise _no_chain(job, space, route, search, exc.s) from None
+
+
+def _no_chain(
+    job: _Job, space: FreeSpace, route: Route, search: ChainSearch, s: float
+) -> PlacementError:
+    """Why the chain stopped at ``s`` [m] along the route: the start or the goal too close to
+    an obstacle for the smallest policies, a passage too narrow, or a turn or an end no
+    domain that fits there can follow."""
+    world, top = job.world, job.top
+    end = route.length - s
+    goal_blocked = end <= END_REACH and _end_room(space, world.goal_position, "stop")[0] < 0.0
+    if s == 0.0 or goal_blocked:
+        which = "start" if s == 0.0 else "goal"
+        point = world.start_position if s == 0.0 else world.goal_position
+        role = "start" if s == 0.0 else "stop"
+        _, text = _end_room(space, point, role)
+        return PlacementError(
+            f"{which}-blocked",
+            f"no {which} policy fits at the {which} {_point(point)}: {text}",
+            (float(point[0]), float(point[1])),
+        )
+    lo, hi = max(END_REACH, s - 1.0), min(route.length - END_REACH, s + 2.0)
+    points = route.point(np.linspace(min(lo, hi), hi, 61))
     gap = space.clearance(points)
     k = int(np.argmin(gap))
-    return float(gap[k]), (float(points[k, 0]), float(points[k, 1]))
-
-
-def _narrowest(space: FreeSpace, points: NDArray[np.float64]) -> tuple[float, tuple[float, float]]:
-    """The narrowest passage width [m] at the points and where it is."""
-    width = space.passage_width(points)
-    k = int(np.argmin(width))
-    return float(width[k]), (float(points[k, 0]), float(points[k, 1]))
-
-
-def _need(top_speed: float) -> float:
-    """Clearance the narrowest shape needs on each side [m]."""
-    return shape(len(LEVELS) - 1, "flow", top_speed).outer_half_width + SPARE
-
-
-def _too_narrow(space: FreeSpace, gap: float, where: tuple[float, float], top: float):
-    """The refusal of a route that keeps only ``gap`` [m] of clearance at ``where``, less
-    than the narrowest domain needs on each side (the passage width there is said too)."""
-    r = space.radius
-    width = float(space.passage_width(np.array([where]))[0])
+    where = (float(points[k, 0]), float(points[k, 1]))
+    if gap[k] < _need(top) + 0.02:
+        return PlacementError(
+            "too-narrow", _too_narrow_text(binding_passage(space, Route(points)), space, top), where
+        )
+    width, sides, _ = space.passage(points[k])
+    what = (
+        f"the goal's stop policy does not fit {end:.2f} m from the end of the route"
+        if end < 2.0
+        else "the route turns more sharply than a domain that fits there can follow"
+    )
     return PlacementError(
-        "too-narrow",
-        f"a passage at {_point(where)} is {width:.2f} m wide, narrower than the "
-        f"narrowest domain the robot can hold ({2 * (_need(top) + r):.2f} m: outer "
-        f"half-width {_need(top) - SPARE:.2f} m, robot radius {r:g} m and {SPARE:g} m spare "
-        f"on each side); the robot's disc keeps {gap:.2f} m from the nearest obstacle or bound "
-        f"there, {_need(top):.2f} m are needed",
+        "no-chain",
+        f"no chain of linked policies could be placed beyond {_point(route.point(s))}"
+        f" (searched {search.expansions} placements; the passage near {_point(where)} is "
+        f"{width:.2f} m wide, between {sides[0]} and {sides[1]}): {what}",
         where,
     )
 
 
-def _chain(world: Map, space: FreeSpace, route: Route, top: float, floors) -> list[Link]:
-    """The policy chain along ``route`` (PlacementError where none can be placed)."""
-    search = ChainSearch(world, route, space.radius, SPARE, top, floors)
-    try:
-        return search.run()
-    except NoChainError as exc:
-        lo, hi = max(0.0, exc.s - 1.0), min(route.length, exc.s + 2.0)
-        s = np.linspace(lo, hi, 61)
-        points = route.point(s)
-        gap = space.clearance(points)
-        k = int(np.argmin(gap))
-        where = (float(points[k, 0]), float(points[k, 1]))
-        if exc.s == 0.0:
-            start = world.start_position
-            raise PlacementError(
-                "start-blocked",
-                f"no start policy fits at the start {_point(start)}: the robot's disc keeps "
-                f"only {float(space.clearance(start)):.2f} m from the nearest obstacle or bound "
-                "there, too little for the smallest domain that holds it at rest",
-                (float(start[0]), float(start[1])),
-            ) from None
-        if gap[k] < _need(top) + 0.02:
-            raise _too_narrow(space, float(gap[k]), where, top) from None
-        raise PlacementError(
-            "no-chain",
-            f"no chain of linked policies could be placed beyond {_point(route.point(exc.s))}"
-            f" (searched {search.expansions} placements; the passage near {_point(where)} is "
-            f"{float(space.passage_width(points[k : k + 1])[0]):.2f} m wide): the route turns "
-            "more sharply than a domain that fits there can follow",
-            where,
-        ) from None
+def _end_room(space: FreeSpace, point: np.ndarray, role: str) -> tuple[float, str]:
+    """How much clearance the start or goal ``point`` has beyond what the smallest policy
+    of ``role`` needs [m] (negative: too little), and that in words: what its outer footprint
+    needs beside the axis and behind a start at rest in its cap (as far forward as it may be;
+    or ahead of a goal at its tip), the larger counted."""
+    has = float(space.clearance(point))
+    form = shape(len(LEVELS) - 1, role, DEFAULT_SPEED)
+    x0, _, x1, y1 = (
+        Domain.from_policy(spec("end", (0.0, 0.0), 0.0, form)).footprint(outer=True).bounds
+    )
+    beside = y1 + END_SPARE
+    rest = -max(LEAVE_STEPS) * form.cone_length  # the farthest a start rests behind the tip
+    along, side = (rest - x0, "behind") if role == "start" else (x1, "ahead of")
+    name = space.field.nearest(np.asarray(point, dtype=float)[None]).names[0]
+    along += END_SPARE
+    return has - max(beside, along), (
+        f"the robot's disc keeps {has:.3f} m from {name} there, the smallest {role} policy "
+        f"needs {beside:.3f} m beside it and {along:.3f} m {side} it"
+    )
 
 
 def _named(chain: list[Link]) -> list[Link]:
@@ -214,31 +352,78 @@ def _named(chain: list[Link]) -> list[Link]:
     return named
 
 
-def _verify(
-    chain: list[Link], robot: RobotParams, samples: int, seed: int, cache: dict
-) -> list[Verdict]:
-    """The verdict of every policy of the chain (reusing those of identical policies, whose
-    streams are the same)."""
-    bot = Ballbot(robot)
-    verdicts = []
-    for link in chain:
-        key = link.spec
-        if key not in cache:
-            cache[key] = verdict(bot, link.domain, samples, seed)
-            logger.info("verified %s: %d of %d", link.spec.id, cache[key].converged, samples)
-        verdicts.append(cache[key])
-    return verdicts
-
-
-def _floors(chain: list[Link], verdicts: list[Verdict]) -> list[tuple[float, float, int]]:
-    """Where the next round must use smaller shapes: about each failed policy, one level
-    below its own (none for a policy already of the smallest shape)."""
+def _floors(chain: list[Link], verification: Verification) -> list[tuple[float, float, int]]:
+    """Where the next round must use smaller shapes: about each policy not verified, one
+    level below its own (none for a policy already of the smallest shape)."""
     floors = []
-    for link, v in zip(chain, verdicts, strict=True):
-        if not v.passed and link.form.level + 1 < len(LEVELS):
+    for link in chain:
+        check = verification.mc[link.spec.id]
+        if check.verdict != "verified" and link.form.level + 1 < len(LEVELS):
             h = link.form.cone_length
             floors.append((link.s - 1.5 * h, link.s + 0.5 * h, link.form.level + 1))
     return floors
+
+
+def _check(job: _Job, chain: list[Link]) -> Verification | None:
+    """The verification of a chain, as check-domains would verify its file."""
+    if job.settings is None:
+        return None
+    specs = tuple(k.spec for k in chain)
+    scenario = Scenario(job.world, specs, job.robot)
+    plan = plan_navigation(job.world, specs, job.robot)
+    return verify_plan(
+        scenario, plan, job.settings, target=job.target, engine=job.engine, cache=job.cache
+    )
+
+
+def _verified_chain(
+    job: _Job, space: FreeSpace, route: Route
+) -> tuple[list[Link], Verification | None, int]:
+    """The chain, its verification and the rounds run: each round checks every policy and,
+    where some failed, places the chain again with smaller shapes there (at most
+    :data:`ROUNDS`)."""
+    floors: list[tuple[float, float, int]] = []
+    chain = _chain(job, space, route, floors)
+    verification = _check(job, chain)
+    rounds = 1
+    while verification is not None and not verification.verified and rounds < ROUNDS:
+        more = _floors(chain, verification)
+        if not more:
+            break
+        try:
+            smaller = _chain(job, space, route, floors + more)
+        except PlacementError:
+            break  # no smaller shapes fit there: report what failed
+        floors += more
+        chain, verification = smaller, _check(job, smaller)
+        rounds += 1
+    return chain, verification, rounds
+
+
+def _unverified_text(verification: Verification, rounds: int, top: float) -> str:
+    """Why a verified chain failed: the policies not verified and how, or the whole
+    navigation."""
+    weak = [c for c in verification.mc.values() if c.verdict != "verified"]
+    parts = []
+    if weak:
+        parts.append(
+            f"{len(weak)} placed policies could not be verified after {rounds} round(s) ("
+            + ", ".join(
+                f"{c.id} {c.verdict}, {c.converged}/{c.samples} converged, lower bound "
+                f"{c.lower:.3f}" + (f", {c.left_outer} left D'" if c.left_outer else "")
+                for c in weak
+            )
+            + ")"
+        )
+        if top > DEFAULT_SPEED:
+            parts.append(
+                f"the shapes are measured at {DEFAULT_SPEED:g} m/s, a slower exit speed "
+                "converges more often"
+            )
+    sequence = verification.sequence
+    if sequence is not None and sequence.verdict != "verified":
+        parts.append(sequence.text())
+    return "; ".join(parts)
 
 
 def place(
@@ -246,8 +431,10 @@ def place(
     robot: RobotParams | None = None,
     *,
     speed: float | None = None,
-    verify: int = 100,
-    seed: int = 0,
+    verify: CheckSettings | None = DEFAULT_CHECK,
+    target: float | None = DEFAULT_TARGET,
+    engine: Engine | None = None,
+    cache: ResultStore | None = None,
 ) -> Placement:
     """Place verified control policies that take the robot from the map's start to its goal.
 
@@ -259,113 +446,98 @@ def place(
     speed : float, optional
         Exit speed of the full-size flow policies [m/s] (default :data:`DEFAULT_SPEED`);
         smaller shapes go proportionally slower.
-    verify : int
-        Monte Carlo samples per policy (0: no verification).
-    seed : int
-        Seed of the verification streams.
+    verify : CheckSettings or None
+        How every placed policy is checked (default: ``check-domains --samples auto``'s);
+        None: not checked.
+    target : float or None
+        The probability of reaching the goal the end-to-end check must verify (None: no
+        end-to-end check).
+    engine, cache
+        Where the checks run (default: in this process, entered already) and the results
+        they reuse.
 
     Raises
     ------
     PlacementError
-        When no placement links the start to the goal, or a policy of it could not be
-        verified after :data:`ROUNDS` rounds.
+        When no route is placed and verified: each route tried and what stopped it.
     """
     robot = robot or RobotParams.default()
     top = DEFAULT_SPEED if speed is None else float(speed)
-    if not top > 0.0 or verify < 0:
-        raise ValueError("speed must be > 0 and verify >= 0")
-    radius = world.disc_radius(robot)
-    space = free_space(world, radius)
+    if not top > 0.0:
+        raise ValueError("speed must be > 0")
+    job = _Job(world, robot, top, verify, target, engine or InProcessEngine(), cache)
+    space = free_space(world, world.disc_radius(robot))
     roadmap = build_roadmap(space)
-    path = _route(world, space, roadmap)
-    if path.length > LONGEST_ROUTE:
-        raise PlacementError(
-            "too-long",
-            f"the route from the start to the goal is {path.length:.0f} m long: more than the "
-            f"{LONGEST_ROUTE:g} m a placement covers",
-            None,
-        )
-    profile = _profile(path)
-    gap, where = _tightest(space, profile)
-    if gap < _need(top):
-        raise _too_narrow(space, gap, where, top)
-    chain, verdicts, rounds = _verified_chain(world, space, path, top, robot, verify, seed)
-    narrowest = _narrowest(space, profile)
-    report = _report(world, space, path, chain, verdicts, verify, rounds, seed, narrowest)
-    placement = Placement(tuple(k.spec for k in chain), report, space, roadmap, path)
-    if report.unverified:
-        faster = (
-            f"; the shapes are measured at {DEFAULT_SPEED:g} m/s, a slower exit speed "
-            "converges more often"
-            if top > DEFAULT_SPEED
-            else ""
-        )
-        raise PlacementError(
-            "unverified",
-            f"{len(report.unverified)} placed policies could not be verified after {rounds} "
-            f"rounds ({_verdicts_text(verdicts)}), and the route needs each of them{faster}",
-            None,
-        )
-    return placement
+    attempts: list[RouteAttempt] = []
+    last: PlacementError | None = None
+    for option in _routes(job, space, roadmap):
+        if option.route.length > LONGEST_ROUTE:
+            last = PlacementError(
+                "too-long",
+                f"the route is {option.route.length:.0f} m long: more than the "
+                f"{LONGEST_ROUTE:g} m a placement covers",
+                None,
+            )
+        elif option.passage.clearance < _need(top):
+            last = PlacementError(
+                "too-narrow", _too_narrow_text(option.passage, space, top), option.passage.where
+            )
+        else:
+            try:
+                chain, verification, rounds = _verified_chain(job, space, option.route)
+            except PlacementError as exc:
+                last = exc
+            else:
+                if verification is None or verification.verified:
+                    attempts.append(option)
+                    report = _report(job, space, option, len(attempts), chain, verification, rounds)
+                    specs = tuple(k.spec for k in chain)
+                    return Placement(specs, report, space, roadmap, option.route, tuple(attempts))
+                last = PlacementError(
+                    "unverified", _unverified_text(verification, rounds, top), None
+                )
+        logger.info("route %d: %s", len(attempts) + 1, last)
+        attempts.append(replace(option, reason=last.reason, message=str(last)))
+    if len(attempts) == 1:
+        message = str(last)
+    else:
+        tried = "".join(f"\n  {a.text(k + 1)}" for k, a in enumerate(attempts))
+        message = f"none of the {len(attempts)} routes tried could be placed:{tried}"
+    raise PlacementError(
+        last.reason, message, last.where, attempts=attempts, space=space, roadmap=roadmap
+    )
 
 
-def _verified_chain(
-    world: Map,
+def _report(
+    job: _Job,
     space: FreeSpace,
-    path: Route,
-    top: float,
-    robot: RobotParams,
-    samples: int,
-    seed: int,
-) -> tuple[list[Link], list[Verdict], int]:
-    """The chain, its verdicts and the rounds run: each round checks every policy and, where
-    some failed, places the chain again with smaller shapes there (at most :data:`ROUNDS`)."""
-    floors: list[tuple[float, float, int]] = []
-    cache: dict = {}
-    chain = _named(_chain(world, space, path, top, floors))
-    verdicts: list[Verdict] = []
-    rounds = 0
-    while samples and rounds < ROUNDS:
-        rounds += 1
-        verdicts = _verify(chain, robot, samples, seed, cache)
-        more = _floors(chain, verdicts)
-        if not more or rounds == ROUNDS:
-            break
-        try:
-            chain = _named(_chain(world, space, path, top, floors + more))
-        except PlacementError:
-            break  # no smaller shapes fit there: report what failed
-        floors += more
-    return chain, verdicts, rounds
-
-
-def _verdicts_text(verdicts: list[Verdict]) -> str:
-    return ", ".join(f"{v.id} {v.converged}/{v.samples}" for v in verdicts if not v.passed)
-
-
-def _report(world, space, path, chain, verdicts, samples, rounds, seed, narrowest):
+    option: RouteAttempt,
+    tried: int,
+    chain: list[Link],
+    verification: Verification | None,
+    rounds: int,
+) -> PlacementReport:
     """The :class:`PlacementReport` of a finished placement."""
-    width, where = narrowest
-    screening = screen_domains([k.domain for k in chain], world, space.radius)
+    screening = screen_domains([k.domain for k in chain], job.world, space.radius)
     clearances = [s.clearance for s in screening if s.clearance is not None]
     scales = [k.form.scale for k in chain]
     speeds = [k.spec.speed for k in chain if k.spec.kind == "flow"] or [0.0]
     stops = sum(k.spec.kind == "stop" for k in chain)
+    tips = np.array([job.world.start_position, *(k.domain.goal_position for k in chain)])
+    legs = np.linalg.norm(np.diff(tips, axis=0), axis=1)
+    pace = np.array([k.spec.speed or k.form.speed or job.top * k.form.scale for k in chain])
     return PlacementReport(
-        map_name=world.name,
+        map_name=job.world.name,
         robot_radius=space.radius,
-        route_length=path.length,
+        route_length=option.route.length,
+        routes_tried=tried,
         flows=len(chain) - stops,
         stops=stops,
-        narrowest_width=width,
-        narrowest_at=where,
+        narrowest=option.passage,
         scales=(min(scales), max(scales)),
         speeds=(min(speeds), max(speeds)),
+        nominal_time=float(np.sum(legs / np.maximum(pace, 1e-3))),
         min_clearance=min(clearances) if clearances else None,
-        samples=samples,
-        worst=min(verdicts, key=lambda v: (v.rate, v.id)) if verdicts else None,
-        verdicts=tuple(verdicts),
-        unverified=tuple(v.id for v in verdicts if not v.passed),
+        verification=verification,
         rounds=rounds,
-        seed=seed,
     )

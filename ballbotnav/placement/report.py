@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ballbotnav.placement.verify import Verdict
+from ballbotnav.execution.convergence import ConvergenceCheck
+from ballbotnav.execution.verification import Verification
+from ballbotnav.planning.routes import Passage
 
 __all__ = ["PlacementReport"]
 
@@ -21,48 +23,39 @@ class PlacementReport:
         [m].
     route_length : float
         [m].
+    routes_tried : int
+        Routes tried before this one fitted (1: the first did).
     flows, stops : int
         Policies of each type (the goal's stop policy included).
-    narrowest_width : float
-        Width of the narrowest passage along the route
-        (:meth:`~ballbotnav.planning.freespace.FreeSpace.passage_width`) [m].
-    narrowest_at : tuple of float
-        Where it is (x, y) [m].
+    narrowest : Passage
+        The route's binding passage (:func:`~ballbotnav.planning.routes.binding_passage`).
     scales : tuple of float
         Smallest and largest shape scale k placed (1 = the paper shape).
     speeds : tuple of float
         Smallest and largest exit speed of the flow policies [m/s].
+    nominal_time : float
+        The route at the placed policies' exit speeds [s].
     min_clearance : float or None
-        Smallest gap between a grown outer footprint and a static obstacle [m].
-    samples : int
-        Monte Carlo samples per policy (0: not verified).
-    worst : Verdict or None
-        The verdict with the lowest rate.
-    verdicts : tuple of Verdict
-        Every policy's verdict after the last round (empty when not verified).
-    unverified : tuple of str
-        Policies that failed their check after the last round.
+        Smallest gap between a grown outer footprint and an obstacle or wall [m].
+    verification : Verification or None
+        The check of the placed policies and of the whole navigation (None: not verified).
     rounds : int
-        Verification rounds run.
-    seed : int
+        Verification rounds run (each replaced the failed policies by smaller ones).
     """
 
     map_name: str
     robot_radius: float
     route_length: float
+    routes_tried: int
     flows: int
     stops: int
-    narrowest_width: float
-    narrowest_at: tuple[float, float]
+    narrowest: Passage
     scales: tuple[float, float]
     speeds: tuple[float, float]
+    nominal_time: float
     min_clearance: float | None
-    samples: int
-    worst: Verdict | None
-    verdicts: tuple[Verdict, ...]
-    unverified: tuple[str, ...]
+    verification: Verification | None
     rounds: int
-    seed: int
 
     @property
     def count(self) -> int:
@@ -70,6 +63,8 @@ class PlacementReport:
         return self.flows + self.stops
 
     @property
-    def worst_rate(self) -> float | None:
-        """The lowest verification rate (None when not verified)."""
-        return None if self.worst is None else self.worst.rate
+    def worst(self) -> ConvergenceCheck | None:
+        """The policy check with the lowest rate (None when not verified)."""
+        if self.verification is None or not self.verification.mc:
+            return None
+        return min(self.verification.mc.values(), key=lambda c: (c.rate, c.id))

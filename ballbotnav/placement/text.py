@@ -58,44 +58,41 @@ def policy_line(p: PolicySpec) -> str:
 
 def _header(report: PlacementReport) -> list[str]:
     r = report
-    x, y = r.narrowest_at
+    tried = "" if r.routes_tried == 1 else f" (route {r.routes_tried} of those tried)"
     lines = [
         f"Policy placement for map '{r.map_name}', written by `ballbotnav place`",
         f"(ballbotnav {__version__}). Headings in degrees.",
         "",
-        f"Route: {r.route_length:.2f} m along the medial axis of the free space of the "
+        f"Route{tried}: {r.route_length:.2f} m along the medial axis of the free space of the "
         f"robot's centre (radius {r.robot_radius:g} m),",
-        f"  pulled taut and smoothed; narrowest passage {r.narrowest_width:.2f} m wide at "
-        f"({x:.2f}, {y:.2f}).",
+        f"  pulled taut and smoothed; narrowest passage {r.narrowest.text()}.",
         f"Placed: {r.count} policies ({r.flows} flow, {r.stops} stop, the goal's included), "
         f"shapes scaled {r.scales[0]:g}-{r.scales[1]:g}",
         "  from the paper's (h 1 m, ellipsoid [0.6, 0.4, 0.4, 0.45], 0.35 m/s), exit speeds "
-        f"{r.speeds[0]:g}-{r.speeds[1]:g} m/s;",
-        "  each goal set lies in the next inner domain.",
+        f"{r.speeds[0]:g}-{r.speeds[1]:g} m/s",
+        f"  ({r.nominal_time:.0f} s at those speeds); each goal set lies in the next inner domain.",
     ]
     if r.min_clearance is not None:
         lines.append(
-            f"  Every outer footprint, grown by the robot radius, clears the obstacles by "
-            f">= {r.min_clearance:.3f} m."
+            f"  Every outer footprint, grown by the robot radius, clears the obstacles and walls "
+            f"by >= {r.min_clearance:.3f} m."
         )
-    if r.samples == 0 or r.worst is None:
-        lines.append("Verified: no (placed with --verify 0).")
+    v = r.verification
+    if v is None:
+        lines.append("Verified: no (placed with --samples 0).")
         return lines
     w = r.worst
-    lines.append(
-        f"Checked: each policy run alone from {r.samples} states drawn uniformly in its D, upright"
-    )
-    lines.append(
-        f"  (seed {r.seed}, `check-domains --samples {r.samples} --seed {r.seed} --upright`), "
-        f"{r.rounds} round(s); worst rate {w.rate:.3f} ({w.converged}/{w.samples}, {w.id})"
-        + (f"; FAILED: {', '.join(r.unverified)}." if r.unverified else ".")
-    )
-    counts = {s: sum(v.status == s for v in r.verdicts) for s in ("verified", "undecided")}
-    lines.append(
-        f"  At 95 % confidence against a rate of 0.95 (exact bounds): {counts['verified']} "
-        f"verified, {counts['undecided']} undecided at {r.samples} samples (worst lower bound "
-        f"{min(v.lower for v in r.verdicts):.3f}); `check-domains --samples auto` decides them."
-    )
+    verified = sum(c.verdict == "verified" for c in v.mc.values())
+    samples = "auto" if v.settings.samples is None else v.settings.samples
+    lines += [
+        f"Checked as `check-domains --samples {samples} --seed {v.settings.seed}` checks, in "
+        f"{r.rounds} round(s):",
+        f"  {v.describe()};",
+        f"  {verified} of {len(v.mc)} policies verified (worst {w.id}: "
+        f"{w.converged}/{w.samples}, lower bound {w.lower:.3f}).",
+    ]
+    if v.sequence is not None:
+        lines.append(f"  {v.sequence.text()[0].upper()}{v.sequence.text()[1:]}.")
     return lines
 
 

@@ -66,14 +66,29 @@ class FreeSpace:
         along the line from the nearest obstacle or wall through the point to the first one
         beyond, wall to wall (the disc's clearance on both sides and its diameter). A point by
         one wall in an open hall has the hall's width, not twice its distance to that wall."""
+        return self._across(points)[0]
+
+    def passage(self, point: ArrayLike) -> tuple[float, tuple[str, str], tuple[tuple, tuple]]:
+        """The width [m] of the passage through one point (as :meth:`passage_width`), the
+        obstacles (or walls) that make it, the nearest one and the first beyond, and their
+        nearest points."""
+        here = np.asarray(point, dtype=float).reshape(1, 2)
+        width, far = self._across(here)
+        nearest = self.field.nearest(np.concatenate([here, far]))
+        a, b = (tuple(float(v) for v in p) for p in nearest.points)
+        return float(width[0]), (nearest.names[0], nearest.names[1]), (a, b)
+
+    def _across(self, points: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Widths across points (n, 2), and where each line across meets the far side."""
         points = np.atleast_2d(np.asarray(points, dtype=float))
         near = self.field.nearest(points).points
         away = points - near
         first = np.linalg.norm(away, axis=1)
         direction = away / np.where(first > 0.0, first, 1.0)[:, None]
         beyond = self.field.ray_free_length(points, direction, self.radius)
+        far = points + direction * (beyond + self.radius)[:, None]
         gap = np.maximum(self.clearance(points), 0.0)
-        return np.where(first > 0.0, gap + beyond, 0.0) + 2.0 * self.radius
+        return np.where(first > 0.0, gap + beyond, 0.0) + 2.0 * self.radius, far
 
     def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
         """Whether the centre may be at points ``(..., 2)``: the disc there touches nothing."""

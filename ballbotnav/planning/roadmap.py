@@ -11,7 +11,9 @@ and the goal are joined to the nodes they see. The route is that path pulled tau
 
 from __future__ import annotations
 
+import itertools
 import logging
+from collections.abc import Collection, Hashable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -25,9 +27,12 @@ from ballbotnav.planning.freespace import FreeSpace
 
 __all__ = [
     "CLEARANCE_WEIGHT",
+    "Corridor",
     "Roadmap",
     "Route",
     "build_roadmap",
+    "corridor_graph",
+    "joined",
     "pull_taut",
     "route",
     "smooth",
@@ -141,24 +146,95 @@ def _join(roadmap: Roadmap, graph: nx.Graph, point: tuple[float, float]) -> bool
     return joined
 
 
-def route(roadmap: Roadmap, start: ArrayLike, goal: ArrayLike) -> NDArray[np.float64] | None:
-    """The clearance-weighted shortest path from ``start`` to ``goal``, shape (K, 2).
-
-    A straight segment when it lies in the free space; else through the roadmap. None when
-    start and goal are not connected in it.
-    """
-    a = tuple(float(v) for v in np.asarray(start, dtype=float))
-    b = tuple(float(v) for v in np.asarray(goal, dtype=float))
+def joined(roadmap: Roadmap, start: ArrayLike, goal: ArrayLike) -> nx.Graph:
+    """A copy of the roadmap's graph with ``start`` and ``goal`` (nodes ``(x, y)``) joined to
+    the nearest nodes they see."""
     graph = roadmap.graph.copy()
-    graph.add_node(a, clearance=float(roadmap.space.clearance(np.array(a))))
-    graph.add_node(b, clearance=float(roadmap.space.clearance(np.array(b))))
-    _join(roadmap, graph, a)
-    _join(roadmap, graph, b)
+    for point in (start, goal):
+        node = tuple(float(v) for v in np.asarray(point, dtype=float))
+        graph.add_node(node, clearance=float(roadmap.space.clearance(np.array(node))))
+        _join(roadmap, graph, node)
+    return graph
+
+
+def route(roadmap: Roadmap, start: ArrayLike, goal: ArrayLike) -> NDArray[np.float64] | None:
+    """The clearance-weighted shortest path from ``start`` to ``goal``, shape (K, 2), through
+    the roadmap; None when start and goal are not connected in it."""
+    graph = joined(roadmap, start, goal)
+    a, b = (tuple(float(v) for v in np.asarray(p, dtype=float)) for p in (start, goal))
     try:
         nodes = nx.shortest_path(graph, a, b, weight="weight")
     except nx.NetworkXNoPath:
         return None
     return np.array(nodes, dtype=float)
+
+
+@dataclass(frozen=True)
+class Corridor:
+    """A chain of roadmap edges between two junctions: its polyline (first node to last),
+    length [m], smallest clearance [m] and summed weight."""
+
+    nodes: tuple[tuple[float, float], ...]
+    length: float
+    clearance: float
+    weight: float
+
+    def points(self, start: tuple[float, float]) -> list[tuple[float, float]]:
+        """The polyline walked from the end ``start``."""
+        return list(self.nodes) if self.nodes[0] == start else list(self.nodes[::-1])
+
+
+def corridor_graph(graph: nx.Graph, keep: Collection[Hashable] = ()) -> nx.MultiGraph:
+    """The roadmap contracted: dead ends pruned (but the nodes of ``keep`` and the way to
+    them), then every chain of degree-2 nodes replaced by one :class:`Corridor` edge between
+    the junctions it joins (attribute ``corridor``; ``weight``, ``length`` and
+    ``clearance`` as the roadmap's edges). Parallel corridors round an obstacle stay apart:
+    they are different ways."""
+    graph = graph.copy()
+    keep = set(keep)
+    leaves = [n for n in graph if graph.degree(n) <= 1 and n not in keep]
+    while leaves:
+        node = leaves.pop()
+        if node not in graph:
+            continue
+        neighbours = list(graph.neighbors(node))
+        graph.remove_node(node)
+        leaves += [m for m in neighbours if graph.degree(m) <= 1 and m not in keep]
+    junctions = {n for n in graph if graph.degree(n) != 2} | (keep & set(graph))
+    corridors = nx.MultiGraph()
+    corridors.add_nodes_from(junctions)
+    seen: set[frozenset] = set()
+    for component in nx.connected_components(graph):
+        if not junctions & component:
+            junctions.add(next(iter(sorted(component))))  # a loop with no junction on it
+            corridors.add_node(max(junctions & component))
+    for u in sorted(junctions):
+        for v in sorted(graph.neighbors(u)):
+            if frozenset((u, v)) in seen:
+                continue
+            chain = [u, v]
+            seen.add(frozenset((u, v)))
+            while chain[-1] not in junctions:
+                here, before = chain[-1], chain[-2]
+                nxt = next(m for m in graph.neighbors(here) if m != before)
+                seen.add(frozenset((here, nxt)))
+                chain.append(nxt)
+            edges = [graph.edges[a, b] for a, b in itertools.pairwise(chain)]
+            corridor = Corridor(
+                tuple(chain),
+                sum(e["length"] for e in edges),
+                min(e["clearance"] for e in edges),
+                sum(e["weight"] for e in edges),
+            )
+            corridors.add_edge(
+                u,
+                chain[-1],
+                corridor=corridor,
+                weight=corridor.weight,
+                length=corridor.length,
+                clearance=corridor.clearance,
+            )
+    return corridors
 
 
 def pull_taut(space: FreeSpace, path: ArrayLike, wanted: float) -> NDArray[np.float64]:

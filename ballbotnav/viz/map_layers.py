@@ -36,10 +36,11 @@ _MOVING_ARROW = 4.0
 
 
 def map_view(world: Map, shapes: Sequence[object] = ()) -> tuple[float, float, float, float]:
-    """The region a map figure shows, ``(xmin, ymin, xmax, ymax)``: the map's bounds, each
+    """The region a map figure shows, ``(xmin, ymin, xmax, ymax)``: the map's extent (its
+    bounds, or the part of an occupancy grid that was seen), each
     moving obstacle where it is at t = 0 with its arrow (it may start outside the bounds,
     entering later) and the shapely ``shapes`` (more of what the figure draws)."""
-    xmin, ymin, xmax, ymax = world.bounds
+    xmin, ymin, xmax, ymax = world.field.extent
     boxes = [shape.bounds for shape in shapes]
     for obstacle in world.moving_obstacles:
         boxes.append(obstacle.shape_at(0.0).bounds)

@@ -217,7 +217,7 @@ def test_too_many_random_pushes_is_a_usage_error(tmp_path: Path) -> None:
 
 
 def test_check_domains_help_shows_the_library_s_default_lean() -> None:
-    from ballbotnav.cli.check_domains import DEFAULT_LEAN_TEXT
+    from ballbotnav.cli.options import DEFAULT_LEAN_TEXT
     from ballbotnav.execution.convergence import DEFAULT_LEAN
 
     assert f"{DEFAULT_LEAN[0]:g},{DEFAULT_LEAN[1]:g}" == DEFAULT_LEAN_TEXT

@@ -23,7 +23,7 @@ def run(*args: str):
     "command",
     [
         ["plan", MAP, POLICIES, "--no-plots", "-o", "{out}"],
-        ["place", DOORWAY, "--verify", "0", "--no-plots", "-o", "{out}/doorway-policies.yaml"],
+        ["place", DOORWAY, "--samples", "0", "--no-plots", "-o", "{out}/doorway-policies.yaml"],
         ["check-domains", MAP, POLICIES],
         ["check-domains", MAP, POLICIES, "--json"],
         ["simulate", MAP, POLICIES, "--no-plots", "--duration", "2", "-o", "{out}"],
@@ -45,7 +45,7 @@ def test_quiet_prints_nothing_and_changes_nothing_else(tmp_path, command):
 
 
 def test_quiet_still_says_why_a_command_failed():
-    result = run("place", CLOSED, "--verify", "0", "--no-plots", "-q")
+    result = run("place", CLOSED, "--samples", "0", "--no-plots", "-q")
     assert result.exit_code == 1
     assert result.stdout == "" and result.stderr.startswith("error: ")
 

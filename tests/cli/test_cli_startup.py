@@ -46,7 +46,7 @@ def _imports(args: list[str]) -> tuple[int, list[str]]:
         (["place", "--help"], 0),
         (["check-domains", "--help"], 0),
         (["check-domains", "m.yaml", "p.yaml", "--samples", "-1"], 2),
-        (["place", "", "--verify", "0"], 2),
+        (["place", "", "--samples", "0"], 2),
         (["no-such-command"], 2),
         (["simulate", "--seed", "-1"], 2),
         (["simulate", "--every", "0"], 2),

@@ -73,7 +73,7 @@ def _run(*args: str) -> object:
 def test_a_placed_run_on_a_grid_keeps_its_disc_off_every_blocked_cell(grid, tmp_path) -> None:
     policies = tmp_path / "rooms-policies.yaml"
     query = ["--start", "1.0,2.5", "--goal", "6.5,1.5"]
-    placed = _run("place", grid, *query, "--verify", "0", "-o", policies, "--no-plots", "-q")
+    placed = _run("place", grid, *query, "--samples", "0", "-o", policies, "--no-plots", "-q")
     assert placed.exit_code == 0, placed.output
     out = tmp_path / "out"
     ran = _run("simulate", grid, policies, *query, "-o", out, "--no-plots", "-q")
@@ -100,7 +100,7 @@ def test_a_bare_grid_needs_a_start_and_a_goal(grid) -> None:
 
 
 def test_a_start_in_unknown_space_is_refused_unless_unknown_is_free(grid, tmp_path) -> None:
-    args = ["place", grid, "--start", "7.2,4.2", "--goal", "6.5,1.5", "--verify", "0", "-q"]
+    args = ["place", grid, "--start", "7.2,4.2", "--goal", "6.5,1.5", "--samples", "0", "-q"]
     refused = _run(*args, "-o", tmp_path / "a.yaml")
     assert refused.exit_code == 2
     assert refused.stderr.strip() == (

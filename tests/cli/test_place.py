@@ -27,7 +27,7 @@ def bundled(name: str) -> str:
 
 def test_place_writes_the_file_and_drawing_by_default_name(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    result = run("place", bundled("paper"), "--verify", "0")
+    result = run("place", bundled("paper"), "--samples", "0")
     assert result.exit_code == 0, result.output
     assert "placed " in result.stdout
     text = (tmp_path / "paper-policies.yaml").read_text()
@@ -39,7 +39,9 @@ def test_place_writes_the_file_and_drawing_by_default_name(tmp_path, monkeypatch
 
 def test_place_no_plots_and_output(tmp_path):
     out = tmp_path / "sub.yaml"
-    assert run("place", bundled("doorway"), "-o", out, "--verify", "0", "--no-plots").exit_code == 0
+    assert (
+        run("place", bundled("doorway"), "-o", out, "--samples", "0", "--no-plots").exit_code == 0
+    )
     assert out.exists() and not (tmp_path / "sub.png").exists()
 
 
@@ -47,10 +49,10 @@ def test_an_existing_policy_file_is_replaced_only_with_force(tmp_path, monkeypat
     monkeypatch.chdir(tmp_path)
     mine = tmp_path / "doorway-policies.yaml"
     mine.write_text("# my hand-made placement\n")
-    refused = run("place", bundled("doorway"), "--verify", "0", "--no-plots")
+    refused = run("place", bundled("doorway"), "--samples", "0", "--no-plots")
     assert refused.exit_code == 2 and "doorway-policies.yaml exists" in refused.stderr
     assert "--force" in refused.stderr and mine.read_text() == "# my hand-made placement\n"
-    forced = run("place", bundled("doorway"), "--verify", "0", "--no-plots", "--force")
+    forced = run("place", bundled("doorway"), "--samples", "0", "--no-plots", "--force")
     assert forced.exit_code == 0 and mine.read_text().startswith("# Policy placement")
 
 
@@ -62,11 +64,13 @@ def test_an_output_under_a_file_is_refused_naming_the_path(tmp_path):
 
 def test_goal_in_closed_room_exits_1_and_writes_nothing(tmp_path):
     out = tmp_path / "closed.yaml"
-    result = run("place", bundled("closed"), "-o", out, "--verify", "0")
+    result = run("place", bundled("closed"), "-o", out, "--samples", "0")
     assert result.exit_code == 1
     assert "not reachable in free space" in result.stderr
-    assert result.stderr.count("\n") == 1
-    assert not out.exists() and not (tmp_path / "closed.png").exists()
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and result.stderr.count("\n") == 2
+    # The drawing of the failure is written (issue 17), the placement is not.
+    assert not out.exists() and (tmp_path / "closed.png").stat().st_size > 0
 
 
 def test_bad_map_exits_2_with_one_line_per_problem(tmp_path):
@@ -94,7 +98,7 @@ def _rows(path):
 @pytest.mark.parametrize("name", ["paper", "doorway", "corridor", "uturn"])
 def test_place_then_simulate_reaches_the_goal(tmp_path, name):
     policies = tmp_path / "policies.yaml"
-    placed = run("place", bundled(name), "-o", policies, "--verify", "0", "--no-plots")
+    placed = run("place", bundled(name), "-o", policies, "--samples", "0", "--no-plots")
     assert placed.exit_code == 0, placed.output
     out = tmp_path / "sim"
     sim = run("simulate", bundled(name), policies, "-o", out, "--no-plots", "--quiet")
@@ -127,8 +131,8 @@ def test_an_existing_drawing_is_kept_without_force_even_with_no_plots(tmp_path):
     drawing = tmp_path / "foo.png"
     drawing.write_bytes(b"my picture")
     out = tmp_path / "foo.yaml"
-    result = run("place", bundled("doorway"), "-o", out, "--verify", "0", "--no-plots")
+    result = run("place", bundled("doorway"), "-o", out, "--samples", "0", "--no-plots")
     assert result.exit_code == 2 and "foo.png exists" in result.stderr
     assert drawing.read_bytes() == b"my picture" and not out.exists()
-    forced = run("place", bundled("doorway"), "-o", out, "--verify", "0", "--no-plots", "--force")
+    forced = run("place", bundled("doorway"), "-o", out, "--samples", "0", "--no-plots", "--force")
     assert forced.exit_code == 0 and out.exists() and not drawing.exists()

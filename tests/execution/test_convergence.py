@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from ballbotnav.cli import cli
 from ballbotnav.dynamics.model import Ballbot, RobotParams, external_state, upright_states
-from ballbotnav.execution.convergence import check_convergence
+from ballbotnav.execution.convergence import DEFAULT_LEAN, check_convergence
 from ballbotnav.execution.executor import execute
 from ballbotnav.execution.modes import Outcome
 from ballbotnav.geometry.domains import Domain
@@ -124,7 +124,10 @@ def test_every_kept_bundled_policy_is_verified(name: str) -> None:
         cli, ["check-domains", *files, "--samples", "auto", "--json", "--no-cache"]
     )
     document = json.loads(result.stdout)
-    assert document["sampling"]["lean"] == {"lean_deg": 1.0, "lean_rate_deg_s": 2.0}
+    assert document["sampling"]["lean"] == {
+        "lean_deg": DEFAULT_LEAN[0],
+        "lean_rate_deg_s": DEFAULT_LEAN[1],
+    }
     kept = [d for d in document["domains"] if not d["removed"]]
     for d in kept:
         mc = d["mc"]

@@ -92,10 +92,10 @@ def test_paper_plan_is_the_pinned_one(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("name", ["corridor", "doorway", "paper", "uturn"])
 def test_placement_is_the_pinned_one(name: str, tmp_path: Path) -> None:
-    """``place --verify 0`` writes, byte for byte, the policy file pinned before placement
+    """``place --samples 0`` writes, byte for byte, the policy file pinned before placement
     moved to its own layer (issue 19)."""
     out = tmp_path / f"{name}-policies.yaml"
-    args = ["place", str(MAPS / f"{name}.yaml"), "--verify", "0", "--no-plots", "-q", "-o"]
+    args = ["place", str(MAPS / f"{name}.yaml"), "--samples", "0", "--no-plots", "-q", "-o"]
     result = CliRunner().invoke(cli, [*args, str(out)])
     assert result.exit_code == 0, result.output
     assert out.read_text() == (PINNED / f"{name}-placed.yaml").read_text()

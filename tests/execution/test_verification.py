@@ -231,7 +231,10 @@ def test_cli_records_the_sampling_the_certificate_and_why_not(tmp_path: Path) ->
         assert validate(document, "check", "check.json") == []
         documents[tuple(extra)] = document
         assert result.exit_code == 1  # 6 samples verify nothing at 0.95
-    assert documents[()]["sampling"]["lean"] == {"lean_deg": 1.0, "lean_rate_deg_s": 2.0}
+    assert documents[()]["sampling"]["lean"] == {
+        "lean_deg": DEFAULT_LEAN[0],
+        "lean_rate_deg_s": DEFAULT_LEAN[1],
+    }
     assert documents[("--upright",)]["sampling"]["lean"] is None
     assert documents[("--lean", "0.5,1")]["sampling"]["lean"]["lean_deg"] == 0.5
     document = documents[()]
@@ -242,4 +245,4 @@ def test_cli_records_the_sampling_the_certificate_and_why_not(tmp_path: Path) ->
     assert document["why_not"][0]["term"] == "past the tip"
     table = CliRunner().invoke(cli, [*_line(tmp_path), "--samples", "6", "--cache", args[-1]])
     assert "why not" in table.stdout and "C -> B" in table.stdout
-    assert "certificate: P(every policy of the sequence converges) >=" in table.stdout
+    assert "union bound (secondary): P(every policy of the sequence converges) >=" in table.stdout

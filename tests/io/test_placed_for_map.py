@@ -88,7 +88,7 @@ def test_simulate_with_another_maps_policies_exits_2_and_writes_nothing(tmp_path
     error."""
     doorway = tmp_path / "doorway-policies.yaml"
     placed = CliRunner().invoke(
-        cli, ["place", str(MAPS / "doorway.yaml"), "--verify", "0", "--no-plots", "-o", doorway]
+        cli, ["place", str(MAPS / "doorway.yaml"), "--samples", "0", "--no-plots", "-o", doorway]
     )
     assert placed.exit_code == 0, placed.output
     assert "map: doorway\n" in doorway.read_text()
@@ -121,7 +121,7 @@ def test_a_map_name_that_yaml_would_read_otherwise_is_written_quoted(tmp_path):
     text = (MAPS / "doorway.yaml").read_text().replace("name: doorway", 'name: "yes: 1 #"')
     world = _write(tmp_path, "odd.yaml", text)
     policies = tmp_path / "odd-policies.yaml"
-    args = ["place", world, "--verify", "0", "--no-plots", "-o", str(policies)]
+    args = ["place", world, "--samples", "0", "--no-plots", "-o", str(policies)]
     placed = CliRunner().invoke(cli, args)
     assert placed.exit_code == 0, placed.output
     assert 'map: "yes: 1 #"\n' in policies.read_text()

@@ -17,7 +17,7 @@ from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import policies_from_document
-from ballbotnav.placement.placer import SPARE, PlacementError, place
+from ballbotnav.placement.placer import END_SPARE, SPARE, PlacementError, place
 from ballbotnav.planning.freespace import free_space
 from ballbotnav.planning.plan import plan_navigation
 from ballbotnav.planning.prepares import prepares, screen_domains
@@ -46,7 +46,8 @@ def box_map(obstacles, start=(1.0, 2.0), goal=(11.0, 2.0), bounds=(0.0, 0.0, 12.
 @pytest.fixture(scope="module")
 def placements():
     return {
-        name: place(bundled(name), verify=0) for name in ("paper", "doorway", "corridor", "uturn")
+        name: place(bundled(name), verify=None)
+        for name in ("paper", "doorway", "corridor", "uturn")
     }
 
 
@@ -103,7 +104,7 @@ def test_sharp_turn_gets_stop_policies(placements):
 
 @pytest.mark.slow
 def test_same_inputs_give_the_same_file_and_the_file_is_what_was_checked(placements):
-    again = place(bundled("doorway"), verify=0)
+    again = place(bundled("doorway"), verify=None)
     text = placements["doorway"].to_yaml()
     assert again.to_yaml() == text
     assert text.startswith("# Policy placement for map 'doorway'")
@@ -114,7 +115,7 @@ def test_same_inputs_give_the_same_file_and_the_file_is_what_was_checked(placeme
 
 def test_goal_in_a_closed_room_is_unreachable():
     with pytest.raises(PlacementError) as info:
-        place(bundled("closed"), verify=0)
+        place(bundled("closed"), verify=None)
     assert info.value.reason == "goal-unreachable"
     assert info.value.where == (7.0, 5.0)
     assert "not reachable in free space" in str(info.value)
@@ -129,11 +130,15 @@ def test_a_gap_narrower_than_the_smallest_domain_is_reported_where_it_is():
         ]
     )
     with pytest.raises(PlacementError) as info:
-        place(world, verify=0)
+        place(world, verify=None)
     assert info.value.reason == "too-narrow"
     x, y = info.value.where
     assert math.hypot(x - 6.0, y - 2.0) < 0.2
-    assert "0.70 m wide, narrower than the narrowest domain" in str(info.value)
+    message = str(info.value)
+    assert "no way from the start to the goal is wide enough" in message
+    assert "a passage 0.70 m wide at (" in message and "between O0 and O1" in message
+    assert "a passage 0.99 m wide with the robot's 0.37 m" in message  # what is needed
+    assert info.value.attempts and info.value.space is not None  # for the drawing
 
 
 @pytest.mark.slow
@@ -148,25 +153,34 @@ def test_posts_and_an_s_bend_are_placed_and_linked():
     ]
     for obstacles in (posts, s_bend):
         world = box_map(obstacles)
-        placement = place(world, verify=0)
+        placement = place(world, verify=None)
         plan = plan_navigation(world, placement.policies)
         assert plan.success and plan.removed == ()
 
 
-def _fail_first_round(failing: str):
-    """A stand-in verdict: the policy with id ``failing`` fails while it has its first
-    shape, everything else passes (the loop is tested here, the physics below)."""
-    from ballbotnav.placement import verify as placement_verify
+def _fake_check(judge):
+    """A stand-in for the verification of a chain: ``judge(link, first)`` says whether a
+    policy is verified (``first``: it has the shape it was first placed with); the loop is
+    tested here, the physics elsewhere."""
+    from ballbotnav.execution.convergence import ConvergenceCheck
+    from ballbotnav.execution.verification import Verification
+    from ballbotnav.placement import placer as module
 
-    first_shape = {}
+    first_shape: dict = {}
 
-    def fake(bot, domain, samples, seed):
-        shape = (domain.cone_length, tuple(domain.semi_axes))
-        first_shape.setdefault(domain.id, shape)
-        passed = not (domain.id == failing and shape == first_shape[domain.id])
-        return placement_verify.Verdict(domain.id, passed, samples if passed else 0, samples)
+    def check(job, chain):
+        mc = {}
+        for link in chain:
+            shape = (link.spec.cone_length, link.spec.ellipsoid)
+            first = first_shape.setdefault(link.spec.goal, shape) == shape
+            ok = judge(link, first)
+            mc[link.spec.id] = ConvergenceCheck(
+                link.spec.id, 100, 100 if ok else 60, 0 if ok else 40, 0, 1.0 if ok else 0.6,
+                10.0, 0.97 if ok else 0.5, 1.0 if ok else 0.7, "verified" if ok else "refuted",
+            )  # fmt: skip
+        return Verification(module.DEFAULT_CHECK, mc, None)
 
-    return fake
+    return check
 
 
 @pytest.mark.slow
@@ -174,55 +188,49 @@ def test_a_failing_policy_is_replaced_by_a_smaller_one_and_checked_again(monkeyp
     from ballbotnav.placement import placer as module
 
     world = bundled("paper")
-    before = {p.id: p for p in place(world, verify=0).policies}
-    monkeypatch.setattr(module, "verdict", _fail_first_round("P05"))
-    after = place(world, verify=3)
-    assert after.report.rounds == 2 and after.report.unverified == ()
-    near = [p for p in after.policies if math.dist(p.goal, before["P05"].goal) < 1.0]
+    before = {p.id: p for p in place(world, verify=None).policies}
+    failing = before["P05"].goal
+    monkeypatch.setattr(
+        module,
+        "_check",
+        _fake_check(
+            lambda link, first: (
+                not (first and link.s > 0 and math.dist(link.spec.goal, failing) < 0.05)
+            )
+        ),
+    )
+    after = place(world)
+    assert after.report.rounds == 2 and after.report.verification.verified
+    near = [p for p in after.policies if math.dist(p.goal, failing) < 1.0]
     assert near and min(p.cone_length for p in near) < before["P05"].cone_length
-    assert "2 round(s)" in after.to_yaml()
+    assert "in 2 round(s)" in after.to_yaml()
 
 
 @pytest.mark.slow
 def test_a_policy_that_never_passes_is_reported(monkeypatch):
     from ballbotnav.placement import placer as module
-    from ballbotnav.placement import verify as placement_verify
 
-    def never(bot, domain, samples, seed):
-        return placement_verify.Verdict(domain.id, domain.id != "G", samples, samples)
-
-    monkeypatch.setattr(module, "verdict", never)
+    monkeypatch.setattr(module, "_check", _fake_check(lambda link, first: link.spec.kind == "flow"))
     with pytest.raises(PlacementError) as info:
-        place(bundled("paper"), verify=2)
-    assert info.value.reason == "unverified" and "could not be verified" in str(info.value)
+        place(bundled("paper"))
+    assert info.value.reason == "unverified"
+    assert "G refuted, 60/100 converged, lower bound 0.500, 40 left D'" in str(info.value)
 
 
 @pytest.mark.slow
-def test_verification_measures_every_policy_and_says_so(bot):
-    placement = place(bundled("doorway"), verify=8, seed=1)
+def test_verification_is_check_domains_own(bot):
+    """place checks as check-domains does: the same streams, bounds and verdicts."""
+    from ballbotnav.execution.convergence import CheckSettings, verify_domains
+
+    # 8 of 8 bound the rate above 0.69 at 95 %: a 0.5 floor lets 8 samples verify.
+    settings = CheckSettings(samples=8, seed=1, min_rate=0.5)
+    placement = place(bundled("doorway"), verify=settings, target=None)
     report = placement.report
-    assert report.samples == 8 and report.worst is not None and report.worst.samples == 8
-    assert report.worst.rate >= 0.95 or report.rounds > 1
-    assert f"({report.worst.converged}/8, {report.worst.id})" in placement.to_yaml()
-    # The numbers are check-domains' own: the same streams, bounds and verdicts.
-    from ballbotnav.execution.convergence import verify_domains
-
+    assert report.worst is not None and report.worst.samples == 8
+    assert f"{report.worst.id}: {report.worst.converged}/8" in placement.to_yaml()
     domains = [Domain.from_policy(p) for p in placement.policies]
-    checks = verify_domains(bot, domains, samples=8, seed=1, lean=None)
-    assert [(c.id, c.converged, c.lower, c.verdict) for c in checks] == [
-        (v.id, v.converged, v.lower, v.status) for v in report.verdicts
-    ]
-
-
-def test_a_start_too_close_to_a_wall_for_any_start_domain_is_said_so():
-    # 0.4 m from the west bound: the smallest start domain's outer cap reaches 0.26 m behind
-    # the start, and the disc and the spare need 0.235 m more.
-    world = box_map([], start=(0.4, 2.0))
-    with pytest.raises(PlacementError) as info:
-        place(world, verify=0)
-    assert info.value.reason == "start-blocked" and info.value.where == (0.4, 2.0)
-    assert "no start policy fits at the start (0.40, 2.00)" in str(info.value)
-    assert place(box_map([], start=(0.6, 2.0)), verify=0).report.count > 1
+    checks = verify_domains(bot, domains, **settings.kwargs())
+    assert checks == [report.verification.mc[d.id] for d in domains]
 
 
 @pytest.mark.parametrize("speed, hinted", [(None, False), (0.5, True)])
@@ -232,33 +240,22 @@ def test_an_unverified_placement_faster_than_the_measured_shapes_says_so(
     """Above the 0.35 m/s the shapes are measured at, the failure says a slower exit speed
     converges more often (at 0.5 m/s the doorway's flows converge in 0.85-0.93 of runs)."""
     from ballbotnav.placement import placer as module
-    from ballbotnav.placement import verify as placement_verify
 
-    def never(bot, domain, samples, seed):
-        return placement_verify.Verdict(domain.id, domain.id != "G", samples, samples)
-
-    monkeypatch.setattr(module, "verdict", never)
+    monkeypatch.setattr(module, "_check", _fake_check(lambda link, first: link.spec.kind == "flow"))
     with pytest.raises(PlacementError) as info:
-        place(bundled("doorway"), speed=speed, verify=2)
+        place(bundled("doorway"), speed=speed)
     assert info.value.reason == "unverified"
     assert ("a slower exit speed converges more often" in str(info.value)) == hinted
 
 
-@pytest.mark.parametrize("statuses", [("verified",), ("verified", "undecided")])
-def test_the_summary_mentions_undecided_policies_only_when_there_are_some(monkeypatch, statuses):
+def test_the_summary_counts_the_verified_policies(monkeypatch):
     from ballbotnav.cli.place import describe_placement
     from ballbotnav.placement import placer as module
-    from ballbotnav.placement import verify as placement_verify
 
-    ids = iter(range(10**6))
-
-    def judged(bot, domain, samples, seed):
-        status = statuses[next(ids) % len(statuses)]
-        return placement_verify.Verdict(domain.id, True, samples, samples, status=status)
-
-    monkeypatch.setattr(module, "verdict", judged)
-    text = "\n".join(describe_placement(place(bundled("doorway"), verify=2)))
-    assert ("the rest undecided" in text) == ("undecided" in statuses)
+    monkeypatch.setattr(module, "_check", _fake_check(lambda link, first: True))
+    placement = place(bundled("doorway"))
+    text = "\n".join(describe_placement(placement))
+    assert f"{placement.report.count} of {placement.report.count} verified" in text
 
 
 def test_the_passage_width_is_wall_to_wall_not_twice_the_gap_to_the_nearest_wall():
@@ -277,13 +274,14 @@ def test_the_passage_width_is_wall_to_wall_not_twice_the_gap_to_the_nearest_wall
 def test_the_chain_ends_with_the_candidate_whose_role_is_the_goal():
     """The search told the goal's stop policy by its temporary id "goal"; it has a role."""
     from ballbotnav.placement.chain import ChainSearch, Role
-    from ballbotnav.placement.placer import DEFAULT_SPEED, _route
-    from ballbotnav.planning.roadmap import build_roadmap
+    from ballbotnav.placement.placer import DEFAULT_SPEED
+    from ballbotnav.planning.roadmap import Route, build_roadmap
+    from ballbotnav.planning.routes import ways
 
     world = bundled("doorway")
     space = free_space(world, RADIUS)
-    route = _route(world, space, build_roadmap(space))
-    chain = ChainSearch(world, route, RADIUS, SPARE, DEFAULT_SPEED).run()
+    (points,) = ways(build_roadmap(space), world.start_position, world.goal_position, count=1)
+    chain = ChainSearch(world, Route(points), RADIUS, SPARE, END_SPARE, DEFAULT_SPEED).run()
     assert [link.role for link in chain] == [Role.STEP] * (len(chain) - 1) + [Role.GOAL]
     goal = chain[-1]
     assert goal.spec.kind == "stop" and goal.spec.goal == tuple(world.goal_position)

@@ -20,7 +20,7 @@ def test_the_placed_goal_stop_converges_from_leaning_entries(bot: Ballbot) -> No
     2000 leaning runs (0.94, below the 0.95 check-domains requires); a stop must brake from
     the exit speed while the lean settles, and needs the wider D' the bundled paper stops
     have (2.0)."""
-    placement = place(load_map(data_path("maps", "doorway.yaml")), verify=0)
+    placement = place(load_map(data_path("maps", "doorway.yaml")), verify=None)
     stops = [p for p in placement.policies if p.kind == "stop"]
     assert stops and all(p.outer_scale > 1.75 for p in stops)
     lean = (math.radians(DEFAULT_LEAN[0]), math.radians(DEFAULT_LEAN[1]))

@@ -324,7 +324,7 @@ def test_labels_do_not_overlap_on_a_crowded_map(cluttered) -> None:
     figures = {
         "plan": plan_figure.plot_plan(sim.plan),
         "paths": paths_figure.plot_paths(sim),
-        "placement": plot_placement(place(sim.scenario.map, verify=0)),
+        "placement": plot_placement(place(sim.scenario.map, verify=None)),
         "animation": _Scene(sim).figure,
     }
     for name, figure in figures.items():
