@@ -2,12 +2,12 @@
 # (ballbotnav 0.1.0). Headings in degrees.
 #
 # Route: 15.15 m along the medial axis of the free space of the robot's centre (radius 0.185 m),
-#   pulled taut and smoothed; narrowest passage 4.30 m wide at (3.22, 1.25).
+#   pulled taut and smoothed; narrowest passage 4.57 m wide at (3.54, 1.38), between A and the bounds.
 # Placed: 13 policies (12 flow, 1 stop, the goal's included), shapes scaled 0.7-1
-#   from the paper's (h 1 m, ellipsoid [0.6, 0.4, 0.4, 0.45], 0.35 m/s), exit speeds 0.245-0.35 m/s;
-#   each goal set lies in the next inner domain.
-#   Every outer footprint, grown by the robot radius, clears the obstacles by >= 0.114 m.
-# Verified: no (placed with --verify 0).
+#   from the paper's (h 1 m, ellipsoid [0.6, 0.4, 0.4, 0.45], 0.35 m/s), exit speeds 0.245-0.35 m/s
+#   (45 s at those speeds); each goal set lies in the next inner domain.
+#   Every outer footprint, grown by the robot radius, clears the obstacles and walls by >= 0.114 m.
+# Verified: no (placed with --samples 0).
 map: paper
 policies:
   - {id: P01, type: flow, goal: [1.119, 0.433], heading: 21.17, speed: 0.35, ellipsoid: [0.6, 0.4, 0.5, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}

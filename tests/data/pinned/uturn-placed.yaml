@@ -2,12 +2,12 @@
 # (ballbotnav 0.1.0). Headings in degrees.
 #
 # Route: 18.10 m along the medial axis of the free space of the robot's centre (radius 0.185 m),
-#   pulled taut and smoothed; narrowest passage 2.00 m wide at (7.87, 3.99).
+#   pulled taut and smoothed; narrowest passage 2.01 m wide at (8.12, 1.03), between rack and the bounds.
 # Placed: 18 policies (15 flow, 3 stop, the goal's included), shapes scaled 0.5-1
-#   from the paper's (h 1 m, ellipsoid [0.6, 0.4, 0.4, 0.45], 0.35 m/s), exit speeds 0.175-0.35 m/s;
-#   each goal set lies in the next inner domain.
-#   Every outer footprint, grown by the robot radius, clears the obstacles by >= 0.056 m.
-# Verified: no (placed with --verify 0).
+#   from the paper's (h 1 m, ellipsoid [0.6, 0.4, 0.4, 0.45], 0.35 m/s), exit speeds 0.175-0.35 m/s
+#   (59 s at those speeds); each goal set lies in the next inner domain.
+#   Every outer footprint, grown by the robot radius, clears the obstacles and walls by >= 0.056 m.
+# Verified: no (placed with --samples 0).
 map: uturn
 policies:
   - {id: P01, type: flow, goal: [2.2, 1.003], heading: 0.12, speed: 0.35, ellipsoid: [0.6, 0.4, 0.5, 0.45], cone_length: 1, outer_scale: 1.75, goal_set: [0.08, 0.08]}
