@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
 from ballbotnav.geometry.obstacle_field import (
     WALL,
@@ -36,6 +38,14 @@ __all__ = ["PolygonField"]
 
 _CIRCLE_SEGMENTS = 16
 """Quarter-circle segments of a grown obstacle's round corners (the free region)."""
+
+_UPPER_SAMPLES = 4
+"""Points on the obstacles nearest to a footprint that bound its gap from above."""
+_SAMPLE_SPACING = 0.5
+_MAX_SAMPLES = 200_000
+"""Points on the obstacles' outlines at most this far apart [m], and at most this many."""
+_MARGIN = 1e-9
+"""Relative margin of the bounds that select the obstacles measured exactly."""
 
 _BUCKET = 0.5
 """Side of the executor's buckets [m], widened on large maps to keep at most
@@ -133,23 +143,108 @@ class PolygonField(ObstacleField):
 
     def check_footprints(self, footprints: NDArray[np.object_], radius: float) -> FootprintCheck:
         """Circles are tested exactly; footprints are polygons (containing the exact
-        projection of D', see :func:`~ballbotnav.geometry.domains.footprint_coords`)."""
+        projection of D', see :func:`~ballbotnav.geometry.domains.footprint_coords`).
+
+        The answer is the exact one (each gap is shapely's distance to the nearest obstacle),
+        found without an STRtree nearest query (seconds for 10^5 polygons): a point sampled
+        on the obstacles near each footprint bounds its gap from above, the bounding boxes
+        bound every obstacle's gap from below, and only the obstacles whose lower bound is
+        within the upper one (or within the radius, for the touches) are measured exactly.
+        """
         n = len(footprints)
-        walls = self._walls(shapely.bounds(footprints).reshape(n, 4))
+        box = shapely.bounds(footprints).reshape(n, 4)
+        walls = self._walls(box)
+        touches: list[tuple[str, ...]] = [()] * n
+        surface = np.full(n, np.inf)
+        if self._tree is not None and n:
+            polygons = shapely.get_type_id(footprints) == shapely.GeometryType.POLYGON
+            if not polygons.all() or shapely.is_empty(footprints).any():
+                return self._check_by_tree(footprints, radius, walls)
+            near, obstacle = self._candidates(footprints, box, radius)
+            gap = self._gap(footprints, near, obstacle)
+            np.minimum.at(surface, near, gap)
+            hit = gap <= radius
+            order = np.lexsort((obstacle[hit], near[hit]))
+            k_hit, o_hit = near[hit][order].tolist(), obstacle[hit][order].tolist()
+            for k, o in zip(k_hit, o_hit, strict=True):
+                touches[k] += (self.obstacles[o].id,)
+        return FootprintCheck(
+            touches=tuple(touches), gap=np.minimum(walls, surface), in_bounds=walls >= radius
+        )
+
+    def _check_by_tree(
+        self, footprints: NDArray[np.object_], radius: float, walls: NDArray[np.float64]
+    ) -> FootprintCheck:
+        """:meth:`check_footprints` through the STRtree's own queries (any geometries)."""
+        n = len(footprints)
         touches: list[list[int]] = [[] for _ in range(n)]
-        if self._tree is not None:
-            near, obstacle = self._tree.query(
-                footprints, predicate="dwithin", distance=radius + self._grow
-            )
-            hit = self._gap(footprints, near, obstacle) <= radius
-            for k, o in sorted(zip(near[hit].tolist(), obstacle[hit].tolist(), strict=True)):
-                touches[k].append(o)
-        gap = np.minimum(walls, self._surface(footprints))
+        near, obstacle = self._tree.query(
+            footprints, predicate="dwithin", distance=radius + self._grow
+        )
+        hit = self._gap(footprints, near, obstacle) <= radius
+        for k, o in sorted(zip(near[hit].tolist(), obstacle[hit].tolist(), strict=True)):
+            touches[k].append(o)
         return FootprintCheck(
             touches=tuple(tuple(self.obstacles[o].id for o in t) for t in touches),
-            gap=gap,
+            gap=np.minimum(walls, self._surface(footprints)),
             in_bounds=walls >= radius,
         )
+
+    def _candidates(
+        self, geometries: NDArray[np.object_], box: NDArray[np.float64], radius: float
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """(geometry, obstacle) pairs that hold, for each geometry, every obstacle whose gap
+        may be its least or at most ``radius``.
+
+        Any point of an obstacle bounds its gap from above (the distance to the point less
+        the inflation); the distance between bounding boxes bounds every gap from below. A
+        pair is kept when its lower bound is within the geometry's upper bound (or within
+        ``radius``), with a margin far above rounding: more pairs than needed, never fewer.
+        """
+        samples, owner, sample_tree, core_box = self._samples
+        # The first vertex of each footprint, against the points sampled on the obstacles.
+        coords, index = shapely.get_coordinates(geometries, return_index=True)
+        first = coords[np.searchsorted(index, np.arange(len(geometries)))]
+        k = min(_UPPER_SAMPLES, len(samples))
+        dist, index = sample_tree.query(first, k=k)
+        dist, index = dist.reshape(len(first), k), index.reshape(len(first), k)
+        upper = np.min(dist - self._inflation[owner[index]], axis=1)
+        reach = np.maximum(np.maximum(upper, 0.0), radius)
+        reach += _MARGIN * (1.0 + reach + np.abs(box).max(axis=1))
+        grown = (reach + self._grow)[:, None] * np.array([-1.0, -1.0, 1.0, 1.0])
+        near, obstacle = self._tree.query(shapely.box(*(box + grown).T))
+        a, b = box[near], core_box[obstacle]
+        dx = np.maximum(np.maximum(b[:, 0] - a[:, 2], a[:, 0] - b[:, 2]), 0.0)
+        dy = np.maximum(np.maximum(b[:, 1] - a[:, 3], a[:, 1] - b[:, 3]), 0.0)
+        lower = np.hypot(dx, dy) - self._inflation[obstacle]
+        keep = lower <= reach[near]
+        return near[keep], obstacle[keep]
+
+    @cached_property
+    def _samples(self) -> tuple[NDArray[np.float64], NDArray[np.intp], cKDTree, NDArray]:
+        """Points on the obstacles (circle centres, and points along every polygon ring at
+        most :data:`_SAMPLE_SPACING` apart, or more on a very long outline), the obstacle of
+        each, a KD-tree over them, and the obstacles' bounding boxes."""
+        points, owner = [], []
+        rings = []
+        for k, o in enumerate(self.obstacles):
+            if o.kind == "circle":
+                points.append(np.array([[o.core.x, o.core.y]]))
+                owner.append(np.array([k]))
+            else:
+                for ring in [o.core.exterior, *o.core.interiors]:
+                    rings.append((k, np.asarray(ring.coords, dtype=float)))
+        length = sum(float(np.hypot(*np.diff(xy, axis=0).T).sum()) for _, xy in rings)
+        spacing = max(_SAMPLE_SPACING, length / _MAX_SAMPLES)
+        for k, xy in rings:
+            a, b = xy[:-1], xy[1:]
+            steps = np.maximum(np.ceil(np.hypot(*(b - a).T) / spacing), 1).astype(int)
+            edge = np.repeat(np.arange(len(a)), steps)
+            t = (np.arange(len(edge)) - np.repeat(np.cumsum(steps) - steps, steps)) / steps[edge]
+            points.append(a[edge] + t[:, None] * (b - a)[edge])
+            owner.append(np.full(len(edge), k))
+        samples = np.concatenate(points)
+        return samples, np.concatenate(owner), cKDTree(samples), shapely.bounds(self._cores)
 
     # -- the free region -------------------------------------------------------------------
 

@@ -94,6 +94,70 @@ def test_the_compiled_cost_does_not_grow_with_the_number_of_obstacles() -> None:
     assert max(per_bucket) <= 4 * 4  # at most a few boxes' four edges in any bucket
 
 
+def _footprint_check_by_hand(field, footprints, radius):
+    """check_footprints from every footprint's distance to every obstacle (no index)."""
+    obstacles = field.obstacles
+    gaps = np.array([shapely.distance(footprints, o.core) - o.inflation for o in obstacles]).T
+    gaps = np.maximum(gaps, 0.0)
+    touches = tuple(
+        tuple(o.id for o, g in zip(obstacles, row, strict=True) if g <= radius) for row in gaps
+    )
+    box = shapely.bounds(footprints)
+    xmin, ymin, xmax, ymax = field.bounds
+    walls = np.min([box[:, 0] - xmin, box[:, 1] - ymin, xmax - box[:, 2], ymax - box[:, 3]], 0)
+    return touches, np.minimum(walls, gaps.min(axis=1)), walls >= radius
+
+
+@pytest.mark.parametrize("radius", [0.0, 0.185, 1.5])
+def test_footprint_checks_are_every_obstacle_measured(radius: float) -> None:
+    """check_footprints measures only the obstacles its bounds cannot rule out: the same
+    touches, the same gaps to the last bit and the same bounds test as measuring every one,
+    on a map with holes, a long wall (its ends far from where it is near), circles of several
+    radii, and footprints everywhere: inside a hole, on the wall, off the bounds."""
+    from ballbotnav.geometry.domains import DomainArrays
+
+    bounds = (-1.0, -1.0, 30.0, 15.0)
+    wall = shapely.box(0.0, 7.0, 28.0, 7.1)
+    obstacles = [
+        Obstacle("L", "polygon", L_SHAPE),
+        Obstacle("room", "polygon", ROOM),
+        Obstacle("wall", "polygon", wall),
+        *(
+            Obstacle(f"c{k}", "circle", shapely.Point(x, y), r)
+            for k, (x, y, r) in enumerate(RNG.uniform([-1, -1, 0.05], [30, 15, 1.2], (12, 3)))
+        ),
+    ]
+    field = PolygonField(obstacles, bounds)
+    n = 3000
+    heading = RNG.uniform(-np.pi, np.pi, n)
+    arrays = DomainArrays(
+        ids=tuple(map(str, range(n))),
+        goal_position=RNG.uniform([-1.5, -1.5], [30.5, 15.5], (n, 2)),
+        goal_velocity=np.zeros((n, 2)),
+        heading=heading,
+        semi_axes=RNG.uniform(0.05, 0.5, (n, 4)),
+        cone_length=RNG.uniform(0.1, 1.0, n),
+        outer_scale=RNG.uniform(1.0, 2.0, n),
+        goal_set=np.full((n, 2), 0.05),
+    )
+    footprints = arrays.footprints(outer=True)
+    check = field.check_footprints(footprints, radius)
+    touches, gap, in_bounds = _footprint_check_by_hand(field, footprints, radius)
+    assert check.touches == touches
+    np.testing.assert_array_equal(check.gap, gap)
+    np.testing.assert_array_equal(check.in_bounds, in_bounds)
+    assert 100 < sum(map(bool, touches)) < n - 100 and (gap > 1.0).sum() > 100
+    near_wall = np.abs(shapely.bounds(footprints)[:, 1] - 7.0) < 3.0
+    assert (~in_bounds).sum() > 10 and ((gap > 1.0) & near_wall).any()
+    # Other geometries (a point, an empty polygon) take the STRtree's own queries: alike.
+    odd = np.array([*footprints[:50], shapely.Point(7.0, 2.0), shapely.Polygon()], dtype=object)
+    other = field.check_footprints(odd, radius)
+    assert other.touches[:50] == touches[:50]
+    np.testing.assert_array_equal(other.gap[:50], gap[:50])
+    assert other.touches[50] == tuple(o.id for o in obstacles if o.core.distance(
+        shapely.Point(7.0, 2.0)) - o.inflation <= radius)  # fmt: skip
+
+
 def test_moving_obstacles_are_where_they_have_moved_holes_included() -> None:
     ring = Obstacle("ring", "polygon", ROOM, velocity=(1.0, 0.0))
     disc = Obstacle("disc", "circle", shapely.Point(10.0, 0.0), 0.5, velocity=(0.0, 2.0))
