@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -19,25 +20,58 @@ from ballbotnav.cli.options import (
 if TYPE_CHECKING:
     from ballbotnav.planning.plan import Plan
 
-__all__ = ["describe_plan", "plan_command"]
+__all__ = ["describe_plan", "plan_command", "plan_json"]
 
 
-def describe_plan(plan: Plan) -> list[str]:
-    """Lines summarizing a plan for the terminal: the sequence and the removed domains."""
+SHOWN = 10
+"""Removed domains (and path steps at each end) named on the terminal; the rest are counted."""
+
+
+def describe_plan(plan: Plan, document: str = "plan.json") -> list[str]:
+    """Lines summarizing a plan for the terminal: the sequence and the removed domains, each
+    capped at a few names and counted beyond (``document`` holds them all)."""
     lines = []
     if plan.success:
+        path = list(plan.path)
+        if len(path) > 2 * SHOWN:
+            hidden = len(path) - SHOWN - SHOWN // 2
+            path = [*path[:SHOWN], f"({hidden} more)", *path[-(SHOWN // 2) :]]
         lines.append(
-            f"plan: {' -> '.join(plan.path)} ({len(plan.path)} policies, cost {plan.cost:.2f} m)"
+            f"plan: {' -> '.join(path)} ({len(plan.path)} policies, cost {plan.cost:.2f} m)"
         )
-    screening = {s.id: s for s in plan.screening}
-    if plan.removed:
+    removed = plan.removed
+    if removed:
         causes = []
-        for pid in plan.removed:
-            s = screening[pid]
+        for pid in removed[:SHOWN]:
+            s = plan.screening_of(pid)
             why = [*s.collides, *([] if s.in_bounds else ["bounds"])]
             causes.append(f"{pid} ({', '.join(why)})")
-        lines.append(f"removed {len(plan.removed)} of {len(plan.domains)}: {', '.join(causes)}")
+        more = len(removed) - SHOWN
+        tail = f", ... and {more} more; see {document}" if more > 0 else ""
+        lines.append(f"removed {len(removed)} of {len(plan.ids)}: {', '.join(causes)}{tail}")
     return lines
+
+
+def plan_json(document: dict[str, Any]) -> str:
+    """``plan.json``'s text: a field a line, each value on its line without indentation
+    inside (a list of 10^4 removed ids stays one line), and the graph's nodes and edges a
+    row a line. Raises ValueError for a NaN or an infinity (JSON has none)."""
+
+    def dump(value: Any) -> str:
+        return json.dumps(value, allow_nan=False)
+
+    fields = []
+    for key, value in document.items():
+        if key == "graph":
+            parts = []
+            for name, rows in value.items():
+                body = ",".join(f"\n      {dump(row)}" for row in rows)
+                end = "\n    ]" if rows else "]"
+                parts.append(f"    {dump(name)}: [{body}{end}")
+            fields.append(f"  {dump(key)}: {{\n" + ",\n".join(parts) + "\n  }")
+        else:
+            fields.append(f"  {dump(key)}: {dump(value)}")
+    return "{\n" + ",\n".join(fields) + "\n}\n"
 
 
 @click.command("plan")
@@ -46,6 +80,12 @@ def describe_plan(plan: Plan) -> list[str]:
 @robot_option
 @query_options
 @click.option("--no-plots", is_flag=True, help="Skip plan.png and prepares.png.")
+@click.option(
+    "--graph",
+    "with_graph",
+    is_flag=True,
+    help="Write the prepares graph (its nodes and edges) into plan.json too.",
+)
 @quiet_option
 def plan_command(
     map_path: str,
@@ -56,20 +96,21 @@ def plan_command(
     goal: tuple[float, ...] | None,
     unknown: str | None,
     no_plots: bool,
+    with_graph: bool,
     quiet: bool,
 ) -> None:
     """Plan the sequence of control policies from the map's start to its goal.
 
-    Writes DIR/plan.json, DIR/plan.png (workspace, domains, sequence) and DIR/prepares.png
-    (the prepares graph), all or none of them. Exit 0 with a plan, 1 without, 2 on bad
-    input.
+    Writes DIR/plan.json (the sequence, its costs, the domains removed and what removed
+    them; with --graph the prepares graph too), DIR/plan.png (workspace, domains, sequence)
+    and DIR/prepares.png (the prepares graph), all or none of them. Exit 0 with a plan, 1
+    without, 2 on bad input.
 
     Example (the bundled maps: see 'ballbotnav maps'):
 
     \b
         ballbotnav plan maps/paper.yaml maps/paper-policies.yaml -o out
     """
-    from ballbotnav.io.files import json_text
     from ballbotnav.io.scenario import load_scenario
 
     scenario = load_scenario(
@@ -78,8 +119,9 @@ def plan_command(
     from ballbotnav.planning.plan import plan_navigation  # after the files: errors stay fast
 
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    document = plan.to_document(map_path, policies_path, graph=with_graph)
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:
-        out.write("plan.json", json_text(plan.to_document(map_path, policies_path)))
+        out.write("plan.json", plan_json(document))
         if not no_plots:
             from ballbotnav.viz.canvas import png_bytes
             from ballbotnav.viz.plan_figure import plot_plan
@@ -88,7 +130,7 @@ def plan_command(
             out.write("plan.png", png_bytes(plot_plan(plan)))
             out.write("prepares.png", png_bytes(plot_prepares(plan)))
     if not quiet:
-        for line in describe_plan(plan):
+        for line in describe_plan(plan, str(out.directory / "plan.json")):
             click.echo(line)
         click.echo(f"wrote {', '.join(str(p) for p in out.paths)}")
     if not plan.success:

@@ -26,6 +26,7 @@ Every function here is vectorized: states have shape ``(..., 4)`` and results sh
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
@@ -485,18 +486,59 @@ class DomainArrays:
     @classmethod
     def from_domains(cls, domains: list[Domain] | tuple[Domain, ...]) -> DomainArrays:
         """Stack the parameters of ``domains`` (in order)."""
-        n = len(domains)
-        heading = np.array([d.heading for d in domains], dtype=float)
-        speed = np.array([d.speed for d in domains], dtype=float)
-        return cls(
+        return cls._stack(
             ids=tuple(d.id for d in domains),
-            goal_position=np.array([d.goal_position for d in domains], dtype=float).reshape(n, 2),
+            goal_position=[d.goal_position for d in domains],
+            heading=np.array([d.heading for d in domains], dtype=float),
+            speed=[d.speed for d in domains],
+            semi_axes=[d.semi_axes for d in domains],
+            cone_length=[d.cone_length for d in domains],
+            outer_scale=[d.outer_scale for d in domains],
+            goal_set=[d.goal_set for d in domains],
+        )
+
+    @classmethod
+    def from_specs(cls, specs: Sequence[PolicySpec]) -> DomainArrays:
+        """The arrays of the domains :meth:`Domain.from_policy` builds from ``specs`` (in
+        order), the same numbers to the last bit, without building a :class:`Domain` each
+        (10^5 of them take a second and a half)."""
+        return cls._stack(
+            ids=tuple(s.id for s in specs),
+            goal_position=[s.goal for s in specs],
+            heading=np.radians(np.array([s.heading for s in specs], dtype=float)),
+            speed=[s.speed for s in specs],
+            semi_axes=[s.ellipsoid for s in specs],
+            cone_length=[s.cone_length for s in specs],
+            outer_scale=[s.outer_scale for s in specs],
+            goal_set=[s.goal_set for s in specs],
+        )
+
+    @classmethod
+    def _stack(
+        cls,
+        *,
+        ids: tuple[str, ...],
+        goal_position: Sequence,
+        heading: NDArray[np.float64],
+        speed: Sequence[float],
+        semi_axes: Sequence,
+        cone_length: Sequence[float],
+        outer_scale: Sequence[float],
+        goal_set: Sequence,
+    ) -> DomainArrays:
+        """The arrays of parameters given per domain (the goal velocity from the speed and
+        the heading, as :attr:`Domain.goal_velocity` has it)."""
+        n = len(ids)
+        speed = np.array(speed, dtype=float).reshape(n)
+        return cls(
+            ids=ids,
+            goal_position=np.array(goal_position, dtype=float).reshape(n, 2),
             goal_velocity=speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1),
             heading=heading,
-            semi_axes=np.array([d.semi_axes for d in domains], dtype=float).reshape(n, 4),
-            cone_length=np.array([d.cone_length for d in domains], dtype=float),
-            outer_scale=np.array([d.outer_scale for d in domains], dtype=float),
-            goal_set=np.array([d.goal_set for d in domains], dtype=float).reshape(n, 2),
+            semi_axes=np.array(semi_axes, dtype=float).reshape(n, 4),
+            cone_length=np.array(cone_length, dtype=float).reshape(n),
+            outer_scale=np.array(outer_scale, dtype=float).reshape(n),
+            goal_set=np.array(goal_set, dtype=float).reshape(n, 2),
         )
 
     def __len__(self) -> int:

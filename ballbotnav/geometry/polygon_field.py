@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from ballbotnav.geometry.obstacle_field import (
     WALL,
@@ -32,6 +31,8 @@ from ballbotnav.geometry.obstacle_field import (
 from ballbotnav.geometry.obstacles import Obstacle
 
 if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
+
     from ballbotnav.geometry.obstacle_kernels import PolygonKernel, StaticKernel
 
 __all__ = ["PolygonField"]
@@ -225,6 +226,8 @@ class PolygonField(ObstacleField):
         """Points on the obstacles (circle centres, and points along every polygon ring at
         most :data:`_SAMPLE_SPACING` apart, or more on a very long outline), the obstacle of
         each, a KD-tree over them, and the obstacles' bounding boxes."""
+        from scipy.spatial import cKDTree  # not on the way of a file's errors
+
         points, owner = [], []
         rings = []
         for k, o in enumerate(self.obstacles):

@@ -11,21 +11,32 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Hashable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
 import networkx as nx
 import numpy as np
+from numpy.typing import NDArray
 
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import NoPlanError
 from ballbotnav.geometry.domains import Domain, DomainArrays
+from ballbotnav.geometry.obstacle_field import FootprintCheck
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
-from ballbotnav.planning.astar import plan_sequence
-from ballbotnav.planning.prepares import Screening, prepares_graph, screen_domains
+from ballbotnav.planning.astar import plan_sequence_arrays
+from ballbotnav.planning.prepares import (
+    Links,
+    Screening,
+    links_graph,
+    prepares_links,
+    removed_mask,
+    screen_arrays,
+    screening_row,
+    screenings,
+)
 
 __all__ = ["DomainCheck", "Plan", "check_plan", "plan_navigation"]
 
@@ -39,12 +50,6 @@ class Plan:
     Attributes
     ----------
     map : Map
-    domains : tuple of Domain
-        Every policy's domain, in file order (removed ones included).
-    screening : tuple of Screening
-        The collision check of each domain, in the same order.
-    graph : networkx.DiGraph
-        The prepares graph of the kept domains.
     robot_radius : float
         The radius used for collision filtering [m].
     start_domains, goal_domains : tuple of str
@@ -54,23 +59,36 @@ class Plan:
         Policy ids in execution order (empty without a plan).
     cost : float or None
         Entry cost (start to the first goal) plus the edge weights along the path [m].
+    step_costs : tuple of float
+        The cost of each step of the path: from the start to the first goal, then the
+        weight of each edge [m] (empty without a plan).
     reason : str or None
         None with a plan, else ``start-not-covered``, ``goal-not-covered`` or ``no-path``.
     message : str or None
         The reason in words.
+    ids : tuple of str
+        Every policy's id, in file order.
+
+    The policies' :attr:`domains`, their :attr:`screening` and the prepares :attr:`graph`
+    are made when first asked for: planning itself works on arrays (10^5 policies would
+    otherwise cost 10^5 objects of each kind that a command may never read).
     """
 
     map: Map
-    domains: tuple[Domain, ...]
-    screening: tuple[Screening, ...]
-    graph: nx.DiGraph
     robot_radius: float
     start_domains: tuple[str, ...]
     goal_domains: tuple[str, ...]
     path: tuple[str, ...]
     cost: float | None
+    step_costs: tuple[float, ...]
     reason: str | None
     message: str | None
+    _policies: tuple[PolicySpec | Domain, ...] = field(repr=False)
+    _arrays: DomainArrays = field(repr=False)
+    _kinds: tuple[str, ...] = field(repr=False)
+    _check: FootprintCheck = field(repr=False)
+    _kept: NDArray[np.intp] = field(repr=False)
+    _links: Links = field(repr=False)
 
     @property
     def success(self) -> bool:
@@ -78,9 +96,48 @@ class Plan:
         return self.reason is None
 
     @property
+    def ids(self) -> tuple[str, ...]:
+        """Every policy's id, in file order."""
+        return self._arrays.ids
+
+    @cached_property
+    def domains(self) -> tuple[Domain, ...]:
+        """Every policy's domain, in file order (removed ones included)."""
+        return tuple(p if isinstance(p, Domain) else Domain.from_policy(p) for p in self._policies)
+
+    @cached_property
+    def screening(self) -> tuple[Screening, ...]:
+        """The collision check of each domain, in file order."""
+        return tuple(screenings(self.ids, self._check, self.robot_radius))
+
+    @cached_property
+    def graph(self) -> nx.DiGraph:
+        """The prepares graph of the kept domains (:func:`prepares_graph`'s)."""
+        kept = self._kept.tolist()
+        return links_graph(
+            [self.ids[k] for k in kept],
+            [self._kinds[k] for k in kept],
+            self._arrays.goal_position[self._kept],
+            self._links,
+        )
+
+    @cached_property
     def removed(self) -> tuple[str, ...]:
         """Ids of the removed domains, sorted."""
-        return tuple(sorted(s.id for s in self.screening if s.removed))
+        return tuple(sorted(self.ids[k] for k in np.flatnonzero(self._removed).tolist()))
+
+    @cached_property
+    def _removed(self) -> NDArray[np.bool_]:
+        return removed_mask(self._check)
+
+    @property
+    def kept(self) -> int:
+        """How many domains were kept (the nodes of the prepares graph)."""
+        return len(self._kept)
+
+    def screening_of(self, policy_id: str) -> Screening:
+        """The collision check of one policy's domain (KeyError if none)."""
+        return screening_row(policy_id, self._check, self._rows[policy_id], self.robot_radius)
 
     def domain(self, policy_id: str) -> Domain:
         """The domain of the policy with this id (KeyError if none)."""
@@ -95,11 +152,31 @@ class Plan:
     def _by_id(self) -> dict[str, Domain]:
         return {d.id: d for d in self.domains}
 
+    @cached_property
+    def _rows(self) -> dict[str, int]:
+        return {pid: k for k, pid in enumerate(self.ids)}
+
     def no_plan_error(self) -> NoPlanError:
         """The :class:`NoPlanError` that says why there is no plan (ValueError if there is)."""
         if self.reason is None:
             raise ValueError("the plan succeeded")
         return NoPlanError(self.reason, f"no plan: {self.message}")
+
+    def removed_by(self) -> dict[str, list[str]]:
+        """Per obstacle (a named one, or a kind of occupancy-grid cells) that removes
+        domains, the removed ids it touches (sorted); the map's obstacles in map order,
+        then the others by name."""
+        by: dict[str, list[str]] = {}
+        for pid in self.removed:
+            for name in self._check.touches[self._rows[pid]]:
+                by.setdefault(name, []).append(pid)
+        order = {o.id: k for k, o in enumerate(self.map.obstacles)}
+        return {n: by[n] for n in sorted(by, key=lambda n: (order.get(n, len(order)), n))}
+
+    @property
+    def out_of_bounds(self) -> list[str]:
+        """The removed ids whose grown outer footprint leaves the bounds, sorted."""
+        return [p for p in self.removed if not self._check.in_bounds[self._rows[p]]]
 
     def to_document(
         self,
@@ -107,12 +184,14 @@ class Plan:
         policies_path: str,
         *,
         certificate: Mapping[str, Any] | None = None,
+        graph: bool = False,
     ) -> dict[str, Any]:
         """The ``plan.json`` document (``schemas/plan.schema.json``).
 
         ``certificate``: when a Monte Carlo check of the sequence was run, its certificate
         (:meth:`ballbotnav.execution.convergence.SequenceCertificate.to_document`), a lower
-        bound on the probability that every policy of the path converges.
+        bound on the probability that every policy of the path converges. ``graph``: add
+        the prepares graph, its nodes ``[id, type, x, y]`` and edges ``[from, to, weight]``.
         """
         document = {
             "map": map_path,
@@ -124,38 +203,64 @@ class Plan:
             "goal_tolerance": float(self.map.goal_tolerance),
             "path": list(self.path),
             "cost": self.cost,
-            "removed": list(self.removed),
-            "nodes": [
-                {"id": n, "type": data["kind"], "goal": list(data["position"])}
-                for n, data in self.graph.nodes(data=True)
-            ],
-            "edges": [
-                {"from": a, "to": b, "weight": w} for a, b, w in self.graph.edges(data="weight")
-            ],
-            "start_domains": list(self.start_domains),
-            "goal_domains": list(self.goal_domains),
+            "step_costs": list(self.step_costs),
             "reason": self.reason,
             "message": self.message,
+            "start_domains": list(self.start_domains),
+            "goal_domains": list(self.goal_domains),
+            "domains": len(self.ids),
+            "kept": self.kept,
+            "removed": list(self.removed),
+            "removed_by": self.removed_by(),
+            "out_of_bounds": self.out_of_bounds,
         }
+        if graph:
+            document["graph"] = self._graph_document()
         if certificate is not None:
             document["certificate"] = dict(certificate)
         return document
+
+    def _graph_document(self) -> dict[str, list[list[Any]]]:
+        kept = self._kept.tolist()
+        ids = [self.ids[k] for k in kept]
+        goals = self._arrays.goal_position[self._kept].tolist()
+        links = self._links
+        return {
+            "nodes": [[ids[n], self._kinds[k], *goals[n]] for n, k in enumerate(kept)],
+            "edges": [
+                [ids[a], ids[b], w]
+                for a, b, w in zip(
+                    links.source.tolist(), links.target.tolist(), links.weight.tolist(), strict=True
+                )
+            ],
+        }
 
 
 def _point(p: Sequence[float]) -> str:
     return "(" + ", ".join(f"{v:g}" for v in p) + ")"
 
 
-def _removed_note(ids: Sequence[str], screening: Mapping[str, Screening]) -> str:
+def _removed_note(ids: Sequence[str], plan_check: Callable[[str], Screening]) -> str:
     if not ids:
         return ""
     causes = []
     for pid in ids:
-        s = screening[pid]
+        s = plan_check(pid)
         why = [f"obstacle {', '.join(s.collides)}"] if s.collides else []
         why += [] if s.in_bounds else ["the bounds"]
         causes.append(f"{pid} (hits {' and '.join(why)})")
     return "; removed domains that would: " + ", ".join(causes)
+
+
+def _policy_arrays(
+    policies: tuple[PolicySpec | Domain, ...],
+) -> tuple[DomainArrays, tuple[str, ...]]:
+    """The policies' domains as arrays, and their kinds (without making a :class:`Domain`
+    of a :class:`PolicySpec`)."""
+    if all(type(p) is PolicySpec for p in policies):
+        return DomainArrays.from_specs(policies), tuple(p.kind for p in policies)
+    domains = [p if isinstance(p, Domain) else Domain.from_policy(p) for p in policies]
+    return DomainArrays.from_domains(domains), tuple(d.kind for d in domains)
 
 
 def plan_navigation(
@@ -173,64 +278,91 @@ def plan_navigation(
 
     Never raises for a missing plan: :attr:`Plan.reason` says what failed.
     """
-    domains = tuple(p if isinstance(p, Domain) else Domain.from_policy(p) for p in policies)
+    inputs = tuple(policies)
     robot = robot or RobotParams.default()
     radius = world.disc_radius(robot)
-    screening = tuple(screen_domains(domains, world, radius))
-    kept = [d for d, s in zip(domains, screening, strict=True) if not s.removed]
-    graph = prepares_graph(kept)
-    start_domains, goal_domains = _terminals(domains, world)
-    by_screen = {s.id: s for s in screening}
+    arrays, kinds = _policy_arrays(inputs)
+    check = screen_arrays(arrays, world, radius)
+    kept = np.flatnonzero(~removed_mask(check))
+    near = arrays.take(kept)
+    links = prepares_links(near)
+    logger.info(
+        "prepares graph: %d nodes, %d edges (%d candidate pairs)",
+        len(near),
+        len(links.source),
+        links.candidates,
+    )
+    covers, goal_near = _terminals(arrays, kinds, world)
+    start_domains = [arrays.ids[k] for k in np.flatnonzero(covers).tolist()]
+    goal_domains = [arrays.ids[k] for k in np.flatnonzero(goal_near).tolist()]
+    positions = near.goal_position.tolist()
     start = {
-        d.id: _distance(world.start_position, d.goal_position)
-        for d in kept
-        if d.id in start_domains
+        n: _distance(world.start_position, positions[n])
+        for n in np.flatnonzero(covers[kept]).tolist()
     }
-    goal_ids = [d.id for d in kept if d.id in goal_domains]
+    goal_rows = np.flatnonzero(goal_near[kept]).tolist()
     goal = world.goal_position
     tolerance = world.goal_tolerance
-    positions = {d.id: d.goal_position for d in kept}
 
-    def heuristic(node: Hashable) -> float:
+    def heuristic(node: int) -> float:
         return max(0.0, _distance(positions[node], goal) - tolerance)
 
     path: tuple[str, ...] = ()
     cost: float | None = None
+    steps: tuple[float, ...] = ()
     reason = message = None
     try:
-        route = plan_sequence(graph, start, goal_ids, heuristic=heuristic)
-        path, cost = tuple(map(str, route.path)), route.cost
+        route = plan_sequence_arrays(
+            np.searchsorted(links.source, np.arange(len(near) + 1)).tolist(),
+            links.target.tolist(),
+            links.weight.tolist(),
+            start,
+            goal_rows,
+            heuristic=heuristic,
+        )
+        path, cost, steps = tuple(near.ids[n] for n in route.path), route.cost, route.steps
         logger.info("plan: %s (cost %.3f m)", " -> ".join(path), cost)
     except NoPlanError as exc:
         reason = exc.reason
+        rows = {pid: k for k, pid in enumerate(arrays.ids)}
+
+        def screen(pid: str) -> Screening:
+            return screening_row(pid, check, rows[pid], radius)
+
+        kept_ids = {near.ids[n] for n in start}
+        goal_ids = [near.ids[n] for n in goal_rows]
         if reason == "start-not-covered":
-            message = (
-                f"no kept domain contains the start state {_point(world.start_state)}"
-                + _removed_note([p for p in start_domains if p not in start], by_screen)
+            message = f"no kept domain contains the start state {_point(world.start_state)}" + (
+                _removed_note([p for p in start_domains if p not in kept_ids], screen)
             )
         elif reason == "goal-not-covered":
             message = (
                 f"no kept stop policy has its goal within {tolerance:g} m of the goal "
                 f"{_point(goal)}"
-                + _removed_note([p for p in goal_domains if p not in goal_ids], by_screen)
+                + _removed_note([p for p in goal_domains if p not in goal_ids], screen)
             )
         else:
             message = (
-                f"no chain of prepares links leads from a start domain ({', '.join(start)}) "
-                f"to a goal domain ({', '.join(goal_ids)})"
+                f"no chain of prepares links leads from a start domain "
+                f"({', '.join(near.ids[n] for n in start)}) to a goal domain "
+                f"({', '.join(goal_ids)})"
             )
     return Plan(
         map=world,
-        domains=domains,
-        screening=screening,
-        graph=graph,
         robot_radius=radius,
-        start_domains=tuple(start),
-        goal_domains=tuple(goal_ids),
+        start_domains=tuple(near.ids[n] for n in start),
+        goal_domains=tuple(near.ids[n] for n in goal_rows),
         path=path,
         cost=cost,
+        step_costs=steps,
         reason=reason,
         message=message,
+        _policies=inputs,
+        _arrays=arrays,
+        _kinds=kinds,
+        _check=check,
+        _kept=kept,
+        _links=links,
     )
 
 
@@ -238,20 +370,17 @@ def _distance(a: Sequence[float], b: Sequence[float]) -> float:
     return math.hypot(float(a[0]) - float(b[0]), float(a[1]) - float(b[1]))
 
 
-def _terminals(domains: Sequence[Domain], world: Map) -> tuple[list[str], list[str]]:
-    """Ids of all domains (kept or not) containing the start, and of all goal stop policies."""
-    if not domains:
-        return [], []
-    arrays = DomainArrays.from_domains(list(domains))
+def _terminals(
+    arrays: DomainArrays, kinds: Sequence[str], world: Map
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Which domains (kept or not) contain the start state, and which are goal stop
+    policies (within the goal tolerance of the goal)."""
+    if not len(arrays):
+        return np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
     covers = arrays.contains(world.start_state)
     near = np.linalg.norm(arrays.goal_position - world.goal_position, axis=1)
-    starts = [d.id for d, c in zip(domains, covers, strict=True) if c]
-    goals = [
-        d.id
-        for d, r in zip(domains, near, strict=True)
-        if d.kind == "stop" and r <= world.goal_tolerance
-    ]
-    return starts, goals
+    stop = np.array([k == "stop" for k in kinds], dtype=bool)
+    return covers, stop & (near <= world.goal_tolerance)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 from click.testing import CliRunner
@@ -33,8 +34,39 @@ def test_plan_paper_writes_valid_reproducible_outputs(tmp_path):
     assert document["path"][0] == "S1" and document["path"][-1] == "G1"
     assert document["reason"] is None and document["cost"] > 14.0
     assert document["removed"] == ["D1", "D2", "N6"]
-    assert {"from": "S1", "to": "S2"}.items() <= document["edges"][0].items()
-    assert len(document["nodes"]) == 25
+    assert document["removed_by"] == {"A": ["N6"], "B": ["D1", "D2"]}
+    assert document["out_of_bounds"] == []
+    assert (document["domains"], document["kept"]) == (28, 25)
+    steps = document["step_costs"]
+    assert len(steps) == len(document["path"]) and math.isclose(sum(steps), document["cost"])
+    assert steps[0] == math.hypot(1.18, 0.21)  # from the start (0, 0) to S1's goal
+    assert "graph" not in document  # opt-in: --graph
+
+
+def test_plan_graph_is_opt_in_and_compact(tmp_path):
+    """--graph adds the prepares graph, a node or an edge a line; every other value is on
+    its field's line; the same run writes the same bytes."""
+    args = ("plan", MAP, POLICIES, "--no-plots", "--graph", "-o")
+    assert run(*args, str(tmp_path / "one")).exit_code == 0
+    assert run(*args, str(tmp_path / "two")).exit_code == 0
+    text = (tmp_path / "one" / "plan.json").read_text()
+    assert text == (tmp_path / "two" / "plan.json").read_text()
+    document = json.loads(text)
+    assert validate(document, "plan", "plan.json") == []
+    graph = document["graph"]
+    assert graph["nodes"][0] == ["S1", "flow", 1.18, 0.21] and len(graph["nodes"]) == 25
+    assert graph["edges"][0][:2] == ["S1", "S2"]
+    assert graph["edges"][0][2] == math.dist((1.18, 0.21), (2.29, 0.51))
+    lines = text.splitlines()
+    # A line per field, node and edge, and the braces and brackets: of the document (2), the
+    # graph's closing one and both lists' (1 + 2 x 2: "nodes": [ ... ]).
+    assert len(lines) == len(document) + len(graph["nodes"]) + len(graph["edges"]) + 2 + 5
+    assert (
+        '  "path": ["S1", "S2", "S3",' in text and '\n      ["S1", "flow", 1.18, 0.21],\n' in text
+    )
+    assert run("plan", MAP, POLICIES, "--no-plots", "-o", str(tmp_path / "x")).exit_code == 0
+    without = json.loads((tmp_path / "x" / "plan.json").read_text())
+    assert without == {k: v for k, v in document.items() if k != "graph"}
 
 
 def test_plan_no_plots(tmp_path):
