@@ -18,10 +18,17 @@ YAML is read from the C parser's event stream by an iterative builder (no recurs
 PyYAML node graph: composing nodes costs 5-9 s for a 10^5-policy file, the events 1.3 s).
 Plain scalars resolve as PyYAML's safe loader resolves them (YAML 1.1), plus ``1e9`` as a
 float (YAML 1.2 and JSON); dates stay strings, and mapping keys are always the key's text.
+
+The events themselves cost most of that (1.5-2 s for 10^5 policies: three Python objects
+each), so the block YAML that generators write (PyYAML's dump, block style with or without
+flow lists) is read line by line instead (:func:`_parse_simple`): a strict subset, checked
+against the C parser's own count of the events (its ``raw_parse``, which builds none), that
+gives the builder's document or leaves the text to it.
 """
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import re
@@ -326,6 +333,166 @@ def _run(builder: _Builder, text: str) -> None:
         loader.dispose()
 
 
+# -- the simple block YAML of generated files ------------------------------------------------
+
+_SCALAR = (
+    r"(?:[A-Za-z0-9_.+]|-(?=[0-9.]))[A-Za-z0-9_.+-]*"  # plain: no space, indicator or quote
+    r"|'[ -&(-~]*'"  # single-quoted, no quote inside (so no escape)
+    r'|"[ !#-\[\]-~]*"'  # double-quoted, no quote or backslash inside
+)
+_FLOW = rf"\[ *(?:(?:{_SCALAR})(?: *, *(?:{_SCALAR}))*)? *\]"
+_SIMPLE_LINE = re.compile(
+    rf"(?P<indent> *)(?P<dash>- +)?"
+    rf"(?:(?P<key>[A-Za-z_][A-Za-z0-9_]*):(?: +(?P<value>{_SCALAR}|{_FLOW}))?"
+    rf"|(?P<item>{_SCALAR}|{_FLOW}))"
+    r"(?: +#[ -~]*)? *"
+)
+_FLOW_ITEM = re.compile(_SCALAR)
+_BLANK = re.compile(r" *(?:#[ -~]*)?")
+_SIMPLE_START = tuple("#abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_\n")
+"""How a text in the simple subset begins (a key, a comment or a blank line)."""
+
+
+class _NotSimpleError(Exception):
+    """The text is not in the simple subset: the event builder reads it."""
+
+
+def _simple_scalar(text: str) -> Any:
+    first = text[0]
+    if first == "'" or first == '"':
+        return text[1:-1]
+    if first not in _IMPLICIT:
+        return text  # no implicit type starts so: a string
+    simple = _SIMPLE_NUMBER.match(text)
+    if simple:
+        return float(text) if simple.group(1) else int(text)
+    return _plain(text)
+
+
+def _parse_simple(text: str) -> Any:
+    """The document of a text in the block YAML that generators write, or ``NotImplemented``.
+
+    The subset: a block mapping at the top, block mappings and sequences by indentation,
+    plain keys, and values that are plain scalars without spaces or indicators, quoted
+    scalars without escapes, or one-line flow lists of those; full-line and trailing
+    comments; printable ASCII only. Every line must match it exactly, and the result must
+    have the structure the C parser finds (the same number of events, counted by its
+    ``raw_parse`` without building them), else ``NotImplemented``: anything else (anchors,
+    tags, merges, repeated keys, multi-line scalars, errors) is the event builder's. Values
+    resolve as :func:`_plain` resolves them, keys are their text, as there.
+    """
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is None or not text.startswith(_SIMPLE_START):
+        return NotImplemented
+    enabled = gc.isenabled()
+    gc.disable()  # 10^5 mappings set off collections that find nothing: no cycles here
+    try:
+        result, events = _simple_document(text)
+    except _NotSimpleError:
+        return NotImplemented
+    finally:
+        if enabled:
+            gc.enable()
+    parser = loader(text)
+    try:
+        if parser.raw_parse() != events:
+            return NotImplemented
+    except yaml.YAMLError:
+        return NotImplemented
+    finally:
+        parser.dispose()
+    return result
+
+
+def _simple_document(text: str) -> tuple[dict[str, Any], int]:
+    """The simple subset's document and its number of events (:class:`_NotSimpleError` if the
+    text leaves the subset)."""
+    root: dict[str, Any] = {}
+    # Frames: [indent, container, is_mapping, pending key (a mapping's key awaiting a
+    # nested value, or None)].
+    stack: list[list[Any]] = [[0, root, True, None]]
+    events = 6  # stream, document and root mapping start and end
+    line_match, blank = _SIMPLE_LINE.fullmatch, _BLANK.fullmatch
+    scalar, items = _simple_scalar, _FLOW_ITEM.findall
+    first = True
+    top = stack[-1]
+    for line in text.split("\n"):
+        match = line_match(line)
+        if match is None:
+            if blank(line):
+                continue
+            raise _NotSimpleError
+        indent_text, dash, key, value, item = match.groups()
+        indent = len(indent_text)
+        if first:
+            if indent or dash:
+                raise _NotSimpleError  # the top is a mapping at column 0
+            first = False
+        # Find the container of this line, closing the ones it leaves.
+        while True:
+            if top[3] is not None:  # a mapping's key awaits its value
+                if indent > top[0] or (indent == top[0] and dash):
+                    nested: Any = [] if dash else {}
+                    top[1][top[3]] = nested
+                    top[3] = None
+                    top = [indent, nested, not dash, None]
+                    stack.append(top)
+                    events += 2
+                    break
+                top[3] = None  # nothing nested: the value stays null
+                events += 1
+            if indent == top[0]:
+                if top[2] is (dash is None):  # a mapping's key, or a sequence's dash
+                    break
+                if top[2] or len(stack) == 1:
+                    raise _NotSimpleError  # a dash among a mapping's keys
+                stack.pop()  # a key after a sequence at its key's column: the sequence ends
+                top = stack[-1]
+                continue
+            if indent > top[0] or len(stack) == 1:
+                raise _NotSimpleError  # deeper than anything open (a continuation line?), or wrong
+            stack.pop()
+            top = stack[-1]
+        if dash:
+            if key is None:
+                if item[0] == "[":
+                    entry = [scalar(t) for t in items(item)]
+                    events += 2 + len(entry)
+                else:
+                    entry = scalar(item)
+                    events += 1
+                top[1].append(entry)
+                continue
+            mapping: dict[str, Any] = {}
+            top[1].append(mapping)
+            top = [indent + len(dash), mapping, True, None]
+            stack.append(top)
+            events += 2
+        elif key is None:
+            raise _NotSimpleError  # a bare scalar among a mapping's keys
+        container = top[1]
+        if key in container:
+            raise _NotSimpleError  # a repeated key: the builder marks it
+        if value is None:
+            top[3] = key
+            container[key] = None
+            events += 1
+        elif value[0] == "[":
+            entry = container[key] = [scalar(t) for t in items(value)]
+            events += 3 + len(entry)
+        else:
+            container[key] = scalar(value)
+            events += 2
+        if len(stack) > MAX_DEPTH:
+            raise _NotSimpleError
+    if first:
+        raise _NotSimpleError  # nothing but comments: the builder says what that is
+    for frame in stack:
+        if frame[2] and frame[3] is not None:
+            events += 1  # a last key without a value: null
+    return root, events
+
+
 def parse_yaml(text: str, source: str) -> Any:
     """The document in a YAML text.
 
@@ -334,6 +501,9 @@ def parse_yaml(text: str, source: str) -> Any:
     InputError
         For a syntax error, or a document that breaks one of the limits above.
     """
+    simple = _parse_simple(text)
+    if simple is not NotImplemented:
+        return simple
     builder = _Builder(source)
     try:
         _run(builder, text)
