@@ -32,6 +32,8 @@ import gc
 import json
 import math
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import yaml
@@ -40,7 +42,14 @@ from yaml.nodes import ScalarNode
 
 from ballbotnav.errors import InputError, Problem, field_path
 
-__all__ = ["MAX_ALIAS_NODES", "MAX_DEPTH", "DuplicateKeys", "parse_json", "parse_yaml"]
+__all__ = [
+    "MAX_ALIAS_NODES",
+    "MAX_DEPTH",
+    "DuplicateKeys",
+    "collector_paused",
+    "parse_json",
+    "parse_yaml",
+]
 
 MAX_DEPTH = 32
 """Deepest nesting accepted (the file formats need at most 5 levels)."""
@@ -49,6 +58,20 @@ MAX_ALIAS_NODES = 1_000_000
 """Most nodes that aliases may add to a YAML document (beyond ten times its own size)."""
 
 _LONGEST_NUMBER = 1000  # characters: any integer literal longer than this is past a float
+
+
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector while a document (or what is made from it) is
+    built: 10^5 mappings, lists or records set off collections that rescan every object
+    alive (the document among them) and find nothing, since none of them forms a cycle."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 class DuplicateKeys(dict):
@@ -384,15 +407,11 @@ def _parse_simple(text: str) -> Any:
     loader = getattr(yaml, "CSafeLoader", None)
     if loader is None or not text.startswith(_SIMPLE_START):
         return NotImplemented
-    enabled = gc.isenabled()
-    gc.disable()  # 10^5 mappings set off collections that find nothing: no cycles here
     try:
-        result, events = _simple_document(text)
+        with collector_paused():
+            result, events = _simple_document(text)
     except _NotSimpleError:
         return NotImplemented
-    finally:
-        if enabled:
-            gc.enable()
     parser = loader(text)
     try:
         if parser.raw_parse() != events:

@@ -15,6 +15,7 @@ from typing import Any
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
+from ballbotnav.io.parsing import collector_paused
 
 __all__ = ["BUILTIN_DEFAULTS", "load_policies", "policies_from_document"]
 
@@ -64,6 +65,59 @@ def _build(item: dict[str, Any], speed: float, defaults: dict[str, Any]) -> Poli
     )
 
 
+def _build_valid(doc: dict[str, Any]) -> tuple[PolicySpec, ...] | None:
+    """The specs of a schema-valid document that passes every semantic check, built a field
+    at a time over all policies (10^5 of them in a fraction of a second); None when a check
+    fails (the caller's policy-by-policy pass then says which and where)."""
+    defaults = {**BUILTIN_DEFAULTS, **doc.get("defaults", {})}
+    converted = {k: _converted(k, v) for k, v in defaults.items() if k != "speed"}
+    items = doc["policies"]
+    for key in _REQUIRED:
+        if key not in defaults and not all(key in item for item in items):
+            return None
+    ids = [item["id"] for item in items]
+    if len(set(ids)) != len(ids):
+        return None
+    kinds = [item["type"] for item in items]
+    default_speed = defaults.get("speed")
+    speeds = []
+    for kind, given in zip(kinds, [item.get("speed") for item in items], strict=True):
+        if kind == "stop":
+            if given is not None and given != 0:
+                return None
+            speeds.append(0.0)
+        else:
+            speed = default_speed if given is None else given
+            if speed is None or speed <= 0:
+                return None
+            speeds.append(float(speed))
+
+    def column(key: str, convert: Any) -> list[Any]:
+        default = converted.get(key)
+        return [
+            default if value is None else convert(value)
+            for value in [item.get(key) for item in items]
+        ]
+
+    def floats(value: list[float]) -> tuple[float, ...]:
+        return tuple(map(float, value))
+
+    return tuple(
+        map(
+            PolicySpec,
+            ids,
+            kinds,
+            [(float(g[0]), float(g[1])) for g in [item["goal"] for item in items]],
+            [float(item["heading"]) for item in items],
+            speeds,
+            column("ellipsoid", floats),
+            column("cone_length", float),
+            column("outer_scale", float),
+            column("goal_set", floats),
+        )
+    )
+
+
 def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
     """Validate a parsed policy-placement document and merge the defaults into each policy.
 
@@ -75,7 +129,12 @@ def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:
     InputError
         Listing every problem, each naming ``source`` and the field.
     """
-    problems = validate(doc, "policies", source)
+    with collector_paused():
+        problems = validate(doc, "policies", source)
+        if not problems:
+            specs = _build_valid(doc)
+            if specs is not None:
+                return specs
     blocked = blocked_by(problems)
     if blocked("policies", inner=False):
         raise InputError(problems)

@@ -171,3 +171,68 @@ def test_a_repeated_id_is_reported_even_when_its_obstacle_has_another_problem(tm
         load_map(path)
     fields = [p.field for p in info.value.problems]
     assert "obstacles[1].id" in fields and len(fields) == 3, fields
+
+
+def _random_policy_document(rng: np.random.Generator) -> dict:
+    """A policy document whose fields come from the defaults or the policy, at random; now
+    and then one semantic mistake (a repeated id, a stop with a speed, a flow without one,
+    a missing cone length)."""
+    defaults = {"ellipsoid": [0.6, 0.5, 0.6, 0.45]}
+    if rng.random() < 0.7:
+        defaults["cone_length"] = 1
+    if rng.random() < 0.5:
+        defaults["speed"] = float(rng.choice([0.2, 0.35]))
+    if rng.random() < 0.5:
+        defaults["goal_set"] = [0.05, 0.04]
+    policies = []
+    for k in range(30):
+        kind = "stop" if rng.random() < 0.3 else "flow"
+        item = {"id": f"p{k}", "type": kind, "goal": [int(k), float(rng.uniform(-9, 9))],
+                "heading": float(rng.integers(-180, 180))}  # fmt: skip
+        for key, value in [("ellipsoid", [0.5, 0.4, 0.5, 0.4]), ("cone_length", 0.8),
+                           ("outer_scale", 1.5), ("goal_set", [0.1, 0.1])]:  # fmt: skip
+            if rng.random() < 0.3:
+                item[key] = value
+        if kind == "flow" and ("speed" not in defaults or rng.random() < 0.3):
+            item["speed"] = float(rng.choice([0.1, 0.3, 1]))
+        if kind == "stop" and rng.random() < 0.2:
+            item["speed"] = 0
+        policies.append(item)
+    mistake = rng.integers(0, 8)
+    if mistake == 0:
+        policies[5]["id"] = "p3"
+    elif mistake == 1:
+        policies[7] = {**policies[7], "type": "stop", "speed": 0.3}
+    elif mistake == 2 and "speed" not in defaults:
+        policies[9] = {k: v for k, v in policies[9].items() if k != "speed"} | {"type": "flow"}
+    elif mistake == 3 and "cone_length" not in defaults:
+        policies[2].pop("cone_length", None)
+    return {"defaults": defaults, "policies": policies}
+
+
+def test_policies_built_a_field_at_a_time_are_those_built_one_by_one() -> None:
+    """The column-wise build of a valid file gives the specs the policy-by-policy pass gives
+    (the same values and types), and a file with a semantic mistake gets that pass's
+    messages."""
+    from ballbotnav.io import policies
+
+    rng = np.random.default_rng(11)
+    built = refused = 0
+    for _ in range(200):
+        document = _random_policy_document(rng)
+        fast = policies._build_valid(document)
+        try:
+            with pytest.MonkeyPatch.context() as patch:  # the policy-by-policy pass alone
+                patch.setattr(policies, "_build_valid", lambda document: None)
+                slow = policies.policies_from_document(document, "p.yaml")
+        except InputError as exc:
+            assert fast is None and exc.problems
+            refused += 1
+            continue
+        assert fast is not None
+        assert [vars(s) for s in fast] == [vars(s) for s in slow]
+        assert [[type(v) for v in vars(s).values()] for s in fast] == [
+            [type(v) for v in vars(s).values()] for s in slow
+        ]
+        built += 1
+    assert built > 100 and refused > 20
