@@ -1,10 +1,18 @@
 """Scale of the discrete planner: generated maps with N = 10^3, 10^4, 10^5 policies.
 
 Times loading and validating the policy file (block-style YAML, and the same document in
-JSON), building the domains, collision filtering, building the prepares graph and A* (best of
-three), the whole load + plan, and prints the 10^5 / 10^4 ratio of graph build + A*. Targets:
+JSON), building the domains, collision filtering, building the prepares links (what the
+planner builds) and the networkx graph (made on demand), A* (best of three), the whole load +
+plan, and prints the 10^5 / 10^4 ratio of graph build (the links) + A*. Targets:
 graph build + A* for 10^5 under 30 s, ratio at most 15 (issue 3); loading and validating 10^5
 policies under 3 s, load + plan under 10 s end to end (issue 11).
+
+Then the command a user runs: ``ballbotnav plan`` as a subprocess on the same map and policies
+written as PyYAML wrote them by default before 5.1 (block style, flow-style leaf lists), with
+``--no-plots`` (best of two: the first may compile the kernels) and once with the figures;
+its phases come from its ``-vv`` log (``time: PHASE S s``), the startup (Python, imports) is
+the rest. Target: under 10 s end to end for 10^5 policies (issue 19). ``--cli-root DIR`` runs
+the command from another checkout (e.g. an older commit, for a before/after in one run).
 
 The baseline, run in the same process on the same files: PyYAML's C loader (``yaml.load``
 with ``CSafeLoader``; ``json.loads`` for JSON) and one jsonschema pass over the whole
@@ -17,13 +25,16 @@ policies from the start to a stop policy at the goal guarantees a plan; the rest
 at random (random positions and headings), with random circles and squares as obstacles
 kept off the chain's corridor.
 
-Run: ``python benchmarks/bench_graph.py [N ...]``.
+Run: ``python benchmarks/bench_graph.py [--cli-root DIR] [--no-figures] [N ...]``.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import re
+import subprocess
 import sys
 import tempfile
 import time
@@ -35,13 +46,14 @@ import jsonschema
 import numpy as np
 import yaml
 
-from ballbotnav.geometry.domains import Domain
+import ballbotnav
+from ballbotnav.geometry.domains import Domain, DomainArrays
 from ballbotnav.io.files import _registry, schema
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import load_policies
 from ballbotnav.planning.astar import plan_sequence
 from ballbotnav.planning.plan import plan_navigation
-from ballbotnav.planning.prepares import prepares_graph, screen_domains
+from ballbotnav.planning.prepares import prepares_graph, prepares_links, screen_domains
 
 DENSITY = 2.0  # policies per square metre
 OBSTACLES_PER_M2 = 0.02
@@ -127,6 +139,10 @@ def generate(n: int, folder: Path, seed: int = 0) -> tuple[Path, Path]:
     (folder / f"policies-{n}.json").write_text(
         json.dumps({"defaults": defaults, "policies": policies})
     )
+    # As a user's generator wrote it (PyYAML's default before 5.1): block style, flow lists.
+    (folder / f"policies-{n}-lists.yaml").write_text(
+        yaml.dump(document, Dumper=yaml.CSafeDumper, sort_keys=False, default_flow_style=None)
+    )
     return map_path, policies_path
 
 
@@ -151,9 +167,35 @@ def _baseline_load(path: Path) -> Any:
     return document
 
 
-def bench(n: int, folder: Path) -> dict[str, float]:
+_PHASE = re.compile(r"^DEBUG: ballbotnav\.[\w.]+: time: (\S+) ([0-9.]+) s$", re.MULTILINE)
+
+
+def cli(
+    map_path: Path, policies_path: Path, out: Path, *, plots: bool, root: Path
+) -> dict[str, float]:
+    """``ballbotnav -vv plan`` in a subprocess (the package at ``root``): its wall time
+    (``total``), its logged phases and the rest (``startup``: Python, imports, click)."""
+    args = [sys.executable, "-m", "ballbotnav", "-vv", "plan", str(map_path), str(policies_path)]
+    args += ["-o", str(out), *([] if plots else ["--no-plots"])]
+    path = os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])
+    env = {**os.environ, "PYTHONPATH": path}
+    start = time.perf_counter()
+    done = subprocess.run(args, capture_output=True, text=True, cwd=out.parent, env=env)
+    total = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f"ballbotnav plan failed ({done.returncode}): {done.stderr[-2000:]}")
+    phases = {name: float(seconds) for name, seconds in _PHASE.findall(done.stderr)}
+    return {**phases, "startup": total - sum(phases.values()), "total": total}
+
+
+def _phases(times: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:.2f}" for k, v in times.items() if k != "total")
+
+
+def bench(n: int, folder: Path, *, root: Path, figures: bool) -> dict[str, float]:
     map_path, policies_path = generate(n, folder)
     json_path = policies_path.with_suffix(".json")
+    lists_path = folder / f"policies-{n}-lists.yaml"
     times: dict[str, float] = {}
     start = time.perf_counter()
     world = load_map(map_path)
@@ -162,6 +204,9 @@ def bench(n: int, folder: Path) -> dict[str, float]:
     t = time.perf_counter()
     specs = load_policies(json_path)
     times["load_json"] = time.perf_counter() - t
+    t = time.perf_counter()
+    load_policies(lists_path)
+    times["load_lists"] = time.perf_counter() - t
     for key, path in (("base_yaml", policies_path), ("base_json", json_path)):
         t = time.perf_counter()
         _baseline_load(path)
@@ -174,10 +219,11 @@ def bench(n: int, folder: Path) -> dict[str, float]:
     times["filter"] = time.perf_counter() - t
     kept = [d for d, s in zip(domains, screening, strict=True) if not s.removed]
     times["graph"], graph = _best_of(REPEAT, prepares_graph, kept)
+    times["links"], _ = _best_of(REPEAT, prepares_links, DomainArrays.from_domains(kept))
     t = time.perf_counter()
-    plan = plan_navigation(world, domains)
+    plan = plan_navigation(world, specs)
     times["plan"] = time.perf_counter() - t
-    times["end_to_end"] = times["load"] + times["domains"] + times["plan"]
+    times["end_to_end"] = times["load"] + times["plan"]
     # A* alone, on the graph the planning call built, with its start and goal sets.
     positions = {d.id: d.goal_position for d in kept}
     entry = {p: math.dist(world.start_position, positions[p]) for p in plan.start_domains}
@@ -193,7 +239,8 @@ def bench(n: int, folder: Path) -> dict[str, float]:
         f"N={n:>6}: load YAML {times['load']:6.2f} s, JSON {times['load_json']:5.2f} s |"
         f" domains {times['domains']:5.2f} s |"
         f" filter {times['filter']:5.2f} s | graph {times['graph']:6.2f} s"
-        f" ({graph.number_of_edges()} edges) | A* {times['astar']:5.2f} s"
+        f" ({graph.number_of_edges()} edges; links alone {times['links']:.2f} s)"
+        f" | A* {times['astar']:5.2f} s"
         f" | plan_navigation {times['plan']:6.2f} s"
         f" | kept {len(kept)} | path {len(plan.path)} policies, reason {plan.reason}",
         flush=True,
@@ -201,27 +248,59 @@ def bench(n: int, folder: Path) -> dict[str, float]:
     print(
         f"  load + validate: YAML {times['load']:.2f} s against {times['base_yaml']:.2f} s"
         f" (baseline, x{times['base_yaml'] / times['load']:.1f}), JSON {times['load_json']:.2f} s"
-        f" against {times['base_json']:.2f} s (x{times['base_json'] / times['load_json']:.1f})"
-        f" | load YAML + domains + plan_navigation {times['end_to_end']:.2f} s (with the"
+        f" against {times['base_json']:.2f} s (x{times['base_json'] / times['load_json']:.1f}),"
+        f" YAML with flow lists {times['load_lists']:.2f} s"
+        f" | load YAML + plan_navigation {times['end_to_end']:.2f} s (with the"
         f" baseline loader {times['end_to_end'] - times['load'] + times['base_yaml']:.2f} s)",
         flush=True,
     )
+    out = folder / f"out-{n}"
+    runs = [cli(map_path, lists_path, out, plots=False, root=root) for _ in range(2)]
+    best = min(runs, key=lambda r: r["total"])
+    times["cli"] = best["total"]
+    library = times["load_lists"] + times["plan"]
+    print(
+        f"  ballbotnav plan --no-plots (subprocess, YAML with flow lists): {best['total']:.2f} s"
+        f" (target < 10 s) [{_phases(best)}] | the library's load + plan_navigation in this"
+        f" process {library:.2f} s (x{best['total'] / library:.2f}) | baseline loader alone"
+        f" {times['base_yaml']:.2f} s",
+        flush=True,
+    )
+    if figures:
+        drawn = cli(map_path, lists_path, out, plots=True, root=root)
+        times["cli_figures"] = drawn["total"]
+        print(
+            f"  ballbotnav plan with its figures: {drawn['total']:.2f} s [{_phases(drawn)}]",
+            flush=True,
+        )
     return times
 
 
-def main(sizes: list[int]) -> None:
+def main(sizes: list[int], *, root: Path, figures: bool) -> None:
+    print(f"the command runs the package at {root}")
     results = {}
     with tempfile.TemporaryDirectory() as folder:
         for n in sizes:
-            results[n] = bench(n, Path(folder))
+            results[n] = bench(n, Path(folder), root=root, figures=figures)
     if 10_000 in results and 100_000 in results:
-        build = {n: results[n]["graph"] + results[n]["astar"] for n in (10_000, 100_000)}
+        build = {n: results[n]["links"] + results[n]["astar"] for n in (10_000, 100_000)}
         ratio = build[100_000] / build[10_000]
+        view = {n: results[n]["graph"] for n in (10_000, 100_000)}
         print(
-            f"graph build + A*: 10^4 {build[10_000]:.2f} s, 10^5 {build[100_000]:.2f} s"
-            f" (target < 30 s); ratio 10^5/10^4 = {ratio:.1f} (target <= 15)"
+            f"graph build (the planner's links) + A*: 10^4 {build[10_000]:.2f} s, 10^5"
+            f" {build[100_000]:.2f} s (target < 30 s); ratio 10^5/10^4 = {ratio:.1f} (target"
+            f" <= 15) | as a networkx graph (made on demand): {view[10_000]:.2f} s,"
+            f" {view[100_000]:.2f} s, x{view[100_000] / view[10_000]:.1f}"
         )
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [1_000, 10_000, 100_000])
+    argv = sys.argv[1:]
+    root = Path(ballbotnav.__file__).resolve().parents[1]
+    if "--cli-root" in argv:
+        k = argv.index("--cli-root")
+        root = Path(argv[k + 1]).resolve()
+        del argv[k : k + 2]
+    figures = "--no-figures" not in argv
+    argv = [a for a in argv if a != "--no-figures"]
+    main([int(a) for a in argv] or [1_000, 10_000, 100_000], root=root, figures=figures)

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import json
+import logging
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +26,8 @@ if TYPE_CHECKING:
 
 __all__ = ["describe_plan", "plan_command", "plan_json"]
 
+
+logger = logging.getLogger(__name__)
 
 SHOWN = 10
 """Removed domains (and path steps at each end) named on the terminal; the rest are counted."""
@@ -50,6 +56,14 @@ def describe_plan(plan: Plan, document: str = "plan.json") -> list[str]:
         tail = f", ... and {more} more; see {document}" if more > 0 else ""
         lines.append(f"removed {len(removed)} of {len(plan.ids)}: {', '.join(causes)}{tail}")
     return lines
+
+
+@contextmanager
+def _timed(phase: str) -> Iterator[None]:
+    """Log how long the block took (``time: PHASE S s``, at debug level: ``-vv``)."""
+    start = time.perf_counter()
+    yield
+    logger.debug("time: %s %.3f s", phase, time.perf_counter() - start)
 
 
 def plan_json(document: dict[str, Any]) -> str:
@@ -113,22 +127,26 @@ def plan_command(
     """
     from ballbotnav.io.scenario import load_scenario
 
-    scenario = load_scenario(
-        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
-    )
+    with _timed("load"):
+        scenario = load_scenario(
+            map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
+        )
     from ballbotnav.planning.plan import plan_navigation  # after the files: errors stay fast
 
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
-    document = plan.to_document(map_path, policies_path, graph=with_graph)
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:
-        out.write("plan.json", plan_json(document))
+        with _timed("write"):
+            document = plan.to_document(map_path, policies_path, graph=with_graph)
+            out.write("plan.json", plan_json(document))
         if not no_plots:
             from ballbotnav.viz.canvas import png_bytes
             from ballbotnav.viz.plan_figure import plot_plan
             from ballbotnav.viz.prepares_figure import plot_prepares
 
-            out.write("plan.png", png_bytes(plot_plan(plan)))
-            out.write("prepares.png", png_bytes(plot_prepares(plan)))
+            with _timed("plan.png"):
+                out.write("plan.png", png_bytes(plot_plan(plan)))
+            with _timed("prepares.png"):
+                out.write("prepares.png", png_bytes(plot_prepares(plan)))
     if not quiet:
         for line in describe_plan(plan, str(out.directory / "plan.json")):
             click.echo(line)

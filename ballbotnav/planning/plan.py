@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 
@@ -37,6 +37,9 @@ from ballbotnav.planning.prepares import (
     screening_row,
     screenings,
 )
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = ["DomainCheck", "Plan", "check_plan", "plan_navigation"]
 
@@ -278,14 +281,17 @@ def plan_navigation(
 
     Never raises for a missing plan: :attr:`Plan.reason` says what failed.
     """
+    clock = time.perf_counter()
     inputs = tuple(policies)
     robot = robot or RobotParams.default()
     radius = world.disc_radius(robot)
     arrays, kinds = _policy_arrays(inputs)
     check = screen_arrays(arrays, world, radius)
     kept = np.flatnonzero(~removed_mask(check))
+    clock = _log_time("screen", clock)
     near = arrays.take(kept)
     links = prepares_links(near)
+    clock = _log_time("graph", clock)
     logger.info(
         "prepares graph: %d nodes, %d edges (%d candidate pairs)",
         len(near),
@@ -347,6 +353,7 @@ def plan_navigation(
                 f"({', '.join(near.ids[n] for n in start)}) to a goal domain "
                 f"({', '.join(goal_ids)})"
             )
+    _log_time("search", clock)
     return Plan(
         map=world,
         robot_radius=radius,
@@ -364,6 +371,13 @@ def plan_navigation(
         _kept=kept,
         _links=links,
     )
+
+
+def _log_time(phase: str, since: float) -> float:
+    """Log how long a phase took (``time: PHASE S s``, at debug level); the time now."""
+    now = time.perf_counter()
+    logger.debug("time: %s %.3f s", phase, now - since)
+    return now
 
 
 def _distance(a: Sequence[float], b: Sequence[float]) -> float:
@@ -428,6 +442,8 @@ def _closure(graph: nx.DiGraph, sources: Iterable[str]) -> set[str]:
     sources = list(sources)
     if not sources:
         return set()
+    import networkx as nx
+
     return {n for layer in nx.bfs_layers(graph, sources) for n in layer}
 
 

@@ -18,8 +18,8 @@ import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
@@ -32,6 +32,9 @@ from ballbotnav.geometry.domains import (
 )
 from ballbotnav.geometry.obstacle_field import FootprintCheck
 from ballbotnav.geometry.world import Map
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = [
     "Links",
@@ -342,6 +345,8 @@ def links_graph(
 ) -> nx.DiGraph:
     """The networkx graph of :func:`prepares_graph` from the rows' ids, kinds, goal positions
     and their :class:`Links`."""
+    import networkx as nx  # a plan makes its graph only when asked for it
+
     graph = nx.DiGraph()
     with _collector_paused():
         graph.add_nodes_from(
