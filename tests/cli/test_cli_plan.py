@@ -165,3 +165,44 @@ def test_check_domains_without_goal_policy_exits_1(tmp_path):
     assert result.stderr == (
         "error: no plan: no kept stop policy has its goal within 0.05 m of the goal (10, 10)\n"
     )
+
+
+def test_the_terminal_names_a_few_and_counts_the_rest(tmp_path):
+    """A long path and many removed domains: the terminal names the path's ends and the
+    first ten removed (sorted, with what removed each) and counts the rest; plan.json holds
+    them all, with what removed them."""
+    world = tmp_path / "line.yaml"
+    world.write_text(
+        "bounds: [0, 0, 40, 10]\nstart: {position: [1, 5]}\ngoal: {position: [30.6, 5]}\n"
+        "obstacles:\n  - {id: post, circle: {center: [20.5, 8.5], radius: 0.3}}\n"
+    )
+    chain = [
+        f"  - {{id: L{k}, type: flow, goal: [{2 + 1.1 * k:.1f}, 5], heading: 0}}" for k in range(26)
+    ]
+    near = [
+        f"  - {{id: X{k:02d}, type: flow, goal: [{20 + 0.1 * k:.1f}, 8.5], heading: 0}}"
+        for k in range(15)
+    ]
+    edge = ["  - {id: B0, type: stop, goal: [5, 9.9], heading: 90}"]
+    policies = tmp_path / "line-policies.yaml"
+    policies.write_text(
+        "defaults: {ellipsoid: [0.6, 0.5, 0.6, 0.45], cone_length: 1.0, outer_scale: 1.25,"
+        " speed: 0.3, goal_set: [0.05, 0.05]}\npolicies:\n"
+        + "\n".join([*chain, "  - {id: G, type: stop, goal: [30.6, 5], heading: 0}", *near, *edge])
+        + "\n"
+    )  # fmt: skip
+    out = tmp_path / "out"
+    result = run("plan", str(world), str(policies), "-o", str(out), "--no-plots")
+    assert result.exit_code == 0, result.output
+    document = json.loads((out / "plan.json").read_text())
+    assert document["path"] == [*(f"L{k}" for k in range(26)), "G"]
+    assert document["removed"] == ["B0", *(f"X{k:02d}" for k in range(15))]
+    assert document["removed_by"] == {"post": [f"X{k:02d}" for k in range(15)]}
+    assert document["out_of_bounds"] == ["B0"] and document["kept"] == 27
+    plan_line, removed_line = result.stdout.splitlines()[:2]
+    assert plan_line == (
+        "plan: L0 -> L1 -> L2 -> L3 -> L4 -> L5 -> L6 -> L7 -> L8 -> L9 -> (12 more)"
+        " -> L22 -> L23 -> L24 -> L25 -> G (27 policies, cost 29.60 m)"
+    )
+    shown = ", ".join(["B0 (bounds)", *(f"X{k:02d} (post)" for k in range(9))])
+    assert removed_line == (f"removed 16 of 43: {shown}, ... and 6 more; see {out / 'plan.json'}")
