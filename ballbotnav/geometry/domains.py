@@ -572,15 +572,18 @@ class DomainArrays:
         local = to_local(state, self.goal_position, self.goal_velocity, self.heading)
         return inside_local(local, self.semi_axes, self.cone_length)
 
+    def footprint_vertices(self, *, outer: bool = True) -> NDArray[np.float64]:
+        """Vertices of the footprints of D' (or D), shape (N, FOOTPRINT_SEGMENTS + 3, 2)."""
+        scale = self.outer_scale if outer else np.ones(len(self))
+        return footprint_coords(
+            self.goal_position, self.heading, self.semi_axes, self.cone_length, scale
+        )
+
     def footprints(self, *, outer: bool = True) -> NDArray[np.object_]:
         """Footprints of D' (or D) as an array of shapely polygons, shape (N,)."""
         import shapely
 
-        scale = self.outer_scale if outer else np.ones(len(self))
-        coords = footprint_coords(
-            self.goal_position, self.heading, self.semi_axes, self.cone_length, scale
-        )
-        return shapely.polygons(coords)
+        return shapely.polygons(self.footprint_vertices(outer=outer))
 
     def reach(self) -> NDArray[np.float64]:
         """Largest distance from each tip to a position in its inner domain D [m]."""

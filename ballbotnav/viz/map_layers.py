@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ballbotnav.geometry.domains import DomainArrays
 from ballbotnav.geometry.occupancy import Cell
 from ballbotnav.viz.canvas import COLORS, labelled_arrow, literal, outlined
 
@@ -202,6 +203,9 @@ def _frame_map(ax: Axes, bounds: Sequence[float]) -> None:
     ax.set_ylabel("y [m]")
 
 
+RASTER_ABOVE = 2000
+"""Footprints drawn as vectors at most; more are rasterised."""
+
 _THIN = 0.04
 """An obstacle narrower than this fraction of the map's longer side is labelled beside it."""
 
@@ -250,13 +254,16 @@ def draw_footprints(
     zorder: float = 2,
     label: str | None = None,
 ) -> None:
-    """Inner footprints filled and outer footprints outlined, as two collections."""
+    """Inner footprints filled and outer footprints outlined, as two collections; the
+    vertices of all of them computed at once, and rasterised past :data:`RASTER_ABOVE`
+    footprints (10^5 vector outlines make a PNG slow to draw and no easier to read)."""
     from matplotlib.collections import PolyCollection
 
     if not domains:
         return
-    inner = [np.asarray(d.footprint(outer=False).exterior.coords) for d in domains]
-    outer = [np.asarray(d.footprint(outer=True).exterior.coords) for d in domains]
+    arrays = DomainArrays.from_domains(list(domains))
+    inner, outer = (arrays.footprint_vertices(outer=o) for o in (False, True))
+    rasterized = len(domains) > RASTER_ABOVE
     ax.add_collection(
         PolyCollection(
             outer,
@@ -265,6 +272,7 @@ def draw_footprints(
             linestyles=outer_style,
             linewidths=linewidth,
             zorder=zorder,
+            rasterized=rasterized,
         )
     )
     ax.add_collection(
@@ -276,6 +284,7 @@ def draw_footprints(
             linewidths=linewidth * 0.6,
             zorder=zorder,
             label=label,
+            rasterized=rasterized,
         )
     )
 
