@@ -1,4 +1,4 @@
-# A moving obstacle crosses the planned route (README: "Moving obstacles"). The robot goes
+# A moving obstacle crosses the planned route (docs/moving-obstacles.md). The robot goes
 # from (0, 0) at rest along the x axis to (10.4, 0); M, a disc of 0.4 m (a person), walks
 # north across the route at x = 5 at 0.25 m/s. Unhindered, the robot would reach x = 5 at
 # about 14.5 s, just as M does (M's centre crosses y = 0 at 14.4 s): without looking ahead

@@ -1,5 +1,5 @@
-# A moving obstacle blocks the planned route and the robot reroutes (README: "Moving
-# obstacles"). Two routes lead from (0, 0) at rest to (10, 0) round a lens, 2.8 m apart in the
+# A moving obstacle blocks the planned route and the robot reroutes (docs/moving-obstacles.md).
+# Two routes lead from (0, 0) at rest to (10, 0) round a lens, 2.8 m apart in the
 # middle (maps/reroute-policies.yaml); A* picks the northern one. C, a disc of 0.3 m, comes
 # west along it at 0.3 m/s. At the first look (t = 0) C's 5 s sweep blocks the northern
 # route's last domains, and D* Lite repairs the path onto the southern route: reached in

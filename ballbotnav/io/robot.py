@@ -1,7 +1,7 @@
 """Robot files (YAML, ``schemas/robot.schema.json``): any subset of the default robot's
 parameters (:class:`~ballbotnav.dynamics.params.RobotParams`).
 
-The schema bounds every parameter to a physically sane range (README, "Robot file"); the
+The schema bounds every parameter to a physically sane range (docs/file-formats.md); the
 semantic checks here refuse what the ranges alone let through: a lean limit of 90 degrees or
 more, a robot whose controller does not balance it (the linearized closed loop about upright
 has an unstable pole: every run would fall or diverge), and gains or friction that give the

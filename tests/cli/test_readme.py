@@ -30,7 +30,7 @@ def test_quick_start_has_exactly_two_commands() -> None:
 
 
 def _examples() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", _section("Conventions"), re.S)
+    return re.findall(r"```python\n(.*?)```", _section("As a library"), re.S)
 
 
 def _run(script: str, where: Path) -> subprocess.CompletedProcess[str]:
@@ -40,7 +40,7 @@ def _run(script: str, where: Path) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_conventions_has_the_library_example_and_the_common_path() -> None:
+def test_as_a_library_has_the_library_example_and_the_common_path() -> None:
     assert len(_examples()) == 2
 
 
