@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from ballbotnav.cli.library import linked
 from ballbotnav.cli.options import (
     check_settings,
     pop_verification,
@@ -115,6 +116,7 @@ def check_domains_command(
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
     )
+    scenario = linked(scenario, options, quiet=quiet or as_json)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.errors import BallbotnavError
     from ballbotnav.io.check_report import check_document, check_failures, check_table

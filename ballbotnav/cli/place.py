@@ -22,9 +22,10 @@ from ballbotnav.cli.options import (
 )
 
 if TYPE_CHECKING:
+    from ballbotnav.placement.library import Library
     from ballbotnav.placement.placer import Placement, PlacementError
 
-__all__ = ["describe_placement", "place_command"]
+__all__ = ["describe_library", "describe_placement", "place_command"]
 
 
 def describe_placement(placement: Placement) -> list[str]:
@@ -92,6 +93,13 @@ def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) 
     samples_help="Monte Carlo samples per placed policy, or 'auto' (as check-domains --samples "
     "auto: until each is verified or refuted); 0: no verification.",
 )
+@click.option(
+    "--cover",
+    is_flag=True,
+    help="Place a policy library over the whole map instead (flows both ways along every "
+    "corridor between its junctions and dead ends; no start or goal): plan, simulate and "
+    "check-domains link any --start and --goal to it.",
+)
 @click.option("--no-plots", is_flag=True, help="Skip the drawing <FILE stem>.png.")
 @click.option("--force", is_flag=True, help="Replace the policy file and drawing if they exist.")
 @quiet_option
@@ -103,6 +111,7 @@ def place_command(
     goal: tuple[float, ...] | None,
     unknown: str | None,
     speed: float | None,
+    cover: bool,
     no_plots: bool,
     force: bool,
     quiet: bool,
@@ -131,8 +140,10 @@ def place_command(
     from ballbotnav.io.scenario import load_world
 
     options = pop_verification(verification)
-    world, _, robot = load_world(map_path, robot_path, start=start, goal=goal, unknown=unknown)
-    output = output or Path(f"{world.name}-policies.yaml")
+    world, _, robot = load_world(
+        map_path, robot_path, start=start, goal=goal, unknown=unknown, required=not cover
+    )
+    output = output or Path(f"{world.name}-{'library' if cover else 'policies'}.yaml")
     drawing = output.with_suffix(".png")
     existing = [str(path) for path in (output, drawing) if path.exists() or path.is_symlink()]
     if existing and not force:
@@ -144,6 +155,9 @@ def place_command(
     from ballbotnav.cli.progress import Progress
     from ballbotnav.placement.placer import PlacementError, place
 
+    if cover:
+        _place_library(world, robot, speed, options, output, drawing, no_plots, quiet)
+        return
     with (
         Progress(1.0, "placing", hidden=True) as _,
         verification_engine(options) as (
@@ -176,6 +190,57 @@ def place_command(
         for line in describe_placement(placement):
             click.echo(line)
         click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))
+
+
+def _place_library(
+    world: Any,
+    robot: Any,
+    speed: float | None,
+    options: dict[str, Any],
+    output: Path,
+    drawing: Path,
+    no_plots: bool,
+    quiet: bool,
+) -> None:
+    """``place --cover``: place and verify the library, write it and its drawing."""
+    from ballbotnav.placement.library import place_library
+
+    with verification_engine(options) as (engine, cache):
+        library = place_library(
+            world, robot, speed=speed, verify=check_settings(options), engine=engine, cache=cache
+        )
+    with write_outputs(output.parent, (output.name, drawing.name)) as out:
+        out.write(output.name, library.to_yaml())
+        if not no_plots:
+            from ballbotnav.viz.canvas import png_bytes
+            from ballbotnav.viz.placement import plot_library
+
+            out.write(drawing.name, png_bytes(plot_library(library)))
+    if not quiet:
+        for line in describe_library(library):
+            click.echo(line)
+        click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))
+
+
+def describe_library(library: Library) -> list[str]:
+    """Lines summarizing a library placement for the terminal."""
+    r = library.report
+    lines = [
+        f"placed a library of {r.count} policies ({r.flows} flow, {r.stops} stop) on {r.placed} "
+        f"of {r.ways} ways ({r.length:.1f} m) between {r.stations} stations; {r.connected} "
+        "stations reach each other",
+        *(f"  left out {why}" for why in r.left_out),
+    ]
+    v = r.verification
+    if v is not None:
+        worst = min(v.mc.values(), key=lambda c: (c.rate, c.id))
+        verified = sum(c.verdict == "verified" for c in v.mc.values())
+        lines.append(
+            f"checked as check-domains --samples auto checks, in {r.rounds} round(s): "
+            f"{verified} of {len(v.mc)} verified (worst {worst.id} {worst.converged}/"
+            f"{worst.samples}, lower bound {worst.lower:.3f})"
+        )
+    return lines
 
 
 def _write_failure(error: PlacementError, output: Path, drawing: Path) -> None:

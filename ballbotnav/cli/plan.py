@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from ballbotnav.cli.library import linked
 from ballbotnav.cli.options import (
     output_option,
     query_options,
@@ -132,6 +133,7 @@ def plan_command(
             map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
         )
     from ballbotnav.planning.plan import plan_navigation  # after the files: errors stay fast
+    scenario = linked(scenario, quiet=quiet)
 
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:

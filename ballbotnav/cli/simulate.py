@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from ballbotnav.cli.library import linked
 from ballbotnav.cli.options import (
     FiniteRange,
     Numbers,
@@ -222,6 +223,7 @@ def simulate_command(
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
     )
+    scenario = linked(scenario, quiet=quiet)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
     from ballbotnav.execution.modes import Outcome

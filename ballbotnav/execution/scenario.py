@@ -25,6 +25,9 @@ class Scenario:
     """The map file's ``scenario`` section: what ``ballbotnav simulate`` disturbs runs with."""
     map_path: str | None = None
     """The map file it was read from (None when made in memory), as ``summary.json`` says."""
+    library: bool = False
+    """Whether the policies are a policy library (``library: true``): a query the library does
+    not hold is linked to it (:mod:`~ballbotnav.placement.links`)."""
     policies_path: str | None = None
     """The policy file it was read from (None when made in memory: policies placed by
     :func:`~ballbotnav.placement.placer.place`, say)."""

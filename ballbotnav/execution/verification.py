@@ -6,11 +6,12 @@ they give one verdict on one file."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from ballbotnav.dynamics.model import Ballbot
+from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.convergence import (
     CheckSettings,
     ConvergenceCheck,
@@ -22,9 +23,10 @@ from ballbotnav.execution.montecarlo import Engine, InProcessEngine, ResultStore
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.sequence_check import DEFAULT_TARGET, SequenceCheck, check_sequence
 from ballbotnav.execution.statistics import SequentialRule
+from ballbotnav.geometry.domains import Domain
 from ballbotnav.planning.plan import Plan
 
-__all__ = ["Verification", "verify_plan"]
+__all__ = ["Verification", "verify_plan", "verify_policies"]
 
 Progress = Callable[[float], None]
 """``progress(fraction)``: how much of the verification is done, 0 to 1."""
@@ -60,6 +62,29 @@ class Verification:
         return policies and (self.sequence is None or self.sequence.verdict == "verified")
 
 
+def verify_policies(
+    robot: RobotParams,
+    domains: Sequence[Domain],
+    settings: CheckSettings,
+    *,
+    engine: Engine | None = None,
+    cache: ResultStore | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Verification:
+    """Verify every one of ``domains`` alone (no plan, no end-to-end check: a policy library
+    has no start or goal), as :func:`verify_plan` verifies a plan's kept policies;
+    ``progress(done, total)`` after each block of samples."""
+    checks = verify_domains(
+        Ballbot(robot),
+        domains,
+        engine=engine or InProcessEngine(),
+        cache=cache,
+        progress=progress,
+        **settings.kwargs(),
+    )
+    return Verification(settings, {c.id: c for c in checks}, None)
+
+
 def verify_plan(
     scenario: Scenario,
     plan: Plan,
@@ -85,15 +110,9 @@ def verify_plan(
         if progress is not None:
             progress(share * done / max(total, 1))
 
-    checks = verify_domains(
-        Ballbot(scenario.robot),
-        kept,
-        engine=engine,
-        cache=cache,
-        progress=policies_done,
-        **settings.kwargs(),
-    )
-    mc = {c.id: c for c in checks}
+    mc = verify_policies(
+        scenario.robot, kept, settings, engine=engine, cache=cache, progress=policies_done
+    ).mc
     certificate = certify_sequence(plan.path, mc, settings.confidence) if plan.success else None
     sequence = None
     if whole:

@@ -13,14 +13,19 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from typing import Any
+from typing import Any, NamedTuple
 
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.geometry.policy_spec import POLICY_DEFAULTS, PolicySpec
 from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, validate
 from ballbotnav.io.parsing import collector_paused
 
-__all__ = ["load_policies", "policies_from_document", "read_policies_document"]
+__all__ = [
+    "PolicyDocument",
+    "load_policies",
+    "policies_from_document",
+    "read_policies_document",
+]
 
 _REQUIRED = ("ellipsoid", "cone_length")
 
@@ -124,10 +129,19 @@ def _build_valid(doc: dict[str, Any]) -> tuple[PolicySpec, ...] | None:
     )
 
 
-def read_policies_document(doc: Any, source: str) -> tuple[tuple[PolicySpec, ...], str | None]:
+class PolicyDocument(NamedTuple):
+    """A policy-placement file read: its policies, the map it was placed for (its ``map``
+    field; None when it names none, as a hand-written file may not) and whether it is a
+    policy library (``library: true``: queries link their start and goal to it)."""
+
+    policies: tuple[PolicySpec, ...]
+    map: str | None
+    library: bool
+
+
+def read_policies_document(doc: Any, source: str) -> PolicyDocument:
     """Validate a parsed policy-placement document, merge the defaults into each policy and
-    say which map it was placed for (its ``map`` field; None when it names none, as a
-    hand-written file may not).
+    say which map it was placed for and whether it is a library.
 
     The semantic checks run on every policy the schema accepted, so one pass reports every
     problem.
@@ -137,7 +151,7 @@ def read_policies_document(doc: Any, source: str) -> tuple[tuple[PolicySpec, ...
     InputError
         Listing every problem, each naming ``source`` and the field.
     """
-    return _policies(doc, source), doc.get("map")
+    return PolicyDocument(_policies(doc, source), doc.get("map"), doc.get("library") is True)
 
 
 def policies_from_document(doc: Any, source: str) -> tuple[PolicySpec, ...]:

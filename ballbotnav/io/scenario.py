@@ -22,11 +22,10 @@ from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.execution.disturbances import Disturbances
 from ballbotnav.execution.scenario import Scenario
-from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import load_yaml, quote, validate
 from ballbotnav.io.maps import QUERY_FIELDS, query_problems, read_map_document
-from ballbotnav.io.policies import read_policies_document
+from ballbotnav.io.policies import PolicyDocument, read_policies_document
 from ballbotnav.io.robot import load_robot
 
 __all__ = ["load_scenario", "load_world", "with_query"]
@@ -114,8 +113,8 @@ def _load(
     robot_path: str | os.PathLike[str] | None,
     query: dict[str, Any],
     roles: tuple[str, str, str],
-) -> tuple[Map, Disturbances, tuple[PolicySpec, ...] | None, RobotParams]:
-    """The map, the policies (None without a path), the robot and the start and goal, every
+) -> tuple[Map, Disturbances, PolicyDocument | None, RobotParams]:
+    """The map, the policy file (None without a path), the robot and the start and goal, every
     problem of every file reported together, in the order of the arguments; one problem only
     when the map and the policy file were given the wrong way round."""
     map_problems: list[Problem] = []
@@ -136,7 +135,7 @@ def _load(
             )
     problems = map_problems + policy_problems
     if read_map is not None and read_policies is not None:
-        world, placed_for = read_map[0], read_policies[1]
+        world, placed_for = read_map[0], read_policies.map
         if placed_for is not None and placed_for != world.name:
             problems.append(
                 Problem(
@@ -167,8 +166,7 @@ def _load(
             problems.extend(exc.problems)
     if problems:
         raise InputError(problems)
-    policies = None if read_policies is None else read_policies[0]
-    return world, read_map[1], policies, robot
+    return world, read_map[1], read_policies, robot
 
 
 def load_world(
@@ -224,10 +222,11 @@ def load_scenario(
         only when the map and the policy file were given the wrong way round.
     """
     query = {"start": start, "goal": goal, "unknown": unknown, "required": True}
-    world, disturbances, policies, robot = _load(map_path, policies_path, robot_path, query, roles)
+    world, disturbances, document, robot = _load(map_path, policies_path, robot_path, query, roles)
     return Scenario(
         map=world,
-        policies=policies,
+        policies=document.policies,
+        library=document.library,
         robot=robot,
         disturbances=disturbances,
         map_path=os.fspath(map_path),

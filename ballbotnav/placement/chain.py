@@ -26,7 +26,7 @@ search gives up after a bounded number of expansions.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 import numpy as np
@@ -43,6 +43,7 @@ __all__ = [
     "LEAVE_STEPS",
     "LINK_GAUGE",
     "START_GAUGE",
+    "STATION_SET",
     "ChainSearch",
     "Link",
     "NoChainError",
@@ -54,6 +55,12 @@ END_REACH = 1.5
 (:data:`~ballbotnav.placement.shapes.END_LEVELS`) may be placed [m]: far enough to grow from
 the smallest to the way's (0.1 + 0.15 + 0.2 + 0.25 m), near enough that the way is not crawled
 with them."""
+
+STATION_SET = 0.04
+"""Goal-set half-widths [m, m/s] of the stop policies at a policy library's stations (half
+the full-size stop's): small enough that every policy leaving the station from rest holds
+that goal set, whichever way the robot arrived (a goal set turned 45 degrees reaches sqrt 2
+times as far along the axes)."""
 
 LINK_GAUGE = 0.9
 """Largest gauge, in the next inner domain, of a corner of a goal set it must hold."""
@@ -119,7 +126,8 @@ class ChainSearch:
 
     ``floors`` are ``(s_lo, s_hi, level)``: tips between s_lo and s_hi [m] use shapes of
     that level or smaller (verification sets them where policies failed). End shapes keep
-    ``end_spare`` from the obstacles, the others ``spare`` [m].
+    ``end_spare`` from the obstacles, the others ``spare`` [m]. With ``goal_set`` [m, m/s],
+    the goal's stop policy has goal-set half-widths at most that (:data:`STATION_SET`).
     """
 
     world: Map
@@ -129,6 +137,7 @@ class ChainSearch:
     end_spare: float
     top_speed: float
     floors: Sequence[tuple[float, float, int]] = ()
+    goal_set: float | None = None
     expansions: int = 0
     farthest: float = 0.0
     dead: set[tuple[str, int, int, int]] = field(default_factory=set)
@@ -259,6 +268,8 @@ class ChainSearch:
                 headings.append(prev.domain.heading)
             if prev is None or prev.form.role == "stop":
                 headings.append(self._chord(prev, tip, headings[0]))
+            if self.goal_set is not None:
+                form = replace(form, goal_set=tuple(min(e, self.goal_set) for e in form.goal_set))
             for heading in headings:
                 out.append(self._candidate(form, end, tip, float(heading), Role.GOAL))
         return out

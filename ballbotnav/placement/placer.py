@@ -56,7 +56,10 @@ __all__ = [
     "Placement",
     "PlacementError",
     "RouteAttempt",
+    "need_clearance",
     "place",
+    "route_along",
+    "smaller_floors",
 ]
 
 logger = logging.getLogger(__name__)
@@ -168,14 +171,15 @@ class _Job:
     target: float | None
     engine: Engine
     cache: ResultStore | None
+    goal_set: float | None = None
 
 
 def _point(p: Sequence[float]) -> str:
     return f"({p[0]:.2f}, {p[1]:.2f})"
 
 
-def _need(top_speed: float) -> float:
-    """Clearance the narrowest shape needs on each side [m]."""
+def need_clearance(top_speed: float) -> float:
+    """Clearance the narrowest shape needs on each side of the robot's disc [m]."""
     return shape(len(WAY_LEVELS) - 1, "flow", top_speed).outer_half_width + SPARE
 
 
@@ -193,11 +197,10 @@ def _routes(job: _Job, space: FreeSpace, roadmap: Roadmap) -> list[RouteAttempt]
     """The routes to try, soonest first (PlacementError when no way is wide enough)."""
     world, top = job.world, job.top
     start, goal = world.start_position, world.goal_position
-    found = ways(roadmap, start, goal, count=ROUTES, need=_need(top))
-    wanted = shape(0, "flow", DEFAULT_SPEED).outer_half_width + 2 * SPARE
+    found = ways(roadmap, start, goal, count=ROUTES, need=need_clearance(top))
     options = []
     for points in found:
-        route = Route(smooth(space, _taut(space, points, wanted, _need(top)), wanted))
+        route = route_along(space, points, top)
         passage = binding_passage(space, route, ends=END_REACH)
         options.append(RouteAttempt(route, passage, _estimate(space, route, top)))
     if options:
@@ -229,6 +232,14 @@ def _routes(job: _Job, space: FreeSpace, roadmap: Roadmap) -> list[RouteAttempt]
     )
 
 
+def route_along(space: FreeSpace, points: np.ndarray, top: float) -> Route:
+    """The route a chain follows along the way ``points`` (K, 2): pulled taut where the
+    full-size domain keeps its clearance, after its exit from a start near a wall, and
+    smoothed."""
+    wanted = shape(0, "flow", DEFAULT_SPEED).outer_half_width + 2 * SPARE
+    return Route(smooth(space, _taut(space, points, wanted, need_clearance(top)), wanted))
+
+
 def _taut(space: FreeSpace, points: np.ndarray, wanted: float, clear: float) -> np.ndarray:
     """The way pulled taut (:func:`~ballbotnav.planning.roadmap.pull_taut`) after its exit
     (:func:`~ballbotnav.planning.routes.exits`): a start nearer than ``clear`` [m] to an
@@ -249,9 +260,9 @@ def _need_text(space: FreeSpace, top: float) -> str:
     """What the narrowest domain needs, in words."""
     r = space.radius
     return (
-        f"the narrowest domain needs {_need(top):.2f} m of clearance on each side of the "
-        f"robot's disc (its outer half-width {_need(top) - SPARE:.2f} m and {SPARE:g} m "
-        f"spare), a passage {2 * (_need(top) + r):.2f} m wide with the robot's {2 * r:g} m"
+        f"the narrowest domain needs {need_clearance(top):.2f} m of clearance on each side of the "
+        f"robot's disc (its outer half-width {need_clearance(top) - SPARE:.2f} m and {SPARE:g} m "
+        f"spare), a passage {2 * (need_clearance(top) + r):.2f} m wide with the robot's {2 * r:g} m"
     )
 
 
@@ -270,7 +281,16 @@ def _too_narrow_text(passage: Passage, space: FreeSpace, top: float) -> str:
 
 def _chain(job: _Job, space: FreeSpace, route: Route, floors) -> list[Link]:
     """The policy chain along ``route`` (PlacementError where none can be placed)."""
-    search = ChainSearch(job.world, route, space.radius, SPARE, END_SPARE, job.top, floors)
+    search = ChainSearch(
+        job.world,
+        route,
+        space.radius,
+        SPARE,
+        END_SPARE,
+        job.top,
+        floors,
+        job.goal_set,
+    )
     try:
         return _named(search.run())
     except NoChainError as exc:
@@ -301,7 +321,7 @@ def _no_chain(
     gap = space.clearance(points)
     k = int(np.argmin(gap))
     where = (float(points[k, 0]), float(points[k, 1]))
-    if gap[k] < _need(top) + 0.02:
+    if gap[k] < need_clearance(top) + 0.02:
         return PlacementError(
             "too-narrow", _too_narrow_text(binding_passage(space, Route(points)), space, top), where
         )
@@ -352,7 +372,7 @@ def _named(chain: list[Link]) -> list[Link]:
     return named
 
 
-def _floors(chain: list[Link], verification: Verification) -> list[tuple[float, float, int]]:
+def smaller_floors(chain: list[Link], verification: Verification) -> list[tuple[float, float, int]]:
     """Where the next round must use smaller shapes: about each policy not verified, one
     level below its own (none for a policy already of the smallest shape)."""
     floors = []
@@ -387,7 +407,7 @@ def _verified_chain(
     verification = _check(job, chain)
     rounds = 1
     while verification is not None and not verification.verified and rounds < ROUNDS:
-        more = _floors(chain, verification)
+        more = smaller_floors(chain, verification)
         if not more:
             break
         try:
@@ -435,6 +455,8 @@ def place(
     target: float | None = DEFAULT_TARGET,
     engine: Engine | None = None,
     cache: ResultStore | None = None,
+    roadmap: Roadmap | None = None,
+    goal_set: float | None = None,
 ) -> Placement:
     """Place verified control policies that take the robot from the map's start to its goal.
 
@@ -455,6 +477,12 @@ def place(
     engine, cache
         Where the checks run (default: in this process, entered already) and the results
         they reuse.
+    roadmap : Roadmap, optional
+        The roadmap of this map's free space for this robot, when already built (several
+        placements on one map share it).
+    goal_set : float, optional
+        Largest goal-set half-width [m, m/s] of the goal's stop policy (at a library's
+        station: :data:`~ballbotnav.placement.chain.STATION_SET`).
 
     Raises
     ------
@@ -465,9 +493,10 @@ def place(
     top = DEFAULT_SPEED if speed is None else float(speed)
     if not top > 0.0:
         raise ValueError("speed must be > 0")
-    job = _Job(world, robot, top, verify, target, engine or InProcessEngine(), cache)
-    space = free_space(world, world.disc_radius(robot))
-    roadmap = build_roadmap(space)
+    job = _Job(world, robot, top, verify, target, engine or InProcessEngine(), cache, goal_set)
+    if roadmap is None:
+        roadmap = build_roadmap(free_space(world, world.disc_radius(robot)))
+    space = roadmap.space
     attempts: list[RouteAttempt] = []
     last: PlacementError | None = None
     for option in _routes(job, space, roadmap):
@@ -478,7 +507,7 @@ def place(
                 f"{LONGEST_ROUTE:g} m a placement covers",
                 None,
             )
-        elif option.passage.clearance < _need(top):
+        elif option.passage.clearance < need_clearance(top):
             last = PlacementError(
                 "too-narrow", _too_narrow_text(option.passage, space, top), option.passage.where
             )

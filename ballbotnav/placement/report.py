@@ -9,7 +9,7 @@ from ballbotnav.execution.convergence import ConvergenceCheck
 from ballbotnav.execution.verification import Verification
 from ballbotnav.planning.routes import Passage
 
-__all__ = ["PlacementReport"]
+__all__ = ["LibraryReport", "PlacementReport"]
 
 
 @dataclass(frozen=True)
@@ -68,3 +68,55 @@ class PlacementReport:
         if self.verification is None or not self.verification.mc:
             return None
         return min(self.verification.mc.values(), key=lambda c: (c.rate, c.id))
+
+
+@dataclass(frozen=True)
+class LibraryReport:
+    """What a library placement placed and measured (the header of its file).
+
+    Attributes
+    ----------
+    map_name : str
+    robot_radius : float
+        [m].
+    stations : int
+        Rest points (junctions and dead ends of the medial axis).
+    ways : int
+        Directed ways between stations tried (two per corridor).
+    placed : int
+        Directed ways whose chain was placed (and verified, when checked).
+    left_out : tuple of str
+        Each directed way left out, and why.
+    flows, stops : int
+        Policies of each type.
+    length : float
+        The ways placed, summed [m].
+    min_clearance : float or None
+        Smallest gap between a grown outer footprint and an obstacle or wall [m].
+    connected : int
+        Stations from which every other station can be reached through the prepares graph
+        (at most ``stations``).
+    verification : Verification or None
+        The check of every policy (None: not verified).
+    rounds : int
+        Verification rounds run.
+    """
+
+    map_name: str
+    robot_radius: float
+    stations: int
+    ways: int
+    placed: int
+    left_out: tuple[str, ...]
+    flows: int
+    stops: int
+    length: float
+    min_clearance: float | None
+    connected: int
+    verification: Verification | None
+    rounds: int
+
+    @property
+    def count(self) -> int:
+        """Policies placed."""
+        return self.flows + self.stops

@@ -12,11 +12,12 @@ import json
 import re
 from collections.abc import Sequence
 
+from ballbotnav.execution.verification import Verification
 from ballbotnav.geometry.policy_spec import PolicySpec
-from ballbotnav.placement.report import PlacementReport
+from ballbotnav.placement.report import LibraryReport, PlacementReport
 from ballbotnav.version import __version__
 
-__all__ = ["placement_yaml"]
+__all__ = ["library_yaml", "placement_yaml"]
 
 
 def _num(value: float) -> str:
@@ -81,16 +82,7 @@ def _header(report: PlacementReport) -> list[str]:
     if v is None:
         lines.append("Verified: no (placed with --samples 0).")
         return lines
-    w = r.worst
-    verified = sum(c.verdict == "verified" for c in v.mc.values())
-    samples = "auto" if v.settings.samples is None else v.settings.samples
-    lines += [
-        f"Checked as `check-domains --samples {samples} --seed {v.settings.seed}` checks, in "
-        f"{r.rounds} round(s):",
-        f"  {v.describe()};",
-        f"  {verified} of {len(v.mc)} policies verified (worst {w.id}: "
-        f"{w.converged}/{w.samples}, lower bound {w.lower:.3f}).",
-    ]
+    lines += _checked(v, r.rounds)
     if v.sequence is not None:
         lines.append(f"  {v.sequence.text()[0].upper()}{v.sequence.text()[1:]}.")
     return lines
@@ -100,4 +92,53 @@ def placement_yaml(policies: Sequence[PolicySpec], report: PlacementReport) -> s
     """The policy-placement file of ``policies`` with the header of ``report``."""
     header = [("# " + line).rstrip() for line in _header(report)]
     body = [f"map: {_text(report.map_name)}", "policies:", *(policy_line(p) for p in policies)]
+    return "\n".join([*header, *body]) + "\n"
+
+
+def _checked(v: Verification, rounds: int) -> list[str]:
+    """The header lines of a verification: how, and the worst policy."""
+    w = min(v.mc.values(), key=lambda c: (c.rate, c.id))
+    verified = sum(c.verdict == "verified" for c in v.mc.values())
+    samples = "auto" if v.settings.samples is None else v.settings.samples
+    return [
+        f"Checked as `check-domains --samples {samples} --seed {v.settings.seed}` checks, in "
+        f"{rounds} round(s):",
+        f"  {v.describe()};",
+        f"  {verified} of {len(v.mc)} policies verified (worst {w.id}: "
+        f"{w.converged}/{w.samples}, lower bound {w.lower:.3f}).",
+    ]
+
+
+def library_yaml(policies: Sequence[PolicySpec], report: LibraryReport) -> str:
+    """The policy-placement file of a policy library (``library: true``: queries link their
+    start and goal to it), with the header of ``report``."""
+    r = report
+    lines = [
+        f"Policy library for map '{r.map_name}', written by `ballbotnav place --cover`",
+        f"(ballbotnav {__version__}). Headings in degrees.",
+        "",
+        f"Stations: {r.stations} (junctions and dead ends of the medial axis of the free space "
+        f"of the robot's centre, radius {r.robot_radius:g} m);",
+        f"  ways placed: {r.placed} of {r.ways} (both directions of each corridor, "
+        f"{r.length:.1f} m); {r.connected} stations reach each other.",
+        f"Placed: {r.count} policies ({r.flows} flow, {r.stops} stop); policy S<a>-S<b>.<k> is",
+        "  the k-th of the way from station a to station b, from rest to rest.",
+    ]
+    if r.min_clearance is not None:
+        lines.append(
+            f"  Every outer footprint, grown by the robot radius, clears the obstacles and walls "
+            f"by >= {r.min_clearance:.3f} m."
+        )
+    lines += [f"Left out: {why}" for why in r.left_out]
+    if r.verification is None:
+        lines.append("Verified: no (placed with --samples 0).")
+    else:
+        lines += _checked(r.verification, r.rounds)
+    header = [("# " + line).rstrip() for line in lines]
+    body = [
+        f"map: {_text(r.map_name)}",
+        "library: true",
+        "policies:",
+        *(policy_line(p) for p in policies),
+    ]
     return "\n".join([*header, *body]) + "\n"

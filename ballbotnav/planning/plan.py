@@ -255,7 +255,7 @@ def _removed_note(ids: Sequence[str], plan_check: Callable[[str], Screening]) ->
     return "; removed domains that would: " + ", ".join(causes)
 
 
-def _policy_arrays(
+def policy_arrays(
     policies: tuple[PolicySpec | Domain, ...],
 ) -> tuple[DomainArrays, tuple[str, ...]]:
     """The policies' domains as arrays, and their kinds (without making a :class:`Domain`
@@ -285,7 +285,7 @@ def plan_navigation(
     inputs = tuple(policies)
     robot = robot or RobotParams.default()
     radius = world.disc_radius(robot)
-    arrays, kinds = _policy_arrays(inputs)
+    arrays, kinds = policy_arrays(inputs)
     check = screen_arrays(arrays, world, radius)
     kept = np.flatnonzero(~removed_mask(check))
     clock = _log_time("screen", clock)

@@ -26,11 +26,12 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from matplotlib.text import Text
 
+    from ballbotnav.placement.library import Library
     from ballbotnav.placement.placer import Placement, PlacementError, RouteAttempt
     from ballbotnav.planning.freespace import FreeSpace
     from ballbotnav.planning.roadmap import Roadmap
 
-__all__ = ["plot_failure", "plot_placement"]
+__all__ = ["plot_failure", "plot_library", "plot_placement"]
 
 _FREE = "#e8f2e0"
 _ROADMAP = "#b0b0b0"
@@ -118,7 +119,10 @@ def _drawing(
     domains: Sequence[Domain],
     title: str,
     ax: Axes | None,
+    stations: np.ndarray | None = None,
 ) -> Figure:
+    """The drawing; with ``stations`` (S, 2), a library's: its stations marked and named
+    S0, S1, ... instead of every domain."""
     world = space.world
     view = map_view(world)
     ax = new_axes(ax, bounds=view)
@@ -131,9 +135,24 @@ def _drawing(
         x, y = d.goal_position
         marker = "s" if d.kind == "stop" else "o"
         ax.plot(x, y, marker, ms=3, color=COLORS["path"], zorder=5)
+        if stations is None:
+            labels.append(
+                ax.annotate(
+                    literal(d.id), (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points"
+                )
+            )
+    for k, (x, y) in enumerate([] if stations is None else stations.tolist()):
+        name = "station" if k == 0 else None
+        ax.plot(x, y, "D", ms=6, mfc="white", mec="black", zorder=7, label=name)
         labels.append(
             ax.annotate(
-                literal(d.id), (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points"
+                f"S{k}",
+                (x, y),
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
+                path_effects=outlined(),
+                zorder=12,
             )
         )
     labels = draw_map(ax, world, robot_radius=space.radius, view=view) + labels
@@ -162,3 +181,18 @@ def plot_failure(error: PlacementError, *, ax: Axes | None = None) -> Figure:
     world = error.space.world
     title = f"{world.name}: no placement ({error.reason}), {len(error.attempts)} route(s) tried"
     return _drawing(error.space, error.roadmap, error.attempts, (), title, ax)
+
+
+def plot_library(library: Library, *, ax: Axes | None = None) -> Figure:
+    """Free space, roadmap, the library's domains and its stations (named S0, S1, ...)."""
+    r = library.report
+    world = library.roadmap.space.world
+    title = (
+        f"{world.name}: policy library, {r.count} policies on {r.placed} of {r.ways} ways "
+        f"between {r.stations} stations"
+    )
+    domains = [Domain.from_policy(p) for p in library.policies]
+    space = library.roadmap.space
+    return _drawing(
+        space, library.roadmap, (), domains, title, ax, stations=library.stations.positions
+    )

@@ -1,0 +1,70 @@
+"""Queries on a policy library (a policy file with ``library: true``, written by ``ballbotnav
+place --cover``): the start and the goal linked to it before a command plans
+(:mod:`ballbotnav.placement.links`)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from ballbotnav.cli.options import check_settings, verification_engine
+
+if TYPE_CHECKING:
+    from ballbotnav.execution.scenario import Scenario
+
+__all__ = ["LINK_DEFAULTS", "linked"]
+
+LINK_DEFAULTS: dict[str, Any] = {
+    "samples": "auto",
+    "max_samples": 2000,
+    "seed": 0,
+    "confidence": 0.95,
+    "min_rate": 0.95,
+    "lean": None,
+    "upright": False,
+    "sequence_target": 0.9,
+    "workers": None,
+    "scheduler": None,
+    "cache_dir": None,
+    "no_cache": False,
+}
+"""How ``plan`` and ``simulate`` verify the links they place: as ``check-domains --samples
+auto`` verifies, with the default cache (so a query asked again reuses its results)."""
+
+
+def linked(scenario: Scenario, options: dict[str, Any] | None = None, *, quiet: bool) -> Scenario:
+    """``scenario`` with its start and goal linked to its library, when it is one and they
+    need it (unchanged otherwise); ``options`` are the verification options the links are
+    checked with (default :data:`LINK_DEFAULTS`). Says on stdout what it linked."""
+    if not scenario.library:
+        return scenario
+    from ballbotnav.placement.links import link_query
+
+    options = options or LINK_DEFAULTS
+    with verification_engine(options) as (engine, cache):
+        links = link_query(
+            scenario.map,
+            scenario.policies,
+            scenario.robot,
+            verify=check_settings(options),
+            target=options["sequence_target"],
+            engine=engine,
+            cache=cache,
+        )
+    if not quiet:
+        for end, specs, station in (
+            ("start", links.start, links.start_station),
+            ("goal", links.goal, links.goal_station),
+        ):
+            if specs:
+                x, y = station
+                way = "from the start to" if end == "start" else "to the goal from"
+                click.echo(
+                    f"linked {way} the library's station ({x:.2f}, {y:.2f}): {len(specs)} "
+                    f"policies ({end}.*)"
+                )
+    if not links.policies:
+        return scenario
+    return dataclasses.replace(scenario, policies=scenario.policies + links.policies)

@@ -1,0 +1,151 @@
+"""Linking a query to a policy library: the start and stop policies that take the robot from
+its start to a station of the library, and from a station to its goal.
+
+A library (:mod:`.library`) rests the robot at its stations: the goals of its stop policies.
+When no kept domain holds a query's start state, a chain is placed from the start to the
+nearest station it can reach (:func:`~ballbotnav.placement.placer.place`, to rest there,
+where the library's ways leave from); when no kept stop policy ends at the goal, a chain is
+placed from rest at the nearest station to the goal. Each link is verified as ``place``
+verifies (every policy, then whole navigations along it) and its results cached per policy,
+so the same query on the same library and robot costs its placement only once. The links'
+ids are those of their placement after ``start.`` or ``goal.``.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.execution.convergence import CheckSettings
+from ballbotnav.execution.montecarlo import Engine, ResultStore
+from ballbotnav.execution.sequence_check import DEFAULT_TARGET
+from ballbotnav.geometry.policy_spec import PolicySpec
+from ballbotnav.geometry.world import Map
+from ballbotnav.placement.chain import STATION_SET
+from ballbotnav.placement.placer import (
+    DEFAULT_CHECK,
+    Placement,
+    PlacementError,
+    place,
+)
+from ballbotnav.planning.freespace import free_space
+from ballbotnav.planning.plan import Plan, plan_navigation
+from ballbotnav.planning.roadmap import Roadmap, build_roadmap
+
+__all__ = ["TRIED", "QueryLinks", "link_query", "rest_points"]
+
+logger = logging.getLogger(__name__)
+
+TRIED = 3
+"""Stations tried for each end, nearest first."""
+
+
+@dataclass(frozen=True)
+class QueryLinks:
+    """The policies that link a query to a library: the start's (empty when a kept domain
+    holds the start state) and the goal's (empty when a kept stop policy serves the goal),
+    with the station each joins (None for no link)."""
+
+    start: tuple[PolicySpec, ...] = ()
+    goal: tuple[PolicySpec, ...] = ()
+    start_station: tuple[float, float] | None = None
+    goal_station: tuple[float, float] | None = None
+    placements: tuple[Placement, ...] = ()
+
+    @property
+    def policies(self) -> tuple[PolicySpec, ...]:
+        """Both links' policies."""
+        return self.start + self.goal
+
+
+def rest_points(plan: Plan) -> np.ndarray:
+    """Where the plan's kept stop policies bring the robot to rest, shape (R, 2), sorted."""
+    kept = set(plan.graph)
+    tips = {
+        tuple(np.round(d.goal_position, 6).tolist())
+        for d in plan.domains
+        if d.kind == "stop" and d.id in kept
+    }
+    return np.array(sorted(tips), dtype=float).reshape(-1, 2)
+
+
+def link_query(
+    world: Map,
+    policies: tuple[PolicySpec, ...],
+    robot: RobotParams | None = None,
+    *,
+    speed: float | None = None,
+    verify: CheckSettings | None = DEFAULT_CHECK,
+    target: float | None = DEFAULT_TARGET,
+    engine: Engine | None = None,
+    cache: ResultStore | None = None,
+) -> QueryLinks:
+    """The links between the query of ``world`` (its start and goal) and the library
+    ``policies``: none where the library already holds the start or serves the goal.
+
+    Raises
+    ------
+    PlacementError
+        When an end is linked to none of the :data:`TRIED` nearest stations (the last
+        station's reason).
+    """
+    robot = robot or RobotParams.default()
+    plan = plan_navigation(world, policies, robot)
+    need_start, need_goal = not plan.start_domains, not plan.goal_domains
+    if not (need_start or need_goal):
+        return QueryLinks()
+    rests = rest_points(plan)
+    if not len(rests):
+        raise PlacementError("no-chain", "the library has no kept stop policy to link to", None)
+    roadmap = build_roadmap(free_space(world, world.disc_radius(robot)))
+    settings = {"speed": speed, "verify": verify, "target": target, "engine": engine}
+    found: dict[str, tuple] = {}
+    for end, needed in (("start", need_start), ("goal", need_goal)):
+        if needed:
+            found[end] = _link(world, robot, roadmap, rests, end, cache, settings)
+    start = found.get("start", ((), None, None))
+    goal = found.get("goal", ((), None, None))
+    return QueryLinks(
+        start[0], goal[0], start[1], goal[1], tuple(p for p in (start[2], goal[2]) if p)
+    )
+
+
+def _link(
+    world: Map,
+    robot: RobotParams,
+    roadmap: Roadmap,
+    rests: np.ndarray,
+    end: str,
+    cache: ResultStore | None,
+    settings: dict,
+) -> tuple[tuple[PolicySpec, ...], tuple[float, float], Placement]:
+    """The link of ``end`` (``start``: from the start to a station; ``goal``: from rest at a
+    station to the goal), to the nearest station it can be placed to."""
+    point = world.start_position if end == "start" else world.goal_position
+    order = np.argsort(np.linalg.norm(rests - point, axis=1), kind="stable")[:TRIED]
+    last: PlacementError | None = None
+    for k in order.tolist():
+        station = rests[k]
+        if end == "start":  # to rest at the station, in a goal set every way out holds
+            query, held = replace(world, goal_position=station), STATION_SET
+        else:
+            query = replace(world, start_position=station, start_velocity=np.zeros(2))
+            held = None
+        try:
+            placement = place(query, robot, cache=cache, roadmap=roadmap, goal_set=held, **settings)
+        except PlacementError as exc:
+            logger.info("%s link to station (%.2f, %.2f): %s", end, *station, exc)
+            last = exc
+            continue
+        specs = tuple(replace(p, id=f"{end}.{p.id}") for p in placement.policies)
+        return specs, (float(station[0]), float(station[1])), placement
+    assert last is not None
+    raise PlacementError(
+        last.reason,
+        f"the {end} is linked to none of the {len(order)} nearest stations of the library "
+        f"(the last: {last})",
+        last.where,
+    )
