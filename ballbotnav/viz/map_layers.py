@@ -85,8 +85,11 @@ def draw_map(
 
 
 def markers(world: Map) -> list[tuple[float, float]]:
-    """Where the start and goal markers are, which labels should not cover."""
-    return [tuple(map(float, world.start_position)), tuple(map(float, world.goal_position))]
+    """Where the start and goal markers are (those the map has), which labels should not
+    cover."""
+    return [
+        tuple(map(float, p)) for p in (world.start_position, world.goal_position) if p is not None
+    ]
 
 
 GRID_SHADES = {Cell.FREE: 1.0, Cell.OCCUPIED: 0.0, Cell.UNKNOWN: 0.8}
@@ -178,18 +181,22 @@ def _draw_motion_arrow(ax: Axes, obstacle: Obstacle) -> Text:
 
 def _draw_start_and_goal(ax: Axes, world: Map, robot_radius: float | None) -> None:
     """The start (a dot, with the robot's disc when ``robot_radius`` is given) and the goal
-    (a star in its tolerance circle)."""
+    (a star in its tolerance circle); neither for a map that has none (a bare grid's
+    library)."""
     from matplotlib.patches import Circle
 
-    start, goal = tuple(world.start_position), tuple(world.goal_position)
-    if robot_radius:
-        disc = {"facecolor": COLORS["start"], "alpha": 0.35, "edgecolor": "none", "zorder": 5}
-        ax.add_patch(Circle(start, robot_radius, **disc))
     marker = {"markeredgecolor": "black", "zorder": 9}
-    ax.plot(*start, "o", color=COLORS["start"], markersize=8, label="start", **marker)
-    ring = {"fill": False, "edgecolor": COLORS["goal"], "linewidth": 1.0, "zorder": 5}
-    ax.add_patch(Circle(goal, max(world.goal_tolerance, 0.05), **ring))
-    ax.plot(*goal, "*", color=COLORS["goal"], markersize=15, label="goal", **marker)
+    if world.start_position is not None:
+        start = tuple(world.start_position)
+        if robot_radius:
+            disc = {"facecolor": COLORS["start"], "alpha": 0.35, "edgecolor": "none", "zorder": 5}
+            ax.add_patch(Circle(start, robot_radius, **disc))
+        ax.plot(*start, "o", color=COLORS["start"], markersize=8, label="start", **marker)
+    if world.goal_position is not None:
+        goal = tuple(world.goal_position)
+        ring = {"fill": False, "edgecolor": COLORS["goal"], "linewidth": 1.0, "zorder": 5}
+        ax.add_patch(Circle(goal, max(world.goal_tolerance, 0.05), **ring))
+        ax.plot(*goal, "*", color=COLORS["goal"], markersize=15, label="goal", **marker)
 
 
 def _frame_map(ax: Axes, bounds: Sequence[float]) -> None:
