@@ -6,11 +6,13 @@ simulation of each kept policy with confidence bounds. The report itself is
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
 
 from ballbotnav.cli.options import (
+    DEFAULT_OUTPUT,
     check_settings,
     pop_verification,
     query_options,
@@ -19,12 +21,15 @@ from ballbotnav.cli.options import (
     scenario_arguments,
     verification_engine,
     verification_options,
+    write_outputs,
 )
 
 if TYPE_CHECKING:
     from ballbotnav.execution.convergence import CheckSettings
     from ballbotnav.execution.scenario import Scenario
     from ballbotnav.execution.verification import Verification
+    from ballbotnav.geometry.domains import Domain
+    from ballbotnav.planning.coverage import Coverage
     from ballbotnav.planning.plan import Plan
 
 __all__ = ["check_domains_command"]
@@ -64,6 +69,14 @@ pair of policies whose goals lie within reach that does not link), the nearest c
 next domains, the worst corner of the goal set, the term it breaks and the change that
 would make the link.
 
+\b
+With --coverage, the share of the free space (the disc centres that keep the robot's disc
+clear of every obstacle and inside the bounds, on a lattice of --spacing) whose at-rest
+state (x, y, 0, 0) lies in some kept policy's inner domain D, and DIR/coverage.png (unless
+--no-plots): the free space covered and left uncovered. It runs no simulation (--samples
+adds the Monte Carlo check as without it). Coverage is a report, not a verdict: it never
+changes the exit status.
+
 Exit 0 when a sequence exists (with --strict: and no domain is removed or useless) and,
 with --samples, every sampled policy and the whole navigation are verified; 1 otherwise,
 2 on bad input.
@@ -90,6 +103,30 @@ Example (verify every kept policy, sampling until each is decided, on 2 local wo
     is_flag=True,
     help="Explain every missing link between policies whose goals lie within reach.",
 )
+@click.option(
+    "--coverage",
+    "with_coverage",
+    is_flag=True,
+    help="Report the share of the free space that some kept D holds at rest, and write "
+    "DIR/coverage.png (a report: the exit status stays the check's).",
+)
+@click.option(
+    "--spacing",
+    type=click.FloatRange(0.001, 10.0),
+    default=None,
+    help="With --coverage: the lattice spacing [m] [default: 0.05, wider on maps beyond "
+    "2500 m² to keep at most 10^6 points].",
+)
+@click.option(
+    "-o",
+    "--output",
+    "output",
+    metavar="DIR",
+    default=None,
+    help=f"With --coverage: where coverage.png goes (created if needed) [default: "
+    f"{DEFAULT_OUTPUT}].",
+)
+@click.option("--no-plots", is_flag=True, help="With --coverage: skip coverage.png.")
 @verification_options(
     samples_default=0,
     samples_help="Monte Carlo samples per kept policy, or 'auto' (sequential, until each "
@@ -106,12 +143,17 @@ def check_domains_command(
     as_json: bool,
     strict: bool,
     links: bool,
+    with_coverage: bool,
+    spacing: float | None,
+    output: str | None,
+    no_plots: bool,
     quiet: bool,
     **verification: Any,
 ) -> None:
     from ballbotnav.io.scenario import load_scenario
 
     options = pop_verification(verification)
+    figure_dir = _figure_dir(output, spacing, with_coverage=with_coverage, no_plots=no_plots)
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
     )
@@ -128,6 +170,8 @@ def check_domains_command(
         d.id: (1 if d.id in plan.goal_domains else plan.graph.out_degree(d.id)) for d in kept
     }
     diagnoses = why_not(kept, successors, links=links)
+    # Before the Monte Carlo check: a lattice too fine for the map is said at once.
+    coverage = _coverage(plan, kept, spacing) if with_coverage else None
     settings = check_settings(options)
     verification = None
     if settings is not None:
@@ -141,10 +185,15 @@ def check_domains_command(
             strict=strict,
             verification=verification,
             diagnoses=diagnoses,
+            coverage=coverage,
         )
         lines = [json.dumps(document, indent=2, allow_nan=False)]
     else:
-        lines = check_table(plan, rows, verification, diagnoses)
+        lines = check_table(plan, rows, verification, diagnoses, coverage)
+    if coverage is not None and figure_dir is not None:
+        written = _write_coverage_figure(coverage, plan, kept, figure_dir)
+        if not as_json:
+            lines.append(f"wrote {written}")
     if not quiet:
         click.echo("\n".join(lines))
     failures = check_failures(plan, rows, strict=strict, verification=verification)
@@ -176,3 +225,54 @@ def _verify(
             cache=cache,
             progress=bar.update_to,
         )
+
+
+def _figure_dir(
+    output: str | None, spacing: float | None, *, with_coverage: bool, no_plots: bool
+) -> Path | None:
+    """Where coverage.png goes (checked before any work), None when no figure is asked for;
+    the options of --coverage without it are a usage error."""
+    from ballbotnav.errors import InputError
+    from ballbotnav.io.outputs import check_output_dir
+
+    if not with_coverage:
+        given = [
+            name
+            for name, value in (("-o/--output", output), ("--spacing", spacing))
+            if value is not None
+        ] + (["--no-plots"] if no_plots else [])
+        if given:
+            raise click.UsageError(f"{', '.join(given)} go with --coverage")
+        return None
+    if no_plots:
+        return None
+    try:
+        return check_output_dir(DEFAULT_OUTPUT if output is None else output)
+    except InputError as exc:
+        raise click.BadParameter(str(exc.problems[0]), param_hint="'-o' / '--output'") from None
+
+
+def _coverage(plan: Plan, kept: list[Domain], spacing: float | None) -> Coverage:
+    """The coverage of the free space by the kept domains' D at rest (a lattice too fine for
+    the map is a bad --spacing)."""
+    from ballbotnav.errors import PlanningError
+    from ballbotnav.geometry.domains import DomainArrays
+    from ballbotnav.planning.coverage import free_space_coverage
+
+    arrays = DomainArrays.from_domains(kept)
+    try:
+        return free_space_coverage(plan.map.field, arrays, plan.robot_radius, spacing=spacing)
+    except PlanningError as exc:
+        raise click.BadParameter(str(exc), param_hint="'--spacing'") from None
+
+
+def _write_coverage_figure(
+    coverage: Coverage, plan: Plan, kept: list[Domain], directory: Path
+) -> Path:
+    """DIR/coverage.png; returns its path."""
+    from ballbotnav.viz.canvas import png_bytes
+    from ballbotnav.viz.coverage_figure import plot_coverage
+
+    with write_outputs(directory, ("coverage.png",)) as out:
+        out.write("coverage.png", png_bytes(plot_coverage(coverage, plan.map, kept)))
+    return out.directory / "coverage.png"

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from ballbotnav.execution.convergence import ConvergenceCheck
 from ballbotnav.execution.verification import Verification
+from ballbotnav.planning.coverage import Coverage
 from ballbotnav.planning.diagnosis import LinkDiagnosis
 from ballbotnav.planning.plan import DomainCheck, Plan
 
@@ -73,9 +74,11 @@ def check_table(
     rows: list[DomainCheck],
     verification: Verification | None = None,
     diagnoses: list[LinkDiagnosis] | None = None,
+    coverage: Coverage | None = None,
 ) -> list[str]:
     """The readable report: one table row per policy (with the Monte Carlo columns after a
-    check), then the start, goal, sequence, its certificate and the missing links."""
+    check), then the start, goal, sequence, its certificate, the coverage of the free space
+    (when measured) and the missing links."""
     mc = verification.mc if verification is not None else None
     cells = [
         (
@@ -118,6 +121,8 @@ def check_table(
             f"union bound (secondary): P(every policy of the sequence converges) >= "
             f"{certificate.lower:.3f} at {certificate.confidence:g} confidence"
         )
+    if coverage is not None:
+        lines.append(coverage.describe())
     return lines + _why_not_lines(diagnoses or [])
 
 
@@ -130,8 +135,10 @@ def check_document(
     strict: bool,
     verification: Verification | None = None,
     diagnoses: list[LinkDiagnosis] | None = None,
+    coverage: Coverage | None = None,
 ) -> dict:
-    """The ``--json`` document (``schemas/check.schema.json``)."""
+    """The ``--json`` document (``schemas/check.schema.json``); ``coverage`` is null unless
+    measured (``--coverage``)."""
     domains = [r.to_document() for r in rows]
     if verification is not None:
         for entry in domains:
@@ -156,6 +163,7 @@ def check_document(
         if verification is None or verification.sequence is None
         else verification.sequence.to_document(),
         "certificate": None if certificate is None else certificate.to_document(),
+        "coverage": None if coverage is None else coverage.to_document(),
         "why_not": [d.to_document() for d in diagnoses or []],
         "failures": failures,
         "ok": not failures,
