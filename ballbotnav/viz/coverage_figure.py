@@ -89,7 +89,7 @@ def plot_coverage(
     share = "no free space" if coverage.share is None else f"{100.0 * coverage.share:.1f} %"
     ax.set_title(
         literal(
-            f"{world.name}: coverage {share} of the free space "
+            f"{world.name}: coverage {share} of the free space\n"
             f"(disc centres at {coverage.spacing:.3g} m, r = {coverage.radius:g} m)"
         ),
         fontsize=10,
