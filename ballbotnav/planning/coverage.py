@@ -54,8 +54,8 @@ MAX_LATTICE_POINTS = 1_000_000
 """The default spacing widens on maps so large that it would give more lattice points than
 this (beyond 2500 m² at 0.05 m), so that a check stays within seconds."""
 
-_PAIRS_PER_CHUNK = 4_000_000
-"""Point-domain pairs tested at once (about 200 MB of intermediate arrays)."""
+_PAIRS_PER_CHUNK = 1_000_000
+"""Point-domain pairs tested at once (some 150 MB of intermediate arrays)."""
 
 
 def coverage_spacing(bounds: tuple[float, float, float, float]) -> float:
@@ -186,7 +186,7 @@ def free_space_coverage(
     ------
     PlanningError
         For an unbounded field, a negative or non-finite radius, or a spacing that is not a
-        positive number small enough to put a lattice point in the bounds.
+        positive number or that gives more than ten times :data:`MAX_LATTICE_POINTS`.
     """
     if field.bounds is None:
         raise PlanningError("coverage needs a bounded workspace")
