@@ -5,9 +5,11 @@ A library (:mod:`.library`) rests the robot at its stations: the goals of its st
 When no kept domain holds a query's start state, a chain is placed from the start to the
 nearest station it can reach (:func:`~ballbotnav.placement.placer.place`, to rest there,
 where the library's ways leave from); when no kept stop policy ends at the goal, a chain is
-placed from rest at the nearest station to the goal. Each link is verified as ``place``
-verifies (every policy, then whole navigations along it) and its results cached per policy,
-so the same query on the same library and robot costs its placement only once. The links'
+placed from rest at the nearest station to the goal; a link that does not join the library
+there (no prepares link between it and a kept domain) is placed to the next station. Each
+link is verified as ``place`` verifies (every policy, then whole navigations along it) and
+its results cached per policy, so the same query on the same library and robot costs its
+placement only once. The links'
 ids are those of their placement after ``start.`` or ``goal.``.
 """
 
@@ -22,6 +24,7 @@ from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.execution.convergence import CheckSettings
 from ballbotnav.execution.montecarlo import Engine, ResultStore
 from ballbotnav.execution.sequence_check import DEFAULT_TARGET
+from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
 from ballbotnav.placement.chain import STATION_SET
@@ -33,13 +36,14 @@ from ballbotnav.placement.placer import (
 )
 from ballbotnav.planning.freespace import free_space
 from ballbotnav.planning.plan import Plan, plan_navigation
+from ballbotnav.planning.prepares import prepares
 from ballbotnav.planning.roadmap import Roadmap, build_roadmap
 
 __all__ = ["TRIED", "QueryLinks", "link_query", "rest_points"]
 
 logger = logging.getLogger(__name__)
 
-TRIED = 3
+TRIED = 5
 """Stations tried for each end, nearest first."""
 
 
@@ -98,6 +102,7 @@ def link_query(
     if not (need_start or need_goal):
         return QueryLinks()
     rests = rest_points(plan)
+    kept = [d for d in plan.domains if d.id in plan.graph]
     if not len(rests):
         raise PlacementError("no-chain", "the library has no kept stop policy to link to", None)
     roadmap = build_roadmap(free_space(world, world.disc_radius(robot)))
@@ -105,7 +110,7 @@ def link_query(
     found: dict[str, tuple] = {}
     for end, needed in (("start", need_start), ("goal", need_goal)):
         if needed:
-            found[end] = _link(world, robot, roadmap, rests, end, cache, settings)
+            found[end] = _link(world, robot, roadmap, kept, rests, end, cache, settings)
     start = found.get("start", ((), None, None))
     goal = found.get("goal", ((), None, None))
     return QueryLinks(
@@ -113,10 +118,21 @@ def link_query(
     )
 
 
+def _joins(specs: tuple[PolicySpec, ...], library: list[Domain], end: str) -> bool:
+    """Whether the link ``specs`` joins the library's kept domains ``library``: the start
+    link's stop prepares one of them, or one of them prepares the goal link's first policy."""
+    if end == "start":
+        last = Domain.from_policy(specs[-1])
+        return any(prepares(last, d) for d in library)
+    first = Domain.from_policy(specs[0])
+    return any(prepares(d, first) for d in library)
+
+
 def _link(
     world: Map,
     robot: RobotParams,
     roadmap: Roadmap,
+    library: list[Domain],
     rests: np.ndarray,
     end: str,
     cache: ResultStore | None,
@@ -141,6 +157,15 @@ def _link(
             last = exc
             continue
         specs = tuple(replace(p, id=f"{end}.{p.id}") for p in placement.policies)
+        if not _joins(specs, library, end):
+            logger.info("%s link to station (%.2f, %.2f): does not join the library", end, *station)
+            last = PlacementError(
+                "no-chain",
+                f"the link to the station ({station[0]:.2f}, {station[1]:.2f}) does not join "
+                "the library there (no prepares link between them)",
+                (float(station[0]), float(station[1])),
+            )
+            continue
         return specs, (float(station[0]), float(station[1])), placement
     assert last is not None
     raise PlacementError(

@@ -1,0 +1,193 @@
+"""The policy library (issue 18), per map: its size and coverage, the time to place and
+verify it, query times, random queries reaching their goals, and pushes that defeat a single
+chain but not the library.
+
+For each map:
+
+- ``place_library`` with ``check-domains --samples auto``'s verification, in this process
+  on one core, no cache (``--no-verify``: placement only); its policies, stations, the ways
+  placed and the stations that reach each other; the share of the free space (disc centres
+  on a 5 cm lattice) whose at-rest state lies in some kept D;
+- in-process queries (:class:`~ballbotnav.planning.library.PolicyLibrary`, built once) between
+  random pairs of stations, each tree built on first use: the median and worst time, against
+  the baseline of one ``plan_navigation`` A* on the same library in the same process;
+- random start/goal pairs at least 0.8 m from every obstacle and wall: each query linked
+  (links placed without verification, to keep the benchmark short), planned and executed
+  once; the share reaching the goal with its exact Clopper-Pearson 95 % interval;
+- with ``--pushes N`` (default 40): N runs from the map's start, each pushed once (40-80 N
+  for 0.5 s, seeded), along the single chain ``place`` lays and along the library linked to
+  the same start and goal; the share reaching the goal for each.
+
+Run: ``python benchmarks/bench_library.py [MAP ...] [--pairs N] [--pushes N] [--no-verify]``
+(default: the bundled paper, doorway, corridor, uturn and office maps).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+import time
+
+import numpy as np
+
+from ballbotnav.dynamics.model import upright_states
+from ballbotnav.errors import BallbotnavError
+from ballbotnav.execution.disturbances import random_pushes
+from ballbotnav.execution.modes import Outcome
+from ballbotnav.execution.scenario import Scenario
+from ballbotnav.execution.simulation import execute_plan
+from ballbotnav.execution.statistics import clopper_pearson
+from ballbotnav.io.files import data_path
+from ballbotnav.io.scenario import load_world
+from ballbotnav.placement.library import place_library
+from ballbotnav.placement.links import link_query
+from ballbotnav.placement.placer import place
+from ballbotnav.planning.coverage import free_space_coverage
+from ballbotnav.planning.library import PolicyLibrary
+from ballbotnav.planning.plan import plan_navigation
+
+FORCE = (120.0, 200.0)
+"""Push magnitudes [N]: strong enough to throw the robot off its chain."""
+
+MAPS = ("paper", "doorway", "corridor", "uturn", "office")
+
+
+def _timed(fn, *args, **kwargs):
+    began = time.perf_counter()
+    result = fn(*args, **kwargs)
+    return result, time.perf_counter() - began
+
+
+def _random_points(world, count: int, rng: np.random.Generator, clear: float) -> np.ndarray:
+    """``count`` points whose disc clearance from every obstacle and wall is >= ``clear``."""
+    x0, y0, x1, y1 = world.bounds
+    found = np.empty((0, 2))
+    while len(found) < count:
+        points = rng.uniform([x0, y0], [x1, y1], size=(200, 2))
+        keep = world.field.distance(points) >= clear
+        found = np.concatenate([found, points[keep]])
+    return found[:count]
+
+
+def _run(scenario: Scenario, pushes=None, runs: int = 1) -> np.ndarray:
+    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    if not plan.success:
+        return np.array([Outcome.NO_PLAN] * runs, dtype=object)
+    start = np.repeat(upright_states(scenario.map.start_state, scenario.robot.ball_radius), runs, 0)
+    return execute_plan(scenario, plan, start, pushes=pushes).outcome
+
+
+def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, dict]:
+    rng = np.random.default_rng(seed)
+    radius = world.disc_radius(robot)
+    reached, failures = 0, {}
+    starts = _random_points(world, count, rng, 0.8 + radius)
+    goals = _random_points(world, count, rng, 0.8 + radius)
+    for start, goal in zip(starts, goals, strict=True):
+        query = dataclasses.replace(world, start_position=start, goal_position=goal)
+        try:
+            links = link_query(query, policies, robot, verify=None)
+        except BallbotnavError as exc:
+            failures[type(exc).__name__] = failures.get(type(exc).__name__, 0) + 1
+            continue
+        outcome = _run(Scenario(query, policies + links.policies, robot))[0]
+        reached += outcome is Outcome.REACHED
+        if outcome is not Outcome.REACHED:
+            failures[outcome.label] = failures.get(outcome.label, 0) + 1
+    return reached, count, failures
+
+
+def _pushed(world, robot, library, runs: int, seed: int) -> tuple[float, float]:
+    """The share of ``runs`` pushed runs from the map's start reaching its goal, along the
+    chain ``place`` lays and along the library."""
+    rng = np.random.default_rng(seed)
+    pushes = [random_pushes(1, FORCE, (2.0, 30.0), rng) for _ in range(runs)]
+    chain = place(world, robot, verify=None, target=None).policies
+    links = link_query(world, library, robot, verify=None)
+    shares = []
+    for policies in (chain, library + links.policies):
+        outcome = _run(Scenario(world, policies, robot), pushes, runs)
+        shares.append(float(np.mean(outcome == Outcome.REACHED)))
+    return shares[0], shares[1]
+
+
+def bench(name: str, args: argparse.Namespace) -> None:
+    path = data_path("maps", f"{name}.yaml") if name in MAPS else name
+    world, _, robot = load_world(path, required=False)
+    kwargs = {"verify": None} if args.no_verify else {}
+    library, placed = _timed(place_library, world, robot, **kwargs)
+    r = library.report
+    specs = library.policies
+    cover = free_space_coverage(
+        world.field,
+        PolicyLibrary(world, specs, robot).kept,
+        world.disc_radius(robot),
+        spacing=0.05,
+    )
+    verified = (
+        "not verified"
+        if r.verification is None
+        else (
+            f"{sum(c.verdict == 'verified' for c in r.verification.mc.values())} of "
+            f"{len(r.verification.mc)} verified in {r.rounds} round(s)"
+        )
+    )
+    print(
+        f"{world.name}: {r.count} policies on {r.placed} of {r.ways} ways between "
+        f"{r.stations} stations ({r.connected} reach each other), {verified}; placed in "
+        f"{placed:.1f} s; {cover.describe()}"
+    )
+    lib, built = _timed(PolicyLibrary, world, specs, robot)
+    rests = np.array(sorted({tuple(c[-1].domain.goal_position) for c in library.chains.values()}))
+    rng = np.random.default_rng(args.seed)
+    times, found = [], 0
+    for _ in range(args.queries):
+        a, b = rng.choice(len(rests), size=2, replace=len(rests) < 2)
+        state = np.r_[rests[a], 0.0, 0.0]
+        try:
+            _, took = _timed(lib.query, state, rests[b])
+            found += 1
+        except BallbotnavError:
+            took = np.nan
+        times.append(took)
+    a, b = rests[0], rests[-1]
+    query = dataclasses.replace(world, start_position=a, goal_position=b)
+    _, astar = _timed(plan_navigation, query, specs, robot)
+    print(
+        f"  queries: library built in {built * 1e3:.0f} ms; {found} of {args.queries} random "
+        f"station pairs planned, median {np.nanmedian(times) * 1e3:.2f} ms, worst "
+        f"{np.nanmax(times) * 1e3:.2f} ms (first use of a goal builds its tree); baseline: "
+        f"one plan_navigation A* {astar * 1e3:.1f} ms ({np.nanmedian(times) / astar:.3f}x)"
+    )
+    if args.pairs:
+        reached, count, failures = _pairs(world, robot, specs, args.pairs, args.seed)
+        low, high = clopper_pearson(reached, count, 0.95)
+        print(
+            f"  random pairs >= 0.8 m clear: {reached} of {count} reached the goal, "
+            f"P(reach) in [{low:.3f}, {high:.3f}] at 95 %; failures {failures or 'none'}"
+        )
+    if args.pushes and world.start_position is not None:
+        chain, covered = _pushed(world, robot, specs, args.pushes, args.seed)
+        print(
+            f"  {args.pushes} runs pushed once ({FORCE[0]:g}-{FORCE[1]:g} N, 0.5 s): single chain reached "
+            f"{chain:.0%}, library {covered:.0%}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("maps", nargs="*", default=list(MAPS))
+    parser.add_argument("--pairs", type=int, default=20)
+    parser.add_argument("--pushes", type=int, default=40)
+    parser.add_argument("--queries", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-verify", action="store_true")
+    args = parser.parse_args()
+    logging.disable(logging.WARNING)
+    for name in args.maps:
+        bench(name, args)
+
+
+if __name__ == "__main__":
+    main()
