@@ -170,8 +170,8 @@ def bench(name: str, args: argparse.Namespace) -> None:
     if args.pushes and world.start_position is not None:
         chain, covered = _pushed(world, robot, specs, args.pushes, args.seed)
         print(
-            f"  {args.pushes} runs pushed once ({FORCE[0]:g}-{FORCE[1]:g} N, 0.5 s): single chain reached "
-            f"{chain:.0%}, library {covered:.0%}"
+            f"  {args.pushes} runs pushed once ({FORCE[0]:g}-{FORCE[1]:g} N, 0.5 s): single "
+            f"chain reached {chain:.0%}, library {covered:.0%}"
         )
 
 

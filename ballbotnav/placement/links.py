@@ -1,7 +1,8 @@
 """Linking a query to a policy library: the start and stop policies that take the robot from
 its start to a station of the library, and from a station to its goal.
 
-A library (:mod:`.library`) rests the robot at its stations: the goals of its stop policies.
+A library (:mod:`~ballbotnav.placement.library`) rests the robot at its stations: the goals
+of its stop policies.
 When no kept domain holds a query's start state, a chain is placed from the start to the
 nearest station it can reach (:func:`~ballbotnav.placement.placer.place`, to rest there,
 where the library's ways leave from); when no kept stop policy ends at the goal, a chain is

@@ -1,15 +1,15 @@
 """Stations of a policy library and the ways between them: the free space's medial axis as a
 graph of junctions and dead ends joined by corridors.
 
-A library (:mod:`.library`) rests the robot at stations and flows it along the ways between
-them, so its stations are where the roadmap branches (junctions, where a route may turn
-into another corridor) and where it ends (dead ends, where a route may end). The medial-axis
-roadmap (:mod:`~ballbotnav.planning.roadmap`) is first cut to the edges the narrowest
-domain fits, then its spurs shorter than :data:`SPUR` are pruned (the medial axis of a
-rectangle sends one into each corner: no way leads there), as are those that narrow into a
-corner all along (:data:`CORNER`), junctions closer than
-:data:`MERGE` merge into one station (the widest place among them), and a loop with a single
-junction on it gets a second station halfway round, so that every way joins two stations.
+A library (:mod:`~ballbotnav.placement.library`) rests the robot at stations and flows it
+along the ways between them, so its stations are where the roadmap branches (junctions,
+where a route may turn into another corridor) and where it ends (dead ends, where a route
+may end). The medial-axis roadmap (:mod:`~ballbotnav.planning.roadmap`) is first cut to the
+edges the narrowest domain fits, then its spurs shorter than :data:`SPUR` are pruned (the
+medial axis of a rectangle sends one into each corner: no way leads there), as are those
+that narrow into a corner all along (:data:`CORNER`); junctions closer than :data:`MERGE`
+merge into one station (the widest place among them), and a loop with a single junction on
+it gets a second station halfway round, so that every way joins two stations.
 """
 
 from __future__ import annotations
