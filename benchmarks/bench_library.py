@@ -14,8 +14,8 @@ For each map:
 - random start/goal pairs at least 0.8 m from every obstacle and wall: each query linked
   (links placed without verification, to keep the benchmark short), planned and executed
   once; the share reaching the goal with its exact Clopper-Pearson 95 % interval;
-- with ``--pushes N`` (default 40): N runs from the map's start, each pushed once (40-80 N
-  for 0.5 s, seeded), along the single chain ``place`` lays and along the library linked to
+- with ``--pushes N`` (default 40): N runs from the map's start, each pushed once (120-200 N
+  for 0.5 s, seeded: :data:`FORCE`), along the single chain ``place`` lays and along the library linked to
   the same start and goal; the share reaching the goal for each.
 
 Run: ``python benchmarks/bench_library.py [MAP ...] [--pairs N] [--pushes N] [--no-verify]``
