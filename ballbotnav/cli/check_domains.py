@@ -22,6 +22,7 @@ from ballbotnav.cli.options import (
     scenario_arguments,
     verification_engine,
     verification_options,
+    via_option,
     write_outputs,
 )
 
@@ -32,6 +33,7 @@ if TYPE_CHECKING:
     from ballbotnav.geometry.domains import Domain
     from ballbotnav.planning.coverage import Coverage
     from ballbotnav.planning.plan import Plan
+    from ballbotnav.planning.tour import plan_tour
 
 __all__ = ["check_domains_command"]
 
@@ -93,6 +95,7 @@ Example (verify every kept policy, sampling until each is decided, on 2 local wo
 @scenario_arguments
 @robot_option
 @query_options
+@via_option
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON document instead.")
 @click.option(
     "--strict",
@@ -141,6 +144,7 @@ def check_domains_command(
     start: tuple[float, ...] | None,
     goal: tuple[float, ...] | None,
     unknown: str | None,
+    via: tuple[tuple[float, float, bool], ...],
     as_json: bool,
     strict: bool,
     links: bool,
@@ -156,16 +160,16 @@ def check_domains_command(
     options = pop_verification(verification)
     figure_dir = _figure_dir(output, spacing, with_coverage=with_coverage, no_plots=no_plots)
     scenario = load_scenario(
-        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
+        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
     )
     scenario = linked(scenario, options, quiet=quiet or as_json)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.errors import BallbotnavError
     from ballbotnav.io.check_report import check_document, check_failures, check_table
     from ballbotnav.planning.diagnosis import why_not
-    from ballbotnav.planning.plan import check_plan, plan_navigation
+    from ballbotnav.planning.plan import check_plan
 
-    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     rows = check_plan(plan)
     kept = [d for d in plan.domains if d.id in plan.graph]
     successors = {

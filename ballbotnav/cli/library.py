@@ -40,11 +40,11 @@ def linked(scenario: Scenario, options: dict[str, Any] | None = None, *, quiet: 
     checked with (default :data:`LINK_DEFAULTS`). Says on stdout what it linked."""
     if not scenario.library:
         return scenario
-    from ballbotnav.placement.links import link_query
+    from ballbotnav.placement.links import link_tour
 
     options = options or LINK_DEFAULTS
     with verification_engine(options) as (engine, cache):
-        links = link_query(
+        links = link_tour(
             scenario.map,
             scenario.policies,
             scenario.robot,
@@ -53,18 +53,12 @@ def linked(scenario: Scenario, options: dict[str, Any] | None = None, *, quiet: 
             engine=engine,
             cache=cache,
         )
-    if not quiet:
-        for end, specs, station in (
-            ("start", links.start, links.start_station),
-            ("goal", links.goal, links.goal_station),
-        ):
-            if specs:
-                x, y = station
-                way = "from the start to" if end == "start" else "to the goal from"
-                click.echo(
-                    f"linked {way} the library's station ({x:.2f}, {y:.2f}): {len(specs)} "
-                    f"policies ({end}.*)"
-                )
+    if not quiet and links.policies:
+        groups = sorted({p.id.rsplit(".", 1)[0] for p in links.policies})
+        click.echo(
+            f"linked the query to the library with {len(links.policies)} policies placed for "
+            f"it ({', '.join(g + '.*' for g in groups)})"
+        )
     if not links.policies:
         return scenario
     return dataclasses.replace(scenario, policies=scenario.policies + links.policies)

@@ -214,6 +214,36 @@ def query_options(command: F) -> F:
     )(command)
 
 
+class Via(click.ParamType):
+    """``X,Y`` (flow through the point) or ``X,Y,stop`` (come to rest there): a waypoint as
+    ``(x, y, stop)``."""
+
+    name = "X,Y[,stop]"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if not isinstance(value, str):
+            return value
+        parts = value.split(",")
+        stop = len(parts) == 3 and parts[2].strip() == "stop"
+        point = Numbers(self.name, 2, _coordinates).convert(
+            ",".join(parts[:2]) if stop else value, param, ctx
+        )
+        return (*point, stop)
+
+
+def via_option(command: F) -> F:
+    """``--via X,Y[,stop]``, repeatable: the waypoints of a tour, in order (they replace the
+    map's ``waypoints``)."""
+    return click.option(
+        "--via",
+        type=Via(),
+        multiple=True,
+        metavar="X,Y[,stop]",
+        help="Visit this point on the way to the goal, flowing through it (',stop': coming to "
+        "rest there); repeat for more, visited in order. Replaces the map's waypoints.",
+    )(command)
+
+
 def _non_empty(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
     if value is not None and not value.strip():
         raise click.BadParameter("empty path", ctx=ctx, param=param)

@@ -19,11 +19,13 @@ from ballbotnav.cli.options import (
     quiet_option,
     robot_option,
     scenario_arguments,
+    via_option,
     write_outputs,
 )
 
 if TYPE_CHECKING:
     from ballbotnav.planning.plan import Plan
+    from ballbotnav.planning.tour import plan_tour
 
 __all__ = ["describe_plan", "plan_command", "plan_json"]
 
@@ -94,6 +96,7 @@ def plan_json(document: dict[str, Any]) -> str:
 @output_option
 @robot_option
 @query_options
+@via_option
 @click.option("--no-plots", is_flag=True, help="Skip plan.png and prepares.png.")
 @click.option(
     "--graph",
@@ -110,6 +113,7 @@ def plan_command(
     start: tuple[float, ...] | None,
     goal: tuple[float, ...] | None,
     unknown: str | None,
+    via: tuple[tuple[float, float, bool], ...],
     no_plots: bool,
     with_graph: bool,
     quiet: bool,
@@ -130,12 +134,11 @@ def plan_command(
 
     with _timed("load"):
         scenario = load_scenario(
-            map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
+            map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
         )
-    from ballbotnav.planning.plan import plan_navigation  # after the files: errors stay fast
     scenario = linked(scenario, quiet=quiet)
 
-    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:
         with _timed("write"):
             document = plan.to_document(map_path, policies_path, graph=with_graph)

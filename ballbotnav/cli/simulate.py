@@ -18,6 +18,7 @@ from ballbotnav.cli.options import (
     quiet_option,
     robot_option,
     seed_option,
+    via_option,
     writing_to,
 )
 from ballbotnav.cli.progress import Progress
@@ -97,6 +98,7 @@ def _given(ctx: click.Context, name: str) -> bool:
 @output_option
 @robot_option
 @query_options
+@via_option
 @click.option(
     "--duration",
     type=FiniteRange(min=0.0, min_open=True),
@@ -184,6 +186,7 @@ def simulate_command(
     start: tuple[float, ...] | None,
     goal: tuple[float, ...] | None,
     unknown: str | None,
+    via: tuple[tuple[float, float, bool], ...],
     duration: float,
     csv_rate: float | str | None,
     every: int | None,
@@ -221,7 +224,7 @@ def simulate_command(
         raise click.UsageError("--csv-rate and --every exclude each other")
     map_path, policies_path = _scenario_paths(map_path, policies_path)
     scenario = load_scenario(
-        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown
+        map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
     )
     scenario = linked(scenario, quiet=quiet)
     # After the files: a bad one is reported without importing the compiled library.

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple
 
-__all__ = ["Event", "Recover", "Replan", "Switch", "Wait"]
+__all__ = ["Event", "Recover", "Replan", "Switch", "Wait", "WaypointReached"]
 
 
 class Switch(NamedTuple):
@@ -71,3 +71,20 @@ class Wait(Event):
 
     def to_document(self) -> dict[str, Any]:
         return {**super().to_document(), "blocked": list(self.blocked)}
+
+
+@dataclass(frozen=True)
+class WaypointReached(Event):
+    """A tour's waypoint ``waypoint`` (0 the first) reached: the goal set of its policy
+    ``policy``."""
+
+    kind: ClassVar[str] = "waypoint"
+    waypoint: int = 0
+    policy: str = ""
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        return (self.policy,)
+
+    def to_document(self) -> dict[str, Any]:
+        return {**super().to_document(), "waypoint": self.waypoint, "policy": self.policy}

@@ -50,7 +50,7 @@ from ballbotnav.dynamics.model import Ballbot, external_state
 from ballbotnav.execution import loop
 from ballbotnav.execution.cost import RunCost
 from ballbotnav.execution.disturbances import Push, SensorNoise
-from ballbotnav.execution.events import Event, Recover, Replan, Switch, Wait
+from ballbotnav.execution.events import Event, Recover, Replan, Switch, Wait, WaypointReached
 from ballbotnav.execution.modes import Action, Ask, Mode, Outcome, Trigger, transition
 from ballbotnav.geometry import obstacle_kernels as loop_obstacles
 from ballbotnav.geometry.domains import Domain, DomainArrays
@@ -207,6 +207,7 @@ def execute(
     plant: Ballbot | Sequence[Ballbot] | None = None,
     sensor_noise: SensorNoise | None = None,
     rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
+    fences: Sequence[int] = (),
 ) -> Execution:
     """Run robots from ``start`` states (B, 8) through the policy ``sequence``.
 
@@ -241,6 +242,11 @@ def execute(
         Noise on the state the controllers and the switching see. Each robot draws it from
         a stream of its own: ``rng[b]`` for a sequence of generators, else the b-th child
         of ``rng.spawn(B)``; so a robot's noise does not depend on its batch.
+    fences : sequence of int
+        Positions along ``sequence`` of the policies of its waypoints, in order (a tour,
+        :func:`~ballbotnav.planning.tour.plan_tour`): the robot switches to no policy beyond
+        the next fence until it has reached that policy's goal set, so that it visits each
+        waypoint (after a replan it goes on to the goal, its remaining waypoints left out).
 
     Raises
     ------
@@ -273,6 +279,7 @@ def execute(
         planner or PolicyPlanner(bot),
         replanner,
         _Disturbance(pushes, plants, sensor_noise, streams),
+        tuple(int(f) for f in fences),
     )
     run.start()
     run.loop(record, progress)
@@ -340,6 +347,7 @@ class _Run:
         planner: PolicyPlanner,
         replanner: Replanner | None,
         disturbance: _Disturbance,
+        fences: tuple[int, ...] = (),
     ) -> None:
         self.options, self.planner, self.replanner = options, planner, replanner
         self.disturbance = disturbance
@@ -355,7 +363,9 @@ class _Run:
         moving = bool(world.moving)
         self.blocker = replanner if moving and isinstance(replanner, BlockingReplanner) else None
         self.blocked = np.zeros(len(universe), dtype=bool)
-        self.rob, self.paths = self._robots(start, [self.ids.index(d.id) for d in sequence])
+        self.tour = [self.ids.index(d.id) for d in sequence]
+        self.fences = fences
+        self.rob, self.paths = self._robots(start, self.tour)
         target = world.target
         self.limits = loop.Limits(
             float(options.fall_lean),
@@ -382,15 +392,19 @@ class _Run:
     def _robots(self, start: np.ndarray, sequence: list[int]) -> tuple[np.recarray, np.ndarray]:
         """The batch at rest at its start, its reference holding it where it is, and its
         paths (B, number of domains) along ``sequence``."""
-        B, S = len(start), len(self.ids)
+        B, S = len(start), max(len(self.ids), len(sequence))
         ext = external_state(start, self.r)
         hold = Reference.hold(ext[:, :2], self.planner.k_hat)
         paths = np.full((B, S), -1, dtype=np.int64)
-        paths[:, : len(sequence)] = sequence
+        # A tour's path is shown to the loop up to its first fence; the rest as it is reached.
+        shown = self.fences[0] + 1 if self.fences else len(sequence)
+        paths[:, :shown] = sequence[:shown]
         rob = loop.robots(B)
         rob.y, rob.meas, rob.ext, rob.true = start, start, ext, ext
         rob.coef, rob.dur, rob.t0, rob.K = hold.coefficients, hold.duration, hold.start, hold.gain
-        rob.active, rob.last, rob.mode = -1, len(sequence) - 1, Mode.HOLDING
+        rob.active, rob.last, rob.mode = -1, shown - 1, Mode.HOLDING
+        rob.more = bool(self.fences)
+        self.fence = np.zeros(B, dtype=int)  # each robot's next fence
         rob.outcome, rob.end_time = Outcome.RUNNING, np.nan
         return rob, paths
 
@@ -549,6 +563,7 @@ class _Run:
             self.paths[b] = -1
             self.paths[b, : len(path)] = path
             rob.active[b], rob.last[b] = -1, len(path) - 1
+            rob.more[b] = False  # the new path goes to the goal
             rob.mode[b] = Mode.HOLDING
             self.replans[b] += 1
             self.returned[b] = False
@@ -662,7 +677,19 @@ class _Run:
         settled = np.flatnonzero(rob.trigger == Trigger.SETTLED)
         if settled.size:
             self.replan(settled, Ask.SETTLED)
+        for b in np.flatnonzero(rob.trigger == Trigger.WAYPOINT).tolist():
+            self._next_leg(b)
         rob.trigger[:] = Trigger.NONE
+
+    def _next_leg(self, b: int) -> None:
+        """Robot b reached its waypoint's goal set: show the loop its path to the next fence
+        (or to the end)."""
+        rob, k = self.rob, int(self.fence[b])
+        policy = self.ids[self.tour[self.fences[k]]]
+        self.events[b].append(WaypointReached(float(rob.t[b]), k, policy))
+        end = self.fences[k + 1] if k + 1 < len(self.fences) else len(self.tour) - 1
+        self.paths[b, : end + 1] = self.tour[: end + 1]
+        rob.last[b], rob.more[b], self.fence[b] = end, k + 1 < len(self.fences), k + 1
 
     def result(self, record: bool) -> Execution:
         """The execution's result."""

@@ -55,7 +55,9 @@ the integration has diverged."""
 _FOLLOWING, _RECOVERING, _WAITING, _DONE = (
     int(m) for m in (Mode.FOLLOWING, Mode.RECOVERING, Mode.WAITING, Mode.DONE)
 )
-_ENTERED, _STRAYED, _SETTLED = (int(t) for t in (Trigger.ENTERED, Trigger.STRAYED, Trigger.SETTLED))
+_ENTERED, _STRAYED, _SETTLED, _WAYPOINT = (
+    int(t) for t in (Trigger.ENTERED, Trigger.STRAYED, Trigger.SETTLED, Trigger.WAYPOINT)
+)
 _RUNNING, _REACHED, _FELL, _COLLISION, _DIVERGED = (
     int(o)
     for o in (Outcome.RUNNING, Outcome.REACHED, Outcome.FELL, Outcome.COLLISION, Outcome.DIVERGED)
@@ -77,6 +79,7 @@ ROBOT = np.dtype(
         ("last", np.int64),
         ("mode", np.int8),
         ("seen", np.bool_),
+        ("more", np.bool_),
         ("hold_until", np.float64),
         ("retry_at", np.float64),
         ("outcome", np.int8),
@@ -97,8 +100,9 @@ ROBOT = np.dtype(
 ``y`` (8) the state, ``integ`` (2) the balancing integrator, ``t`` [s] and ``steps``; the
 reference ``coef`` (8, 2), ``dur``, ``t0``, ``K`` (2, 2); along its path (a row of the
 batch's ``paths``, indices into the domains, -1 past its end) ``active`` (position), ``dom``
-(its domain), ``last`` (position of the final one); ``mode``, ``seen`` (G of the active
-policy reached), ``hold_until`` (end of station keeping), ``retry_at``; ``outcome``,
+(its domain), ``last`` (position of the final one shown), ``more`` (a tour's path goes on
+past it: a waypoint); ``mode``, ``seen`` (G of the active policy reached),
+``hold_until`` (end of station keeping), ``retry_at``; ``outcome``,
 ``end_time``, ``max_lean``; ``trigger`` and ``nxt`` (the position entered); the measured
 state ``meas`` (8) and the measured and true external states ``ext``, ``true`` (4) after the
 last step; the simulated robot's kernel vectors ``p`` (9) and ``fr`` (3)
@@ -263,6 +267,9 @@ def conclude(table, paths, obstacles, lim, rob, b, phase):  # pragma: no cover -
             return 0
         r.seen |= in_goal
         finishing = r.seen and r.active == r.last
+        if finishing and r.more and mode == _FOLLOWING:
+            r.trigger = _WAYPOINT
+            return _WAYPOINT
         astray = mode == _FOLLOWING and not (in_outer or in_goal or finishing)
         if astray and furthest(table, paths, b, x, y, vx, vy) < 0:
             r.trigger = _STRAYED

@@ -47,6 +47,8 @@ class Trigger(IntEnum):
     ENTERED = 1
     STRAYED = 2
     SETTLED = 3
+    WAYPOINT = 4
+    """The goal set of a tour's waypoint policy reached: its next leg is shown."""
 
 
 class Outcome(IntEnum):

@@ -37,7 +37,8 @@ from ballbotnav.execution.executor import ExecutionOptions
 from ballbotnav.execution.montecarlo import Engine, InProcessEngine, ResultStore
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.statistics import SequentialRule, clopper_pearson, verdict
-from ballbotnav.planning.plan import Plan, plan_navigation
+from ballbotnav.planning.plan import Plan
+from ballbotnav.planning.tour import plan_tour
 
 __all__ = [
     "DEFAULT_TARGET",
@@ -139,12 +140,17 @@ class NavigationBlock:
 
 
 def _map_fields(world: Any) -> dict[str, Any]:
-    """What decides a navigation in a map: its geometry, start and goal."""
+    """What decides a navigation in a map: its geometry, start, waypoints and goal."""
     fields: dict[str, Any] = {
         "bounds": list(world.bounds),
         "start": world.start_state.tolist(),
         "goal": [*world.goal_position.tolist(), world.goal_tolerance],
         "robot_radius": world.robot_radius,
+        **(
+            {"waypoints": [[*w.position, w.stop] for w in world.waypoints]}
+            if world.waypoints
+            else {}
+        ),
         "obstacles": [
             [o.id, o.kind, o.core.wkt, o.inflation, list(o.velocity)] for o in world.obstacles
         ],
@@ -164,7 +170,7 @@ def _map_fields(world: Any) -> dict[str, Any]:
 @functools.lru_cache(maxsize=4)
 def _plan(scenario: Scenario) -> Plan:
     """One plan per scenario and process (a worker reuses it across its blocks)."""
-    return plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    return plan_tour(scenario.map, scenario.policies, scenario.robot)
 
 
 def run_navigation_block(block: NavigationBlock) -> dict[str, int]:

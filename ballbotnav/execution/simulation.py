@@ -29,7 +29,8 @@ from ballbotnav.execution.executor import Execution, ExecutionOptions, Progress,
 from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.replanning import GraphReplanner
 from ballbotnav.execution.scenario import Scenario
-from ballbotnav.planning.plan import Plan, plan_navigation
+from ballbotnav.planning.plan import Plan
+from ballbotnav.planning.tour import plan_tour
 
 __all__ = [
     "CSV_RATE",
@@ -167,6 +168,7 @@ def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: 
         moving_obstacles=world.moving_obstacles,
         robot_radius=plan.robot_radius,
         replanner=GraphReplanner(plan),
+        fences=plan.fences,
         **options,
     )
 
@@ -200,7 +202,7 @@ def simulate(
     started = time.perf_counter()
     options = options or ExecutionOptions()
     disturbances = scenario.disturbances if disturbances is None else disturbances
-    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     pushes = disturbances.all_pushes(push_horizon(plan, options.duration), seed)
     sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     world, robot = scenario.map, scenario.robot
@@ -324,7 +326,8 @@ def min_clearance(sim: Simulation, *, moving_only: bool = False) -> float | None
 
 
 def _events(sim: Simulation) -> list[dict[str, Any]]:
-    """Pushes, policy switches, replans, recoveries and waits of the run, in time order."""
+    """Pushes, policy switches, replans, recoveries, waits and waypoints reached of the run,
+    in time order."""
     events: list[dict[str, Any]] = [
         {"t": p.t, "kind": "push", "fx": p.fx, "fy": p.fy, "duration": p.duration}
         for p in sim.applied_pushes
@@ -333,7 +336,7 @@ def _events(sim: Simulation) -> list[dict[str, Any]]:
     if ex is not None:
         events += [{**s.to_document(), "kind": "switch"} for s in ex.switches[0]]
         events += [e.to_document() for e in ex.events[0]]
-    order = {"push": 0, "recover": 1, "wait": 2, "replan": 3, "switch": 4}
+    order = {"push": 0, "recover": 1, "wait": 2, "replan": 3, "switch": 4, "waypoint": 5}
     return sorted(events, key=lambda e: (e["t"], order[e["kind"]]))
 
 

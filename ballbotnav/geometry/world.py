@@ -17,10 +17,31 @@ if TYPE_CHECKING:
     from ballbotnav.geometry.grid_field import GridField
     from ballbotnav.geometry.obstacle_field import ObstacleField
 
-__all__ = ["DEFAULT_GOAL_TOLERANCE", "Map", "MapTarget"]
+__all__ = ["DEFAULT_GOAL_TOLERANCE", "PASS_TOLERANCE", "Map", "MapTarget", "Waypoint"]
 
 DEFAULT_GOAL_TOLERANCE = 0.05
 """Default ``goal.tolerance`` [m]."""
+
+
+PASS_TOLERANCE = 0.3
+"""A waypoint the robot flows through is visited by a policy whose goal (its tip, passed at
+speed) lies this close to it [m]."""
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A point a tour visits on its way to the goal [m]: stopping there (``stop``: a stop
+    policy whose goal lies within the goal tolerance of it) or flowing through it (a policy
+    of either kind whose goal lies within :data:`PASS_TOLERANCE` of it)."""
+
+    position: tuple[float, float]
+    stop: bool = False
+
+    @property
+    def tolerance(self) -> float | None:
+        """How close the visiting policy's goal must be [m] (None: the map's goal
+        tolerance, for a stop)."""
+        return None if self.stop else PASS_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -55,6 +76,8 @@ class Map:
     occupancy : GridField or None
         The occupancy grid the map is drawn on, as its obstacle field (the named static
         obstacles in it); None for a polygon map.
+    waypoints : tuple of Waypoint
+        Points to visit in order on the way to the goal (a tour); none by default.
     """
 
     name: str
@@ -66,6 +89,7 @@ class Map:
     obstacles: tuple[Obstacle, ...] = ()
     robot_radius: float | None = None
     occupancy: GridField | None = None
+    waypoints: tuple[Waypoint, ...] = ()
 
     def disc_radius(self, robot: RobotParams) -> float:
         """The radius [m] of the robot's disc, which collision checks and clearances use: the

@@ -29,7 +29,7 @@ from ballbotnav.geometry.obstacle_field import WALL, Bounds, ObstacleField
 from ballbotnav.geometry.obstacles import Obstacle
 from ballbotnav.geometry.occupancy import OccupancyGrid
 from ballbotnav.geometry.polygon_field import PolygonField
-from ballbotnav.geometry.world import DEFAULT_GOAL_TOLERANCE, Map
+from ballbotnav.geometry.world import DEFAULT_GOAL_TOLERANCE, Map, Waypoint
 from ballbotnav.io.files import blocked_by, duplicate_ids, load_yaml, read_bytes, validate
 from ballbotnav.io.map_server import (
     is_map_server_document,
@@ -160,6 +160,8 @@ def read_map_document(
         grid_field = GridField(grid, unknown_free=unknown == "free", obstacles=static)
     field = grid_field or PolygonField(static, bounds)
     points = {f: _position(doc, f) for f in QUERY_FIELDS if not blocked(f)}
+    via = [] if blocked("waypoints") else doc.get("waypoints", [])
+    points |= {f"waypoints[{k}].position": w["position"] for k, w in enumerate(via)}
     moving = [o for o in obstacles if o.moving]
     radius = None if blocked("robot_radius") else doc.get("robot_radius")
     problems += point_problems(points, bounds, field, moving, source, radius=radius)
@@ -176,6 +178,10 @@ def read_map_document(
         obstacles=tuple(obstacles),
         robot_radius=doc.get("robot_radius"),
         occupancy=grid_field,
+        waypoints=tuple(
+            Waypoint((float(w["position"][0]), float(w["position"][1])), bool(w.get("stop")))
+            for w in via
+        ),
     )
     return world, _disturbances(scenario)
 

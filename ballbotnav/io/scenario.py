@@ -22,9 +22,9 @@ from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import InputError, Problem
 from ballbotnav.execution.disturbances import Disturbances
 from ballbotnav.execution.scenario import Scenario
-from ballbotnav.geometry.world import Map
+from ballbotnav.geometry.world import Map, Waypoint
 from ballbotnav.io.files import load_yaml, quote, validate
-from ballbotnav.io.maps import QUERY_FIELDS, query_problems, read_map_document
+from ballbotnav.io.maps import QUERY_FIELDS, point_problems, query_problems, read_map_document
 from ballbotnav.io.policies import PolicyDocument, read_policies_document
 from ballbotnav.io.robot import load_robot
 
@@ -41,6 +41,7 @@ def with_query(
     goal: Sequence[float] | None = None,
     robot: RobotParams | None = None,
     required: bool = True,
+    via: Sequence[tuple[float, float, bool]] = (),
 ) -> Map:
     """``world`` with the start ``(x, y)`` or ``(x, y, vx, vy)`` and the goal ``(x, y)`` given
     (the file's kept where None), checked: both present when ``required``, inside the bounds,
@@ -58,6 +59,10 @@ def with_query(
         changes["start_velocity"] = np.array(start[2:] if len(start) > 2 else (0.0, 0.0))
     if goal is not None:
         changes["goal_position"] = np.array(goal[:2], dtype=float)
+    if via:
+        changes["waypoints"] = tuple(
+            Waypoint((float(x), float(y)), bool(stop)) for x, y, stop in via
+        )
     world = dataclasses.replace(world, **changes) if changes else world
     problems = []
     points = (world.start_position, world.goal_position)
@@ -75,6 +80,11 @@ def with_query(
     )
     radius = world.disc_radius(robot or RobotParams.default())
     problems += query_problems(world, source, radius=radius, fields=fields)
+    if via:
+        points = {f"--via {x:g},{y:g}": (x, y) for x, y, _ in via}
+        problems += point_problems(
+            points, world.bounds, world.field, world.moving_obstacles, source, radius=radius
+        )
     if problems:
         raise InputError(problems)
     return world
@@ -161,6 +171,7 @@ def _load(
                 goal=query["goal"],
                 robot=robot,
                 required=query["required"],
+                via=query.get("via", ()),
             )
         except InputError as exc:
             problems.extend(exc.problems)
@@ -205,12 +216,14 @@ def load_scenario(
     goal: Sequence[float] | None = None,
     unknown: str | None = None,
     roles: tuple[str, str, str] = ("MAP", "POLICIES", "--robot"),
+    via: Sequence[tuple[float, float, bool]] = (),
 ) -> Scenario:
     """Load a map, a policy-placement file and an optional robot file, the start and goal
     given or replaced as :func:`load_world` does (both required).
 
     ``roles`` name the three arguments in the messages about an empty path and swapped
-    arguments (by default the command line's: ``MAP``, ``POLICIES`` and ``--robot``).
+    arguments (by default the command line's: ``MAP``, ``POLICIES`` and ``--robot``);
+    ``via``, waypoints ``(x, y, stop)``, replace the map's (checked as the start is).
 
     A policy file that names the map it was placed for (``map``, as ``ballbotnav place``
     writes it) is refused with a map of another name; one that names none is taken as it is.
@@ -221,7 +234,7 @@ def load_scenario(
         Every problem in every file (all files are read even when one is bad); one problem
         only when the map and the policy file were given the wrong way round.
     """
-    query = {"start": start, "goal": goal, "unknown": unknown, "required": True}
+    query = {"start": start, "goal": goal, "unknown": unknown, "required": True, "via": via}
     world, disturbances, document, robot = _load(map_path, policies_path, robot_path, query, roles)
     return Scenario(
         map=world,

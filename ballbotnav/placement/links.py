@@ -27,7 +27,7 @@ from ballbotnav.execution.montecarlo import Engine, ResultStore
 from ballbotnav.execution.sequence_check import DEFAULT_TARGET
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.policy_spec import PolicySpec
-from ballbotnav.geometry.world import Map
+from ballbotnav.geometry.world import Map, Waypoint
 from ballbotnav.placement.chain import STATION_SET
 from ballbotnav.placement.placer import (
     DEFAULT_CHECK,
@@ -40,7 +40,7 @@ from ballbotnav.planning.plan import Plan, plan_navigation
 from ballbotnav.planning.prepares import prepares
 from ballbotnav.planning.roadmap import Roadmap, build_roadmap
 
-__all__ = ["TRIED", "QueryLinks", "link_query", "rest_points"]
+__all__ = ["TRIED", "QueryLinks", "link_query", "link_tour", "rest_points"]
 
 logger = logging.getLogger(__name__)
 
@@ -87,9 +87,15 @@ def link_query(
     target: float | None = DEFAULT_TARGET,
     engine: Engine | None = None,
     cache: ResultStore | None = None,
+    prefix: str = "",
+    goal_set: float | None = None,
+    link_goal: bool = True,
 ) -> QueryLinks:
     """The links between the query of ``world`` (its start and goal) and the library
-    ``policies``: none where the library already holds the start or serves the goal.
+    ``policies``: none where the library already holds the start or serves the goal. The
+    links' ids start with ``prefix`` (then ``start.`` or ``goal.``); ``goal_set`` caps the
+    goal link's stop's goal set (at a tour's waypoint, where the next leg leaves from rest);
+    ``link_goal`` False links the start only.
 
     Raises
     ------
@@ -99,7 +105,7 @@ def link_query(
     """
     robot = robot or RobotParams.default()
     plan = plan_navigation(world, policies, robot)
-    need_start, need_goal = not plan.start_domains, not plan.goal_domains
+    need_start, need_goal = not plan.start_domains, link_goal and not plan.goal_domains
     if not (need_start or need_goal):
         return QueryLinks()
     rests = rest_points(plan)
@@ -111,7 +117,9 @@ def link_query(
     found: dict[str, tuple] = {}
     for end, needed in (("start", need_start), ("goal", need_goal)):
         if needed:
-            found[end] = _link(world, robot, roadmap, kept, rests, end, cache, settings)
+            found[end] = _link(
+                world, robot, roadmap, kept, rests, end, cache, settings, prefix, goal_set
+            )
     start = found.get("start", ((), None, None))
     goal = found.get("goal", ((), None, None))
     return QueryLinks(
@@ -138,6 +146,8 @@ def _link(
     end: str,
     cache: ResultStore | None,
     settings: dict,
+    prefix: str,
+    goal_set: float | None,
 ) -> tuple[tuple[PolicySpec, ...], tuple[float, float], Placement]:
     """The link of ``end`` (``start``: from the start to a station; ``goal``: from rest at a
     station to the goal), to the nearest station it can be placed to."""
@@ -150,14 +160,14 @@ def _link(
             query, held = replace(world, goal_position=station), STATION_SET
         else:
             query = replace(world, start_position=station, start_velocity=np.zeros(2))
-            held = None
+            held = goal_set
         try:
             placement = place(query, robot, cache=cache, roadmap=roadmap, goal_set=held, **settings)
         except PlacementError as exc:
             logger.info("%s link to station (%.2f, %.2f): %s", end, *station, exc)
             last = exc
             continue
-        specs = tuple(replace(p, id=f"{end}.{p.id}") for p in placement.policies)
+        specs = tuple(replace(p, id=f"{prefix}{end}.{p.id}") for p in placement.policies)
         if not _joins(specs, library, end):
             logger.info("%s link to station (%.2f, %.2f): does not join the library", end, *station)
             last = PlacementError(
@@ -174,4 +184,58 @@ def _link(
         f"the {end} is linked to none of the {len(order)} nearest stations of the library "
         f"(the last: {last})",
         last.where,
+    )
+
+
+def link_tour(
+    world: Map, policies: tuple[PolicySpec, ...], robot: RobotParams | None = None, **options
+) -> QueryLinks:
+    """The links of a tour (``world.waypoints``, then the goal) to the library ``policies``:
+    each leg linked as a query (:func:`link_query`, ``options`` passed on) from the end of
+    the leg before (at rest) to its waypoint, its links' ids starting ``leg<k>.``. A waypoint
+    to flow through that no kept policy passes within
+    :data:`~ballbotnav.geometry.world.PASS_TOLERANCE` of is linked with a stop: the robot
+    comes to rest there. Without waypoints, :func:`link_query`'s links."""
+    if not world.waypoints:
+        return link_query(world, policies, robot, **options)
+    legs = [*world.waypoints, Waypoint(tuple(world.goal_position), stop=True)]
+    start, velocity = world.start_position, world.start_velocity
+    found: list[QueryLinks] = []
+    for k, point in enumerate(legs, start=1):
+        leg = replace(
+            world,
+            start_position=np.asarray(start, dtype=float),
+            start_velocity=np.asarray(velocity, dtype=float),
+            goal_position=np.asarray(point.position, dtype=float),
+            waypoints=(),
+        )
+        last = k == len(legs)
+        passes = not point.stop and _passes(leg, policies, robot, point)
+        found.append(
+            link_query(
+                leg,
+                policies,
+                robot,
+                prefix=f"leg{k}.",
+                goal_set=None if last else STATION_SET,
+                link_goal=not passes,
+                **options,
+            )
+        )
+        start, velocity = point.position, (0.0, 0.0)
+    return QueryLinks(
+        tuple(p for links in found for p in links.start),
+        tuple(p for links in found for p in links.goal),
+        found[0].start_station,
+        found[-1].goal_station,
+        tuple(p for links in found for p in links.placements),
+    )
+
+
+def _passes(world: Map, policies: tuple[PolicySpec, ...], robot, point: Waypoint) -> bool:
+    """Whether a kept policy's goal lies within the waypoint's tolerance of it."""
+    plan = plan_navigation(world, policies, robot)
+    tips = np.array([d.goal_position for d in plan.domains if d.id in plan.graph]).reshape(-1, 2)
+    return bool(
+        np.any(np.linalg.norm(tips - np.asarray(point.position), axis=1) <= point.tolerance)
     )

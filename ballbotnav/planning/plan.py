@@ -71,6 +71,9 @@ class Plan:
         The reason in words.
     ids : tuple of str
         Every policy's id, in file order.
+    fences : tuple of int
+        For a tour (:func:`~ballbotnav.planning.tour.plan_tour`): the positions along
+        ``path`` of the policies that visit its waypoints, in order; empty otherwise.
 
     The policies' :attr:`domains`, their :attr:`screening` and the prepares :attr:`graph`
     are made when first asked for: planning itself works on arrays (10^5 policies would
@@ -92,6 +95,7 @@ class Plan:
     _check: FootprintCheck = field(repr=False)
     _kept: NDArray[np.intp] = field(repr=False)
     _links: Links = field(repr=False)
+    fences: tuple[int, ...] = ()
 
     @property
     def success(self) -> bool:
