@@ -33,7 +33,6 @@ if TYPE_CHECKING:
     from ballbotnav.geometry.domains import Domain
     from ballbotnav.planning.coverage import Coverage
     from ballbotnav.planning.plan import Plan
-    from ballbotnav.planning.tour import plan_tour
 
 __all__ = ["check_domains_command"]
 
@@ -168,6 +167,7 @@ def check_domains_command(
     from ballbotnav.io.check_report import check_document, check_failures, check_table
     from ballbotnav.planning.diagnosis import why_not
     from ballbotnav.planning.plan import check_plan
+    from ballbotnav.planning.tour import plan_tour
 
     plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     rows = check_plan(plan)

@@ -25,7 +25,6 @@ from ballbotnav.cli.options import (
 
 if TYPE_CHECKING:
     from ballbotnav.planning.plan import Plan
-    from ballbotnav.planning.tour import plan_tour
 
 __all__ = ["describe_plan", "plan_command", "plan_json"]
 
@@ -137,6 +136,7 @@ def plan_command(
             map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
         )
     scenario = linked(scenario, quiet=quiet)
+    from ballbotnav.planning.tour import plan_tour  # after the files: errors stay fast
 
     plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:

@@ -56,11 +56,12 @@ END_REACH = 1.5
 the smallest to the way's (0.1 + 0.15 + 0.2 + 0.25 m), near enough that the way is not crawled
 with them."""
 
-STATION_SET = 0.04
-"""Goal-set half-widths [m, m/s] of the stop policies at a policy library's stations (half
-the full-size stop's): small enough that every policy leaving the station from rest holds
-that goal set, whichever way the robot arrived (a goal set turned 45 degrees reaches sqrt 2
-times as far along the axes)."""
+STATION_SET = 0.02
+"""Goal-set half-widths [m, m/s] of the stop policies at a policy library's stations (the
+end shapes', :data:`~ballbotnav.placement.shapes.END_GOAL_SET`; a quarter of the full-size
+stop's): small enough that the policies leaving the station from rest (shaped to leave a
+stop's goal set) hold it, whichever way the robot arrived (a goal set turned 45 degrees
+reaches sqrt 2 times as far along the axes), down to the way's smallest shape."""
 
 LINK_GAUGE = 0.9
 """Largest gauge, in the next inner domain, of a corner of a goal set it must hold."""
@@ -128,6 +129,8 @@ class ChainSearch:
     that level or smaller (verification sets them where policies failed). End shapes keep
     ``end_spare`` from the obstacles, the others ``spare`` [m]. With ``goal_set`` [m, m/s],
     the goal's stop policy has goal-set half-widths at most that (:data:`STATION_SET`).
+    With ``from_stop``, the robot arrives at the start in a stop policy's goal set (at a
+    library's station), and the first policies are shaped to leave it (role ``leave``).
     """
 
     world: Map
@@ -138,6 +141,7 @@ class ChainSearch:
     top_speed: float
     floors: Sequence[tuple[float, float, int]] = ()
     goal_set: float | None = None
+    from_stop: bool = False
     expansions: int = 0
     farthest: float = 0.0
     dead: set[tuple[str, int, int, int]] = field(default_factory=set)
@@ -214,7 +218,8 @@ class ChainSearch:
         end = self.route.length
         out = []
         for level in range(len(LEVELS)):
-            role = "start" if prev is None else "leave" if resting else "flow"
+            first = "leave" if self.from_stop else "start"
+            role = first if prev is None else "leave" if resting else "flow"
             form = shape(level, role, self.top_speed)
             h = form.cone_length
             for step in LEAVE_STEPS if resting else _STEPS:

@@ -111,7 +111,9 @@ def _chain(world: Map, leg: _Leg, space, top: float, floors) -> tuple[Link, ...]
         world, start_position=leg.start, start_velocity=np.zeros(2), goal_position=leg.goal
     )
     route = route_along(space, leg.points, top)
-    search = ChainSearch(ends, route, space.radius, SPARE, END_SPARE, top, floors, STATION_SET)
+    search = ChainSearch(
+        ends, route, space.radius, SPARE, END_SPARE, top, floors, STATION_SET, True
+    )
     links = search.run()
     named = []
     for k, link in enumerate(links, start=1):

@@ -157,12 +157,20 @@ def _link(
     for k in order.tolist():
         station = rests[k]
         if end == "start":  # to rest at the station, in a goal set every way out holds
-            query, held = replace(world, goal_position=station), STATION_SET
+            query, held, leave = replace(world, goal_position=station), STATION_SET, False
         else:
             query = replace(world, start_position=station, start_velocity=np.zeros(2))
-            held = goal_set
+            held, leave = goal_set, True
         try:
-            placement = place(query, robot, cache=cache, roadmap=roadmap, goal_set=held, **settings)
+            placement = place(
+                query,
+                robot,
+                cache=cache,
+                roadmap=roadmap,
+                goal_set=held,
+                from_stop=leave,
+                **settings,
+            )
         except PlacementError as exc:
             logger.info("%s link to station (%.2f, %.2f): %s", end, *station, exc)
             last = exc

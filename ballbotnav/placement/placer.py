@@ -172,6 +172,7 @@ class _Job:
     engine: Engine
     cache: ResultStore | None
     goal_set: float | None = None
+    from_stop: bool = False
 
 
 def _point(p: Sequence[float]) -> str:
@@ -290,6 +291,7 @@ def _chain(job: _Job, space: FreeSpace, route: Route, floors) -> list[Link]:
         job.top,
         floors,
         job.goal_set,
+        job.from_stop,
     )
     try:
         return _named(search.run())
@@ -457,6 +459,7 @@ def place(
     cache: ResultStore | None = None,
     roadmap: Roadmap | None = None,
     goal_set: float | None = None,
+    from_stop: bool = False,
 ) -> Placement:
     """Place verified control policies that take the robot from the map's start to its goal.
 
@@ -483,6 +486,9 @@ def place(
     goal_set : float, optional
         Largest goal-set half-width [m, m/s] of the goal's stop policy (at a library's
         station: :data:`~ballbotnav.placement.chain.STATION_SET`).
+    from_stop : bool
+        The robot arrives at the start in a stop policy's goal set (a library's station):
+        the first policies are shaped to leave it.
 
     Raises
     ------
@@ -493,7 +499,9 @@ def place(
     top = DEFAULT_SPEED if speed is None else float(speed)
     if not top > 0.0:
         raise ValueError("speed must be > 0")
-    job = _Job(world, robot, top, verify, target, engine or InProcessEngine(), cache, goal_set)
+    job = _Job(
+        world, robot, top, verify, target, engine or InProcessEngine(), cache, goal_set, from_stop
+    )
     if roadmap is None:
         roadmap = build_roadmap(free_space(world, world.disc_radius(robot)))
     space = roadmap.space
