@@ -69,9 +69,9 @@ def test_without_verbose_there_are_no_info_lines(tmp_path: Path) -> None:
 def _warning_plan(monkeypatch: pytest.MonkeyPatch) -> None:
     import numpy as np
 
-    import ballbotnav.planning.plan as planning
+    import ballbotnav.planning.tour as planning
 
-    original = planning.plan_navigation
+    original = planning.plan_tour
 
     def noisy(*args, **kwargs):
         with np.errstate(over="warn"):
@@ -79,7 +79,7 @@ def _warning_plan(monkeypatch: pytest.MonkeyPatch) -> None:
         warnings.warn("a library warning", RuntimeWarning, stacklevel=1)
         return original(*args, **kwargs)
 
-    monkeypatch.setattr(planning, "plan_navigation", noisy)
+    monkeypatch.setattr(planning, "plan_tour", noisy)
 
 
 def test_library_warnings_never_reach_the_terminal(
@@ -100,12 +100,12 @@ def test_library_warnings_never_reach_the_terminal(
 def test_an_unexpected_error_is_one_line_and_exit_1(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import ballbotnav.planning.plan as planning
+    import ballbotnav.planning.tour as planning
 
     def broken(*args, **kwargs):
         raise ZeroDivisionError("float division by zero")
 
-    monkeypatch.setattr(planning, "plan_navigation", broken)
+    monkeypatch.setattr(planning, "plan_tour", broken)
     result = run("plan", MAP, POLICIES, "-o", str(tmp_path / "o"))
     assert result.exit_code == 1
     assert result.stderr == (
