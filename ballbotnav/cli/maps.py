@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
 from ballbotnav.cli.options import quiet_option
@@ -15,7 +17,7 @@ __all__ = ["maps_command"]
     "destination",
     metavar="DIR",
     default=None,
-    help="Copy every bundled map and policy file into DIR (created if needed).",
+    help="Copy every bundled map, policy and grid file into DIR (created if needed).",
 )
 @click.option("--force", is_flag=True, help="With --copy, overwrite files already in DIR.")
 @quiet_option
@@ -35,6 +37,7 @@ def maps_command(destination: str | None, force: bool, quiet: bool) -> None:
     """
     from ballbotnav.errors import InputError
     from ballbotnav.io.bundled import bundled_scenarios
+    from ballbotnav.io.files import data_path
     from ballbotnav.io.outputs import OutputSet, check_output_dir
 
     scenarios = bundled_scenarios()
@@ -48,14 +51,22 @@ def maps_command(destination: str | None, force: bool, quiet: bool) -> None:
             click.echo(f"{'':<{width}}  {s.map_path} {policies}")
         return
     directory = check_output_dir(destination)
-    files = [path for s in scenarios for path in s.files]
-    existing = [str(directory / p.name) for p in files if (directory / p.name).exists()]
+    # Each file keeps its place under maps/ (an occupancy grid's grids/NAME.yaml and image),
+    # so that the copied scenarios find what they name; a grid two maps share is copied once.
+    top = data_path("maps")
+    files = {p.relative_to(top).as_posix(): p for s in scenarios for p in s.files}
+    folders = {directory / f for name in files for f in Path(name).parents[:-1]}
+    blocked = sorted(str(f) for f in folders if f.exists() and not f.is_dir())
+    if blocked:
+        message = f"cannot copy into {', '.join(blocked)}: not a directory"
+        raise InputError.single(destination, "", message)
+    existing = [str(directory / name) for name in files if (directory / name).exists()]
     if existing and not force:
         raise InputError.single(
             destination, "", f"would overwrite {', '.join(existing)} (use --force)"
         )
     with OutputSet(directory) as out:
-        for path in files:
-            out.write(path.name, path.read_bytes())
+        for name, path in files.items():
+            out.write(name, path.read_bytes())
     if not quiet:
         click.echo(f"copied {len(scenarios)} scenarios ({len(files)} files) to {directory}/")

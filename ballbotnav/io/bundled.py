@@ -19,6 +19,7 @@ from pathlib import Path
 
 from ballbotnav.errors import InputError
 from ballbotnav.io.files import data_path
+from ballbotnav.io.parsing import parse_yaml
 
 __all__ = ["BundledScenario", "bundled_scenario", "bundled_scenarios"]
 
@@ -53,8 +54,22 @@ class BundledScenario:
 
     @property
     def files(self) -> tuple[Path, ...]:
-        """The scenario's bundled files."""
-        return (self.map_path,) if self.policies_path is None else self.paths
+        """The scenario's bundled files: the map, the files it draws on (an occupancy grid's
+        YAML and image) and the policy file where there is one."""
+        policies = () if self.policies_path is None else (self.policies_path,)
+        return (self.map_path, *_references(self.map_path), *policies)
+
+
+def _references(map_path: Path) -> tuple[Path, ...]:
+    """The files a bundled map reads besides itself: the map_server YAML its ``occupancy``
+    names and that YAML's image (none for a polygon map)."""
+    doc = parse_yaml(map_path.read_text(encoding="utf-8"), str(map_path))
+    section = doc.get("occupancy") if isinstance(doc, dict) else None
+    if not isinstance(section, dict) or "map" not in section:
+        return ()
+    grid = map_path.parent / section["map"]
+    image = parse_yaml(grid.read_text(encoding="utf-8"), str(grid))["image"]
+    return grid, grid.parent / image
 
 
 def _description(path: Path) -> str:

@@ -172,17 +172,21 @@ class OutputSet:
         return self._stage
 
     def staged(self, name: str) -> Path:
-        """Where to write the file ``directory/name`` (a plain name) now, for a writer that
-        takes a path: a path in the staging directory."""
-        if not name or Path(name).name != name or name in (".", ".."):
-            raise ValueError(f"an output file needs a plain name, got {name!r}")
+        """Where to write the file ``directory/name`` now, for a writer that takes a path: a
+        path in the staging directory. ``name`` is a plain name or a relative path of plain
+        names separated by ``/`` (``grids/office.pgm``), whose folders are created with it."""
+        parts = name.split("/")
+        if any(not part or Path(part).name != part or part in (".", "..") for part in parts):
+            raise ValueError(f"an output file needs a plain name or sub-path, got {name!r}")
         if name in self.names:
             raise ValueError(f"output file {name!r} written twice")
         self.names.append(name)
-        return self._staging() / name
+        path = self._staging() / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return path
 
     def write(self, name: str, data: bytes | str) -> Path:
-        """Stage the file ``directory/name`` (a plain name) with ``data``."""
+        """Stage the file ``directory/name`` (a plain name or sub-path) with ``data``."""
         payload = data.encode("utf-8") if isinstance(data, str) else data
         with open(self.staged(name), "wb") as fh:
             fh.write(payload)
@@ -229,11 +233,14 @@ class OutputSet:
         backups = stage / ".previous"
         backups.mkdir()
         moved: list[str] = []
+        created: list[Path] = []
         stale = [n for n in dict.fromkeys(self.replaces) if n not in self.names]
         try:
             for name in self.names:
                 target = self.directory / name
+                created.extend(_make_parents(target.parent, self.directory))
                 if target.exists() or target.is_symlink():
+                    (backups / name).parent.mkdir(parents=True, exist_ok=True)
                     os.replace(target, backups / name)
                 moved.append(name)
                 os.replace(stage / name, target)
@@ -249,4 +256,18 @@ class OutputSet:
                     os.replace(backups / name, target)
                 else:
                     target.unlink(missing_ok=True)
+            for folder in reversed(created):
+                folder.rmdir()
             raise
+
+
+def _make_parents(folder: Path, top: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents up to ``top`` (which exists); returns those
+    created, outermost first."""
+    missing = []
+    while folder != top and not folder.exists():
+        missing.append(folder)
+        folder = folder.parent
+    for path in reversed(missing):
+        path.mkdir()
+    return missing[::-1]

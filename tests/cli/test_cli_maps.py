@@ -46,18 +46,40 @@ def test_maps_copy_writes_every_file_for_editing(tmp_path: Path) -> None:
     target = tmp_path / "my-maps"
     result = run("maps", "--copy", str(target))
     assert result.exit_code == 0
-    bundled = sorted(data_path("maps").glob("*.yaml"))
-    count = len(bundled) - len(NAMES)
+    top = data_path("maps")
+    bundled = sorted(p.relative_to(top) for p in top.rglob("*") if p.is_file())
+    assert Path("grids/office.yaml") in bundled and Path("grids/office.pgm") in bundled
+    count = len(list(top.glob("*.yaml"))) - len(NAMES)
     assert result.stdout == f"copied {count} scenarios ({len(bundled)} files) to {target}/\n"
-    assert sorted(p.name for p in target.iterdir()) == [p.name for p in bundled]
+    copied = sorted(p.relative_to(target) for p in target.rglob("*") if p.is_file())
+    assert copied == bundled  # each where the bundle has it: grids/ keeps its files
     for path in bundled:
-        assert (target / path.name).read_bytes() == path.read_bytes()
+        assert (target / path).read_bytes() == (top / path).read_bytes()
     # The copies are the scenario: plan runs on them.
     plan = run(
         "plan", str(target / "paper.yaml"), str(target / "paper-policies.yaml"),
         "-o", str(tmp_path / "o"), "--no-plots",
     )  # fmt: skip
     assert plan.exit_code == 0
+
+
+def test_a_copied_grid_scenario_finds_its_grid(tmp_path: Path) -> None:
+    target = tmp_path / "my-maps"
+    assert run("maps", "--copy", str(target)).exit_code == 0
+    placed = tmp_path / "office-policies.yaml"
+    result = run("place", str(target / "office.yaml"), "-o", str(placed), "--samples", "0")
+    assert result.exit_code == 0, result.stderr
+    assert placed.is_file()
+
+
+def test_maps_copy_writes_nothing_when_a_grid_folder_is_a_file(tmp_path: Path) -> None:
+    (tmp_path / "grids").write_text("mine\n")
+    result = run("maps", "--copy", str(tmp_path), "--force")
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"error: {tmp_path}: cannot copy into {tmp_path / 'grids'}: not a directory\n"
+    )
+    assert [p.name for p in tmp_path.iterdir()] == ["grids"]
 
 
 def test_maps_copy_refuses_to_overwrite_without_force(tmp_path: Path) -> None:

@@ -111,10 +111,42 @@ def test_a_failed_commit_keeps_the_stale_files_too(tmp_path: Path, monkeypatch) 
     assert files == {"a.txt": b"old a", "b.png": b"old b", "d.mp4": b"old d"}
 
 
-@pytest.mark.parametrize("name", ["", ".", "..", "sub/x.txt", "../x.txt"])
+@pytest.mark.parametrize(
+    "name", ["", ".", "..", "../x.txt", "sub/../x.txt", "/x.txt", "sub//x.txt", "sub/", "./x"]
+)
 def test_output_names_are_plain(tmp_path: Path, name: str) -> None:
     with pytest.raises(ValueError, match="plain name"), OutputSet(tmp_path) as out:
         out.write(name, "x")
+
+
+def test_a_sub_path_is_written_with_its_folders(tmp_path: Path) -> None:
+    for target in (tmp_path / "new", tmp_path):  # a new directory, and into an existing one
+        with OutputSet(target) as out:
+            out.write("a.txt", "a")
+            out.write("sub/deep/b.txt", "b")
+        assert (target / "a.txt").read_text() == "a"
+        assert (target / "sub" / "deep" / "b.txt").read_text() == "b"
+
+
+def test_a_failed_commit_removes_the_folders_it_made(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "a.txt").write_text("old a")
+    real = os.replace
+
+    def failing(src, dst):
+        if Path(dst).name == "c.txt":
+            raise OSError("disk full")
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", failing)
+    with pytest.raises(OSError), OutputSet(tmp_path) as out:
+        out.write("a.txt", "new a")
+        out.write("sub/deep/b.txt", "b")
+        out.write("c.txt", "c")
+    monkeypatch.setattr(os, "replace", real)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
+    assert (tmp_path / "a.txt").read_text() == "old a"
 
 
 def test_writing_a_name_twice_is_a_bug(tmp_path: Path) -> None:
