@@ -147,3 +147,78 @@ def test_a_map_in_centimetres_is_refused_before_any_work(tmp_path) -> None:
         f"error: {world}: robot_radius: 18.5 m is no ballbot's radius (the CMU ballbot's is "
         "0.185 m, at most 2 m here): is the map in centimetres? ballbotnav's maps are in metres"
     )
+
+
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG whose header says ``width`` x ``height`` px (no pixel data)."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        crc = struct.pack(">I", zlib.crc32(kind + data))
+        return struct.pack(">I", len(data)) + kind + data + crc
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IEND", b"")
+
+
+GOOD = "resolution: 0.05\norigin: [0.0, 0.0, 0.0]\nfree_thresh: 0.196\n"
+BAD_GRIDS = [
+    # (id, image file to make, YAML text, field, message start)
+    ("missing image", None, "image: none.pgm\n" + GOOD, "image", "cannot read none.pgm"),
+    ("truncated PGM", "short", "image: g.pgm\n" + GOOD, "image", "cannot read g.pgm: damaged PGM data"),
+    ("directory", "dir", "image: g.pgm\n" + GOOD, "image", "cannot read g.pgm: not a regular"),
+    ("FIFO", "fifo", "image: g.pgm\n" + GOOD, "image", "cannot read g.pgm: not a regular"),
+    ("resolution 0", "ok", "image: g.pgm\nresolution: 0\norigin: [0, 0, 0]\n", "resolution",
+     "must be > 0"),
+    ("resolution 10 m", "ok", "image: g.pgm\nresolution: 10\norigin: [0, 0, 0]\n", "resolution",
+     "10 m a cell is coarser than the robot"),
+    ("resolution 0.1 mm", "ok", "image: g.pgm\nresolution: 0.0001\norigin: [0, 0, 0]\n",
+     "resolution", "0.0001 m a cell is finer than any SLAM map"),
+    ("10^5 x 10^5 px", "huge", "image: g.png\n" + GOOD, "image",
+     "100000 x 100000 px (1e+10 cells) would need about 400 GB"),
+    ("NaN origin", "ok", "image: g.pgm\nresolution: 0.05\norigin: [0, .nan, 0]\n", "origin[1]",
+     "must be a finite number"),
+    ("thresholds out of order", "ok", "image: g.pgm\n" + GOOD.replace("0.196", "0.7"),
+     "free_thresh", "must be below occupied_thresh"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("image", "text", "field", "message"), [b[1:] for b in BAD_GRIDS], ids=[b[0] for b in BAD_GRIDS]
+)
+@pytest.mark.parametrize("command", ["place", "simulate"])
+def test_a_bad_grid_is_one_line_exit_2_and_no_output(
+    tmp_path, command, image, text, field, message
+) -> None:
+    import os
+
+    folder = tmp_path / "maps"
+    folder.mkdir()
+    pgm = folder / "g.pgm"
+    if image == "ok":
+        Image.fromarray(_image()).save(pgm)
+    elif image == "short":
+        Image.fromarray(_image()).save(pgm)
+        pgm.write_bytes(pgm.read_bytes()[:-500])
+    elif image == "dir":
+        pgm.mkdir()
+    elif image == "fifo":
+        os.mkfifo(pgm)
+    elif image == "huge":
+        (folder / "g.png").write_bytes(_png_header(100_000, 100_000))
+    grid = folder / "g.yaml"
+    grid.write_text(text)
+    query = ["--start", "1.0,2.5", "--goal", "6.5,1.5"]
+    out = tmp_path / "out"
+    if command == "place":
+        result = _run("place", grid, *query, "-o", out / "p.yaml", "--samples", "0")
+    else:
+        policies = Path(__file__).parents[2] / "maps" / "paper-policies.yaml"
+        result = _run("simulate", grid, policies, *query, "-o", out)
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"error: {grid}: {field}: {message}"), lines[0]
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["maps"]  # no staging left either
