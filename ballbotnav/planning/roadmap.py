@@ -96,6 +96,10 @@ def build_roadmap(space: FreeSpace) -> Roadmap:
     samples = _boundary_samples(space)
     edges = shapely.voronoi_polygons(shapely.multipoints(samples), only_edges=True)
     segments = shapely.get_parts(edges)
+    # Prepared, the region answers each of the tens of thousands of edges from its index: a
+    # building-scale grid's region has thousands of holes (speckle), and unprepared, covers
+    # took 25 s on a 2000 x 2000 px map.
+    shapely.prepare(space.region)
     segments = segments[shapely.covers(space.region, segments)]
     coords = np.round(shapely.get_coordinates(segments).reshape(-1, 2, 2), _DIGITS)
     coords = coords[np.any(coords[:, 0] != coords[:, 1], axis=1)]

@@ -102,6 +102,7 @@ def ways(
         graph.remove_edges_from([e for e, cut in zip(edges, narrow, strict=True) if cut])
     found: list[NDArray[np.float64]] = []
     taken = shapely.GeometryCollection()
+    apart = taken  # within _APART of the ways found
     for _ in range(_ATTEMPTS * count):
         try:
             nodes = nx.shortest_path(graph, a, b, weight="weight")
@@ -109,15 +110,19 @@ def ways(
             break
         line = np.array(nodes, dtype=float)
         shape = shapely.LineString(line)
-        if not found or shape.difference(taken.buffer(_APART)).length >= _DISTINCT:
+        if not found or shape.difference(apart).length >= _DISTINCT:
             found.append(line)
             taken = shapely.union(taken, shape)
+            apart = taken.buffer(_APART)
             if len(found) == count:
                 break
         # The next way keeps off this one (but near the ends, which every way shares).
         corridor = shape.buffer(_APART).difference(near)
-        for u, v in itertools.pairwise(nodes):
-            if corridor.intersects(shapely.LineString([u, v])):
+        shapely.prepare(corridor)
+        steps = list(itertools.pairwise(nodes))
+        hit = shapely.intersects(corridor, shapely.linestrings(np.array(steps).reshape(-1, 2, 2)))
+        for (u, v), penalised in zip(steps, hit.tolist(), strict=True):
+            if penalised:
                 graph.edges[u, v]["weight"] *= _PENALTY
     return found
 
