@@ -166,7 +166,8 @@ GOOD = "resolution: 0.05\norigin: [0.0, 0.0, 0.0]\nfree_thresh: 0.196\n"
 BAD_GRIDS = [
     # (id, image file to make, YAML text, field, message start)
     ("missing image", None, "image: none.pgm\n" + GOOD, "image", "cannot read none.pgm"),
-    ("truncated PGM", "short", "image: g.pgm\n" + GOOD, "image", "cannot read g.pgm: damaged PGM data"),
+    ("truncated PGM", "short", "image: g.pgm\n" + GOOD, "image",
+     "cannot read g.pgm: damaged PGM data"),
     ("directory", "dir", "image: g.pgm\n" + GOOD, "image", "cannot read g.pgm: not a regular"),
     ("FIFO", "fifo", "image: g.pgm\n" + GOOD, "image", "cannot read g.pgm: not a regular"),
     ("resolution 0", "ok", "image: g.pgm\nresolution: 0\norigin: [0, 0, 0]\n", "resolution",
