@@ -246,3 +246,30 @@ def test_cli_records_the_sampling_the_certificate_and_why_not(tmp_path: Path) ->
     table = CliRunner().invoke(cli, [*_line(tmp_path), "--samples", "6", "--cache", args[-1]])
     assert "why not" in table.stdout and "C -> B" in table.stdout
     assert "union bound (secondary): P(every policy of the sequence converges) >=" in table.stdout
+
+
+def test_end_to_end_runs_last_long_enough_for_a_long_route(monkeypatch) -> None:
+    """The end-to-end check's runs had the executor's fixed 300 s: every run of a 130 m
+    route (about 650 s at the placed runs' 0.2 m/s) timed out and the placement was
+    refuted. They now last the plan's cost over SLOWEST_RUN, 300 s at least (the paper's
+    15 m keep the 300 s)."""
+    import dataclasses
+
+    from ballbotnav.execution import verification
+    from ballbotnav.execution.convergence import CheckSettings
+
+    scenario = load_scenario(
+        data_path("maps", "paper.yaml"), data_path("maps", "paper-policies.yaml")
+    )
+    plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
+    assert plan.cost < 20 and verification.navigation_options(plan).duration == 300.0
+    long = dataclasses.replace(plan, cost=130.0)
+    assert verification.navigation_options(long).duration == pytest.approx(
+        130.0 / verification.SLOWEST_RUN
+    )
+    seen = []
+    monkeypatch.setattr(verification, "verify_domains", lambda *a, **k: [])
+    monkeypatch.setattr(verification, "certify_sequence", lambda *a: None)
+    monkeypatch.setattr(verification, "check_sequence", lambda *a, **k: seen.append(k["options"]))
+    verification.verify_plan(scenario, long, CheckSettings(), target=0.9)
+    assert [o.duration for o in seen] == [pytest.approx(1300.0)]
