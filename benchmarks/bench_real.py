@@ -44,8 +44,10 @@ Every time is also given as a ratio to the baseline, measured first in the same 
 ``plan`` of the bundled paper scenario (the least CPU time of five), as in ``bench_place.py``.
 
 Run: ``python benchmarks/bench_real.py [--skip-slow]`` (``--skip-slow`` leaves out the
-verified ``place`` and ``check-domains``, several minutes between them). Both run on the
-warehouse only: the issue sets their targets there.
+verified ``place`` and ``check-domains``, several minutes between them). ``check-domains``
+runs on the warehouse only, where the issue sets its target; the verified ``place`` on both
+(the issue's campus target, "a 100 m route placed in < 60 s", is judged on ``place --samples
+0``; the verified one is printed without a target).
 """
 
 from __future__ import annotations
@@ -199,10 +201,11 @@ def real_map(folder: Path, name: str, baseline: float, slow: bool, target_load: 
         wall, cpu, _ = command("check-domains", str(scenario), str(policies), "--samples",
                                "auto")  # fmt: skip
         row(f"{name}: check-domains --samples auto", wall, cpu, 120.0, baseline)
-    if slow and name == "warehouse":
+    if slow:
         verified = folder / f"{name}-verified-policies.yaml"
         wall, cpu, _ = command("place", str(scenario), "-o", str(verified), "--force")
-        row(f"{name}: place (default verification)", wall, cpu, 60.0, baseline)
+        target = 60.0 if name == "warehouse" else None
+        row(f"{name}: place (default verification)", wall, cpu, target, baseline)
 
 
 def crowded_paper(folder: Path, count: int) -> Path:
