@@ -15,8 +15,8 @@ For each map:
   (links placed without verification, to keep the benchmark short), planned and executed
   once; the share reaching the goal with its exact Clopper-Pearson 95 % interval;
 - with ``--pushes N`` (default 40): N runs from the map's start, each pushed once (120-200 N
-  for 0.5 s, seeded: :data:`FORCE`), along the single chain ``place`` lays and along the library linked to
-  the same start and goal; the share reaching the goal for each.
+  for 0.5 s, seeded: :data:`FORCE`), along the single chain ``place`` lays and along the
+  library linked to the same start and goal; the share reaching the goal for each.
 
 Run: ``python benchmarks/bench_library.py [MAP ...] [--pairs N] [--pushes N] [--no-verify]``
 (default: the bundled paper, doorway, corridor, uturn and office maps).
