@@ -22,6 +22,7 @@ from ballbotnav.cli.options import (
 )
 
 if TYPE_CHECKING:
+    from ballbotnav.execution.verification import Verification
     from ballbotnav.placement.library import Library
     from ballbotnav.placement.placer import Placement, PlacementError
 
@@ -39,16 +40,21 @@ def describe_placement(placement: Placement) -> list[str]:
         lines.append(f"  {attempt.text(number)}")
     v = r.verification
     if v is not None:
-        w = r.worst
-        verified = sum(c.verdict == "verified" for c in v.mc.values())
-        lines.append(
-            f"checked as check-domains --samples auto checks, in {r.rounds} round(s): "
-            f"{verified} of {len(v.mc)} verified (worst {w.id} {w.converged}/{w.samples}, "
-            f"lower bound {w.lower:.3f})"
-        )
+        lines.append(_checked(v, r.rounds))
         if v.sequence is not None:
             lines.append(v.sequence.text())
     return lines
+
+
+def _checked(v: Verification, rounds: int) -> str:
+    """The verification of a placement in a line: the policies verified and the worst."""
+    w = v.worst
+    verified = sum(c.verdict == "verified" for c in v.mc.values())
+    return (
+        f"checked as check-domains --samples auto checks, in {rounds} round(s): "
+        f"{verified} of {len(v.mc)} verified (worst {w.id} {w.converged}/{w.samples}, "
+        f"lower bound {w.lower:.3f})"
+    )
 
 
 def _policy_file(ctx: click.Context, param: click.Parameter, value: str | None) -> Path | None:
@@ -179,15 +185,30 @@ def place_command(
             if not no_plots and exc.space is not None:
                 _write_failure(exc, output, drawing)
             raise
+    from ballbotnav.viz.placement import plot_placement
+
+    _write(placement, plot_placement, describe_placement, output, drawing, no_plots, quiet)
+
+
+def _write(
+    placed: Any,
+    plot: Any,
+    describe: Any,
+    output: Path,
+    drawing: Path,
+    no_plots: bool,
+    quiet: bool,
+) -> None:
+    """Write the policy file of ``placed`` (a placement or a library) and its drawing
+    (``plot(placed)``) together, then say what was placed (``describe(placed)``)."""
     with write_outputs(output.parent, (output.name, drawing.name)) as out:
-        out.write(output.name, placement.to_yaml())
+        out.write(output.name, placed.to_yaml())
         if not no_plots:
             from ballbotnav.viz.canvas import png_bytes
-            from ballbotnav.viz.placement import plot_placement
 
-            out.write(drawing.name, png_bytes(plot_placement(placement)))
+            out.write(drawing.name, png_bytes(plot(placed)))
     if not quiet:
-        for line in describe_placement(placement):
+        for line in describe(placed):
             click.echo(line)
         click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))
 
@@ -209,17 +230,9 @@ def _place_library(
         library = place_library(
             world, robot, speed=speed, verify=check_settings(options), engine=engine, cache=cache
         )
-    with write_outputs(output.parent, (output.name, drawing.name)) as out:
-        out.write(output.name, library.to_yaml())
-        if not no_plots:
-            from ballbotnav.viz.canvas import png_bytes
-            from ballbotnav.viz.placement import plot_library
+    from ballbotnav.viz.placement import plot_library
 
-            out.write(drawing.name, png_bytes(plot_library(library)))
-    if not quiet:
-        for line in describe_library(library):
-            click.echo(line)
-        click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))
+    _write(library, plot_library, describe_library, output, drawing, no_plots, quiet)
 
 
 def describe_library(library: Library) -> list[str]:
@@ -231,15 +244,8 @@ def describe_library(library: Library) -> list[str]:
         "stations reach each other",
         *(f"  left out {why}" for why in r.left_out),
     ]
-    v = r.verification
-    if v is not None:
-        worst = min(v.mc.values(), key=lambda c: (c.rate, c.id))
-        verified = sum(c.verdict == "verified" for c in v.mc.values())
-        lines.append(
-            f"checked as check-domains --samples auto checks, in {r.rounds} round(s): "
-            f"{verified} of {len(v.mc)} verified (worst {worst.id} {worst.converged}/"
-            f"{worst.samples}, lower bound {worst.lower:.3f})"
-        )
+    if r.verification is not None:
+        lines.append(_checked(r.verification, r.rounds))
     return lines
 
 

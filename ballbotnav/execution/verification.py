@@ -57,6 +57,11 @@ class Verification:
         return self.settings.describe()
 
     @property
+    def worst(self) -> ConvergenceCheck | None:
+        """The policy check with the lowest rate (by id among equals; None without any)."""
+        return min(self.mc.values(), key=lambda c: (c.rate, c.id), default=None)
+
+    @property
     def verified(self) -> bool:
         """Every policy verified, and the whole navigation too when it was checked."""
         policies = all(c.verdict == "verified" for c in self.mc.values())

@@ -65,9 +65,7 @@ class PlacementReport:
     @property
     def worst(self) -> ConvergenceCheck | None:
         """The policy check with the lowest rate (None when not verified)."""
-        if self.verification is None or not self.verification.mc:
-            return None
-        return min(self.verification.mc.values(), key=lambda c: (c.rate, c.id))
+        return None if self.verification is None else self.verification.worst
 
 
 @dataclass(frozen=True)

@@ -97,7 +97,7 @@ def placement_yaml(policies: Sequence[PolicySpec], report: PlacementReport) -> s
 
 def _checked(v: Verification, rounds: int) -> list[str]:
     """The header lines of a verification: how, and the worst policy."""
-    w = min(v.mc.values(), key=lambda c: (c.rate, c.id))
+    w = v.worst
     verified = sum(c.verdict == "verified" for c in v.mc.values())
     samples = "auto" if v.settings.samples is None else v.settings.samples
     return [
