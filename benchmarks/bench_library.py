@@ -11,9 +11,11 @@ For each map:
 - in-process queries (:class:`~ballbotnav.planning.library.PolicyLibrary`, built once) between
   random pairs of stations, each tree built on first use: the median and worst time, against
   the baseline of one ``plan_navigation`` A* on the same library in the same process;
-- random start/goal pairs at least 0.8 m from every obstacle and wall: each query linked
-  (links placed without verification, to keep the benchmark short), planned and executed
-  once; the share reaching the goal with its exact Clopper-Pearson 95 % interval;
+- random start/goal pairs at least 0.8 m from every obstacle and wall, and joined by a way
+  through passages the narrowest domain fits (pairs in parts of the free space no such
+  passage joins are drawn again, and counted): each query linked (links placed without
+  verification, to keep the benchmark short), planned and executed once; the share reaching
+  the goal with its exact Clopper-Pearson bounds (each one-sided at 95 %);
 - with ``--pushes N`` (default 40): N runs from the map's start, each pushed once (120-200 N
   for 0.5 s, seeded: :data:`FORCE`), along the single chain ``place`` lays and along the
   library linked to the same start and goal; the share reaching the goal for each.
@@ -42,10 +44,13 @@ from ballbotnav.io.files import data_path
 from ballbotnav.io.scenario import load_world
 from ballbotnav.placement.library import place_library
 from ballbotnav.placement.links import link_query
-from ballbotnav.placement.placer import place
+from ballbotnav.placement.placer import DEFAULT_SPEED, need_clearance, place
 from ballbotnav.planning.coverage import free_space_coverage
+from ballbotnav.planning.freespace import free_space
 from ballbotnav.planning.library import PolicyLibrary
 from ballbotnav.planning.plan import plan_navigation
+from ballbotnav.planning.roadmap import build_roadmap
+from ballbotnav.planning.routes import ways
 
 FORCE = (120.0, 200.0)
 """Push magnitudes [N]: strong enough to throw the robot off its chain."""
@@ -78,13 +83,22 @@ def _run(scenario: Scenario, pushes=None, runs: int = 1) -> np.ndarray:
     return execute_plan(scenario, plan, start, pushes=pushes).outcome
 
 
-def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, dict]:
+def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, int, dict]:
+    """``count`` random queries, start and goal at least 0.8 m clear, that a way through
+    passages the narrowest domain fits joins (``place``'s test; pairs in two parts of the
+    free space that no such passage joins are drawn again, and counted): linked, planned and
+    run once each. The reached, the run, the pairs drawn again and the failures by kind."""
     rng = np.random.default_rng(seed)
     radius = world.disc_radius(robot)
-    reached, failures = 0, {}
-    starts = _random_points(world, count, rng, 0.8 + radius)
-    goals = _random_points(world, count, rng, 0.8 + radius)
-    for start, goal in zip(starts, goals, strict=True):
+    roadmap = build_roadmap(free_space(world, radius))
+    need = need_clearance(DEFAULT_SPEED)
+    reached, run, apart, failures = 0, 0, 0, {}
+    while run < count:
+        start, goal = (_random_points(world, 1, rng, 0.8 + radius)[0] for _ in range(2))
+        if not ways(roadmap, start, goal, count=1, need=need):
+            apart += 1
+            continue
+        run += 1
         query = dataclasses.replace(world, start_position=start, goal_position=goal)
         try:
             links = link_query(query, policies, robot, verify=None)
@@ -95,7 +109,7 @@ def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, dic
         reached += outcome is Outcome.REACHED
         if outcome is not Outcome.REACHED:
             failures[outcome.label] = failures.get(outcome.label, 0) + 1
-    return reached, count, failures
+    return reached, run, apart, failures
 
 
 def _pushed(world, robot, library, runs: int, seed: int) -> tuple[float, float]:
@@ -161,11 +175,13 @@ def bench(name: str, args: argparse.Namespace) -> None:
         f"one plan_navigation A* {astar * 1e3:.1f} ms ({np.nanmedian(times) / astar:.3f}x)"
     )
     if args.pairs:
-        reached, count, failures = _pairs(world, robot, specs, args.pairs, args.seed)
+        reached, count, apart, failures = _pairs(world, robot, specs, args.pairs, args.seed)
         low, high = clopper_pearson(reached, count, 0.95)
         print(
-            f"  random pairs >= 0.8 m clear: {reached} of {count} reached the goal, "
-            f"P(reach) in [{low:.3f}, {high:.3f}] at 95 %; failures {failures or 'none'}"
+            f"  random pairs >= 0.8 m clear and joined by passages a domain fits: {reached} of "
+            f"{count} reached the goal, P(reach) in [{low:.3f}, {high:.3f}] at 95 %; failures "
+            f"{failures or 'none'}; {apart} pairs drawn again (no passage the narrowest "
+            "domain fits joins them)"
         )
     if args.pushes and world.start_position is not None:
         chain, covered = _pushed(world, robot, specs, args.pushes, args.seed)

@@ -52,7 +52,7 @@ from ballbotnav.placement.report import LibraryReport
 from ballbotnav.placement.stations import Stations, StationWay, stations
 from ballbotnav.placement.text import library_yaml
 from ballbotnav.planning.freespace import free_space
-from ballbotnav.planning.prepares import prepares_links, screen_domains
+from ballbotnav.planning.prepares import prepares, prepares_links, screen_domains
 from ballbotnav.planning.roadmap import Roadmap, build_roadmap
 
 __all__ = ["Library", "place_library"]
@@ -181,6 +181,7 @@ def place_library(
         except NoChainError as exc:
             why[leg.name] = f"no chain placed beyond {exc.s:.2f} m of its {leg.way.length:.2f} m"
     logger.info("library: %d of %d ways placed", len(chains), len(legs))
+    _fit_stations(chains, legs)
     verification, rounds = None, 0
     if verify is not None:
         verification, rounds = _verified(
@@ -235,6 +236,8 @@ def _verified(robot, world, space, top, legs, chains, floors, why, settings, eng
                 pending[name] = chains[name] = _chain(
                     world, by_name[name], space, top, floors[name]
                 )
+        # A way placed again may leave its station with a smaller first policy.
+        pending |= {n: chains[n] for n in _fit_stations(chains, legs)}
     for name in [n for n, links in chains.items() if _fails(links, checks)]:
         weak = [
             checks[link.spec.id]
@@ -247,6 +250,37 @@ def _verified(robot, world, space, top, legs, chains, floors, why, settings, eng
         )
     kept = {link.spec.id: checks[link.spec.id] for links in chains.values() for link in links}
     return Verification(settings, kept, None), rounds
+
+
+FITTED_SETS = (0.015, 0.01, 0.007, 0.005)
+"""Goal-set half-widths [m, m/s] tried, largest first, for a stop into a station whose ways
+out do not all hold its :data:`~ballbotnav.placement.chain.STATION_SET` goal set (near a wall
+the only way out may begin with an end shape)."""
+
+
+def _fit_stations(chains: dict[str, tuple[Link, ...]], legs: list[_Leg]) -> set[str]:
+    """Shrink the goal set of each way's stop, where needed, until the first policy of every
+    way out of its station holds it (:data:`FITTED_SETS`; left as it is when none does).
+    The names of the ways changed."""
+    ends = {leg.name: leg for leg in legs}
+    changed = set()
+    for name, chain in chains.items():
+        leaving = [
+            c[0].domain for n, c in chains.items() if ends[n].way_start == ends[name].way_goal
+        ]
+        stop = chain[-1]
+        if all(prepares(stop.domain, first) for first in leaving):
+            continue
+        for eps in FITTED_SETS:
+            if eps >= min(stop.spec.goal_set):
+                continue
+            spec = replace(stop.spec, goal_set=(eps, eps))
+            domain = Domain.from_policy(spec)
+            if all(prepares(domain, first) for first in leaving):
+                chains[name] = (*chain[:-1], replace(stop, spec=spec, domain=domain))
+                changed.add(name)
+                break
+    return changed
 
 
 def _fails(links, checks) -> bool:

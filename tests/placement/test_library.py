@@ -189,3 +189,35 @@ def test_verification_is_cached_per_policy(library, tmp_path) -> None:
     again = _Counting()
     verify_policies(RobotParams.default(), edited, settings, engine=again, cache=cache)
     assert again.tasks == 1
+
+
+def test_a_stop_into_a_station_left_by_an_end_shape_gets_a_goal_set_it_holds() -> None:
+    """At a dead end by a wall (the office grid's station S0) the only way out begins with a
+    k 0.2 end shape, too small to hold a station stop's 0.02 goal set turned 180 degrees; the
+    stop's goal set shrinks until it does, and the way out is left as it is."""
+    from ballbotnav.geometry.policy_spec import PolicySpec
+    from ballbotnav.placement import library as placing
+    from ballbotnav.placement.shapes import shape
+
+    def link(spec: PolicySpec):
+        return placing.Link(spec, Domain.from_policy(spec), shape(0, "flow", 0.35), 0.0)
+
+    stop = PolicySpec(
+        "S1-S0.13", "stop", (0.903, 6.346), -175.32, 0.0, (0.18, 0.12, 0.18, 0.135), 0.3, 2.0,
+        (0.02, 0.02),
+    )  # fmt: skip
+    out = PolicySpec(
+        "S0-S1.01", "flow", (1.121, 6.366), 5.2, 0.07, (0.04, 0.04, 0.12, 0.09), 0.2, 4.0,
+        (0.02, 0.02),
+    )  # fmt: skip
+    assert not prepares(Domain.from_policy(stop), Domain.from_policy(out))
+    legs = [
+        placing._Leg("S1-S0", None, 1, 0, np.zeros(2), np.zeros(2), np.zeros((2, 2))),
+        placing._Leg("S0-S1", None, 0, 1, np.zeros(2), np.zeros(2), np.zeros((2, 2))),
+    ]
+    chains = {"S1-S0": (link(stop),), "S0-S1": (link(out),)}
+    assert placing._fit_stations(chains, legs) == {"S1-S0"}
+    fitted = chains["S1-S0"][-1]
+    assert max(fitted.spec.goal_set) < 0.02
+    assert prepares(fitted.domain, chains["S0-S1"][0].domain)
+    assert chains["S0-S1"][0].spec == out
