@@ -225,6 +225,8 @@ class Via(click.ParamType):
             return value
         parts = value.split(",")
         stop = len(parts) == 3 and parts[2].strip() == "stop"
+        if len(parts) == 3 and not stop:
+            self.fail(f"{value!r}: the third part may only be 'stop', got {parts[2]!r}")
         point = Numbers(self.name, 2, _coordinates).convert(
             ",".join(parts[:2]) if stop else value, param, ctx
         )

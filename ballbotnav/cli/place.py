@@ -146,6 +146,11 @@ def place_command(
     from ballbotnav.io.scenario import load_world
 
     options = pop_verification(verification)
+    if cover and (start is not None or goal is not None):
+        raise click.UsageError(
+            "--cover places a library over the whole map, for any start and goal: give "
+            "--start and --goal to plan, simulate or check-domains with the library instead"
+        )
     world, _, robot = load_world(
         map_path, robot_path, start=start, goal=goal, unknown=unknown, required=not cover
     )
@@ -223,13 +228,25 @@ def _place_library(
     no_plots: bool,
     quiet: bool,
 ) -> None:
-    """``place --cover``: place and verify the library, write it and its drawing."""
+    """``place --cover``: place and verify the library, write it and its drawing (when none
+    can be placed, the drawing of the free space and roadmap it was looked for on)."""
     from ballbotnav.placement.library import place_library
+    from ballbotnav.placement.placer import PlacementError
 
     with verification_engine(options) as (engine, cache):
-        library = place_library(
-            world, robot, speed=speed, verify=check_settings(options), engine=engine, cache=cache
-        )
+        try:
+            library = place_library(
+                world,
+                robot,
+                speed=speed,
+                verify=check_settings(options),
+                engine=engine,
+                cache=cache,
+            )
+        except PlacementError as exc:
+            if not no_plots and exc.space is not None:
+                _write_failure(exc, output, drawing)
+            raise
     from ballbotnav.viz.placement import plot_library
 
     _write(library, plot_library, describe_library, output, drawing, no_plots, quiet)

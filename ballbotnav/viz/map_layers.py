@@ -61,9 +61,10 @@ def draw_map(
 ) -> list[Text]:
     """The workspace bounds (or the occupancy grid, as RViz shows one: occupied black,
     unknown grey, free white), the named obstacles (with ids; a grid's blobs go unlabelled),
-    the start and the goal, framing ``view`` (default :func:`map_view`: the bounds and where
-    the moving obstacles start).
-    Returns the labels drawn (the obstacles' ids, the moving ones' speeds), for
+    the start, a tour's waypoints (numbered in order) and the goal, framing ``view``
+    (default :func:`map_view`: the bounds and where the moving obstacles start).
+    Returns the labels drawn (the obstacles' ids, the moving ones' speeds, the waypoints'
+    numbers), for
     :func:`~ballbotnav.viz.canvas.place_labels`.
 
     A moving obstacle is drawn faint and dashed where it is at t = 0, with an arrow for the
@@ -80,16 +81,18 @@ def draw_map(
             speeds.append(_draw_motion_arrow(ax, obstacle))
         ids.append(_label_obstacle(ax, obstacle, world.bounds))
     _draw_start_and_goal(ax, world, robot_radius)
+    visits = _draw_waypoints(ax, world)
     _frame_map(ax, map_view(world) if view is None else view)
-    return ids + speeds
+    return ids + speeds + visits
 
 
 def markers(world: Map) -> list[tuple[float, float]]:
-    """Where the start and goal markers are (those the map has), which labels should not
-    cover."""
-    return [
+    """Where the start, waypoint and goal markers are (those the map has), which labels
+    should not cover."""
+    ends = [
         tuple(map(float, p)) for p in (world.start_position, world.goal_position) if p is not None
     ]
+    return ends + [tuple(map(float, w.position)) for w in world.waypoints]
 
 
 GRID_SHADES = {Cell.FREE: 1.0, Cell.OCCUPIED: 0.0, Cell.UNKNOWN: 0.8}
@@ -197,6 +200,29 @@ def _draw_start_and_goal(ax: Axes, world: Map, robot_radius: float | None) -> No
         ring = {"fill": False, "edgecolor": COLORS["goal"], "linewidth": 1.0, "zorder": 5}
         ax.add_patch(Circle(goal, max(world.goal_tolerance, 0.05), **ring))
         ax.plot(*goal, "*", color=COLORS["goal"], markersize=15, label="goal", **marker)
+
+
+def _draw_waypoints(ax: Axes, world: Map) -> list[Text]:
+    """A tour's waypoints: a filled diamond where the robot stops, a hollow one where it
+    flows through, each numbered in the order it is visited. Returns the numbers."""
+    labels = []
+    for k, point in enumerate(world.waypoints, start=1):
+        face = COLORS["goal"] if point.stop else "white"
+        label = "waypoint (filled: stop)" if k == 1 else None
+        ax.plot(*point.position, "D", ms=8, mfc=face, mec="black", zorder=9, label=label)
+        labels.append(
+            ax.annotate(
+                str(k),
+                point.position,
+                xytext=(5, 5),
+                textcoords="offset points",
+                fontsize=8,
+                fontweight="bold",
+                path_effects=outlined(),
+                zorder=12,
+            )
+        )
+    return labels
 
 
 def _frame_map(ax: Axes, bounds: Sequence[float]) -> None:

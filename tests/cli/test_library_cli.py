@@ -77,3 +77,55 @@ def test_place_cover_verified_implies_check_domains_verified(tmp_path: Path) -> 
     assert "linked" in simulated.output
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["outcome"] == "reached"
+
+
+def test_place_cover_takes_no_start_or_goal(tmp_path: Path) -> None:
+    doorway = ROOT / "maps" / "doorway.yaml"
+    result = _run("place", doorway, "--cover", "--start", "2,2", "-o", tmp_path / "l.yaml",
+                  cache=tmp_path)  # fmt: skip
+    assert result.exit_code == 2
+    assert "--cover" in result.output and not (tmp_path / "l.yaml").exists()
+
+
+def test_a_map_with_no_corridor_wide_enough_gets_no_library_but_its_drawing(
+    tmp_path: Path,
+) -> None:
+    """A 4 x 4 m room with a 2.6 m square block in it: the ring round the block is 0.7 m
+    wide, narrower than the 0.99 m passage the narrowest domain needs."""
+    room = tmp_path / "ring.yaml"
+    room.write_text(
+        "bounds: [0, 0, 4, 4]\nobstacles:\n  - {id: block, polygon: [[0.7, 0.7], [3.3, 0.7], "
+        "[3.3, 3.3], [0.7, 3.3]]}\n"
+    )
+    result = _run("place", room, "--cover", "-o", tmp_path / "ring-library.yaml", cache=tmp_path)
+    assert result.exit_code == 1
+    assert "no corridor the narrowest domain fits" in result.output
+    assert not (tmp_path / "ring-library.yaml").exists()
+    assert (tmp_path / "ring-library.png").exists()
+
+
+def test_via_s_third_part_may_only_be_stop(tmp_path: Path) -> None:
+    doorway = ROOT / "maps" / "doorway.yaml"
+    result = _run("plan", doorway, doorway, "--via", "6,3,halt", cache=tmp_path)
+    assert result.exit_code == 2
+    assert "may only be 'stop'" in result.output
+
+
+def test_a_tour_s_waypoints_are_drawn_numbered() -> None:
+    import dataclasses
+
+    from ballbotnav.geometry.world import Waypoint
+    from ballbotnav.io.maps import load_map
+    from ballbotnav.viz.canvas import new_axes
+    from ballbotnav.viz.map_layers import draw_map
+
+    world = dataclasses.replace(
+        load_map(ROOT / "maps" / "doorway.yaml"),
+        waypoints=(Waypoint((10.0, 4.0), stop=True), Waypoint((6.0, 3.0))),
+    )
+    ax = new_axes(None, bounds=world.bounds)
+    labels = draw_map(ax, world)
+    assert [t.get_text() for t in labels[-2:]] == ["1", "2"]
+    drawn = {tuple(line.get_xydata()[0]): line.get_markerfacecolor() for line in ax.lines}
+    assert (10.0, 4.0) in drawn and (6.0, 3.0) in drawn
+    assert drawn[(6.0, 3.0)] == "white" and drawn[(10.0, 4.0)] != "white"
