@@ -177,7 +177,7 @@ def check_domains_command(
     }
     diagnoses = why_not(kept, successors, links=links)
     # Before the Monte Carlo check: a lattice too fine for the map is said at once.
-    coverage = _coverage(plan, kept, spacing) if with_coverage else None
+    coverage = _coverage(plan, spacing) if with_coverage else None
     settings = check_settings(options)
     verification = None
     if settings is not None:
@@ -258,16 +258,16 @@ def _figure_dir(
         raise click.BadParameter(str(exc.problems[0]), param_hint="'-o' / '--output'") from None
 
 
-def _coverage(plan: Plan, kept: list[Domain], spacing: float | None) -> Coverage:
+def _coverage(plan: Plan, spacing: float | None) -> Coverage:
     """The coverage of the free space by the kept domains' D at rest (a lattice too fine for
     the map is a bad --spacing)."""
     from ballbotnav.errors import PlanningError
-    from ballbotnav.geometry.domains import DomainArrays
     from ballbotnav.planning.coverage import free_space_coverage
 
-    arrays = DomainArrays.from_domains(kept)
     try:
-        return free_space_coverage(plan.map.field, arrays, plan.robot_radius, spacing=spacing)
+        return free_space_coverage(
+            plan.map.field, plan.kept_arrays, plan.robot_radius, spacing=spacing
+        )
     except PlanningError as exc:
         raise click.BadParameter(str(exc), param_hint="'--spacing'") from None
 

@@ -89,13 +89,15 @@ def link_query(
     cache: ResultStore | None = None,
     prefix: str = "",
     goal_set: float | None = None,
-    link_goal: bool = True,
+    served_within: float | None = None,
 ) -> QueryLinks:
     """The links between the query of ``world`` (its start and goal) and the library
     ``policies``: none where the library already holds the start or serves the goal. The
     links' ids start with ``prefix`` (then ``start.`` or ``goal.``); ``goal_set`` caps the
     goal link's stop's goal set (at a tour's waypoint, where the next leg leaves from rest);
-    ``link_goal`` False links the start only.
+    With ``served_within`` [m], a kept policy of either kind whose goal lies that close to the
+    goal serves it (a waypoint to flow through); without, a stop policy within the goal
+    tolerance.
 
     Raises
     ------
@@ -105,7 +107,10 @@ def link_query(
     """
     robot = robot or RobotParams.default()
     plan = plan_navigation(world, policies, robot)
-    need_start, need_goal = not plan.start_domains, link_goal and not plan.goal_domains
+    need_start, need_goal = not plan.start_domains, not plan.goal_domains
+    if served_within is not None:
+        gap = np.linalg.norm(plan.kept_arrays.goal_position - world.goal_position, axis=1)
+        need_goal = not bool(np.any(gap <= served_within))
     if not (need_start or need_goal):
         return QueryLinks()
     rests = rest_points(plan)
@@ -218,7 +223,6 @@ def link_tour(
             waypoints=(),
         )
         last = k == len(legs)
-        passes = not point.stop and _passes(leg, policies, robot, point)
         found.append(
             link_query(
                 leg,
@@ -226,7 +230,7 @@ def link_tour(
                 robot,
                 prefix=f"leg{k}.",
                 goal_set=None if last else STATION_SET,
-                link_goal=not passes,
+                served_within=point.tolerance,
                 **options,
             )
         )
@@ -237,13 +241,4 @@ def link_tour(
         found[0].start_station,
         found[-1].goal_station,
         tuple(p for links in found for p in links.placements),
-    )
-
-
-def _passes(world: Map, policies: tuple[PolicySpec, ...], robot, point: Waypoint) -> bool:
-    """Whether a kept policy's goal lies within the waypoint's tolerance of it."""
-    plan = plan_navigation(world, policies, robot)
-    tips = np.array([d.goal_position for d in plan.domains if d.id in plan.graph]).reshape(-1, 2)
-    return bool(
-        np.any(np.linalg.norm(tips - np.asarray(point.position), axis=1) <= point.tolerance)
     )

@@ -142,6 +142,21 @@ class Plan:
         """How many domains were kept (the nodes of the prepares graph)."""
         return len(self._kept)
 
+    @cached_property
+    def kept_arrays(self) -> DomainArrays:
+        """The kept domains as arrays, in file order: the rows :attr:`links` index."""
+        return self._arrays.take(self._kept)
+
+    @cached_property
+    def kept_stops(self) -> NDArray[np.bool_]:
+        """Which of :attr:`kept_arrays` are stop policies."""
+        return np.array([self._kinds[k] == "stop" for k in self._kept.tolist()], dtype=bool)
+
+    @property
+    def links(self) -> Links:
+        """The prepares links among :attr:`kept_arrays` (rows), sorted by source."""
+        return self._links
+
     def screening_of(self, policy_id: str) -> Screening:
         """The collision check of one policy's domain (KeyError if none)."""
         return screening_row(policy_id, self._check, self._rows[policy_id], self.robot_radius)
@@ -334,29 +349,17 @@ def plan_navigation(
         logger.info("plan: %s (cost %.3f m)", " -> ".join(path), cost)
     except NoPlanError as exc:
         reason = exc.reason
-        rows = {pid: k for k, pid in enumerate(arrays.ids)}
-
-        def screen(pid: str) -> Screening:
-            return screening_row(pid, check, rows[pid], radius)
-
-        kept_ids = {near.ids[n] for n in start}
-        goal_ids = [near.ids[n] for n in goal_rows]
-        if reason == "start-not-covered":
-            message = f"no kept domain contains the start state {_point(world.start_state)}" + (
-                _removed_note([p for p in start_domains if p not in kept_ids], screen)
-            )
-        elif reason == "goal-not-covered":
-            message = (
-                f"no kept stop policy has its goal within {tolerance:g} m of the goal "
-                f"{_point(goal)}"
-                + _removed_note([p for p in goal_domains if p not in goal_ids], screen)
-            )
-        else:
-            message = (
-                f"no chain of prepares links leads from a start domain "
-                f"({', '.join(near.ids[n] for n in start)}) to a goal domain "
-                f"({', '.join(goal_ids)})"
-            )
+        message = _no_plan_message(
+            reason,
+            world,
+            check,
+            radius,
+            arrays.ids,
+            [near.ids[n] for n in start],
+            [near.ids[n] for n in goal_rows],
+            start_domains,
+            goal_domains,
+        )
     _log_time("search", clock)
     return Plan(
         map=world,
@@ -374,6 +377,43 @@ def plan_navigation(
         _check=check,
         _kept=kept,
         _links=links,
+    )
+
+
+def _no_plan_message(
+    reason: str,
+    world: Map,
+    check: FootprintCheck,
+    radius: float,
+    ids: Sequence[str],
+    start_ids: Sequence[str],
+    goal_ids: Sequence[str],
+    start_domains: Sequence[str],
+    goal_domains: Sequence[str],
+) -> str:
+    """Why there is no plan, in words: ``start_ids`` and ``goal_ids`` are the kept start and
+    goal domains, ``start_domains`` and ``goal_domains`` every domain (kept or removed) that
+    holds the start or serves the goal, so that the removed ones are named with what removed
+    them."""
+    rows = {pid: k for k, pid in enumerate(ids)}
+
+    def screen(pid: str) -> Screening:
+        return screening_row(pid, check, rows[pid], radius)
+
+    if reason == "start-not-covered":
+        removed = [p for p in start_domains if p not in set(start_ids)]
+        return f"no kept domain contains the start state {_point(world.start_state)}" + (
+            _removed_note(removed, screen)
+        )
+    if reason == "goal-not-covered":
+        removed = [p for p in goal_domains if p not in set(goal_ids)]
+        return (
+            f"no kept stop policy has its goal within {world.goal_tolerance:g} m of the goal "
+            f"{_point(world.goal_position)}" + _removed_note(removed, screen)
+        )
+    return (
+        f"no chain of prepares links leads from a start domain ({', '.join(start_ids)}) to a "
+        f"goal domain ({', '.join(goal_ids)})"
     )
 
 

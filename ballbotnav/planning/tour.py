@@ -38,11 +38,9 @@ def plan_tour(
     plan = plan_navigation(world, policies, robot)
     if not world.waypoints or plan.reason == "start-not-covered":
         return plan
-    near = plan._arrays.take(plan._kept)
-    links = plan._links
+    near, links, stops = plan.kept_arrays, plan.links, plan.kept_stops
     offsets = np.searchsorted(links.source, np.arange(len(near) + 1)).tolist()
     targets, weights = links.target.tolist(), links.weight.tolist()
-    stops = np.array([plan._kinds[k] == "stop" for k in plan._kept.tolist()], dtype=bool)
     positions = near.goal_position
     rows = np.flatnonzero(near.contains(world.start_state)).tolist()
     start = {n: _distance(world.start_position, positions[n]) for n in rows}
