@@ -51,7 +51,7 @@ from ballbotnav.placement.placer import (
 from ballbotnav.placement.report import LibraryReport
 from ballbotnav.placement.stations import Stations, StationWay, stations
 from ballbotnav.placement.text import library_yaml
-from ballbotnav.planning.freespace import free_space
+from ballbotnav.planning.freespace import FreeSpace, free_space
 from ballbotnav.planning.prepares import prepares, prepares_links, screen_domains
 from ballbotnav.planning.roadmap import Roadmap, build_roadmap
 
@@ -104,22 +104,125 @@ def _legs(found: Stations) -> list[_Leg]:
     return legs
 
 
-def _chain(world: Map, leg: _Leg, space, top: float, floors) -> tuple[Link, ...]:
-    """The chain along ``leg`` from rest at its start to rest at its goal, its ids
-    ``<leg>.01``... (NoChainError when none is placed)."""
-    ends = replace(
-        world, start_position=leg.start, start_velocity=np.zeros(2), goal_position=leg.goal
-    )
-    route = route_along(space, leg.points, top)
-    search = ChainSearch(
-        ends, route, space.radius, SPARE, END_SPARE, top, floors, STATION_SET, True
-    )
-    links = search.run()
-    named = []
-    for k, link in enumerate(links, start=1):
-        spec = replace(link.spec, id=f"{leg.name}.{k:02d}")
-        named.append(replace(link, spec=spec, domain=Domain.from_policy(spec)))
-    return tuple(named)
+FITTED_SETS = (0.015, 0.01, 0.007, 0.005)
+"""Goal-set half-widths [m, m/s] tried, largest first, for a stop into a station whose ways
+out do not all hold its :data:`~ballbotnav.placement.chain.STATION_SET` goal set (near a wall
+the only way out may begin with an end shape)."""
+
+
+@dataclass
+class _Ways:
+    """The ways of a library being placed: their chains by name (the legs placed), why the
+    others are left out, and the floors each way's chain is placed with (smaller shapes where
+    its policies failed verification)."""
+
+    world: Map
+    space: FreeSpace
+    top: float
+    legs: list[_Leg]
+    chains: dict[str, tuple[Link, ...]] = field(default_factory=dict)
+    why: dict[str, str] = field(default_factory=dict)
+    floors: dict[str, list] = field(default_factory=dict)
+
+    def place(self, leg: _Leg) -> tuple[Link, ...]:
+        """The chain along ``leg`` from rest at its start to rest at its goal, its ids
+        ``<leg>.01``..., with the leg's floors (NoChainError when none is placed)."""
+        ends = replace(
+            self.world,
+            start_position=leg.start,
+            start_velocity=np.zeros(2),
+            goal_position=leg.goal,
+        )
+        route = route_along(self.space, leg.points, self.top)
+        floors = self.floors.setdefault(leg.name, [])
+        search = ChainSearch(
+            ends, route, self.space.radius, SPARE, END_SPARE, self.top, floors, STATION_SET, True
+        )
+        named = []
+        for k, link in enumerate(search.run(), start=1):
+            spec = replace(link.spec, id=f"{leg.name}.{k:02d}")
+            named.append(replace(link, spec=spec, domain=Domain.from_policy(spec)))
+        return tuple(named)
+
+    def place_all(self) -> None:
+        """Place every leg (the ones that cannot be placed go in :attr:`why`), then fit the
+        stations."""
+        for leg in self.legs:
+            try:
+                self.chains[leg.name] = self.place(leg)
+            except NoChainError as exc:
+                self.why[leg.name] = (
+                    f"no chain placed beyond {exc.s:.2f} m of its {leg.way.length:.2f} m"
+                )
+        logger.info("library: %d of %d ways placed", len(self.chains), len(self.legs))
+        self.fit_stations()
+
+    def verify(
+        self, robot: RobotParams, settings: CheckSettings, engine: Engine, cache: ResultStore | None
+    ) -> tuple[Verification, int]:
+        """Verify every chain's policies, placing the chains with failures again with smaller
+        shapes there (at most :data:`~ballbotnav.placement.placer.ROUNDS` rounds); chains
+        that still fail are dropped (:attr:`why` says how). The verification of the chains
+        kept, and the rounds run."""
+        by_name = {leg.name: leg for leg in self.legs}
+        rounds = 0
+        checks: dict = {}
+        pending = dict(self.chains)
+        while pending and rounds < ROUNDS:
+            rounds += 1
+            domains = [link.domain for links in pending.values() for link in links]
+            checks.update(verify_policies(robot, domains, settings, engine=engine, cache=cache).mc)
+            failed = [n for n, links in pending.items() if _fails(links, checks)]
+            pending = {}
+            for name in failed:
+                more = smaller_floors(list(self.chains[name]), Verification(settings, checks, None))
+                if not more or rounds == ROUNDS:
+                    continue
+                self.floors[name] += more
+                with contextlib.suppress(NoChainError):  # no smaller shapes fit: it stays failed
+                    pending[name] = self.chains[name] = self.place(by_name[name])
+            # A way placed again may leave its station with a smaller first policy.
+            pending |= {n: self.chains[n] for n in self.fit_stations()}
+        for name in [n for n, links in self.chains.items() if _fails(links, checks)]:
+            weak = [
+                checks[link.spec.id]
+                for link in self.chains.pop(name)
+                if checks[link.spec.id].verdict != "verified"
+            ]
+            self.why[name] = "not verified: " + ", ".join(
+                f"{c.id} {c.verdict} ({c.converged}/{c.samples}, lower bound {c.lower:.3f})"
+                for c in weak
+            )
+        kept = {
+            link.spec.id: checks[link.spec.id] for links in self.chains.values() for link in links
+        }
+        return Verification(settings, kept, None), rounds
+
+    def fit_stations(self) -> set[str]:
+        """Shrink the goal set of each way's stop, where needed, until the first policy of
+        every way out of its station holds it (:data:`FITTED_SETS`; left as it is when none
+        does). The names of the ways changed."""
+        ends = {leg.name: leg for leg in self.legs}
+        changed = set()
+        for name, chain in self.chains.items():
+            leaving = [
+                c[0].domain
+                for n, c in self.chains.items()
+                if ends[n].way_start == ends[name].way_goal
+            ]
+            stop = chain[-1]
+            if all(prepares(stop.domain, first) for first in leaving):
+                continue
+            for eps in FITTED_SETS:
+                if eps >= min(stop.spec.goal_set):
+                    continue
+                spec = replace(stop.spec, goal_set=(eps, eps))
+                domain = Domain.from_policy(spec)
+                if all(prepares(domain, first) for first in leaving):
+                    self.chains[name] = (*chain[:-1], replace(stop, spec=spec, domain=domain))
+                    changed.add(name)
+                    break
+        return changed
 
 
 def place_library(
@@ -172,31 +275,12 @@ def place_library(
             space=space,
             roadmap=roadmap,
         )
-    floors: dict[str, list] = {leg.name: [] for leg in legs}
-    why: dict[str, str] = {}
-    chains: dict[str, tuple[Link, ...]] = {}
-    for leg in legs:
-        try:
-            chains[leg.name] = _chain(world, leg, space, top, floors[leg.name])
-        except NoChainError as exc:
-            why[leg.name] = f"no chain placed beyond {exc.s:.2f} m of its {leg.way.length:.2f} m"
-    logger.info("library: %d of %d ways placed", len(chains), len(legs))
-    _fit_stations(chains, legs)
+    ways = _Ways(world, space, top, legs)
+    ways.place_all()
     verification, rounds = None, 0
     if verify is not None:
-        verification, rounds = _verified(
-            robot,
-            world,
-            space,
-            top,
-            legs,
-            chains,
-            floors,
-            why,
-            verify,
-            engine or InProcessEngine(),
-            cache,
-        )
+        verification, rounds = ways.verify(robot, verify, engine or InProcessEngine(), cache)
+    chains, why = ways.chains, ways.why
     if not chains:
         raise PlacementError(
             "no-chain",
@@ -210,77 +294,6 @@ def place_library(
     specs = tuple(link.spec for name in order for link in chains[name])
     report = _report(world, space, found, legs, chains, why, verification, rounds)
     return Library(specs, report, found, roadmap, {name: chains[name] for name in order})
-
-
-def _verified(robot, world, space, top, legs, chains, floors, why, settings, engine, cache):
-    """Verify every chain's policies, placing the chains with failures again with smaller
-    shapes there (at most :data:`~ballbotnav.placement.placer.ROUNDS` rounds); chains that
-    still fail are dropped (``why`` says how). The verification of the chains kept."""
-    by_name = {leg.name: leg for leg in legs}
-    rounds = 0
-    checks: dict = {}
-    pending = dict(chains)
-    while pending and rounds < ROUNDS:
-        rounds += 1
-        domains = [link.domain for links in pending.values() for link in links]
-        checks.update(verify_policies(robot, domains, settings, engine=engine, cache=cache).mc)
-        failed = [n for n, links in pending.items() if _fails(links, checks)]
-        pending = {}
-        for name in failed:
-            fake = Verification(settings, checks, None)
-            more = smaller_floors(list(chains[name]), fake)
-            if not more or rounds == ROUNDS:
-                continue
-            floors[name] += more
-            with contextlib.suppress(NoChainError):  # no smaller shapes fit: it stays failed
-                pending[name] = chains[name] = _chain(
-                    world, by_name[name], space, top, floors[name]
-                )
-        # A way placed again may leave its station with a smaller first policy.
-        pending |= {n: chains[n] for n in _fit_stations(chains, legs)}
-    for name in [n for n, links in chains.items() if _fails(links, checks)]:
-        weak = [
-            checks[link.spec.id]
-            for link in chains.pop(name)
-            if checks[link.spec.id].verdict != "verified"
-        ]
-        why[name] = "not verified: " + ", ".join(
-            f"{c.id} {c.verdict} ({c.converged}/{c.samples}, lower bound {c.lower:.3f})"
-            for c in weak
-        )
-    kept = {link.spec.id: checks[link.spec.id] for links in chains.values() for link in links}
-    return Verification(settings, kept, None), rounds
-
-
-FITTED_SETS = (0.015, 0.01, 0.007, 0.005)
-"""Goal-set half-widths [m, m/s] tried, largest first, for a stop into a station whose ways
-out do not all hold its :data:`~ballbotnav.placement.chain.STATION_SET` goal set (near a wall
-the only way out may begin with an end shape)."""
-
-
-def _fit_stations(chains: dict[str, tuple[Link, ...]], legs: list[_Leg]) -> set[str]:
-    """Shrink the goal set of each way's stop, where needed, until the first policy of every
-    way out of its station holds it (:data:`FITTED_SETS`; left as it is when none does).
-    The names of the ways changed."""
-    ends = {leg.name: leg for leg in legs}
-    changed = set()
-    for name, chain in chains.items():
-        leaving = [
-            c[0].domain for n, c in chains.items() if ends[n].way_start == ends[name].way_goal
-        ]
-        stop = chain[-1]
-        if all(prepares(stop.domain, first) for first in leaving):
-            continue
-        for eps in FITTED_SETS:
-            if eps >= min(stop.spec.goal_set):
-                continue
-            spec = replace(stop.spec, goal_set=(eps, eps))
-            domain = Domain.from_policy(spec)
-            if all(prepares(domain, first) for first in leaving):
-                chains[name] = (*chain[:-1], replace(stop, spec=spec, domain=domain))
-                changed.add(name)
-                break
-    return changed
 
 
 def _fails(links, checks) -> bool:

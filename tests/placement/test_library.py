@@ -216,7 +216,8 @@ def test_a_stop_into_a_station_left_by_an_end_shape_gets_a_goal_set_it_holds() -
         placing._Leg("S0-S1", None, 0, 1, np.zeros(2), np.zeros(2), np.zeros((2, 2))),
     ]
     chains = {"S1-S0": (link(stop),), "S0-S1": (link(out),)}
-    assert placing._fit_stations(chains, legs) == {"S1-S0"}
+    ways = placing._Ways(tee(), None, 0.35, legs, chains)
+    assert ways.fit_stations() == {"S1-S0"}
     fitted = chains["S1-S0"][-1]
     assert max(fitted.spec.goal_set) < 0.02
     assert prepares(fitted.domain, chains["S0-S1"][0].domain)
