@@ -150,7 +150,7 @@ def read_bytes(
     def refuse(why: str, plain: str | None = None) -> InputError:
         if named_in is None:
             return InputError.single(source, "", why if plain is None else plain)
-        return InputError.single(*named_in, f"cannot read {shown_as or source}: {why}")
+        return InputError.single(*named_in, f"cannot read {_short(shown_as or source)}: {why}")
 
     def unreadable(exc: OSError | ValueError) -> InputError:
         why = str(exc.strerror or exc) if isinstance(exc, OSError) else str(exc)
@@ -321,6 +321,12 @@ _FINITE = "must be a finite number"
 _QUOTE = reprlib.Repr()
 _QUOTE.maxstring = _QUOTE.maxother = 40
 _QUOTE.maxlist, _QUOTE.maxdict, _QUOTE.maxlevel = 6, 4, 2
+
+
+def _short(path: str | os.PathLike[str]) -> str:
+    """A path as a message shows it: whole up to 80 characters, else its two ends."""
+    text = os.fspath(path)
+    return text if len(text) <= 80 else f"{text[:38]}...{text[-39:]}"
 
 
 def quote(value: Any) -> str:

@@ -779,3 +779,17 @@ def test_occupancy_from_document_needs_the_yaml_source_for_the_image(tmp_path):
     grid = occupancy_from_document(doc, str(tmp_path / "any.yaml"))
     assert grid.cells.tolist() == GEOMETRY.tolist()
     assert grid.resolution == 0.1 and grid.source == str(tmp_path / "any.yaml")
+
+
+def test_a_grid_path_too_long_to_open_is_named_by_its_two_ends(tmp_path: Path) -> None:
+    """Found by the loaders' fuzzing: a 400-character grid path was echoed whole."""
+    from ballbotnav.io.maps import load_map
+
+    name = "a" * 200 + "b" * 200
+    scenario = tmp_path / "m.yaml"
+    scenario.write_text(f"occupancy: {{map: {name}}}\n")
+    with pytest.raises(InputError) as caught:
+        load_map(scenario)
+    (line,) = [str(p) for p in caught.value.problems if p.field == "occupancy.map"]
+    assert len(line) < 200 + len(str(scenario))
+    assert "aaaa..." in line and "...bbbb" in line
