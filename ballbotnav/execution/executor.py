@@ -161,13 +161,14 @@ class Execution:
 
 class Replanner(Protocol):
     """What the executor needs to replan: the domains it may switch to (kept domains), a new
-    path through them (indices into ``domains``) from an external state or None, and a place
+    path through them (indices into ``domains``) from an external state to the goal, or to
+    domain ``goal`` when given (a tour's next waypoint), or None, and a place
     to stop at from which one can start (``rest_point``, its straight track from the robot
     also passing ``clear`` if given), or None."""
 
     domains: Sequence[Domain]
 
-    def replan(self, external: np.ndarray) -> list[int] | None: ...
+    def replan(self, external: np.ndarray, goal: int | None = None) -> list[int] | None: ...
 
     def rest_point(
         self, external: np.ndarray, clear: Callable[[np.ndarray], bool] | None = None
@@ -179,14 +180,14 @@ class BlockingReplanner(Replanner, Protocol):
     """A replanner that moving obstacles can block: ``block(t, horizon)`` blocks the domains
     they will touch within ``[t, t + horizon]`` and says whether that changed anything,
     ``blocked`` (S,) says which domains are (``replan`` avoids them), and
-    ``blocked_only(external)`` whether a path would exist from the state without them."""
+    ``blocked_only(external, goal)`` whether a path would exist from the state without them."""
 
     def block(self, t: float, horizon: float) -> bool: ...
 
     @property
     def blocked(self) -> np.ndarray: ...
 
-    def blocked_only(self, external: np.ndarray) -> bool: ...
+    def blocked_only(self, external: np.ndarray, goal: int | None = None) -> bool: ...
 
 
 def execute(
@@ -246,7 +247,8 @@ def execute(
         Positions along ``sequence`` of the policies of its waypoints, in order (a tour,
         :func:`~ballbotnav.planning.tour.plan_tour`): the robot switches to no policy beyond
         the next fence until it has reached that policy's goal set, so that it visits each
-        waypoint (after a replan it goes on to the goal, its remaining waypoints left out).
+        waypoint; after a replan, its new path leads to the next waypoint it has not
+        reached, and the rest of the tour follows.
 
     Raises
     ------
@@ -363,9 +365,11 @@ class _Run:
         moving = bool(world.moving)
         self.blocker = replanner if moving and isinstance(replanner, BlockingReplanner) else None
         self.blocked = np.zeros(len(universe), dtype=bool)
-        self.tour = [self.ids.index(d.id) for d in sequence]
-        self.fences = fences
-        self.rob, self.paths = self._robots(start, self.tour)
+        tour = [self.ids.index(d.id) for d in sequence]
+        # One tour per robot; they share the lists until a replan gives a robot new ones.
+        fenced = list(fences)
+        self.tours = [_Tour(tour, fenced) for _ in range(len(start))]
+        self.rob, self.paths = self._robots(start, tour, fences)
         target = world.target
         self.limits = loop.Limits(
             float(options.fall_lean),
@@ -389,22 +393,23 @@ class _Run:
         self.replans = np.zeros(B, dtype=int)
         self.returned = np.zeros(B, dtype=bool)  # sent to a rest point since the last plan
 
-    def _robots(self, start: np.ndarray, sequence: list[int]) -> tuple[np.recarray, np.ndarray]:
+    def _robots(
+        self, start: np.ndarray, sequence: list[int], fences: tuple[int, ...]
+    ) -> tuple[np.recarray, np.ndarray]:
         """The batch at rest at its start, its reference holding it where it is, and its
-        paths (B, number of domains) along ``sequence``."""
+        paths (B, number of domains) along ``sequence`` up to its first fence."""
         B, S = len(start), max(len(self.ids), len(sequence))
         ext = external_state(start, self.r)
         hold = Reference.hold(ext[:, :2], self.planner.k_hat)
         paths = np.full((B, S), -1, dtype=np.int64)
         # A tour's path is shown to the loop up to its first fence; the rest as it is reached.
-        shown = self.fences[0] + 1 if self.fences else len(sequence)
+        shown = fences[0] + 1 if fences else len(sequence)
         paths[:, :shown] = sequence[:shown]
         rob = loop.robots(B)
         rob.y, rob.meas, rob.ext, rob.true = start, start, ext, ext
         rob.coef, rob.dur, rob.t0, rob.K = hold.coefficients, hold.duration, hold.start, hold.gain
         rob.active, rob.last, rob.mode = -1, shown - 1, Mode.HOLDING
-        rob.more = bool(self.fences)
-        self.fence = np.zeros(B, dtype=int)  # each robot's next fence
+        rob.more = bool(fences)
         rob.outcome, rob.end_time = Outcome.RUNNING, np.nan
         return rob, paths
 
@@ -533,7 +538,7 @@ class _Run:
                 # it ends the run (Sec. IV-B: reach G without leaving D').
                 self._end(b, Outcome.LOST)
                 continue
-            path = self.replanner.replan(rob.ext[b])
+            path = self.replanner.replan(rob.ext[b], self.tours[b].waypoint)
             mode = Mode(rob.mode[b])
             action = transition(
                 mode,
@@ -554,7 +559,7 @@ class _Run:
         if self.rob.mode[b] == Mode.WAITING:
             stop = self._reference(np.array([b])).positions(np.array([1.0]))[0, 0]
             probe = np.r_[stop, 0.0, 0.0]
-        return self.blocker.blocked_only(probe)
+        return self.blocker.blocked_only(probe, self.tours[b].waypoint)
 
     def _apply(self, b: int, action: Action, ask: Ask, path: list[int] | None) -> None:
         """Carry out a transition of robot b."""
@@ -563,7 +568,8 @@ class _Run:
             self.paths[b] = -1
             self.paths[b, : len(path)] = path
             rob.active[b], rob.last[b] = -1, len(path) - 1
-            rob.more[b] = False  # the new path goes to the goal
+            # The new path goes to the goal, or to the next waypoint with the tour after it.
+            rob.more[b] = self.tours[b].rejoin(path)
             rob.mode[b] = Mode.HOLDING
             self.replans[b] += 1
             self.returned[b] = False
@@ -684,12 +690,17 @@ class _Run:
     def _next_leg(self, b: int) -> None:
         """Robot b reached its waypoint's goal set: show the loop its path to the next fence
         (or to the end)."""
-        rob, k = self.rob, int(self.fence[b])
-        policy = self.ids[self.tour[self.fences[k]]]
-        self.events[b].append(WaypointReached(float(rob.t[b]), k, policy))
-        end = self.fences[k + 1] if k + 1 < len(self.fences) else len(self.tour) - 1
-        self.paths[b, : end + 1] = self.tour[: end + 1]
-        rob.last[b], rob.more[b], self.fence[b] = end, k + 1 < len(self.fences), k + 1
+        rob, tour = self.rob, self.tours[b]
+        k = tour.passed
+        self.events[b].append(WaypointReached(float(rob.t[b]), k, self.ids[tour.waypoint]))
+        tour.passed += 1
+        shown = tour.shown
+        if len(shown) > self.paths.shape[1]:
+            wider = np.full((len(self.paths), len(shown)), -1, dtype=np.int64)
+            wider[:, : self.paths.shape[1]] = self.paths
+            self.paths = wider
+        self.paths[b, : len(shown)] = shown
+        rob.last[b], rob.more[b] = len(shown) - 1, tour.waypoint is not None
 
     def result(self, record: bool) -> Execution:
         """The execution's result."""
@@ -712,6 +723,39 @@ class _Run:
                 loop.final_row(self.plant, rob, rec, b)
             result.log, result.policy = self.recording.signals(self.n_steps + 1)
         return result
+
+
+@dataclass
+class _Tour:
+    """A robot's tour: its path through the domains (indices), the positions along it of
+    its waypoints' policies (``fences``) and how many of them it has passed. The lists are
+    replaced, never changed in place."""
+
+    route: list[int]
+    fences: list[int]
+    passed: int = 0
+
+    @property
+    def waypoint(self) -> int | None:
+        """The domain of the next waypoint to visit, or None once past the last."""
+        return self.route[self.fences[self.passed]] if self.passed < len(self.fences) else None
+
+    @property
+    def shown(self) -> list[int]:
+        """The route up to the next waypoint's policy (or to its end)."""
+        end = self.fences[self.passed] if self.waypoint is not None else len(self.route) - 1
+        return self.route[: end + 1]
+
+    def rejoin(self, path: list[int]) -> bool:
+        """A new path to the next waypoint's policy (a replan) replaces the route up to it;
+        whether waypoints remain ahead (else the path went to the goal)."""
+        if self.waypoint is None:
+            return False
+        at = self.fences[self.passed]
+        self.route = path + self.route[at + 1 :]
+        ahead = [f - at + len(path) - 1 for f in self.fences[self.passed :]]
+        self.fences = self.fences[: self.passed] + ahead
+        return True
 
 
 def _next(k: int, period: int) -> int:

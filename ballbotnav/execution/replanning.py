@@ -53,13 +53,15 @@ class GraphReplanner:
         # The kept domains' arrays, built once: the executor tests membership on them too.
         self.arrays = DomainArrays.from_domains(self.domains)
         self._graph: nx.DiGraph = plan.graph
-        self._search = DStarLite(plan.graph, {}, plan.goal_domains)
-        # The same graph never blocked: whether a path exists but for the blocking.
-        self._free = DStarLite(plan.graph, {}, plan.goal_domains)
+        self._goals = tuple(plan.goal_domains)
         self._field = plan.map.field
         self._moving = plan.map.moving_obstacles
         self._footprints = shapely.STRtree(self.arrays.footprints(outer=True))
         self._blocked = np.zeros(len(self.domains), dtype=bool)
+        # By goal (None: the plan's goal domains; else one domain, a tour's waypoint), made
+        # on first use: the search with the blocking, and one never blocked (whether a path
+        # exists but for the blocking).
+        self._searches: dict[int | None, tuple[DStarLite, DStarLite]] = {}
         self._radius = plan.robot_radius
         points = [_rest_point(d) for d in self.domains]
         self._rest = np.array(
@@ -88,7 +90,14 @@ class GraphReplanner:
             blocked[hit] = True
         changed = np.flatnonzero(blocked != self._blocked)
         self._blocked = blocked
-        graph, index = self._graph, self._index
+        for search, _ in self._searches.values():
+            self._cut(search, changed)
+        return bool(changed.size)
+
+    def _cut(self, search: DStarLite, changed: NDArray[np.intp]) -> None:
+        """Give the edges of the domains ``changed`` (indices) their costs under the current
+        blocking in ``search``."""
+        graph, index, blocked = self._graph, self._index, self._blocked
         for k in changed.tolist():
             node = self.domains[k].id
             for u, v, weight in [
@@ -96,19 +105,30 @@ class GraphReplanner:
                 *graph.out_edges(node, data="weight"),
             ]:
                 cut = blocked[index[u]] or blocked[index[v]]
-                self._search.update_edge_cost(u, v, math.inf if cut else weight)
-        return bool(changed.size)
+                search.update_edge_cost(u, v, math.inf if cut else weight)
 
-    def replan(self, external: np.ndarray) -> list[int] | None:
+    def replan(self, external: np.ndarray, goal: int | None = None) -> list[int] | None:
         """The cheapest path (indices into ``domains``) from the ball state ``[x, y, vx, vy]``
-        to a goal domain through unblocked domains, or None when no unblocked domain contains
-        the state or none leads on."""
-        return self._path(self._search, external, self._blocked)
+        to a goal domain, or with ``goal`` to that domain (a tour's next waypoint), through
+        unblocked domains; None when no unblocked domain contains the state or none leads
+        on."""
+        return self._path(self._towards(goal)[0], external, self._blocked)
 
-    def blocked_only(self, external: np.ndarray) -> bool:
-        """Whether a path from the ball state would exist if no domain were blocked (so that
-        the blocking is why :meth:`replan` finds none)."""
-        return self._path(self._free, external, np.zeros_like(self._blocked)) is not None
+    def _towards(self, goal: int | None) -> tuple[DStarLite, DStarLite]:
+        """The searches, with and without the blocking, to the plan's goal domains (``goal``
+        None) or to domain ``goal``."""
+        if goal not in self._searches:
+            goals = self._goals if goal is None else [self.domains[goal].id]
+            search = DStarLite(self._graph, {}, goals)
+            self._cut(search, np.flatnonzero(self._blocked))
+            self._searches[goal] = (search, DStarLite(self._graph, {}, goals))
+        return self._searches[goal]
+
+    def blocked_only(self, external: np.ndarray, goal: int | None = None) -> bool:
+        """Whether a path from the ball state to the goal (or to domain ``goal``) would exist
+        if no domain were blocked (so that the blocking is why :meth:`replan` finds none)."""
+        free = self._towards(goal)[1]
+        return self._path(free, external, np.zeros_like(self._blocked)) is not None
 
     def _path(
         self, search: DStarLite, external: np.ndarray, blocked: NDArray[np.bool_]

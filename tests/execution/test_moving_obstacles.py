@@ -210,7 +210,7 @@ def test_blocking_repairs_the_previous_search() -> None:
     replanner = GraphReplanner(plan)
     start = plan.map.start_state
     replanner.replan(start)
-    search = replanner._search  # the D* Lite instance the replanner reuses
+    search = replanner._towards(None)[0]  # the D* Lite instance the replanner reuses
     repaired = fresh = 0
     for t in np.arange(0.0, 36.0, 1.5):
         replanner.block(float(t), 3.0)

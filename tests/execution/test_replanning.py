@@ -105,7 +105,7 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
 
         domains = (small,)
 
-        def replan(self, external: np.ndarray) -> list[int] | None:
+        def replan(self, external: np.ndarray, goal: int | None = None) -> list[int] | None:
             return [0] if small.contains(external) else None
 
         def rest_point(self, external: np.ndarray, clear: object = None) -> np.ndarray | None:

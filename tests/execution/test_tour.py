@@ -14,6 +14,7 @@ from click.testing import CliRunner
 from ballbotnav.cli import cli
 from ballbotnav.dynamics.model import external_state
 from ballbotnav.dynamics.params import RobotParams
+from ballbotnav.execution.disturbances import Disturbances, Push
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import simulate
 from ballbotnav.geometry.world import PASS_TOLERANCE, Waypoint
@@ -72,6 +73,27 @@ def test_a_tour_there_and_back_visits_its_waypoint_then_the_goal(doorway) -> Non
     assert np.linalg.norm(ext[-1, :2] - tour.goal_position) <= tour.goal_tolerance
     events = [e for e in sim.execution.events[0] if e.kind == "waypoint"]
     assert [e.waypoint for e in events] == [0]
+
+
+def test_a_push_on_the_way_to_a_waypoint_replans_through_it(doorway) -> None:
+    """After a replan the new path leads to the waypoint not yet reached, and the rest of the
+    tour follows (it used to go straight to the goal)."""
+    world, library = doorway
+    there = (10.0, 4.0)
+    tour, policies = _tour(world, library, (2.0, 2.0), (2.5, 4.5), [Waypoint(there, stop=True)])
+    scenario = Scenario(tour, policies, RobotParams.default())
+    push = Disturbances(pushes=(Push(10.0, 0.0, 80.0, 0.5),))
+    sim = simulate(scenario, disturbances=push)
+    assert sim.outcome.label == "reached"
+    kinds = [e.kind for e in sim.execution.events[0] if e.kind != "switch"]
+    assert "replan" in kinds and kinds.index("replan") < kinds.index("waypoint")
+    replanned = next(e.t for e in sim.execution.events[0] if e.kind == "replan")
+    ext = _external(sim)
+    after = ext[round(replanned * scenario.robot.control_rate) :]
+    near = np.linalg.norm(after[:, :2] - there, axis=1) <= 0.1
+    assert near.any(), "never came to the waypoint after the replan"
+    assert np.linalg.norm(after[near, 2:], axis=1).min() < 0.02
+    assert np.linalg.norm(ext[-1, :2] - tour.goal_position) <= tour.goal_tolerance
 
 
 def test_a_waypoint_to_flow_through_is_passed_at_speed(doorway) -> None:
