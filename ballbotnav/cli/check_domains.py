@@ -161,7 +161,7 @@ def check_domains_command(
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
     )
-    scenario = linked(scenario, options, quiet=quiet or as_json)
+    scenario, plan = linked(scenario, options, quiet=quiet or as_json)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.errors import BallbotnavError
     from ballbotnav.io.check_report import check_document, check_failures, check_table
@@ -169,7 +169,8 @@ def check_domains_command(
     from ballbotnav.planning.plan import check_plan
     from ballbotnav.planning.tour import plan_tour
 
-    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
+    if plan is None:
+        plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     rows = check_plan(plan)
     kept = [d for d in plan.domains if d.id in plan.graph]
     successors = {

@@ -13,6 +13,7 @@ from ballbotnav.cli.options import check_settings, verification_engine
 
 if TYPE_CHECKING:
     from ballbotnav.execution.scenario import Scenario
+    from ballbotnav.planning.plan import Plan
 
 __all__ = ["LINK_DEFAULTS", "linked"]
 
@@ -34,12 +35,20 @@ LINK_DEFAULTS: dict[str, Any] = {
 auto`` verifies, with the default cache (so a query asked again reuses its results)."""
 
 
-def linked(scenario: Scenario, options: dict[str, Any] | None = None, *, quiet: bool) -> Scenario:
-    """``scenario`` with its start and goal linked to its library, when it is one and they
-    need it (unchanged otherwise); ``options`` are the verification options the links are
+def linked(
+    scenario: Scenario, options: dict[str, Any] | None = None, *, quiet: bool
+) -> tuple[Scenario, Plan | None]:
+    """``scenario`` with its start and goal linked to its library, when it is one and its
+    query needs it (unchanged otherwise), and the scenario's plan when the library plans the
+    query as it is (None otherwise); ``options`` are the verification options the links are
     checked with (default :data:`LINK_DEFAULTS`). Says on stdout what it linked."""
     if not scenario.library:
-        return scenario
+        return scenario, None
+    from ballbotnav.planning.tour import plan_tour
+
+    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
+    if plan.success:  # no link to place (nor the placer to load)
+        return scenario, plan
     from ballbotnav.placement.links import link_tour
 
     options = options or LINK_DEFAULTS
@@ -60,5 +69,5 @@ def linked(scenario: Scenario, options: dict[str, Any] | None = None, *, quiet: 
             f"it ({', '.join(g + '.*' for g in groups)})"
         )
     if not links.policies:
-        return scenario
-    return dataclasses.replace(scenario, policies=scenario.policies + links.policies)
+        return scenario, None
+    return dataclasses.replace(scenario, policies=scenario.policies + links.policies), None

@@ -135,10 +135,11 @@ def plan_command(
         scenario = load_scenario(
             map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
         )
-    scenario = linked(scenario, quiet=quiet)
-    from ballbotnav.planning.tour import plan_tour  # after the files: errors stay fast
+    scenario, plan = linked(scenario, quiet=quiet)
+    if plan is None:
+        from ballbotnav.planning.tour import plan_tour  # after the files: errors stay fast
 
-    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
+        plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:
         with _timed("write"):
             document = plan.to_document(map_path, policies_path, graph=with_graph)

@@ -226,7 +226,7 @@ def simulate_command(
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
     )
-    scenario = linked(scenario, quiet=quiet)
+    scenario, _ = linked(scenario, quiet=quiet)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
     from ballbotnav.execution.modes import Outcome

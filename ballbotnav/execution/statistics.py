@@ -18,7 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import beta
+
+# The Beta quantile as scipy.special has it: scipy.stats.beta.ppf computes the same (bit for
+# bit), but importing scipy.stats costs a command about a second.
+from scipy.special import betaincinv
 
 __all__ = [
     "VERDICTS",
@@ -53,8 +56,8 @@ def clopper_pearson(
     n = np.asarray(trials, dtype=float)
     a = 1.0 - confidence
     with np.errstate(invalid="ignore", divide="ignore"):
-        lower = np.where(k > 0, beta.ppf(a, np.maximum(k, 1), n - k + 1), 0.0)
-        upper = np.where(k < n, beta.ppf(1.0 - a, k + 1, np.maximum(n - k, 1)), 1.0)
+        lower = np.where(k > 0, betaincinv(np.maximum(k, 1), n - k + 1, a), 0.0)
+        upper = np.where(k < n, betaincinv(k + 1, np.maximum(n - k, 1), 1.0 - a), 1.0)
     return np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
 
 
