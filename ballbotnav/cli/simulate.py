@@ -102,9 +102,9 @@ def _given(ctx: click.Context, name: str) -> bool:
 @click.option(
     "--duration",
     type=FiniteRange(min=0.0, min_open=True),
-    default=300.0,
-    show_default=True,
-    help="Longest simulated time [s].",
+    default=None,
+    help="Longest simulated time [s].  [default: long enough for the route: the plan's "
+    "cost over 0.1 m/s, at least 300, at most what the 1 GiB recording budget allows]",
 )
 @click.option(
     "--csv-rate",
@@ -187,7 +187,7 @@ def simulate_command(
     goal: tuple[float, ...] | None,
     unknown: str | None,
     via: tuple[tuple[float, float, bool], ...],
-    duration: float,
+    duration: float | None,
     csv_rate: float | str | None,
     every: int | None,
     seed: int,
@@ -226,17 +226,31 @@ def simulate_command(
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
     )
-    scenario, _ = linked(scenario, quiet=quiet)
+    scenario, plan = linked(scenario, quiet=quiet)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
     from ballbotnav.execution.modes import Outcome
-    from ballbotnav.execution.simulation import CSV_RATE, csv_every, simulate
+    from ballbotnav.execution.simulation import (
+        CSV_RATE,
+        csv_every,
+        navigation_options,
+        simulate,
+    )
+    from ballbotnav.planning.tour import plan_tour
     from ballbotnav.viz.run_outputs import write_run
 
     if every is None:
         rate = None if csv_rate == "full" else CSV_RATE if csv_rate is None else csv_rate
         every = csv_every(rate, scenario.robot.control_rate)
-    _check_cost(duration, every, scenario.robot)
+    if duration is not None:  # a given one is checked before any work
+        _check_cost(duration, every, scenario.robot)
+    if plan is None:
+        plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
+    if duration is None:  # as long as the route needs, within the memory budget
+        from ballbotnav.execution.cost import RunCost
+
+        longest = RunCost(1.0, scenario.robot.control_rate).longest_simulation(every)
+        duration = min(navigation_options(plan).duration, longest)
     disturbances = _disturbances(ctx, scenario, no_scenario=no_scenario)
     if look_ahead is None:
         look_ahead = ExecutionOptions.look_ahead
@@ -248,6 +262,7 @@ def simulate_command(
             disturbances=disturbances,
             seed=seed,
             progress=lambda t, policy: bar.update_to(t, f"policy {policy}"),
+            plan=plan,
         )
         bar.finish(sim.outcome.label)
     with writing_to(output):

@@ -34,11 +34,13 @@ from ballbotnav.planning.tour import plan_tour
 
 __all__ = [
     "CSV_RATE",
+    "SLOWEST_RUN",
     "TRAJECTORY_COLUMNS",
     "Simulation",
     "csv_every",
     "execute_plan",
     "navigate",
+    "navigation_options",
     "push_horizon",
     "simulate",
     "summary_document",
@@ -182,6 +184,21 @@ def push_horizon(plan: Plan, duration: float) -> float:
     return min(0.8 * travel, duration / 2)
 
 
+SLOWEST_RUN = 0.1
+"""The mean speed [m/s] below which an end-to-end run times out: a whole navigation may last
+the plan's cost (about its length in metres) over this, and at least the executor's default
+duration. Placed runs average about 0.2 m/s (the 54.65 m warehouse route takes 270 s), so
+this is twice their time; a fixed 300 s cut every route past about 60 m short: all 25 runs
+of a 130 m campus route timed out and its placement was refuted."""
+
+
+def navigation_options(plan: Plan) -> ExecutionOptions:
+    """The executor options of the end-to-end runs of ``plan``: a duration long enough for
+    its route (see :data:`SLOWEST_RUN`)."""
+    cost = plan.cost or 0.0
+    return ExecutionOptions(duration=max(ExecutionOptions.duration, cost / SLOWEST_RUN))
+
+
 def simulate(
     scenario: Scenario,
     options: ExecutionOptions | None = None,
@@ -189,8 +206,11 @@ def simulate(
     disturbances: Disturbances | None = None,
     seed: int = 0,
     progress: Progress | None = None,
+    plan: Plan | None = None,
 ) -> Simulation:
-    """Plan the scenario's policy sequence and execute it from its start state, recording.
+    """Plan the scenario's policy sequence (unless given its ``plan``) and execute it from its
+    start state, recording, for ``options.duration`` at most (by default
+    :func:`navigation_options`' duration: long enough for the route).
 
     ``disturbances`` (by default the map's ``scenario`` section) push the robot on the way,
     give the controllers a noisy state and make the simulated robot's masses, inertias and
@@ -200,9 +220,10 @@ def simulate(
     now and then with the simulated time.
     """
     started = time.perf_counter()
-    options = options or ExecutionOptions()
     disturbances = scenario.disturbances if disturbances is None else disturbances
-    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
+    if plan is None:
+        plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
+    options = options or navigation_options(plan)
     pushes = disturbances.all_pushes(push_horizon(plan, options.duration), seed)
     sensor_noise, model_error = disturbances.sensor_noise, disturbances.model_error
     world, robot = scenario.map, scenario.robot

@@ -19,15 +19,15 @@ from ballbotnav.execution.convergence import (
     certify_sequence,
     verify_domains,
 )
-from ballbotnav.execution.executor import ExecutionOptions
 from ballbotnav.execution.montecarlo import Engine, InProcessEngine, ResultStore
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.sequence_check import DEFAULT_TARGET, SequenceCheck, check_sequence
+from ballbotnav.execution.simulation import navigation_options
 from ballbotnav.execution.statistics import SequentialRule
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.planning.plan import Plan
 
-__all__ = ["SLOWEST_RUN", "Verification", "navigation_options", "verify_plan", "verify_policies"]
+__all__ = ["Verification", "verify_plan", "verify_policies"]
 
 Progress = Callable[[float], None]
 """``progress(fraction)``: how much of the verification is done, 0 to 1."""
@@ -66,21 +66,6 @@ class Verification:
         """Every policy verified, and the whole navigation too when it was checked."""
         policies = all(c.verdict == "verified" for c in self.mc.values())
         return policies and (self.sequence is None or self.sequence.verdict == "verified")
-
-
-SLOWEST_RUN = 0.1
-"""The mean speed [m/s] below which an end-to-end run times out: a whole navigation may last
-the plan's cost (about its length in metres) over this, and at least the executor's default
-duration. Placed runs average about 0.2 m/s (the 54.65 m warehouse route takes 270 s), so
-this is twice their time; a fixed 300 s cut every route past about 60 m short: all 25 runs
-of a 130 m campus route timed out and its placement was refuted."""
-
-
-def navigation_options(plan: Plan) -> ExecutionOptions:
-    """The executor options of the end-to-end runs of ``plan``: a duration long enough for
-    its route (see :data:`SLOWEST_RUN`)."""
-    cost = plan.cost or 0.0
-    return ExecutionOptions(duration=max(ExecutionOptions.duration, cost / SLOWEST_RUN))
 
 
 def verify_policies(

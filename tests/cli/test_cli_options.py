@@ -207,7 +207,7 @@ def test_a_run_too_long_to_record_is_refused_up_front_with_its_cost(tmp_path: Pa
     assert not (tmp_path / "o").exists()
     robot = tmp_path / "fast.yaml"
     robot.write_text("control: {rate: 10000}\n")  # the schema's maximum
-    result = run("simulate", "-o", str(tmp_path / "o"), "--robot", str(robot))
+    result = run("simulate", "-o", str(tmp_path / "o"), "--robot", str(robot), "--duration", "300")
     assert result.exit_code == 2 and "300 s at 10000 Hz is 3e+06 control steps" in result.stderr
 
 

@@ -126,3 +126,29 @@ def test_policy_ids_with_separators_survive_into_summary_json(tmp_path: Path) ->
     paths = [e["path"] for e in document["events"] if e["kind"] == "replan"]
     assert paths == [list(e.path) for e in replans]
     assert set(document["executed"]) <= ids
+
+
+def test_simulate_lasts_long_enough_for_its_route_unless_told(tmp_path: Path, monkeypatch) -> None:
+    """Without --duration a run may last the plan's cost over SLOWEST_RUN (a fixed 300 s cut
+    long routes short); a given --duration still ends the run."""
+    from ballbotnav.execution import simulation
+
+    monkeypatch.setattr(simulation, "SLOWEST_RUN", 0.02)  # the paper's ~15 m then need 750 s
+    seen = []
+    real = simulation.simulate
+
+    def spy(scenario, options=None, **kwargs):
+        seen.append((options.duration, kwargs["plan"].cost))
+        return real(scenario, options, **kwargs)
+
+    monkeypatch.setattr(simulation, "simulate", spy)
+    result = CliRunner().invoke(cli, ["simulate", "-o", str(tmp_path / "a"), "--no-plots", "-q"])
+    assert result.exit_code == 0, result.output
+    (duration, cost), *_ = seen
+    assert cost > 10.0 and duration == pytest.approx(cost / 0.02) and duration > 300.0
+    cut = CliRunner().invoke(
+        cli, ["simulate", "--duration", "5", "-o", str(tmp_path / "b"), "--no-plots", "-q"]
+    )
+    assert cut.exit_code == 1 and seen[-1][0] == 5.0
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert summary["outcome"] == "timeout" and summary["duration"] == 5.0

@@ -255,17 +255,17 @@ def test_end_to_end_runs_last_long_enough_for_a_long_route(monkeypatch) -> None:
     15 m keep the 300 s)."""
     import dataclasses
 
-    from ballbotnav.execution import verification
+    from ballbotnav.execution import simulation, verification
     from ballbotnav.execution.convergence import CheckSettings
 
     scenario = load_scenario(
         data_path("maps", "paper.yaml"), data_path("maps", "paper-policies.yaml")
     )
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
-    assert plan.cost < 20 and verification.navigation_options(plan).duration == 300.0
+    assert plan.cost < 20 and simulation.navigation_options(plan).duration == 300.0
     long = dataclasses.replace(plan, cost=130.0)
-    assert verification.navigation_options(long).duration == pytest.approx(
-        130.0 / verification.SLOWEST_RUN
+    assert simulation.navigation_options(long).duration == pytest.approx(
+        130.0 / simulation.SLOWEST_RUN
     )
     seen = []
     monkeypatch.setattr(verification, "verify_domains", lambda *a, **k: [])
