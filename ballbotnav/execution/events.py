@@ -76,15 +76,21 @@ class Wait(Event):
 @dataclass(frozen=True)
 class WaypointReached(Event):
     """A tour's waypoint ``waypoint`` (0 the first) reached: the goal set of its policy
-    ``policy``."""
+    ``policy``, with the ball at ``position`` [m]."""
 
     kind: ClassVar[str] = "waypoint"
     waypoint: int = 0
     policy: str = ""
+    position: tuple[float, float] = (0.0, 0.0)
 
     @property
     def ids(self) -> tuple[str, ...]:
         return (self.policy,)
 
     def to_document(self) -> dict[str, Any]:
-        return {**super().to_document(), "waypoint": self.waypoint, "policy": self.policy}
+        return {
+            **super().to_document(),
+            "waypoint": self.waypoint,
+            "policy": self.policy,
+            "position": list(self.position),
+        }

@@ -692,7 +692,8 @@ class _Run:
         (or to the end)."""
         rob, tour = self.rob, self.tours[b]
         k = tour.passed
-        self.events[b].append(WaypointReached(float(rob.t[b]), k, self.ids[tour.waypoint]))
+        where = (float(rob.ext[b, 0]), float(rob.ext[b, 1]))
+        self.events[b].append(WaypointReached(float(rob.t[b]), k, self.ids[tour.waypoint], where))
         tour.passed += 1
         shown = tour.shown
         if len(shown) > self.paths.shape[1]:

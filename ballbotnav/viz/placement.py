@@ -179,7 +179,9 @@ def plot_failure(error: PlacementError, *, ax: Axes | None = None) -> Figure:
     """What a failed placement tried (``error.space`` must be set): the free space, the
     roadmap, every route tried with its binding passage and why it was rejected."""
     world = error.space.world
-    title = f"{world.name}: no placement ({error.reason}), {len(error.attempts)} route(s) tried"
+    # A library's failure tries no route: it found no corridor between its stations.
+    tried = f", {len(error.attempts)} route(s) tried" if error.attempts else ""
+    title = f"{world.name}: no placement ({error.reason}){tried}"
     return _drawing(error.space, error.roadmap, error.attempts, (), title, ax)
 
 

@@ -73,6 +73,10 @@ def test_a_tour_there_and_back_visits_its_waypoint_then_the_goal(doorway) -> Non
     assert np.linalg.norm(ext[-1, :2] - tour.goal_position) <= tour.goal_tolerance
     events = [e for e in sim.execution.events[0] if e.kind == "waypoint"]
     assert [e.waypoint for e in events] == [0]
+    # The event says where the robot was: at its waypoint, when the log has it there.
+    at = round(events[0].t * sim.robot.control_rate)
+    assert np.linalg.norm(np.subtract(events[0].position, there)) <= tour.goal_tolerance
+    assert np.allclose(events[0].position, ext[at, :2], atol=1e-3)
 
 
 def test_a_push_on_the_way_to_a_waypoint_replans_through_it(doorway) -> None:

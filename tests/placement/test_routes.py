@@ -130,3 +130,16 @@ def test_a_route_whose_placement_fails_is_reported_and_the_next_one_placed(monke
     assert placed.reason is None and placement.route is placed.route
     assert not any(north(p.goal) for p in placement.policies)
     assert placement.report.routes_tried == 2
+
+
+def test_a_library_that_finds_no_corridor_is_drawn_without_routes():
+    """``place --cover`` tries no route: its failure drawing says what failed, not '0
+    route(s) tried'."""
+    from ballbotnav.placement.library import place_library
+    from ballbotnav.viz.placement import plot_failure
+
+    with pytest.raises(PlacementError) as info:
+        place_library(two_rooms([(2.65, 3.35)]), verify=None)
+    assert not info.value.attempts
+    title = plot_failure(info.value).axes[0].get_title()
+    assert "no placement" in title and "route(s) tried" not in title
