@@ -29,9 +29,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import logging
-import time
 
 import numpy as np
+from library_queries import (
+    MAPS,
+    load_bundled,
+    random_pairs,
+    station_queries,
+    station_rests,
+    timed,
+)
 
 from ballbotnav.dynamics.model import upright_states
 from ballbotnav.errors import BallbotnavError
@@ -40,39 +47,15 @@ from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import execute_plan
 from ballbotnav.execution.statistics import clopper_pearson
-from ballbotnav.io.files import data_path
-from ballbotnav.io.scenario import load_world
 from ballbotnav.placement.library import place_library
 from ballbotnav.placement.links import link_query
-from ballbotnav.placement.placer import DEFAULT_SPEED, need_clearance, place
+from ballbotnav.placement.placer import place
 from ballbotnav.planning.coverage import free_space_coverage
-from ballbotnav.planning.freespace import free_space
 from ballbotnav.planning.library import PolicyLibrary
 from ballbotnav.planning.plan import plan_navigation
-from ballbotnav.planning.roadmap import build_roadmap
-from ballbotnav.planning.routes import ways
 
 FORCE = (120.0, 200.0)
 """Push magnitudes [N]: strong enough to throw the robot off its chain."""
-
-MAPS = ("paper", "doorway", "corridor", "uturn", "office")
-
-
-def _timed(fn, *args, **kwargs):
-    began = time.perf_counter()
-    result = fn(*args, **kwargs)
-    return result, time.perf_counter() - began
-
-
-def _random_points(world, count: int, rng: np.random.Generator, clear: float) -> np.ndarray:
-    """``count`` points whose disc clearance from every obstacle and wall is >= ``clear``."""
-    x0, y0, x1, y1 = world.bounds
-    found = np.empty((0, 2))
-    while len(found) < count:
-        points = rng.uniform([x0, y0], [x1, y1], size=(200, 2))
-        keep = world.field.distance(points) >= clear
-        found = np.concatenate([found, points[keep]])
-    return found[:count]
 
 
 def _run(scenario: Scenario, pushes=None, runs: int = 1) -> np.ndarray:
@@ -84,21 +67,13 @@ def _run(scenario: Scenario, pushes=None, runs: int = 1) -> np.ndarray:
 
 
 def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, int, dict]:
-    """``count`` random queries, start and goal at least 0.8 m clear, that a way through
-    passages the narrowest domain fits joins (``place``'s test; pairs in two parts of the
-    free space that no such passage joins are drawn again, and counted): linked, planned and
-    run once each. The reached, the run, the pairs drawn again and the failures by kind."""
-    rng = np.random.default_rng(seed)
-    radius = world.disc_radius(robot)
-    roadmap = build_roadmap(free_space(world, radius))
-    need = need_clearance(DEFAULT_SPEED)
-    reached, run, apart, failures = 0, 0, 0, {}
-    while run < count:
-        start, goal = (_random_points(world, 1, rng, 0.8 + radius)[0] for _ in range(2))
-        if not ways(roadmap, start, goal, count=1, need=need):
-            apart += 1
-            continue
-        run += 1
+    """``count`` random queries (:func:`~library_queries.random_pairs`: start and goal at
+    least 0.8 m clear, joined by a way through passages the narrowest domain fits), linked,
+    planned and run once each. The reached, the run, the pairs drawn again and the failures
+    by kind."""
+    pairs, apart = random_pairs(world, robot, count, seed)
+    reached, failures = 0, {}
+    for start, goal in pairs:
         query = dataclasses.replace(world, start_position=start, goal_position=goal)
         try:
             links = link_query(query, policies, robot, verify=None)
@@ -109,7 +84,7 @@ def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, int
         reached += outcome is Outcome.REACHED
         if outcome is not Outcome.REACHED:
             failures[outcome.label] = failures.get(outcome.label, 0) + 1
-    return reached, run, apart, failures
+    return reached, len(pairs), apart, failures
 
 
 def _pushed(world, robot, library, runs: int, seed: int) -> tuple[float, float]:
@@ -127,10 +102,9 @@ def _pushed(world, robot, library, runs: int, seed: int) -> tuple[float, float]:
 
 
 def bench(name: str, args: argparse.Namespace) -> None:
-    path = data_path("maps", f"{name}.yaml") if name in MAPS else name
-    world, _, robot = load_world(path, required=False)
+    world, robot = load_bundled(name)
     kwargs = {"verify": None} if args.no_verify else {}
-    library, placed = _timed(place_library, world, robot, **kwargs)
+    library, placed = timed(place_library, world, robot, **kwargs)
     r = library.report
     specs = library.policies
     cover = free_space_coverage(
@@ -152,22 +126,14 @@ def bench(name: str, args: argparse.Namespace) -> None:
         f"{r.stations} stations ({r.connected} reach each other), {verified}; placed in "
         f"{placed:.1f} s; {cover.describe()}"
     )
-    lib, built = _timed(PolicyLibrary, world, specs, robot)
-    rests = np.array(sorted({tuple(c[-1].domain.goal_position) for c in library.chains.values()}))
-    rng = np.random.default_rng(args.seed)
-    times, found = [], 0
-    for _ in range(args.queries):
-        a, b = rng.choice(len(rests), size=2, replace=len(rests) < 2)
-        state = np.r_[rests[a], 0.0, 0.0]
-        try:
-            _, took = _timed(lib.query, state, rests[b])
-            found += 1
-        except BallbotnavError:
-            took = np.nan
-        times.append(took)
+    lib, built = timed(PolicyLibrary, world, specs, robot)
+    rests = station_rests(library)
+    answers = station_queries(lib, rests, args.queries, args.seed)
+    times = [took if ok else np.nan for took, ok in answers]
+    found = sum(ok for _, ok in answers)
     a, b = rests[0], rests[-1]
     query = dataclasses.replace(world, start_position=a, goal_position=b)
-    _, astar = _timed(plan_navigation, query, specs, robot)
+    _, astar = timed(plan_navigation, query, specs, robot)
     print(
         f"  queries: library built in {built * 1e3:.0f} ms; {found} of {args.queries} random "
         f"station pairs planned, median {np.nanmedian(times) * 1e3:.2f} ms, worst "

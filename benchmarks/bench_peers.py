@@ -19,7 +19,21 @@ duration; run i gets the same push draw for every method). A run whose planner f
 solution within ``--time-limit`` fails both. Ours is the same-run baseline of the times
 (the ``x ours`` column).
 
-Run: ``python benchmarks/bench_peers.py [--runs 10] [--time-limit 30] [--maps ...]``.
+With ``--library``, library queries instead (issue 18): per map (the five of
+:data:`library_queries.MAPS`) a policy library placed once over the whole map
+(``place_library``, not verified) and, over ``--pairs`` seeded random start and goal pairs
+(:func:`library_queries.random_pairs`: at least 0.8 m clear, joined by a passage the narrowest
+domain fits), the time per query of: ours in process between random pairs of the library's
+stations (``--queries`` of them, :func:`library_queries.station_queries`); ours for the random
+pair, its start and stop links placed (``link_query``, not verified) and planned
+(``plan_navigation``); OMPL's control planners above to a first solution; OMPL's geometric
+planners (:data:`peer_ompl.GEOMETRIC`, the disc's centre in the plane) to a first solution;
+and PRM asked every pair of a map on one roadmap grown for ``--roadmap`` seconds
+(:class:`peer_ompl.Roadmap`). Nothing is executed. The ``x`` columns are the ratios of the
+medians to ours in the same run.
+
+Run: ``python benchmarks/bench_peers.py [--runs 10] [--time-limit 30] [--maps ...]``, or
+``python benchmarks/bench_peers.py --library [--pairs 20] [--time-limit 30] [--maps ...]``.
 """
 
 from __future__ import annotations
@@ -31,12 +45,24 @@ import statistics
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import shapely
-from peer_ompl import CELL, PLANNERS, DoubleIntegrator, PeerPath, solve
+from library_queries import MAPS as LIBRARY_MAPS
+from library_queries import load_bundled, random_pairs, station_queries, station_rests, timed
+from peer_ompl import (
+    CELL,
+    GEOMETRIC,
+    PLANNERS,
+    DoubleIntegrator,
+    PeerPath,
+    Roadmap,
+    least_gap,
+    solve,
+    solve_geometric,
+)
 from scipy.stats import beta
 
 from ballbotnav.control.bezier import (
@@ -51,6 +77,7 @@ from ballbotnav.control.shape_planner import ShapePlanner
 from ballbotnav.dynamics.model import Ballbot, external_state, upright_states
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
+from ballbotnav.execution.convergence import CheckSettings
 from ballbotnav.execution.disturbances import Push, push_forces, random_pushes
 from ballbotnav.execution.executor import ExecutionOptions
 from ballbotnav.execution.scenario import Scenario
@@ -60,7 +87,10 @@ from ballbotnav.geometry.world import Map
 from ballbotnav.io.files import data_path
 from ballbotnav.io.maps import load_map
 from ballbotnav.io.policies import load_policies
+from ballbotnav.placement.library import place_library
+from ballbotnav.placement.links import link_query
 from ballbotnav.placement.placer import place
+from ballbotnav.planning.library import PolicyLibrary
 from ballbotnav.planning.plan import Plan, plan_navigation
 
 MAPS = ("paper", "doorway", "corridor", "uturn")
@@ -344,9 +374,12 @@ def _judged(
 
 def ours_sources(world: Map, robot: RobotParams, args: argparse.Namespace) -> list[PolicySource]:
     """The policy sources compared on a map: its bundled hand placement, if any, and
-    ``place(...)`` (timed without verification, deployed with ``verify=args.verify`` and seed
+    ``place(...)`` (timed without verification, deployed verified with ``args.verify``
+    samples per policy, ``auto`` for ``check-domains --samples auto``'s rule, from seed
     ``args.seed``)."""
     sources = []
+    samples = None if args.verify == "auto" else int(args.verify)
+    checks = CheckSettings(samples=samples, seed=args.seed)
     hand = Path(data_path("maps", f"{world.name}-policies.yaml"))
     if hand.exists():
         fixed = load_policies(hand)
@@ -354,8 +387,8 @@ def ours_sources(world: Map, robot: RobotParams, args: argparse.Namespace) -> li
     sources.append(
         PolicySource(
             PLACED,
-            lambda seed: place(world, robot, verify=None, seed=seed).policies,
-            lambda: place(world, robot, verify=args.verify, seed=args.seed).policies,
+            lambda _: place(world, robot, verify=None).policies,
+            lambda: place(world, robot, verify=checks).policies,
         )
     )
     return sources
@@ -424,6 +457,159 @@ def table(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
+# --- library queries (--library) -----------------------------------------------------------
+
+LIBRARY, LINKED = "ballbotnav library query (stations)", "ballbotnav linked query"
+"""Ours between the library's stations in process, and for a random pair, linked and planned."""
+
+
+@dataclass(frozen=True)
+class QueryRow:
+    """One line of the library-query table: a method on a map over its queries, the time [s]
+    of each and whether it found a path (and, for OMPL's, each found path's least gap [m])."""
+
+    map: str
+    method: str
+    times: list[float]
+    solved: list[bool]
+    gaps: list[float]
+    note: str = ""
+
+
+def _linked(query: Map, policies: Policies, robot: RobotParams) -> tuple[bool, int]:
+    """Link the query to the library (not verified) and plan: a plan, and the link policies."""
+    try:
+        links = link_query(query, policies, robot, verify=None)
+    except BallbotnavError:
+        return False, 0
+    plan = plan_navigation(query, policies + links.policies, robot)
+    return plan.success, len(links.policies)
+
+
+def _path_row(world: Map, method: str, paths: list, gaps: list[float], note: str = "") -> QueryRow:
+    return QueryRow(
+        world.name, method, [p.time for p in paths], [p.solved for p in paths], gaps, note
+    )
+
+
+def library_rows(name: str, args: argparse.Namespace) -> list[QueryRow]:
+    """The rows of one map: the library placed once, then each method over the same queries
+    (printed as they come)."""
+    world, robot = load_bundled(name)
+    radius = world.disc_radius(robot)
+    rows: list[QueryRow] = []
+
+    def add(row: QueryRow) -> None:
+        rows.append(row)
+        print(query_table(rows).splitlines()[-1], flush=True)
+
+    library, placed = timed(place_library, world, robot, verify=None)
+    specs = library.policies
+    lib, built = timed(PolicyLibrary, world, specs, robot)
+    rests = station_rests(library)
+    # The process's first query pays for imports and compiled kernels: one, untimed, on a
+    # library of its own (``lib`` builds its trees afresh).
+    with contextlib.suppress(BallbotnavError):
+        PolicyLibrary(world, specs, robot).query(np.r_[rests[0], 0.0, 0.0], rests[-1])
+    answers = station_queries(lib, rests, args.queries, args.seed)
+    note = (
+        f"{len(specs)} policies on {library.report.stations} stations placed once in "
+        f"{placed:.1f} s (not verified); PolicyLibrary built in {built * 1e3:.0f} ms"
+    )
+    add(QueryRow(world.name, LIBRARY, [t for t, _ in answers], [ok for _, ok in answers], [], note))
+    pairs, apart = random_pairs(world, robot, args.pairs, args.seed)
+    queries = [replace(world, start_position=a, goal_position=b) for a, b in pairs]
+    times, solved, linked = [], [], []
+    for query in queries:
+        (ok, links), took = timed(_linked, query, specs, robot)
+        times.append(took)
+        solved.append(ok)
+        linked.append(links)
+    note = (
+        f"{args.pairs} random pairs ({apart} drawn again: no passage joins them); links of "
+        f"{min(linked)}-{max(linked)} policies, placed unverified"
+    )
+    add(QueryRow(world.name, LINKED, times, solved, [], note))
+    model = DoubleIntegrator.of_robot(robot, args.speed)
+    for planner in filter(None, args.planners.split(",")):
+        paths, gaps = [], []
+        for i, query in enumerate(queries):
+            path = solve(
+                query, radius, model, planner, args.seed + i + 1, args.time_limit, cell=args.cell
+            )
+            paths.append(path)
+            if path.solved:
+                t = np.append(np.arange(0.0, path.duration, 0.01), path.duration)
+                gaps.append(least_gap(query, path.at(t)[0], radius))
+        add(_path_row(world, f"OMPL control.{planner}", paths, gaps))
+    for planner in filter(None, args.geometric.split(",")):
+        paths = [
+            solve_geometric(query, radius, planner, args.seed + i + 1, args.time_limit)
+            for i, query in enumerate(queries)
+        ]
+        gaps = [least_gap(world, p.points, radius) for p in paths if p.solved]
+        add(_path_row(world, f"OMPL geometric.{planner}", paths, gaps))
+    if args.roadmap > 0:
+        roadmap = Roadmap(world, radius, args.seed + 1, args.roadmap)
+        paths = [roadmap.query(a, b, args.time_limit) for a, b in pairs]
+        gaps = [least_gap(world, p.points, radius) for p in paths if p.solved]
+        note = (
+            f"roadmap grown once in {roadmap.built:.1f} s ({roadmap.milestones} milestones), "
+            f"{roadmap.prm.milestoneCount()} after the queries"
+        )
+        add(_path_row(world, "OMPL geometric.PRM, multi-query", paths, gaps, note))
+    return rows
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1e3:.3g}"
+
+
+def query_table(rows: list[QueryRow]) -> str:
+    """The markdown table of the library-query rows."""
+    head = (
+        "| map | method | solved | time per query, median (range) [ms] | x library query "
+        "| x linked query | path's least gap, min (median) [m] |\n"
+        "|---|---|---|---|---|---|---|"
+    )
+    lines = [head]
+    base = {(r.map, r.method): statistics.median(r.times) for r in rows}
+    for row in rows:
+        med = statistics.median(row.times)
+        ratios = [
+            f"{med / base[row.map, of]:.3g}" if (row.map, of) in base else "-"
+            for of in (LIBRARY, LINKED)
+        ]
+        k, n = sum(row.solved), len(row.solved)
+        lo, hi = clopper_pearson(k, n)
+        gap = f"{min(row.gaps):.3f} ({statistics.median(row.gaps):.3f})" if row.gaps else "-"
+        lines.append(
+            f"| {row.map} | {row.method} | {k}/{n} [{lo:.0%}-{hi:.0%}] "
+            f"| {_ms(med)} ({_ms(min(row.times))}-{_ms(max(row.times))}) "
+            f"| {ratios[0]} | {ratios[1]} | {gap} |"
+        )
+    return "\n".join(lines)
+
+
+def run_library(args: argparse.Namespace) -> None:
+    """The library-query comparison (``--library``)."""
+    print(
+        f"library queries: {args.pairs} random pairs and {args.queries} station queries per "
+        f"map from seed {args.seed}, OMPL time limit {args.time_limit:g} s, PRM roadmap "
+        f"grown {args.roadmap:g} s"
+    )
+    rows: list[QueryRow] = []
+    began = time.perf_counter()
+    for name in args.maps.split(","):
+        rows.extend(library_rows(name, args))
+    print()
+    print(query_table(rows))
+    for row in rows:
+        if row.note:
+            print(f"{row.map}, {row.method}: {row.note}")
+    print(f"\nwall {time.perf_counter() - began:.0f} s")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=10)
@@ -432,16 +618,32 @@ def main() -> None:
     parser.add_argument("--speed", type=float, default=0.5, help="OMPL's speed bound [m/s]")
     parser.add_argument("--cell", type=float, default=CELL, help="KPIECE1/EST grid [m]")
     parser.add_argument("--knot", type=float, default=0.5, help="reference knot spacing [s]")
-    parser.add_argument("--verify", type=int, default=100, help="place(verify=N) executed")
+    parser.add_argument(
+        "--verify",
+        default="auto",
+        help="samples per policy verifying the executed placement (auto: check-domains' rule)",
+    )
     parser.add_argument("--planners", default=",".join(PLANNERS))
     parser.add_argument(
         "--margins",
         default="0,0.05",
         help="clearances [m] OMPL keeps beyond the robot's disc (0.05: the placement's spare)",
     )
-    parser.add_argument("--maps", default=",".join(MAPS), help="comma-separated names")
+    parser.add_argument("--maps", help="comma-separated names (default: the bundled maps)")
+    parser.add_argument("--library", action="store_true", help="compare library queries")
+    parser.add_argument("--pairs", type=int, default=20, help="random pairs per map (--library)")
+    parser.add_argument("--queries", type=int, default=200, help="station queries (--library)")
+    parser.add_argument("--geometric", default=",".join(GEOMETRIC), help="(--library)")
+    parser.add_argument(
+        "--roadmap", type=float, default=2.0, help="multi-query PRM's growing [s] (--library)"
+    )
     args = parser.parse_args()
     logging.disable(logging.WARNING)
+    if args.library:
+        args.maps = args.maps or ",".join(LIBRARY_MAPS)
+        run_library(args)
+        return
+    args.maps = args.maps or ",".join(MAPS)
     robot = RobotParams.default()
     model = DoubleIntegrator.of_robot(robot, args.speed)
     print(
