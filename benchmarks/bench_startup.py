@@ -1,10 +1,15 @@
-"""Start-up of the command line: ``ballbotnav --help``, ``--version`` and a usage error.
+"""Start-up of the command line: ``ballbotnav --help``, ``--version``, a usage error, and
+whole ``plan`` commands.
 
 Each command runs in a fresh interpreter (``python -m ballbotnav ...``) REPEAT times,
 interleaved with the same-run baseline ``python -c pass`` (the interpreter's own start-up on
 this machine, now); the best of each is kept, since the machine is shared and noise only
 adds time. Prints the best times, the time ballbotnav adds over the bare interpreter and
-the ratio. Target (issue 11): ``ballbotnav --help`` under 0.3 s.
+the ratio, and the same for ``python -c "import numpy, numba, scipy.spatial"`` (what any
+command that plans must load). Targets: ``ballbotnav --help`` under 0.3 s (issue 11); a
+whole ``plan`` command under 1 s (issue 18): the paper's, and a query on the office grid's
+library between two of its stations (the library placed first, unverified, in a temporary
+folder; not timed).
 
 Run: ``python benchmarks/bench_startup.py [REPEAT]``.
 """
@@ -13,32 +18,62 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = 0.3  # s, ballbotnav --help
-COMMANDS = {
-    "python -c pass (baseline)": ["-c", "pass"],
-    "ballbotnav --help": ["-m", "ballbotnav", "--help"],
-    "ballbotnav --version": ["-m", "ballbotnav", "--version"],
-    "ballbotnav simulate --help": ["-m", "ballbotnav", "simulate", "--help"],
-    "ballbotnav simulate --seed -1": ["-m", "ballbotnav", "simulate", "--seed", "-1"],
-}
+PLAN_TARGET = 1.0  # s, a whole plan command
+BETWEEN_STATIONS = ("--start", "10.577,0.888", "--goal", "13.861,11.092")
+"""Two rest points of the office library (stations S10 and S13) that it plans between."""
+
+
+def commands(folder: Path) -> dict[str, list[str]]:
+    """The commands timed; the plans write into ``folder``."""
+    office = ROOT / "maps" / "office.yaml"
+    return {
+        "python -c pass (baseline)": ["-c", "pass"],
+        "ballbotnav --help": ["-m", "ballbotnav", "--help"],
+        "ballbotnav --version": ["-m", "ballbotnav", "--version"],
+        "ballbotnav simulate --help": ["-m", "ballbotnav", "simulate", "--help"],
+        "ballbotnav simulate --seed -1": ["-m", "ballbotnav", "simulate", "--seed", "-1"],
+        "import numpy, numba, scipy.spatial": ["-c", "import numpy, numba, scipy.spatial"],
+        "ballbotnav plan paper": [
+            "-m", "ballbotnav", "plan", "maps/paper.yaml", "maps/paper-policies.yaml",
+            "--no-plots", "-q", "-o", str(folder / "paper"),
+        ],
+        "ballbotnav plan office library": [
+            "-m", "ballbotnav", "plan", str(office), str(folder / "office-library.yaml"),
+            *BETWEEN_STATIONS, "--no-plots", "-q", "-o", str(folder / "office"),
+        ],
+    }  # fmt: skip
 
 
 def _time(args: list[str]) -> float:
+    """Seconds the command takes; a plan must succeed (else its time would mean nothing)."""
     started = time.perf_counter()
-    subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, check=False)
-    return time.perf_counter() - started
+    done = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, check=False)
+    seconds = time.perf_counter() - started
+    if "plan" in args and done.returncode != 0:
+        raise SystemExit(f"{' '.join(args)} exited {done.returncode}: {done.stderr.decode()}")
+    return seconds
 
 
 def main(repeat: int = 10) -> None:
-    best = dict.fromkeys(COMMANDS, float("inf"))
-    for _ in range(repeat):
-        for name, args in COMMANDS.items():
-            best[name] = min(best[name], _time(args))
-    base_name = next(iter(COMMANDS))
+    with tempfile.TemporaryDirectory() as folder:
+        library = Path(folder) / "office-library.yaml"
+        subprocess.run(
+            [sys.executable, "-m", "ballbotnav", "place", "maps/office.yaml", "--cover",
+             "--samples", "0", "--no-plots", "-q", "-o", str(library)],
+            cwd=ROOT, check=True,
+        )  # fmt: skip
+        timed = commands(Path(folder))
+        best = dict.fromkeys(timed, float("inf"))
+        for _ in range(repeat):
+            for name, args in timed.items():
+                best[name] = min(best[name], _time(args))
+    base_name = next(iter(timed))
     baseline = best[base_name]
     print(f"best of {repeat} runs each, interleaved:")
     for name, seconds in best.items():
@@ -47,9 +82,12 @@ def main(repeat: int = 10) -> None:
             if name == base_name
             else f"  (+{seconds - baseline:.3f} s over python, {seconds / baseline:.1f}x)"
         )
-        print(f"  {name:<32} {seconds:.3f} s{extra}")
+        print(f"  {name:<36} {seconds:.3f} s{extra}")
     verdict = "meets" if best["ballbotnav --help"] < TARGET else "MISSES"
     print(f"ballbotnav --help {verdict} the {TARGET} s target")
+    for name in ("ballbotnav plan paper", "ballbotnav plan office library"):
+        verdict = "meets" if best[name] < PLAN_TARGET else "MISSES"
+        print(f"{name} {verdict} the {PLAN_TARGET} s target")
 
 
 if __name__ == "__main__":
