@@ -57,6 +57,7 @@ def linked(
             scenario.map,
             scenario.policies,
             scenario.robot,
+            plan,
             verify=check_settings(options),
             target=options["sequence_target"],
             engine=engine,

@@ -90,6 +90,7 @@ def link_query(
     prefix: str = "",
     goal_set: float | None = None,
     served_within: float | None = None,
+    plan: Plan | None = None,
 ) -> QueryLinks:
     """The links between the query of ``world`` (its start and goal) and the library
     ``policies``: none where the library already holds the start or serves the goal. The
@@ -97,7 +98,8 @@ def link_query(
     goal link's stop's goal set (at a tour's waypoint, where the next leg leaves from rest);
     With ``served_within`` [m], a kept policy of either kind whose goal lies that close to the
     goal serves it (a waypoint to flow through); without, a stop policy within the goal
-    tolerance.
+    tolerance. ``plan`` is :func:`~ballbotnav.planning.plan.plan_navigation`'s plan of
+    ``world`` over ``policies`` when the caller has made it (else it is made here).
 
     Raises
     ------
@@ -106,7 +108,8 @@ def link_query(
         station's reason).
     """
     robot = robot or RobotParams.default()
-    plan = plan_navigation(world, policies, robot)
+    if plan is None:
+        plan = plan_navigation(world, policies, robot)
     need_start, need_goal = not plan.start_domains, not plan.goal_domains
     if served_within is not None:
         gap = np.linalg.norm(plan.kept_arrays.goal_position - world.goal_position, axis=1)
@@ -201,16 +204,21 @@ def _link(
 
 
 def link_tour(
-    world: Map, policies: tuple[PolicySpec, ...], robot: RobotParams | None = None, **options
+    world: Map,
+    policies: tuple[PolicySpec, ...],
+    robot: RobotParams | None = None,
+    plan: Plan | None = None,
+    **options,
 ) -> QueryLinks:
     """The links of a tour (``world.waypoints``, then the goal) to the library ``policies``:
     each leg linked as a query (:func:`link_query`, ``options`` passed on) from the end of
     the leg before (at rest) to its waypoint, its links' ids starting ``leg<k>.``. A waypoint
     to flow through that no kept policy passes within
     :data:`~ballbotnav.geometry.world.PASS_TOLERANCE` of is linked with a stop: the robot
-    comes to rest there. Without waypoints, :func:`link_query`'s links."""
+    comes to rest there. Without waypoints, :func:`link_query`'s links (given ``plan``, the
+    plan of ``world`` over ``policies``, if made already)."""
     if not world.waypoints:
-        return link_query(world, policies, robot, **options)
+        return link_query(world, policies, robot, plan=plan, **options)
     legs = [*world.waypoints, Waypoint(tuple(world.goal_position), stop=True)]
     start, velocity = world.start_position, world.start_velocity
     found: list[QueryLinks] = []
