@@ -23,7 +23,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from ballbotnav.geometry.domains import (
     Domain,
@@ -159,6 +158,8 @@ def _candidate_pairs(arrays: DomainArrays) -> tuple[NDArray[np.intp], NDArray[np
     within the largest such radius (in C), which are then cut to each j's own radius.
     Sorted by (i, j).
     """
+    from scipy.spatial import cKDTree  # a diagnosis's: not on the way of every plan
+
     positions = arrays.goal_position
     radius = arrays.reach() + np.sqrt(2.0) * float(arrays.goal_set[:, 0].max())
     pairs = cKDTree(positions).query_pairs(float(radius.max()), output_type="ndarray")
