@@ -54,9 +54,9 @@ class ShapePlanner:
         """``Gamma(q_s, qd_s, qdd_s)`` of Eq. 9: the external (theta) acceleration (..., 2)."""
         qs, qds, qdds = np.broadcast_arrays(*(np.asarray(a, float) for a in (qs, qds, qdds)))
         flat = [np.ascontiguousarray(a.reshape(-1, 2)) for a in (qs, qds, qdds)]
-        m_sx, rhs = np.empty((len(flat[0]), 2, 2)), np.empty((len(flat[0]), 2, 1))
-        _shape_rows(self.bot.p, *flat, m_sx, rhs)
-        return -np.linalg.solve(m_sx, rhs)[..., 0].reshape(qs.shape)
+        out = np.empty((len(flat[0]), 2))
+        _gamma_rows(self.bot.p, *flat, out)
+        return out.reshape(qs.shape)
 
     def rolling_acceleration(self, qs: np.ndarray, qds: np.ndarray, qdds: np.ndarray) -> np.ndarray:
         """``psi_dd = Gamma(q_s, qd_s, qdd_s) + qdd_s``, the rolling acceleration (..., 2)."""
@@ -151,16 +151,20 @@ class ShapePlanner:
 
 
 @njit(cache=True)
-def _shape_rows(p, qs, qds, qdds, m_sx, rhs):  # pragma: no cover - compiled
-    """The shape rows of Eq. 5 at each row of ``qs, qds, qdds`` (N, 2): ``M_sx`` (N, 2, 2)
-    and ``M_ss qdd_s + h_s`` (N, 2, 1), so that Eq. 9 is ``-M_sx^-1 rhs``."""
+def _gamma_rows(p, qs, qds, qdds, out):  # pragma: no cover - compiled
+    """Eq. 9 at each row of ``qs, qds, qdds`` (N, 2): ``-M_sx^-1 (M_ss qdd_s + h_s)`` from the
+    shape rows of Eq. 5, the 2 x 2 system solved in closed form (a batched LAPACK solve of
+    so small a system cost four times the rows themselves)."""
     for n in range(qs.shape[0]):
         px, py = qs[n, 0], qs[n, 1]
         _, _, m02, m03, _, m12, m13, m22, m23, m33 = gen.mass_upper(p, px, py)
         _, _, h2, h3 = gen.bias(p, px, py, qds[n, 0], qds[n, 1])
-        m_sx[n, 0, 0], m_sx[n, 0, 1], m_sx[n, 1, 0], m_sx[n, 1, 1] = m02, m12, m03, m13
-        rhs[n, 0, 0] = m22 * qdds[n, 0] + m23 * qdds[n, 1] + h2
-        rhs[n, 1, 0] = m23 * qdds[n, 0] + m33 * qdds[n, 1] + h3
+        r0 = m22 * qdds[n, 0] + m23 * qdds[n, 1] + h2
+        r1 = m23 * qdds[n, 0] + m33 * qdds[n, 1] + h3
+        # M_sx = [[m02, m12], [m03, m13]]: the shape rows' coupling to the external angles.
+        det = m02 * m13 - m12 * m03
+        out[n, 0] = -(m13 * r0 - m12 * r1) / det
+        out[n, 1] = -(m02 * r1 - m03 * r0) / det
 
 
 class _Fit:

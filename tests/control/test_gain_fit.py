@@ -65,8 +65,9 @@ def test_each_gain_of_a_mixed_batch_is_the_minimizer_scipy_finds(
 
 
 def test_gamma_is_eq_9_from_the_models_mass_matrix_and_bias(shape_planner: ShapePlanner) -> None:
-    """The compiled shape rows give, bit for bit, ``-M_sx^-1 (M_ss qdd_s + h_s)`` built from
-    the full model's M(q) and h(q, qd) at ``q = (0, q_s)``."""
+    """The compiled shape rows give ``-M_sx^-1 (M_ss qdd_s + h_s)`` built from the full
+    model's M(q) and h(q, qd) at ``q = (0, q_s)``, to rounding (they solve the 2 x 2 system in
+    closed form, the reference by LAPACK)."""
     rng = np.random.default_rng(7)
     qs, qds, qdds = (rng.normal(size=(3, 50, 2)) * scale for scale in (0.2, 0.5, 1.0))
     zeros = np.zeros_like(qs)
@@ -75,5 +76,5 @@ def test_gamma_is_eq_9_from_the_models_mass_matrix_and_bias(shape_planner: Shape
     h = shape_planner.bot.bias(q, np.concatenate([zeros, qds], axis=-1))
     rhs = np.einsum("...ij,...j->...i", m[..., 2:, 2:], qdds) + h[..., 2:]
     expected = -np.linalg.solve(m[..., 2:, :2], rhs[..., None])[..., 0]
-    np.testing.assert_array_equal(shape_planner.gamma(qs, qds, qdds), expected)
+    np.testing.assert_allclose(shape_planner.gamma(qs, qds, qdds), expected, rtol=1e-12, atol=0)
     assert shape_planner.gamma(qs[0, 0], qds[0, 0], qdds[0, 0]).shape == (2,)
