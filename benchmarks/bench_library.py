@@ -1,6 +1,5 @@
 """The policy library (issue 18), per map: its size and coverage, the time to place and
-verify it, query times, random queries reaching their goals, and pushes that defeat a single
-chain but not the library.
+verify it, query times and random queries reaching their goals.
 
 For each map:
 
@@ -15,13 +14,12 @@ For each map:
   through passages the narrowest domain fits (pairs in parts of the free space no such
   passage joins are drawn again, and counted): each query linked (links placed without
   verification, to keep the benchmark short), planned and executed once; the share reaching
-  the goal with its exact Clopper-Pearson bounds (each one-sided at 95 %);
-- with ``--pushes N`` (default 40): N runs from the map's start, each pushed once (120-200 N
-  for 0.5 s, seeded: :data:`FORCE`), along the single chain ``place`` lays and along the
-  library linked to the same start and goal; the share reaching the goal for each.
+  the goal with its exact Clopper-Pearson bounds (each one-sided at 95 %).
 
-Run: ``python benchmarks/bench_library.py [MAP ...] [--pairs N] [--pushes N] [--no-verify]``
-(default: the bundled paper, doorway, corridor, uturn and office maps).
+Pushes along the route, the library against a single chain, are ``bench_library_pushes.py``.
+
+Run: ``python benchmarks/bench_library.py [MAP ...] [--pairs N] [--no-verify]`` (default: the
+bundled paper, doorway, corridor, uturn and office maps).
 """
 
 from __future__ import annotations
@@ -35,7 +33,6 @@ import numpy as np
 
 from ballbotnav.dynamics.model import upright_states
 from ballbotnav.errors import BallbotnavError
-from ballbotnav.execution.disturbances import random_pushes
 from ballbotnav.execution.modes import Outcome
 from ballbotnav.execution.scenario import Scenario
 from ballbotnav.execution.simulation import execute_plan
@@ -44,7 +41,7 @@ from ballbotnav.io.files import data_path
 from ballbotnav.io.scenario import load_world
 from ballbotnav.placement.library import place_library
 from ballbotnav.placement.links import link_query
-from ballbotnav.placement.placer import DEFAULT_SPEED, need_clearance, place
+from ballbotnav.placement.placer import DEFAULT_SPEED, need_clearance
 from ballbotnav.planning.coverage import free_space_coverage
 from ballbotnav.planning.freespace import free_space
 from ballbotnav.planning.library import PolicyLibrary
@@ -52,10 +49,12 @@ from ballbotnav.planning.plan import plan_navigation
 from ballbotnav.planning.roadmap import build_roadmap
 from ballbotnav.planning.routes import ways
 
-FORCE = (120.0, 200.0)
-"""Push magnitudes [N]: strong enough to throw the robot off its chain."""
-
 MAPS = ("paper", "doorway", "corridor", "uturn", "office")
+
+
+def load(name: str):
+    """The map, its disturbances and robot of a bundled map's name or a map file's path."""
+    return load_world(data_path("maps", f"{name}.yaml") if name in MAPS else name, required=False)
 
 
 def _timed(fn, *args, **kwargs):
@@ -75,12 +74,12 @@ def _random_points(world, count: int, rng: np.random.Generator, clear: float) ->
     return found[:count]
 
 
-def _run(scenario: Scenario, pushes=None, runs: int = 1) -> np.ndarray:
+def _run(scenario: Scenario) -> Outcome:
     plan = plan_navigation(scenario.map, scenario.policies, scenario.robot)
     if not plan.success:
-        return np.array([Outcome.NO_PLAN] * runs, dtype=object)
-    start = np.repeat(upright_states(scenario.map.start_state, scenario.robot.ball_radius), runs, 0)
-    return execute_plan(scenario, plan, start, pushes=pushes).outcome
+        return Outcome.NO_PLAN
+    start = upright_states(scenario.map.start_state, scenario.robot.ball_radius)
+    return execute_plan(scenario, plan, start).outcome[0]
 
 
 def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, int, dict]:
@@ -105,30 +104,15 @@ def _pairs(world, robot, policies, count: int, seed: int) -> tuple[int, int, int
         except BallbotnavError as exc:
             failures[type(exc).__name__] = failures.get(type(exc).__name__, 0) + 1
             continue
-        outcome = _run(Scenario(query, policies + links.policies, robot))[0]
+        outcome = _run(Scenario(query, policies + links.policies, robot))
         reached += outcome is Outcome.REACHED
         if outcome is not Outcome.REACHED:
             failures[outcome.label] = failures.get(outcome.label, 0) + 1
     return reached, run, apart, failures
 
 
-def _pushed(world, robot, library, runs: int, seed: int) -> tuple[float, float]:
-    """The share of ``runs`` pushed runs from the map's start reaching its goal, along the
-    chain ``place`` lays and along the library."""
-    rng = np.random.default_rng(seed)
-    pushes = [random_pushes(1, FORCE, (2.0, 30.0), rng) for _ in range(runs)]
-    chain = place(world, robot, verify=None, target=None).policies
-    links = link_query(world, library, robot, verify=None)
-    shares = []
-    for policies in (chain, library + links.policies):
-        outcome = _run(Scenario(world, policies, robot), pushes, runs)
-        shares.append(float(np.mean(outcome == Outcome.REACHED)))
-    return shares[0], shares[1]
-
-
 def bench(name: str, args: argparse.Namespace) -> None:
-    path = data_path("maps", f"{name}.yaml") if name in MAPS else name
-    world, _, robot = load_world(path, required=False)
+    world, _, robot = load(name)
     kwargs = {"verify": None} if args.no_verify else {}
     library, placed = _timed(place_library, world, robot, **kwargs)
     r = library.report
@@ -183,19 +167,12 @@ def bench(name: str, args: argparse.Namespace) -> None:
             f"{failures or 'none'}; {apart} pairs drawn again (no passage the narrowest "
             "domain fits joins them)"
         )
-    if args.pushes and world.start_position is not None:
-        chain, covered = _pushed(world, robot, specs, args.pushes, args.seed)
-        print(
-            f"  {args.pushes} runs pushed once ({FORCE[0]:g}-{FORCE[1]:g} N, 0.5 s): single "
-            f"chain reached {chain:.0%}, library {covered:.0%}"
-        )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("maps", nargs="*", default=list(MAPS))
     parser.add_argument("--pairs", type=int, default=20)
-    parser.add_argument("--pushes", type=int, default=40)
     parser.add_argument("--queries", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-verify", action="store_true")
