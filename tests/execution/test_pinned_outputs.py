@@ -3,8 +3,10 @@ scenarios give the plans, summaries and trajectories they gave before.
 
 The pins in ``tests/data/pinned`` were written by ``ballbotnav simulate`` / ``plan`` before
 any module moved: every 200th control step of the trajectory (written at full rate) and its
-last row, the summary without ``wall_time`` and the paper plan. Numbers must agree to 1e-9;
-everything else exactly.
+last row, the summary without ``wall_time`` and the paper plan. Numbers must agree to 1e-7
+(they agreed to 1e-9 until Eq. 9's 2 x 2 solve moved into compiled code: a rounding change of
+1e-16 there moves the Eq. 11 fit within its own convergence tolerance, 1e-8 relative, and
+the runs follow to 1e-8); everything else exactly.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ RUNS = {
 
 
 def _close(a: Any, b: Any, where: str = "") -> None:
-    """Assert two JSON values equal, numbers to 1e-9 (absolute and relative)."""
+    """Assert two JSON values equal, numbers to 1e-7 (absolute and relative)."""
     if isinstance(a, dict):
         assert isinstance(b, dict) and sorted(a) == sorted(b), where
         for key in a:
@@ -42,7 +44,7 @@ def _close(a: Any, b: Any, where: str = "") -> None:
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _close(x, y, f"{where}[{i}]")
     elif isinstance(a, float | int) and not isinstance(a, bool):
-        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), f"{where}: {a} != {b}"
+        assert math.isclose(a, b, rel_tol=1e-7, abs_tol=1e-7), f"{where}: {a} != {b}"
     else:
         assert a == b, f"{where}: {a!r} != {b!r}"
 
@@ -76,7 +78,7 @@ def test_simulate_outputs_are_the_pinned_ones(name: str, tmp_path: Path) -> None
             if column == "policy":
                 assert a == b
             else:
-                assert math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-9), column
+                assert math.isclose(float(a), float(b), rel_tol=1e-7, abs_tol=1e-7), column
 
 
 def test_paper_plan_is_the_pinned_one(tmp_path: Path) -> None:
