@@ -30,6 +30,7 @@ import shapely
 from numpy.typing import NDArray
 
 from ballbotnav.errors import NoPlanError
+from ballbotnav.execution.executor import ExecutionOptions
 from ballbotnav.geometry.domains import Domain, DomainArrays
 from ballbotnav.planning.dstar_lite import DStarLite
 from ballbotnav.planning.plan import Plan
@@ -44,10 +45,12 @@ class GraphReplanner:
 
     ``domains`` are the kept domains of the plan (the nodes of its graph), in file order.
     The map's moving obstacles block them as :meth:`block` finds; no domain is blocked until
-    it is first called.
+    it is first called. ``settled`` [m/s] is the speed below which the executor counts a robot
+    as settled (``ExecutionOptions.reach_speed``): a rest point's domain holds a robot moving
+    that fast in any direction there, since it replans as soon as it has settled.
     """
 
-    def __init__(self, plan: Plan) -> None:
+    def __init__(self, plan: Plan, settled: float = ExecutionOptions.reach_speed) -> None:
         self.domains: tuple[Domain, ...] = tuple(d for d in plan.domains if d.id in plan.graph)
         self._index = {d.id: i for i, d in enumerate(self.domains)}
         # The kept domains' arrays, built once: the executor tests membership on them too.
@@ -63,7 +66,7 @@ class GraphReplanner:
         # exists but for the blocking).
         self._searches: dict[int | None, tuple[DStarLite, DStarLite]] = {}
         self._radius = plan.robot_radius
-        points = [_rest_point(d) for d in self.domains]
+        points = [_rest_point(d, settled) for d in self.domains]
         self._rest = np.array(
             [p for p in points if p is not None and self.replan(np.r_[p, 0.0, 0.0]) is not None]
         ).reshape(-1, 2)
@@ -167,15 +170,19 @@ class GraphReplanner:
         return None
 
 
-def _rest_point(domain: Domain) -> np.ndarray | None:
-    """A position on the domain's axis where its D contains the robot at rest, or None.
+def _rest_point(domain: Domain, settled: float) -> np.ndarray | None:
+    """A position on the domain's axis where its D contains the robot at rest or settling
+    (slower than ``settled`` [m/s], in any direction), or None.
 
-    At rest the velocity deviation is the goal velocity: along the axis ``-speed``, using
-    ``(speed / a_du)^2`` of the cross-section; the point is half-way into the cap depth that
-    leaves, or at the cone's base for a stop policy.
+    A settling robot's velocity deviates from the goal velocity by at most ``speed +
+    settled`` along the axis (rolling back) and ``settled`` across it, using
+    ``((speed + settled) / a_du)^2 + (settled / a_dv)^2`` of the cross-section; the point is
+    half-way into the cap depth that leaves, or at the cone's base for a stop policy. (With
+    the robot at rest alone, a robot that settled there still rolling back at 1-2 cm/s was
+    outside D, had no path and was lost.)
     """
-    a_u, _, a_du, _ = domain.semi_axes
-    used = (domain.speed / a_du) ** 2
+    a_u, _, a_du, a_dv = domain.semi_axes
+    used = ((domain.speed + settled) / a_du) ** 2 + (settled / a_dv) ** 2
     if used >= 1.0:
         return None
     depth = domain.cone_length + 0.5 * a_u * math.sqrt(1.0 - used)

@@ -169,7 +169,7 @@ def execute_plan(scenario: Scenario, plan: Plan, starts: np.ndarray, **options: 
         field=world.field,
         moving_obstacles=world.moving_obstacles,
         robot_radius=plan.robot_radius,
-        replanner=GraphReplanner(plan),
+        replanner=GraphReplanner(plan, (options.get("options") or ExecutionOptions()).reach_speed),
         fences=plan.fences,
         **options,
     )

@@ -154,3 +154,42 @@ def test_ten_random_pushes_all_recovered() -> None:
     start = np.repeat(upright_states(SCENARIO.map.start_state, R), 10, 0)
     run = execute_plan(SCENARIO, PLAN, start, pushes=pushes)
     assert list(run.outcome) == [Outcome.REACHED] * 10
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_robot_settling_at_a_rest_point_lies_in_its_domain(seed: int) -> None:
+    """The executor replans once a robot is slower than ``reach_speed``: a rest point's D
+    holds a robot still rolling that fast, in any direction (one held only at rest left such
+    robots lost: 5 of 1200 office pushes, where flow policies exit near their velocity
+    half-width). Random domains, flow and stop, of the placed sizes."""
+    from ballbotnav.execution.executor import ExecutionOptions
+    from ballbotnav.execution.replanning import _rest_point
+
+    rng = np.random.default_rng(seed)
+    settled = ExecutionOptions.reach_speed
+    directions = np.linspace(0.0, 2 * np.pi, 32, endpoint=False)
+    velocities = 0.999 * settled * np.stack([np.cos(directions), np.sin(directions)], 1)
+    found = 0
+    for _ in range(200):
+        a_du = rng.uniform(0.08, 0.6)
+        flow = rng.random() < 0.7
+        domain = Domain(
+            id="d",
+            kind="flow" if flow else "stop",
+            goal_position=rng.uniform(-5.0, 5.0, 2),
+            heading=rng.uniform(-np.pi, np.pi),
+            speed=rng.uniform(0.0, 1.0) * a_du if flow else 0.0,
+            semi_axes=np.array(
+                [rng.uniform(0.04, 0.5), rng.uniform(0.04, 0.35), a_du, 0.75 * a_du]
+            ),
+            cone_length=rng.uniform(0.2, 0.85),
+            outer_scale=2.0,
+            goal_set=(0.02, 0.02),
+        )
+        point = _rest_point(domain, settled)
+        if point is None:
+            continue
+        found += 1
+        states = np.concatenate([np.broadcast_to(point, velocities.shape), velocities], axis=1)
+        assert domain.contains(states).all(), domain
+    assert found > 100
