@@ -214,6 +214,20 @@ def _setup(world: Map, radius: float, model: DoubleIntegrator, cell: float) -> o
     return ss
 
 
+def first_solution(
+    planner: ob.Planner, pdef: ob.ProblemDefinition, time_limit: float
+) -> tuple[float, bool]:
+    """Run ``planner`` until its first exact solution of ``pdef`` or ``time_limit`` [s]: the
+    seconds it took and whether it found one."""
+    stop = ob.plannerOrTerminationCondition(
+        ob.timedPlannerTerminationCondition(time_limit),
+        ob.exactSolnPlannerTerminationCondition(pdef),
+    )
+    began = time.perf_counter()
+    planner.solve(stop)
+    return time.perf_counter() - began, bool(pdef.hasExactSolution())
+
+
 def solve(
     world: Map,
     radius: float,
@@ -240,14 +254,7 @@ def solve(
     ss.setPlanner(search)
     ss.setup()
     pdef = ss.getProblemDefinition()
-    stop = ob.plannerOrTerminationCondition(
-        ob.timedPlannerTerminationCondition(time_limit),
-        ob.exactSolnPlannerTerminationCondition(pdef),
-    )
-    began = time.perf_counter()
-    search.solve(stop)
-    elapsed = time.perf_counter() - began
-    solved = bool(pdef.hasExactSolution())
+    elapsed, solved = first_solution(search, pdef, time_limit)
     if not solved:
         empty = np.zeros((0, 2))
         return PeerPath(planner, seed, elapsed, False, np.zeros((0, 4)), empty, np.zeros(0))
@@ -307,15 +314,9 @@ def _search(
     planner: ob.Planner, pdef: ob.ProblemDefinition, time_limit: float, seed: int
 ) -> GeometricPath:
     """Run ``planner`` on ``pdef`` until its first exact solution or ``time_limit`` [s]."""
-    stop = ob.plannerOrTerminationCondition(
-        ob.timedPlannerTerminationCondition(time_limit),
-        ob.exactSolnPlannerTerminationCondition(pdef),
-    )
-    began = time.perf_counter()
-    planner.solve(stop)
-    elapsed = time.perf_counter() - began
+    elapsed, solved = first_solution(planner, pdef, time_limit)
     name = planner.getName()
-    if not pdef.hasExactSolution():
+    if not solved:
         return GeometricPath(name, seed, elapsed, False, np.zeros((0, 2)))
     states = pdef.getSolutionPath().getStates()
     return GeometricPath(name, seed, elapsed, True, np.array([[s[0], s[1]] for s in states]))
