@@ -91,6 +91,7 @@ def link_query(
     goal_set: float | None = None,
     served_within: float | None = None,
     plan: Plan | None = None,
+    roadmap: Roadmap | None = None,
 ) -> QueryLinks:
     """The links between the query of ``world`` (its start and goal) and the library
     ``policies``: none where the library already holds the start or serves the goal. The
@@ -99,7 +100,8 @@ def link_query(
     With ``served_within`` [m], a kept policy of either kind whose goal lies that close to the
     goal serves it (a waypoint to flow through); without, a stop policy within the goal
     tolerance. ``plan`` is :func:`~ballbotnav.planning.plan.plan_navigation`'s plan of
-    ``world`` over ``policies`` when the caller has made it (else it is made here).
+    ``world`` over ``policies``, and ``roadmap`` the roadmap of its free space, when the caller
+    has made them (else they are made here, when needed).
 
     Raises
     ------
@@ -120,7 +122,7 @@ def link_query(
     kept = [d for d in plan.domains if d.id in plan.graph]
     if not len(rests):
         raise PlacementError("no-chain", "the library has no kept stop policy to link to", None)
-    roadmap = build_roadmap(free_space(world, world.disc_radius(robot)))
+    roadmap = roadmap if roadmap is not None else _roadmap(world, robot)
     settings = {"speed": speed, "verify": verify, "target": target, "engine": engine}
     found: dict[str, tuple] = {}
     for end, needed in (("start", need_start), ("goal", need_goal)):
@@ -133,6 +135,12 @@ def link_query(
     return QueryLinks(
         start[0], goal[0], start[1], goal[1], tuple(p for p in (start[2], goal[2]) if p)
     )
+
+
+def _roadmap(world: Map, robot: RobotParams | None) -> Roadmap:
+    """The roadmap the links are placed along: of the free space of the robot's disc."""
+    robot = robot or RobotParams.default()
+    return build_roadmap(free_space(world, world.disc_radius(robot)))
 
 
 def _joins(specs: tuple[PolicySpec, ...], library: list[Domain], end: str) -> bool:
@@ -221,6 +229,7 @@ def link_tour(
         return link_query(world, policies, robot, plan=plan, **options)
     legs = [*world.waypoints, Waypoint(tuple(world.goal_position), stop=True)]
     start, velocity = world.start_position, world.start_velocity
+    roadmap = _roadmap(world, robot)  # one free space for every leg
     found: list[QueryLinks] = []
     for k, point in enumerate(legs, start=1):
         leg = replace(
@@ -239,6 +248,7 @@ def link_tour(
                 prefix=f"leg{k}.",
                 goal_set=None if last else STATION_SET,
                 served_within=point.tolerance,
+                roadmap=roadmap,
                 **options,
             )
         )
