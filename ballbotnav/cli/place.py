@@ -163,36 +163,54 @@ def place_command(
             "replace the policy file and its drawing, or -o another file"
         )
     # After the files: errors stay fast.
-    from ballbotnav.cli.progress import Progress
-    from ballbotnav.placement.placer import PlacementError, place
-
     if cover:
-        _place_library(world, robot, speed, options, output, drawing, no_plots, quiet)
+        from ballbotnav.placement.library import place_library
+        from ballbotnav.viz.placement import plot_library
+
+        library = _placed(place_library, world, robot, speed, options, output, drawing, no_plots)
+        _write(library, plot_library, describe_library, output, drawing, no_plots, quiet)
         return
-    with (
-        Progress(1.0, "placing", hidden=True) as _,
-        verification_engine(options) as (
-            engine,
-            cache,
-        ),
-    ):
+    from ballbotnav.placement.placer import place
+    from ballbotnav.viz.placement import plot_placement
+
+    placement = _placed(
+        place, world, robot, speed, options, output, drawing, no_plots,
+        target=options["sequence_target"],
+    )  # fmt: skip
+    _write(placement, plot_placement, describe_placement, output, drawing, no_plots, quiet)
+
+
+def _placed(
+    placer: Any,
+    world: Any,
+    robot: Any,
+    speed: float | None,
+    options: dict[str, Any],
+    output: Path,
+    drawing: Path,
+    no_plots: bool,
+    **extra: Any,
+) -> Any:
+    """``placer(world, robot, ...)`` (``place`` or ``place_library``), verified with the
+    options' settings, engine and cache. When nothing can be placed, the drawing of what it
+    looked on is written (unless ``no_plots``) before the error goes on."""
+    from ballbotnav.placement.placer import PlacementError
+
+    with verification_engine(options) as (engine, cache):
         try:
-            placement = place(
+            return placer(
                 world,
                 robot,
                 speed=speed,
                 verify=check_settings(options),
-                target=options["sequence_target"],
                 engine=engine,
                 cache=cache,
+                **extra,
             )
         except PlacementError as exc:
             if not no_plots and exc.space is not None:
                 _write_failure(exc, output, drawing)
             raise
-    from ballbotnav.viz.placement import plot_placement
-
-    _write(placement, plot_placement, describe_placement, output, drawing, no_plots, quiet)
 
 
 def _write(
@@ -216,40 +234,6 @@ def _write(
         for line in describe(placed):
             click.echo(line)
         click.echo(f"wrote {output}" + ("" if no_plots else f", {drawing}"))
-
-
-def _place_library(
-    world: Any,
-    robot: Any,
-    speed: float | None,
-    options: dict[str, Any],
-    output: Path,
-    drawing: Path,
-    no_plots: bool,
-    quiet: bool,
-) -> None:
-    """``place --cover``: place and verify the library, write it and its drawing (when none
-    can be placed, the drawing of the free space and roadmap it was looked for on)."""
-    from ballbotnav.placement.library import place_library
-    from ballbotnav.placement.placer import PlacementError
-
-    with verification_engine(options) as (engine, cache):
-        try:
-            library = place_library(
-                world,
-                robot,
-                speed=speed,
-                verify=check_settings(options),
-                engine=engine,
-                cache=cache,
-            )
-        except PlacementError as exc:
-            if not no_plots and exc.space is not None:
-                _write_failure(exc, output, drawing)
-            raise
-    from ballbotnav.viz.placement import plot_library
-
-    _write(library, plot_library, describe_library, output, drawing, no_plots, quiet)
 
 
 def describe_library(library: Library) -> list[str]:
