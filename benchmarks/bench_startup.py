@@ -5,11 +5,13 @@ Each command runs in a fresh interpreter (``python -m ballbotnav ...``) REPEAT t
 interleaved with the same-run baseline ``python -c pass`` (the interpreter's own start-up on
 this machine, now); the best of each is kept, since the machine is shared and noise only
 adds time. Prints the best times, the time ballbotnav adds over the bare interpreter and
-the ratio, and the same for ``python -c "import numpy, numba, scipy.spatial"`` (what any
-command that plans must load). Targets: ``ballbotnav --help`` under 0.3 s (issue 11); a
-whole ``plan`` command under 1 s (issue 18): the paper's, and a query on the office grid's
-library between two of its stations (the library placed first, unverified, in a temporary
-folder; not timed).
+the ratio, and the same for ``python -c "import numpy, numba, scipy.spatial"`` (what
+screening and linking a policy file loads). Targets: ``ballbotnav --help`` under 0.3 s
+(issue 11); a whole ``plan`` command under 1 s (issue 18): the paper's, and a query on the
+office grid's library between two of its stations (the library placed first, unverified,
+in a temporary folder; not timed). Each plan is timed with its cache (the screened prepares
+graph read from it: the best run is a cached one, the first fills it) and with
+``--no-cache`` (screened and linked every time, numba loaded).
 
 Run: ``python benchmarks/bench_startup.py [REPEAT]``.
 """
@@ -30,8 +32,34 @@ BETWEEN_STATIONS = ("--start", "10.577,0.888", "--goal", "13.861,11.092")
 
 
 def commands(folder: Path) -> dict[str, list[str]]:
-    """The commands timed; the plans write into ``folder``."""
+    """The commands timed; the plans write into ``folder`` and keep their screened prepares
+    graph in ``folder/cache`` (the first run of each fills it: the best of several runs is
+    the cached one), or, with ``--no-cache``, screen and link every time."""
     office = ROOT / "maps" / "office.yaml"
+    paper = [
+        "-m",
+        "ballbotnav",
+        "plan",
+        "maps/paper.yaml",
+        "maps/paper-policies.yaml",
+        "--no-plots",
+        "-q",
+        "-o",
+        str(folder / "paper"),
+    ]
+    library = [
+        "-m",
+        "ballbotnav",
+        "plan",
+        str(office),
+        str(folder / "office-library.yaml"),
+        *BETWEEN_STATIONS,
+        "--no-plots",
+        "-q",
+        "-o",
+        str(folder / "office"),
+    ]
+    cache = ["--cache", str(folder / "cache")]
     return {
         "python -c pass (baseline)": ["-c", "pass"],
         "ballbotnav --help": ["-m", "ballbotnav", "--help"],
@@ -39,14 +67,10 @@ def commands(folder: Path) -> dict[str, list[str]]:
         "ballbotnav simulate --help": ["-m", "ballbotnav", "simulate", "--help"],
         "ballbotnav simulate --seed -1": ["-m", "ballbotnav", "simulate", "--seed", "-1"],
         "import numpy, numba, scipy.spatial": ["-c", "import numpy, numba, scipy.spatial"],
-        "ballbotnav plan paper": [
-            "-m", "ballbotnav", "plan", "maps/paper.yaml", "maps/paper-policies.yaml",
-            "--no-plots", "-q", "-o", str(folder / "paper"),
-        ],
-        "ballbotnav plan office library": [
-            "-m", "ballbotnav", "plan", str(office), str(folder / "office-library.yaml"),
-            *BETWEEN_STATIONS, "--no-plots", "-q", "-o", str(folder / "office"),
-        ],
+        "ballbotnav plan paper": [*paper, *cache],
+        "ballbotnav plan paper --no-cache": [*paper, "--no-cache"],
+        "ballbotnav plan office library": [*library, *cache],
+        "ballbotnav plan office library --no-cache": [*library, "--no-cache"],
     }  # fmt: skip
 
 
@@ -82,10 +106,10 @@ def main(repeat: int = 10) -> None:
             if name == base_name
             else f"  (+{seconds - baseline:.3f} s over python, {seconds / baseline:.1f}x)"
         )
-        print(f"  {name:<36} {seconds:.3f} s{extra}")
+        print(f"  {name:<42} {seconds:.3f} s{extra}")
     verdict = "meets" if best["ballbotnav --help"] < TARGET else "MISSES"
     print(f"ballbotnav --help {verdict} the {TARGET} s target")
-    for name in ("ballbotnav plan paper", "ballbotnav plan office library"):
+    for name in (n for n in best if n.startswith("ballbotnav plan")):
         verdict = "meets" if best[name] < PLAN_TARGET else "MISSES"
         print(f"{name} {verdict} the {PLAN_TARGET} s target")
 

@@ -167,10 +167,7 @@ def check_domains_command(
     from ballbotnav.io.check_report import check_document, check_failures, check_table
     from ballbotnav.planning.diagnosis import why_not
     from ballbotnav.planning.plan import check_plan
-    from ballbotnav.planning.tour import plan_tour
 
-    if plan is None:
-        plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     rows = check_plan(plan)
     kept = [d for d in plan.domains if d.id in plan.graph]
     successors = {

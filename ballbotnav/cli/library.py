@@ -5,17 +5,24 @@ place --cover``): the start and the goal linked to it before a command plans
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
 
-from ballbotnav.cli.options import check_settings, verification_engine
+from ballbotnav.cli.options import (
+    CACHE_PAIR,
+    check_settings,
+    exclusive,
+    result_store,
+    verification_engine,
+)
 
 if TYPE_CHECKING:
     from ballbotnav.execution.scenario import Scenario
     from ballbotnav.planning.plan import Plan
 
-__all__ = ["LINK_DEFAULTS", "linked"]
+__all__ = ["LINK_DEFAULTS", "link_options", "linked"]
 
 LINK_DEFAULTS: dict[str, Any] = {
     "samples": "auto",
@@ -35,23 +42,33 @@ LINK_DEFAULTS: dict[str, Any] = {
 auto`` verifies, with the default cache (so a query asked again reuses its results)."""
 
 
+def link_options(cache_dir: Path | None, no_cache: bool) -> dict[str, Any]:
+    """The verification options of a command that has none but ``--cache``/``--no-cache``
+    (``plan``, ``simulate``): :data:`LINK_DEFAULTS` with those two."""
+    options = {**LINK_DEFAULTS, "cache_dir": cache_dir, "no_cache": no_cache}
+    exclusive(options, [CACHE_PAIR])
+    return options
+
+
 def linked(
     scenario: Scenario, options: dict[str, Any] | None = None, *, quiet: bool
-) -> tuple[Scenario, Plan | None]:
+) -> tuple[Scenario, Plan]:
     """``scenario`` with its start and goal linked to its library, when it is one and its
-    query needs it (unchanged otherwise), and the scenario's plan when the library plans the
-    query as it is (None otherwise); ``options`` are the verification options the links are
-    checked with (default :data:`LINK_DEFAULTS`). Says on stdout what it linked."""
-    if not scenario.library:
-        return scenario, None
+    query needs it (unchanged otherwise), and its plan (a tour's, through its waypoints).
+
+    ``options`` are the verification options (default :data:`LINK_DEFAULTS`): the links
+    are checked with them, and their cache (:func:`~ballbotnav.cli.options.result_store`)
+    keeps the screened prepares graph, so that a query on a library already planned once
+    reads it. Says on stdout what it linked."""
     from ballbotnav.planning.tour import plan_tour
 
-    plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
-    if plan.success:  # no link to place (nor the placer to load)
+    options = options or LINK_DEFAULTS
+    store = result_store(options)
+    plan = plan_tour(scenario.map, scenario.policies, scenario.robot, store=store)
+    if not scenario.library or plan.success:  # no link to place (nor the placer to load)
         return scenario, plan
     from ballbotnav.placement.links import link_tour
 
-    options = options or LINK_DEFAULTS
     with verification_engine(options) as (engine, cache):
         links = link_tour(
             scenario.map,
@@ -70,5 +87,6 @@ def linked(
             f"it ({', '.join(g + '.*' for g in groups)})"
         )
     if not links.policies:
-        return scenario, None
-    return dataclasses.replace(scenario, policies=scenario.policies + links.policies), None
+        return scenario, plan
+    scenario = dataclasses.replace(scenario, policies=scenario.policies + links.policies)
+    return scenario, plan_tour(scenario.map, scenario.policies, scenario.robot, store=store)

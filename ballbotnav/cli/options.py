@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from ballbotnav.io.outputs import OutputSet
 
 __all__ = [
+    "CACHE_PAIR",
     "DEFAULT_LEAN_TEXT",
     "DEFAULT_OUTPUT",
     "MAX_SAMPLES",
@@ -29,13 +30,16 @@ __all__ = [
     "Lean",
     "Numbers",
     "Samples",
+    "cache_options",
     "check_settings",
     "configure_logging",
+    "exclusive",
     "output_option",
     "path_argument",
     "pop_verification",
     "query_options",
     "quiet_option",
+    "result_store",
     "robot_option",
     "scenario_arguments",
     "seed_option",
@@ -393,6 +397,50 @@ class Lean(click.ParamType):
         return (lean, rate)
 
 
+def _cache_options() -> list[Callable[[F], F]]:
+    """``--cache DIR`` and ``--no-cache``."""
+    return [
+        click.option(
+            "--cache",
+            "cache_dir",
+            type=click.Path(file_okay=False, path_type=Path),
+            default=None,
+            help="Directory of cached results [default: the user's cache dir, "
+            "$XDG_CACHE_HOME/ballbotnav].",
+        ),
+        click.option("--no-cache", is_flag=True, help="Neither read nor write cached results."),
+    ]
+
+
+def cache_options(command: F) -> F:
+    """``--cache DIR`` and ``--no-cache`` for a command without the verification options
+    (``plan``, ``simulate``): where the screened prepares graph of a policy file, and the
+    checks of the links a library query places, are kept between runs."""
+    for option in reversed(_cache_options()):
+        command = option(command)
+    return command
+
+
+def exclusive(options: dict[str, Any], pairs: Sequence[tuple[str, str, str, str]]) -> None:
+    """A usage error when both options of a pair ``(a, b, --a, --b)`` are given."""
+    for a, b, first, second in pairs:
+        if options[a] and options[b] is not None:
+            raise click.UsageError(f"{first} and {second} exclude each other")
+
+
+CACHE_PAIR = ("no_cache", "cache_dir", "--no-cache", "--cache")
+
+
+def result_store(options: dict[str, Any]) -> Any:
+    """The :class:`~ballbotnav.io.cache.ResultCache` of the options' ``--cache`` (the
+    user's cache dir by default); None with ``--no-cache``."""
+    if options["no_cache"]:
+        return None
+    from ballbotnav.io.cache import ResultCache, default_cache_dir
+
+    return ResultCache(options["cache_dir"] or default_cache_dir())
+
+
 def verification_options(*, samples_default: int | str, samples_help: str) -> Callable[[F], F]:
     """The Monte Carlo check's options, the same for ``check-domains`` and ``place``:
     ``--samples``, ``--max-samples``, ``--seed``, ``--confidence``, ``--min-rate``,
@@ -461,17 +509,7 @@ def verification_options(*, samples_default: int | str, samples_help: str) -> Ca
                     default=None,
                     help="Run the samples on the Dask cluster of this scheduler (tcp://host:8786).",
                 ),
-                click.option(
-                    "--cache",
-                    "cache_dir",
-                    type=click.Path(file_okay=False, path_type=Path),
-                    default=None,
-                    help="Directory of cached results [default: the user's cache dir, "
-                    "$XDG_CACHE_HOME/ballbotnav].",
-                ),
-                click.option(
-                    "--no-cache", is_flag=True, help="Neither read nor write cached results."
-                ),
+                *_cache_options(),
             ]
         ):
             command = option(command)
@@ -500,13 +538,14 @@ def pop_verification(params: dict[str, Any]) -> dict[str, Any]:
     """Take the verification options out of a command's parameters (checking the pairs that
     exclude each other)."""
     taken = {name: params.pop(name) for name in _VERIFICATION}
-    for a, b, first, second in (
-        ("upright", "lean", "--upright", "--lean"),
-        ("workers", "scheduler", "--workers", "--scheduler"),
-        ("no_cache", "cache_dir", "--no-cache", "--cache"),
-    ):
-        if taken[a] and taken[b] is not None:
-            raise click.UsageError(f"{first} and {second} exclude each other")
+    exclusive(
+        taken,
+        [
+            ("upright", "lean", "--upright", "--lean"),
+            ("workers", "scheduler", "--workers", "--scheduler"),
+            CACHE_PAIR,
+        ],
+    )
     return taken
 
 
@@ -533,14 +572,11 @@ def verification_engine(options: dict[str, Any]) -> Iterator[tuple[Any, Any]]:
     cannot be reached (or ``distributed`` missing) is bad input naming the option."""
     from ballbotnav.errors import InputError
     from ballbotnav.execution.montecarlo import ClusterError, DaskEngine, InProcessEngine
-    from ballbotnav.io.cache import ResultCache, default_cache_dir
 
     workers, scheduler = options["workers"], options["scheduler"]
     local = workers is None and scheduler is None
     engine = InProcessEngine() if local else DaskEngine(workers=workers, scheduler=scheduler)
-    cache = (
-        None if options["no_cache"] else ResultCache(options["cache_dir"] or default_cache_dir())
-    )
+    cache = result_store(options)
     try:
         with engine:
             yield engine, cache

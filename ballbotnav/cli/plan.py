@@ -12,8 +12,9 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from ballbotnav.cli.library import linked
+from ballbotnav.cli.library import link_options, linked
 from ballbotnav.cli.options import (
+    cache_options,
     output_option,
     query_options,
     quiet_option,
@@ -103,6 +104,7 @@ def plan_json(document: dict[str, Any]) -> str:
     is_flag=True,
     help="Write the prepares graph (its nodes and edges) into plan.json too.",
 )
+@cache_options
 @quiet_option
 def plan_command(
     map_path: str,
@@ -115,14 +117,17 @@ def plan_command(
     via: tuple[tuple[float, float, bool], ...],
     no_plots: bool,
     with_graph: bool,
+    cache_dir: Path | None,
+    no_cache: bool,
     quiet: bool,
 ) -> None:
     """Plan the sequence of control policies from the map's start to its goal.
 
     Writes DIR/plan.json (the sequence, its costs, the domains removed and what removed
     them; with --graph the prepares graph too), DIR/plan.png (workspace, domains, sequence)
-    and DIR/prepares.png (the prepares graph), all or none of them. Exit 0 with a plan, 1
-    without, 2 on bad input.
+    and DIR/prepares.png (the prepares graph), all or none of them. The screening and the
+    prepares links are kept in the cache (--cache, --no-cache): a later plan on the same
+    policies and map reads them. Exit 0 with a plan, 1 without, 2 on bad input.
 
     Example (the bundled maps: see 'ballbotnav maps'):
 
@@ -131,15 +136,12 @@ def plan_command(
     """
     from ballbotnav.io.scenario import load_scenario
 
+    options = link_options(cache_dir, no_cache)
     with _timed("load"):
         scenario = load_scenario(
             map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
         )
-    scenario, plan = linked(scenario, quiet=quiet)
-    if plan is None:
-        from ballbotnav.planning.tour import plan_tour  # after the files: errors stay fast
-
-        plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
+    _, plan = linked(scenario, options, quiet=quiet)
     with write_outputs(output, ("plan.json", "plan.png", "prepares.png")) as out:
         with _timed("write"):
             document = plan.to_document(map_path, policies_path, graph=with_graph)

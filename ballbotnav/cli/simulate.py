@@ -8,10 +8,11 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from ballbotnav.cli.library import linked
+from ballbotnav.cli.library import link_options, linked
 from ballbotnav.cli.options import (
     FiniteRange,
     Numbers,
+    cache_options,
     output_option,
     path_argument,
     query_options,
@@ -175,6 +176,7 @@ def _given(ctx: click.Context, name: str) -> bool:
     help="Also write run.gif (run.mp4 too when ffmpeg is on the PATH): the run from above.",
 )
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
+@cache_options
 @quiet_option
 @click.pass_context
 def simulate_command(
@@ -200,6 +202,8 @@ def simulate_command(
     no_scenario: bool,
     animate: bool,
     no_plots: bool,
+    cache_dir: Path | None,
+    no_cache: bool,
     quiet: bool,
 ) -> None:
     """Plan the policy sequence and simulate the 3D ballbot executing it.
@@ -222,11 +226,12 @@ def simulate_command(
 
     if csv_rate is not None and every is not None:
         raise click.UsageError("--csv-rate and --every exclude each other")
+    links = link_options(cache_dir, no_cache)
     map_path, policies_path = _scenario_paths(map_path, policies_path)
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
     )
-    scenario, plan = linked(scenario, quiet=quiet)
+    scenario, plan = linked(scenario, links, quiet=quiet)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
     from ballbotnav.execution.modes import Outcome
@@ -236,7 +241,6 @@ def simulate_command(
         navigation_options,
         simulate,
     )
-    from ballbotnav.planning.tour import plan_tour
     from ballbotnav.viz.run_outputs import write_run
 
     if every is None:
@@ -244,8 +248,6 @@ def simulate_command(
         every = csv_every(rate, scenario.robot.control_rate)
     if duration is not None:  # a given one is checked before any work
         _check_cost(duration, every, scenario.robot)
-    if plan is None:
-        plan = plan_tour(scenario.map, scenario.policies, scenario.robot)
     if duration is None:  # as long as the route needs, within the memory budget
         from ballbotnav.execution.cost import RunCost
 

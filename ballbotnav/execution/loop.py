@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from ballbotnav.control.controllers import control_torque, record_step
 from ballbotnav.dynamics.model import push_generalized_force, rk4_into
 from ballbotnav.execution.modes import Mode, Outcome, Trigger
-from ballbotnav.geometry.domains import (
+from ballbotnav.geometry.domain_kernels import (
     gauge_kernel,
     in_goal_kernel,
     inside_domain,

@@ -35,6 +35,7 @@ from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
 from ballbotnav.execution.executor import ExecutionOptions
 from ballbotnav.geometry.domains import Domain
+from ballbotnav.planning.store import ResultStore
 
 __all__ = [
     "BLOCK_SIZE",
@@ -157,19 +158,6 @@ def block_bounds(schedule: Sequence[int], size: int = BLOCK_SIZE) -> list[tuple[
     cut every ``size`` samples and at every look, so each look ends on a block boundary."""
     cuts = sorted({*range(0, schedule[-1], size), *schedule})
     return list(itertools.pairwise(cuts))
-
-
-class ResultStore(Protocol):
-    """Where computed block results are kept between runs
-    (:class:`ballbotnav.io.cache.ResultCache`): ``key(kind, fields)`` names a result by
-    everything that decides it, ``get`` returns what is stored under a key (None if nothing
-    trustworthy is), ``put`` stores a JSON-able result."""
-
-    def key(self, kind: str, fields: Any) -> str: ...
-
-    def get(self, key: str) -> Any | None: ...
-
-    def put(self, key: str, result: Any) -> None: ...
 
 
 class Engine(Protocol):

@@ -25,14 +25,14 @@ Every function here is vectorized: states have shape ``(..., 4)`` and results sh
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:
@@ -47,12 +47,10 @@ __all__ = [
     "DomainArrays",
     "footprint_coords",
     "from_local",
-    "gauge_kernel",
     "gauge_local",
     "goal_set_corners",
-    "in_goal_kernel",
     "in_goal_local",
-    "inside_kernel",
+    "inside_formula",
     "inside_local",
     "outer_excess_local",
     "scale_about_reference",
@@ -99,56 +97,25 @@ def to_local(
     )
 
 
-@njit(cache=True)
-def inside_kernel(l0, l1, l2, l3, a0, a1, a2, a3, h):  # pragma: no cover - compiled
-    """Whether one local state lies in the ice-cream hypercone (see :func:`inside_local`)."""
+def inside_formula(
+    l0: Any, l1: Any, l2: Any, l3: Any, a0: Any, a1: Any, a2: Any, a3: Any, h: Any
+) -> Any:
+    """Whether local states lie in the ice-cream hypercone (see :func:`inside_local`),
+    elementwise: plain arithmetic and ``&``/``|``, so that numpy evaluates it on arrays
+    (:func:`inside_local`) and numba compiles it for one state
+    (:func:`~ballbotnav.geometry.domain_kernels.inside_kernel`): one formula for both."""
     d = -l0
     c = (l1 / a1) * (l1 / a1) + (l2 / a2) * (l2 / a2) + (l3 / a3) * (l3 / a3)
-    cone = d <= h and c <= (d / h) * (d / h)
-    cap = d > h and ((d - h) / a0) * ((d - h) / a0) + c <= 1.0
-    return d >= 0.0 and (cone or cap)
-
-
-@njit(cache=True)
-def gauge_kernel(l0, l1, l2, l3, a0, a1, a2, a3, h):  # pragma: no cover - compiled
-    """The gauge of one local state (see :func:`gauge_local`)."""
-    e = -l0 - h
-    q2 = (l1 / a1) * (l1 / a1) + (l2 / a2) * (l2 / a2) + (l3 / a3) * (l3 / a3)
-    if e >= 0.0:
-        return math.sqrt((e / a0) * (e / a0) + q2)
-    return math.sqrt(q2) - e / h
-
-
-@njit(cache=True)
-def in_goal_kernel(l0, l1, l2, l3, eps_p, eps_v):  # pragma: no cover - compiled
-    """Whether one local state lies in the goal-set box (see :func:`in_goal_local`)."""
-    return abs(l0) <= eps_p and abs(l1) <= eps_p and abs(l2) <= eps_v and abs(l3) <= eps_v
-
-
-@njit(cache=True)
-def _inside_rows(local, axes, h, out):  # pragma: no cover - compiled
-    for n in range(local.shape[0]):
-        s, a = local[n], axes[n]
-        out[n] = inside_kernel(s[0], s[1], s[2], s[3], a[0], a[1], a[2], a[3], h[n])
-
-
-@njit(cache=True)
-def _gauge_rows(local, axes, h, out):  # pragma: no cover - compiled
-    for n in range(local.shape[0]):
-        s, a = local[n], axes[n]
-        out[n] = gauge_kernel(s[0], s[1], s[2], s[3], a[0], a[1], a[2], a[3], h[n])
-
-
-@njit(cache=True)
-def _in_goal_rows(local, eps, out):  # pragma: no cover - compiled
-    for n in range(local.shape[0]):
-        s = local[n]
-        out[n] = in_goal_kernel(s[0], s[1], s[2], s[3], eps[n, 0], eps[n, 1])
+    cone = (d <= h) & (c <= (d / h) * (d / h))
+    cap = (d > h) & (((d - h) / a0) * ((d - h) / a0) + c <= 1.0)
+    return (d >= 0.0) & (cone | cap)
 
 
 def _rows(local: ArrayLike, per_row: ArrayLike, scalar: ArrayLike | None = None) -> tuple:
     """Local states (..., 4), per-state parameters (..., m) and optional (...) broadcast
-    together and flattened into rows for a compiled kernel; and the result's shape."""
+    together and flattened into rows for a compiled kernel
+    (:mod:`~ballbotnav.geometry.domain_kernels`, imported when first needed: a plan read from
+    the cache loads no compiler); and the result's shape."""
     local = np.asarray(local, dtype=float)
     per_row = np.asarray(per_row, dtype=float)
     shape = np.broadcast_shapes(local.shape[:-1], per_row.shape[:-1])
@@ -181,10 +148,10 @@ def inside_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> N
         ``d >= 0`` and either ``d <= h, c <= (d/h)^2`` or ``d > h, ((d-h)/a_u)^2 + c <= 1``,
         with ``d = -d_u`` and ``c = (d_w/a_v)^2 + (d_vu/a_du)^2 + (d_vw/a_dv)^2``.
     """
-    (rows, axes_rows, h), shape = _rows(local, axes, cone_length)
-    out = np.empty(len(rows), dtype=bool)
-    _inside_rows(rows, axes_rows, h, out)
-    return out.reshape(shape)
+    s, a = np.asarray(local, dtype=float), np.asarray(axes, dtype=float)
+    h = np.asarray(cone_length, dtype=float)
+    inside = inside_formula(*np.moveaxis(s, -1, 0), *np.moveaxis(a, -1, 0), h)
+    return np.asarray(inside, dtype=bool)
 
 
 def gauge_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> NDArray[np.float64]:
@@ -201,9 +168,11 @@ def gauge_local(local: ArrayLike, axes: ArrayLike, cone_length: ArrayLike) -> ND
     The gauge is continuous, positively homogeneous about the reference point, equal to 1 on
     the boundary, and ``gauge <= 1`` exactly where :func:`inside_local` holds.
     """
+    from ballbotnav.geometry.domain_kernels import gauge_rows
+
     (rows, axes_rows, h), shape = _rows(local, axes, cone_length)
     out = np.empty(len(rows))
-    _gauge_rows(rows, axes_rows, h, out)
+    gauge_rows(rows, axes_rows, h, out)
     return out.reshape(shape)
 
 
@@ -211,9 +180,11 @@ def in_goal_local(local: ArrayLike, goal_set: ArrayLike) -> NDArray[np.bool_]:
     """Whether local states (..., 4) lie in the goal set G, the box ``|d_u|, |d_w| <= eps_p``,
     ``|d_vu|, |d_vw| <= eps_v`` about the tip state; ``goal_set`` (..., 2) is ``[eps_p,
     eps_v]``."""
+    from ballbotnav.geometry.domain_kernels import in_goal_rows
+
     (rows, eps, _), shape = _rows(local, goal_set)
     out = np.empty(len(rows), dtype=bool)
-    _in_goal_rows(rows, eps, out)
+    in_goal_rows(rows, eps, out)
     return out.reshape(shape)
 
 
@@ -545,6 +516,23 @@ class DomainArrays:
         return len(self.ids)
 
     @cached_property
+    def digest(self) -> str:
+        """A SHA-256 (hex) of the rows' numbers (not their ids), to the bit: what a result
+        computed on the domains' geometry is cached under."""
+        digest = hashlib.sha256(str(len(self)).encode())
+        for a in (
+            self.goal_position,
+            self.goal_velocity,
+            self.heading,
+            self.semi_axes,
+            self.cone_length,
+            self.outer_scale,
+            self.goal_set,
+        ):
+            digest.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+        return digest.hexdigest()
+
+    @cached_property
     def table(self) -> NDArray[np.void]:
         """The domains as :data:`DOMAIN_RECORD` rows, for the compiled kernels; built once."""
         table = np.zeros(len(self), dtype=DOMAIN_RECORD)
@@ -606,31 +594,3 @@ DOMAIN_RECORD = np.dtype(
 """One domain as the compiled kernels take it (:attr:`DomainArrays.table`), the heading as its
 cosine and sine. A record is a pointer into the table: compiled code passes it without the
 reference counting that arrays cost."""
-
-
-@njit(cache=True, inline="always")
-def local_kernel(d, x, y, vx, vy):  # pragma: no cover - compiled
-    """One state ``(x, y, vx, vy)`` in the frame of the domain record ``d`` (see
-    :func:`to_local`)."""
-    c, s = d.cos, d.sin
-    dx, dy = x - d.goal_position[0], y - d.goal_position[1]
-    dvx, dvy = vx - d.goal_velocity[0], vy - d.goal_velocity[1]
-    return dx * c + dy * s, -dx * s + dy * c, dvx * c + dvy * s, -dvx * s + dvy * c
-
-
-@njit(cache=True, inline="always")
-def inside_domain(d, x, y, vx, vy):  # pragma: no cover - compiled
-    """Whether one state lies in the inner domain D of the domain record ``d``."""
-    l0, l1, l2, l3 = local_kernel(d, x, y, vx, vy)
-    a = d.semi_axes
-    return inside_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], d.cone_length)
-
-
-@njit(cache=True, inline="always")
-def outer_and_goal(d, x, y, vx, vy):  # pragma: no cover - compiled
-    """Whether one state lies in D' and in G of the domain record ``d``."""
-    l0, l1, l2, l3 = local_kernel(d, x, y, vx, vy)
-    a, eps = d.semi_axes, d.goal_set
-    limit = 1.0 + (d.outer_scale - 1.0)
-    outer = gauge_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], d.cone_length) - limit <= 0.0
-    return outer, in_goal_kernel(l0, l1, l2, l3, eps[0], eps[1])

@@ -20,6 +20,7 @@ the same code for the executor's loop and for everything else.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 from collections.abc import Sequence
@@ -30,7 +31,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from ballbotnav.geometry.obstacle_field import FootprintCheck, Nearest, ObstacleField
+from ballbotnav.geometry.obstacle_field import WALL, FootprintCheck, Nearest, ObstacleField
 from ballbotnav.geometry.obstacles import Obstacle
 from ballbotnav.geometry.occupancy import Cell, OccupancyGrid
 
@@ -91,6 +92,18 @@ class GridField(ObstacleField):
         self.blocked = blocked
         self._regions: dict[float, shapely.Geometry] = {}
         self._kernels: dict[float, StaticKernel] = {}
+
+    @cached_property
+    def digest(self) -> str:
+        """Over the grid's frame, its blocked cells, the kind of each and the named obstacles'
+        ids (which the kinds of their cells point to), numbers to the bit."""
+        t = self.transform
+        frame = [float(v).hex() for v in (t.resolution, *t.origin, t.yaw)]
+        digest = hashlib.sha256(repr((frame, tuple(t.shape))).encode())
+        digest.update(np.ascontiguousarray(self.blocked, dtype=bool).tobytes())
+        digest.update(np.ascontiguousarray(self.kinds, dtype=np.int32).tobytes())
+        digest.update(repr([o.id for o in self.obstacles]).encode("utf-8"))
+        return digest.hexdigest()
 
     @property
     def resolution(self) -> float:
@@ -402,12 +415,39 @@ class GridField(ObstacleField):
                 continue
             squares = self._squares(rows, cols)
             best = int(np.argmin(shapely.distance(squares, spot)))
-            kind = int(self.kinds[rows[best], cols[best]])
-            names.append(
-                self.obstacles[kind - _NAMED].id if kind >= _NAMED else CELL_NAMES[Cell(kind)]
-            )
+            names.append(self._name(rows[best], cols[best]))
             near[k] = shapely.get_coordinates(shapely.shortest_line(spot, squares[best]))[1]
         return Nearest(tuple(names), near)
+
+    def near(self, points: ArrayLike, reach: float) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+        """Exact, from the blocked cells within ``reach`` of each point and the image's edge
+        (named :data:`WALL`): without the lattice, whose distance transform a command that
+        only checks its start and goal need not compute."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        t = self.transform
+        rows_total, cols_total = t.shape
+        u, v = t.to_grid(points).T
+        width, height = cols_total * t.resolution, rows_total * t.resolution
+        gap = np.maximum(np.minimum(np.minimum(u, v), np.minimum(width - u, height - v)), 0.0)
+        names = [WALL] * len(points)
+        for k, point in enumerate(points):
+            spot = shapely.Point(point)
+            rows, cols = self._blocked_near(spot, reach)
+            if len(rows):
+                d = shapely.distance(self._squares(rows, cols), spot)
+                best = int(np.argmin(d))
+                if d[best] < gap[k]:
+                    gap[k], names[k] = float(d[best]), self._name(rows[best], cols[best])
+        within = gap <= reach
+        return np.where(within, gap, np.inf), tuple(
+            n if w else "" for n, w in zip(names, within.tolist(), strict=True)
+        )
+
+    def _name(self, row: int, col: int) -> str:
+        """What the blocked cell ``(row, col)`` is called: its named obstacle's id, or its
+        kind (:data:`CELL_NAMES`)."""
+        kind = int(self.kinds[row, col])
+        return self.obstacles[kind - _NAMED].id if kind >= _NAMED else CELL_NAMES[Cell(kind)]
 
     # -- the executor's lattice ------------------------------------------------------------
 

@@ -96,6 +96,12 @@ class ObstacleField(ABC):
 
     bounds: Bounds | None
 
+    @property
+    @abstractmethod
+    def digest(self) -> str:
+        """A SHA-256 (hex) of everything that decides the field's answers: two fields with
+        one digest answer alike (what a result computed on the field is cached under)."""
+
     @abstractmethod
     def distance(self, points: ArrayLike) -> NDArray[np.float64]:
         """Distance [m] from points (..., 2) to the nearest obstacle or wall, (...); 0 inside
@@ -135,6 +141,18 @@ class ObstacleField(ABC):
     @abstractmethod
     def nearest(self, points: ArrayLike) -> Nearest:
         """The nearest obstacle or wall of each point (n, 2) and the nearest point of it."""
+
+    def near(self, points: ArrayLike, reach: float) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+        """For each point (n, 2), the distance [m] to the nearest obstacle or wall and its
+        name (as :meth:`nearest` names it) where that distance is at most ``reach``; inf and
+        "" beyond: what checking a start or a goal needs, which a field may answer more
+        cheaply than :meth:`distance` everywhere."""
+        gap = self.distance(np.asarray(points, dtype=float).reshape(-1, 2))
+        names = self.nearest(points).names
+        within = gap <= reach
+        return np.where(within, gap, np.inf), tuple(
+            n if w else "" for n, w in zip(names, within.tolist(), strict=True)
+        )
 
     @abstractmethod
     def kernel(self, cutoff: float) -> StaticKernel:

@@ -11,6 +11,7 @@ obstacles on the map.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Sequence
 from functools import cached_property
@@ -75,6 +76,17 @@ class PolygonField(ObstacleField):
         self._tree = shapely.STRtree(self._cores) if len(self._cores) else None
         self._regions: dict[float, shapely.Geometry] = {}
         self._kernels: dict[float, StaticKernel] = {}
+
+    @cached_property
+    def digest(self) -> str:
+        """Over the bounds and each static obstacle's id, kind, core (WKB) and inflation,
+        numbers to the bit."""
+        walls = "none" if self.bounds is None else ",".join(float(b).hex() for b in self.bounds)
+        digest = hashlib.sha256(walls.encode())
+        for o in self.obstacles:
+            digest.update(repr((o.id, o.kind, float(o.inflation).hex())).encode("utf-8"))
+            digest.update(shapely.to_wkb(o.core))
+        return digest.hexdigest()
 
     @classmethod
     def from_shapes(

@@ -308,13 +308,12 @@ def point_problems(
         if bounds is not None and not (bounds[0] <= x <= bounds[2] and bounds[1] <= y <= bounds[3]):
             problems.append(Problem(source, name, f"lies outside the bounds {list(bounds)}"))
             continue
-        here = np.array([[x, y]])
-        gap = float(field.distance(here)[0])
+        reach = radius or 0.0
+        gaps, names = field.near(np.array([[x, y]]), reach)
+        gap, nearest = float(gaps[0]), names[0]
         # Without a radius only the point counts (the bounds are checked above).
         touching = gap < radius if radius is not None else gap == 0.0
-        nearest = field.nearest(here).names[0]
         hit = [nearest] if touching and (radius is not None or nearest != WALL) else []
-        reach = radius or 0.0
         hit += [o.id for o in moving if o.distance([x, y]) <= reach]
         if not hit:
             continue

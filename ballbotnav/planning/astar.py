@@ -12,10 +12,12 @@ import itertools
 import logging
 from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from ballbotnav.errors import NoPlanError
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = ["Route", "plan_sequence", "plan_sequence_arrays"]
 
@@ -87,6 +89,8 @@ def plan_sequence(
         raise NoPlanError("start-not-covered", "no domain contains the start state")
     if not goals:
         raise NoPlanError("goal-not-covered", "no goal domain")
+    import networkx as nx  # a plan searches arrays; only this search needs networkx
+
     source, sink = _Terminal("start"), _Terminal("goal")
 
     def estimate(node: Hashable, _target: Hashable) -> float:

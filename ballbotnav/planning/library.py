@@ -25,7 +25,8 @@ from ballbotnav.geometry.domains import Domain, DomainArrays
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
 from ballbotnav.planning.plan import policy_arrays
-from ballbotnav.planning.prepares import prepares_links, removed_mask, screen_arrays
+from ballbotnav.planning.prepares import screened_links
+from ballbotnav.planning.store import ResultStore
 
 __all__ = ["GoalTree", "PolicyLibrary", "Query"]
 
@@ -54,11 +55,14 @@ class Query:
 @dataclass(eq=False)
 class PolicyLibrary:
     """The kept domains of ``policies`` on ``world`` (screened as ``plan`` screens them) and
-    their prepares graph, built once; :meth:`query` plans from any start to any goal."""
+    their prepares graph, built once (or read from ``store``,
+    :func:`~ballbotnav.planning.prepares.screened_links`); :meth:`query` plans from any start
+    to any goal."""
 
     world: Map
     policies: Sequence[PolicySpec | Domain]
     robot: RobotParams | None = None
+    store: ResultStore | None = None
     kept: DomainArrays = field(init=False)
     stops: NDArray[np.bool_] = field(init=False)
     _reverse: csr_array = field(init=False)
@@ -67,11 +71,10 @@ class PolicyLibrary:
     def __post_init__(self) -> None:
         robot = self.robot or RobotParams.default()
         arrays, kinds = policy_arrays(tuple(self.policies))
-        check = screen_arrays(arrays, self.world, self.world.disc_radius(robot))
-        rows = np.flatnonzero(~removed_mask(check))
+        radius = self.world.disc_radius(robot)
+        _, rows, links = screened_links(arrays, self.world, radius, self.store)
         self.kept = arrays.take(rows)
         self.stops = np.array([kinds[k] == "stop" for k in rows.tolist()], dtype=bool)
-        links = prepares_links(self.kept)
         n = len(self.kept)
         # Reversed (target -> source): Dijkstra from the goal domains gives costs-to-go.
         # A zero-length link still counts (scipy drops explicit zeros from a sparse graph).

@@ -31,12 +31,12 @@ from ballbotnav.planning.prepares import (
     Links,
     Screening,
     links_graph,
-    prepares_links,
     removed_mask,
-    screen_arrays,
+    screened_links,
     screening_row,
     screenings,
 )
+from ballbotnav.planning.store import ResultStore
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -289,6 +289,8 @@ def plan_navigation(
     world: Map,
     policies: Sequence[PolicySpec | Domain],
     robot: RobotParams | None = None,
+    *,
+    store: ResultStore | None = None,
 ) -> Plan:
     """Plan the sequence of policies from the map's start state to its goal (Sec. IV-D, V).
 
@@ -298,6 +300,11 @@ def plan_navigation(
     distance from the start to its goal, with edge weights the distances between goals and
     the distance to the map goal (less the goal tolerance, to stay admissible) as heuristic.
 
+    With a ``store`` the screening and the prepares links are read from it when it holds
+    them for these domains on this map, and kept there otherwise
+    (:func:`~ballbotnav.planning.prepares.screened_links`): the same plan, without
+    recomputing them.
+
     Never raises for a missing plan: :attr:`Plan.reason` says what failed.
     """
     clock = time.perf_counter()
@@ -305,12 +312,9 @@ def plan_navigation(
     robot = robot or RobotParams.default()
     radius = world.disc_radius(robot)
     arrays, kinds = policy_arrays(inputs)
-    check = screen_arrays(arrays, world, radius)
-    kept = np.flatnonzero(~removed_mask(check))
-    clock = _log_time("screen", clock)
+    check, kept, links = screened_links(arrays, world, radius, store)
     near = arrays.take(kept)
-    links = prepares_links(near)
-    clock = _log_time("graph", clock)
+    clock = _log_time("screen and graph", clock)
     logger.info(
         "prepares graph: %d nodes, %d edges (%d candidate pairs)",
         len(near),

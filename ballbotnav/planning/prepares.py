@@ -18,19 +18,15 @@ import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
-from ballbotnav.geometry.domains import (
-    Domain,
-    DomainArrays,
-    inside_kernel,
-)
+from ballbotnav.geometry.domains import Domain, DomainArrays
 from ballbotnav.geometry.obstacle_field import FootprintCheck
 from ballbotnav.geometry.world import Map
+from ballbotnav.planning.store import ResultStore
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -46,6 +42,7 @@ __all__ = [
     "removed_mask",
     "screen_arrays",
     "screen_domains",
+    "screened_links",
     "screening_row",
     "screenings",
 ]
@@ -177,86 +174,6 @@ def _sorted_pairs(
     return i[order], j[order]
 
 
-@njit(cache=True, inline="always")
-def _in_frame(x, y, vx, vy, d, gp, gv, cos, sin, axes, h):  # pragma: no cover - compiled
-    """Whether the state ``(x, y, vx, vy)`` lies in D(d), computed as
-    :func:`~ballbotnav.geometry.domains.to_local` and ``inside_local`` compute it."""
-    dp0, dp1 = x - gp[d, 0], y - gp[d, 1]
-    dv0, dv1 = vx - gv[d, 0], vy - gv[d, 1]
-    c, s = cos[d], sin[d]
-    l0 = dp0 * c + dp1 * s
-    l1 = -dp0 * s + dp1 * c
-    l2 = dv0 * c + dv1 * s
-    l3 = -dv0 * s + dv1 * c
-    a = axes[d]
-    return inside_kernel(l0, l1, l2, l3, a[0], a[1], a[2], a[3], h[d])
-
-
-@njit(cache=True)
-def _prepares_kernel(i, j, gp, gv, cos, sin, axes, h, eps):  # pragma: no cover - compiled
-    """``G(i) ⊂ D(j)``: the tip state of i in D(j) (cheap, and it rejects most pairs), then
-    the 16 corners of G(i), each as :func:`~ballbotnav.geometry.domains.goal_set_corners`
-    computes it."""
-    if not _in_frame(gp[i, 0], gp[i, 1], gv[i, 0], gv[i, 1], j, gp, gv, cos, sin, axes, h):
-        return False
-    ci, si = cos[i], sin[i]
-    for su in (-1.0, 1.0):
-        u0 = su * eps[i, 0]
-        for sw in (-1.0, 1.0):
-            u1 = sw * eps[i, 0]
-            x = gp[i, 0] + u0 * ci - u1 * si
-            y = gp[i, 1] + u0 * si + u1 * ci
-            for svu in (-1.0, 1.0):
-                u2 = svu * eps[i, 1]
-                for svw in (-1.0, 1.0):
-                    u3 = svw * eps[i, 1]
-                    vx = gv[i, 0] + u2 * ci - u3 * si
-                    vy = gv[i, 1] + u2 * si + u3 * ci
-                    if not _in_frame(x, y, vx, vy, j, gp, gv, cos, sin, axes, h):
-                        return False
-    return True
-
-
-@njit(cache=True)
-def _links_kernel(cx, cy, gp, gv, cos, sin, axes, h, eps, radius):  # pragma: no cover - compiled
-    """Every pair (i, j), i != j, with ``|p_i - p_j| <= radius[j]`` (the candidates) and
-    ``G(i) ⊂ D(j)``. The rows are sorted by their cell ``(cx, cy)`` on a grid whose cells
-    are at least the largest radius wide: each j looks at the goals in its cell and the
-    eight around it. Returns the linked i, j and the number of candidates."""
-    n = gp.shape[0]
-    rows = cy.max() + 2
-    key = cx * rows + cy
-    out_i = np.empty(1024, dtype=np.int64)
-    out_j = np.empty(1024, dtype=np.int64)
-    found = 0
-    candidates = 0
-    lo = np.empty(3, dtype=np.int64)
-    hi = np.empty(3, dtype=np.int64)
-    for j in range(n):
-        if j == 0 or key[j] != key[j - 1]:
-            # The three cells of each neighbouring column lie next to each other.
-            for dx in range(3):
-                column = (cx[j] + dx - 1) * rows
-                lo[dx] = np.searchsorted(key, column + cy[j] - 1)
-                hi[dx] = np.searchsorted(key, column + cy[j] + 1, side="right")
-        for dx in range(3):
-            for i in range(lo[dx], hi[dx]):
-                if i == j:
-                    continue
-                ex, ey = gp[i, 0] - gp[j, 0], gp[i, 1] - gp[j, 1]
-                if not np.sqrt(ex * ex + ey * ey) <= radius[j]:
-                    continue
-                candidates += 1
-                if not _prepares_kernel(i, j, gp, gv, cos, sin, axes, h, eps):
-                    continue
-                if found == len(out_i):
-                    out_i = np.concatenate((out_i, np.empty_like(out_i)))
-                    out_j = np.concatenate((out_j, np.empty_like(out_j)))
-                out_i[found], out_j[found] = i, j
-                found += 1
-    return out_i[:found], out_j[:found], candidates
-
-
 @dataclass(frozen=True, eq=False)
 class Links:
     """The prepares links of domains given as :class:`DomainArrays`: ``source[k]`` prepares
@@ -289,7 +206,9 @@ def prepares_links(arrays: DomainArrays) -> Links:
     # Rows sorted cell by cell: the goals a pair's test reads lie close in memory.
     order = np.lexsort((cells[:, 1], cells[:, 0]))
     heading = arrays.heading[order]
-    i, j, candidates = _links_kernel(
+    from ballbotnav.planning.prepares_kernels import links_kernel
+
+    i, j, candidates = links_kernel(
         *(np.ascontiguousarray(c) for c in cells[order].T),
         *(np.ascontiguousarray(a[order], dtype=float) for a in (positions, arrays.goal_velocity)),
         np.cos(heading),
@@ -300,8 +219,89 @@ def prepares_links(arrays: DomainArrays) -> Links:
         ),
     )
     i, j = _sorted_pairs(order[i], order[j], n)
-    weight = np.linalg.norm(positions[i] - positions[j], axis=1)
-    return Links(i, j, weight, int(candidates))
+    return Links(i, j, _weights(positions, i, j), int(candidates))
+
+
+_SCREENED = "screened-links"
+"""The kind of result :func:`screened_links` keeps in a store."""
+
+
+def screened_links(
+    arrays: DomainArrays,
+    world: Map,
+    robot_radius: float,
+    store: ResultStore | None = None,
+) -> tuple[FootprintCheck, NDArray[np.intp], Links]:
+    """The collision screening of ``arrays`` on ``world`` (:func:`screen_arrays`), the rows it
+    keeps and the prepares links among them (:func:`prepares_links`, rows of the kept ones).
+
+    With a ``store`` they are read from it when it holds them for these domains' numbers,
+    this field (:attr:`~ballbotnav.geometry.obstacle_field.ObstacleField.digest`) and this
+    radius, and written to it otherwise: a policy library is screened and linked once, and
+    every later query reads the result (no compiled code to load). An entry that does not
+    fit the domains is recomputed.
+    """
+    key = None
+    if store is not None:
+        fields = {"domains": arrays.digest, "field": world.field.digest, "radius": robot_radius}
+        key = store.key(_SCREENED, fields)
+        found = _from_result(store.get(key), arrays)
+        if found is not None:
+            logger.info("collision filtering and prepares graph: read from the cache")
+            return found
+    check = screen_arrays(arrays, world, robot_radius)
+    kept = np.flatnonzero(~removed_mask(check))
+    links = prepares_links(arrays.take(kept))
+    if store is not None and key is not None:
+        store.put(key, _to_result(check, links))
+    return check, kept, links
+
+
+def _to_result(check: FootprintCheck, links: Links) -> dict[str, Any]:
+    """The JSON-able form of a screening and its links (gaps as exact hex floats: they may
+    be infinite; weights are recomputed from the goals)."""
+    return {
+        "touches": [list(t) for t in check.touches],
+        "gap": [float(g).hex() for g in check.gap.tolist()],
+        "in_bounds": [bool(b) for b in check.in_bounds.tolist()],
+        "source": links.source.tolist(),
+        "target": links.target.tolist(),
+        "candidates": links.candidates,
+    }
+
+
+def _from_result(
+    result: Any, arrays: DomainArrays
+) -> tuple[FootprintCheck, NDArray[np.intp], Links] | None:
+    """The screening, kept rows and links :func:`_to_result` stored; None when ``result`` is
+    not one for ``len(arrays)`` domains (absent, or written by something else)."""
+    try:
+        n = len(arrays)
+        touches = tuple(tuple(str(name) for name in t) for t in result["touches"])
+        gap = np.array([float.fromhex(g) for g in result["gap"]], dtype=float)
+        in_bounds = np.array([b is True for b in result["in_bounds"]], dtype=bool)
+        source = np.array(result["source"], dtype=np.intp)
+        target = np.array(result["target"], dtype=np.intp)
+        candidates = int(result["candidates"])
+    except (KeyError, TypeError, ValueError, OverflowError):
+        return None
+    if not (len(touches) == len(gap) == len(in_bounds) == n) or source.shape != target.shape:
+        return None
+    check = FootprintCheck(touches, gap, in_bounds)
+    kept = np.flatnonzero(~removed_mask(check))
+    inside = ((source >= 0) & (source < len(kept)) & (target >= 0) & (target < len(kept))).all()
+    if source.ndim != 1 or not inside:
+        return None
+    positions = arrays.goal_position[kept]
+    links = Links(source, target, _weights(positions, source, target), candidates)
+    return check, kept, links
+
+
+def _weights(
+    positions: NDArray[np.float64], source: NDArray[np.intp], target: NDArray[np.intp]
+) -> NDArray[np.float64]:
+    """The links' weights: the distances between their goals [m]."""
+    return np.linalg.norm(positions[source] - positions[target], axis=1)
 
 
 @contextmanager

@@ -25,17 +25,23 @@ from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map, Waypoint
 from ballbotnav.planning.astar import plan_sequence_arrays
 from ballbotnav.planning.plan import Plan, plan_navigation
+from ballbotnav.planning.store import ResultStore
 
 __all__ = ["plan_tour"]
 
 
 def plan_tour(
-    world: Map, policies: Sequence[PolicySpec | Domain], robot: RobotParams | None = None
+    world: Map,
+    policies: Sequence[PolicySpec | Domain],
+    robot: RobotParams | None = None,
+    *,
+    store: ResultStore | None = None,
 ) -> Plan:
     """The plan from the start through ``world.waypoints`` to the goal (without waypoints,
-    :func:`~ballbotnav.planning.plan.plan_navigation`'s). Never raises for a missing plan:
-    :attr:`Plan.reason` says what failed, and which leg."""
-    plan = plan_navigation(world, policies, robot)
+    :func:`~ballbotnav.planning.plan.plan_navigation`'s, which reads its screening and links
+    from ``store`` when it holds them). Never raises for a missing plan: :attr:`Plan.reason`
+    says what failed, and which leg."""
+    plan = plan_navigation(world, policies, robot, store=store)
     if not world.waypoints or plan.reason == "start-not-covered":
         return plan
     near, links, stops = plan.kept_arrays, plan.links, plan.kept_stops
