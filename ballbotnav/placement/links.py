@@ -33,6 +33,7 @@ from ballbotnav.placement.placer import (
     DEFAULT_CHECK,
     Placement,
     PlacementError,
+    goal_room,
     place,
 )
 from ballbotnav.planning.freespace import free_space
@@ -168,6 +169,9 @@ def _link(
     """The link of ``end`` (``start``: from the start to a station; ``goal``: from rest at a
     station to the goal), to the nearest station it can be placed to."""
     point = world.start_position if end == "start" else world.goal_position
+    blocked = goal_room(roadmap.space, point) if end == "goal" else None
+    if blocked is not None:  # whatever the station: none is tried
+        raise blocked
     order = np.argsort(np.linalg.norm(rests - point, axis=1), kind="stable")[:TRIED]
     last: PlacementError | None = None
     for k in order.tolist():

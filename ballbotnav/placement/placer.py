@@ -22,11 +22,14 @@ placed is removed by the collision filtering (it is placed with :data:`SPARE` to
 
 from __future__ import annotations
 
+import functools
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import shapely
+from numpy.typing import ArrayLike
 
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
@@ -40,7 +43,7 @@ from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map
 from ballbotnav.placement.chain import END_REACH, LEAVE_STEPS, ChainSearch, Link, NoChainError
 from ballbotnav.placement.report import PlacementReport
-from ballbotnav.placement.shapes import LEVELS, WAY_LEVELS, shape, spec
+from ballbotnav.placement.shapes import LEVELS, WAY_LEVELS, role_levels, shape, spec
 from ballbotnav.placement.text import placement_yaml
 from ballbotnav.planning.freespace import FreeSpace, free_space
 from ballbotnav.planning.plan import plan_navigation
@@ -56,6 +59,7 @@ __all__ = [
     "Placement",
     "PlacementError",
     "RouteAttempt",
+    "goal_room",
     "need_clearance",
     "place",
     "route_along",
@@ -342,6 +346,44 @@ def _no_chain(
     )
 
 
+@functools.cache
+def _tip_reach() -> float:
+    """The least distance from a stop policy's goal (its tip) to its outer footprint's
+    outline, over every stop shape placement chooses from [m]."""
+    reach = []
+    for level in role_levels("stop"):
+        form = shape(level, "stop", DEFAULT_SPEED)
+        footprint = Domain.from_policy(spec("end", (0.0, 0.0), 0.0, form)).footprint(outer=True)
+        reach.append(float(footprint.exterior.distance(shapely.Point(0.0, 0.0))))
+    return min(reach)
+
+
+def goal_room(space: FreeSpace, point: ArrayLike) -> PlacementError | None:
+    """The error when no stop policy fits at the goal ``point``, whatever its heading and
+    shape; None when one may.
+
+    A stop policy's outer footprint holds the disc of :func:`_tip_reach` round its goal, and
+    a placed footprint, grown by the robot's radius and :data:`END_SPARE`, must touch
+    nothing: so where the robot's disc keeps less than that reach and the spare from an
+    obstacle, the obstacle lies inside every grown footprint there. The test never refuses
+    a goal some stop policy fits.
+    """
+    here = np.asarray(point, dtype=float).reshape(1, 2)
+    has = float(space.clearance(here)[0])
+    need = _tip_reach() + END_SPARE
+    if has >= need:
+        return None
+    name = space.field.nearest(here).names[0]
+    return PlacementError(
+        "goal-blocked",
+        f"no goal policy fits at the goal {_point(here[0])}: the robot's disc keeps {has:.3f} m "
+        f"from {name} there, and every stop policy needs {need:.3f} m, whatever its heading "
+        f"(its outer footprint reaches {need - END_SPARE:.3f} m round its goal, and "
+        f"{END_SPARE:g} m spare)",
+        (float(here[0, 0]), float(here[0, 1])),
+    )
+
+
 def _end_room(space: FreeSpace, point: np.ndarray, role: str) -> tuple[float, str]:
     """How much clearance the start or goal ``point`` has beyond what the smallest policy
     of ``role`` needs [m] (negative: too little), and that in words: what its outer footprint
@@ -505,6 +547,11 @@ def place(
     if roadmap is None:
         roadmap = build_roadmap(free_space(world, world.disc_radius(robot)))
     space = roadmap.space
+    blocked = goal_room(space, world.goal_position)
+    if blocked is not None:
+        raise PlacementError(
+            blocked.reason, str(blocked), blocked.where, space=space, roadmap=roadmap
+        )
     attempts: list[RouteAttempt] = []
     last: PlacementError | None = None
     for option in _routes(job, space, roadmap):
@@ -515,7 +562,9 @@ def place(
                 f"{LONGEST_ROUTE:g} m a placement covers",
                 None,
             )
-        elif option.passage.clearance < need_clearance(top):
+        # A route within END_REACH of its ends all along has no way to hold the way's
+        # shapes: the end shapes go there, as the chain search finds.
+        elif option.route.length > 2 * END_REACH and option.passage.clearance < need_clearance(top):
             last = PlacementError(
                 "too-narrow", _too_narrow_text(option.passage, space, top), option.passage.where
             )

@@ -129,3 +129,37 @@ def test_a_tour_s_waypoints_are_drawn_numbered() -> None:
     drawn = {tuple(line.get_xydata()[0]): line.get_markerfacecolor() for line in ax.lines}
     assert (10.0, 4.0) in drawn and (6.0, 3.0) in drawn
     assert drawn[(6.0, 3.0)] == "white" and drawn[(10.0, 4.0)] != "white"
+
+
+def test_a_query_whose_goal_no_stop_policy_fits_tries_no_station(
+    ell: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A goal 0.05 m from the hall's wall: one line saying so, exit 1 and no output, and no
+    link placed towards it from any station (each would fail for the same reason)."""
+    from ballbotnav.placement import links
+
+    lib = tmp_path / "ell-library.yaml"
+    placed = _run("place", ell, "--cover", "--samples", "0", "-o", lib, cache=tmp_path)
+    assert placed.exit_code == 0, placed.output
+    goals = []
+    real = links.place
+
+    def recording(query, *args, **kwargs):
+        goals.append(tuple(query.goal_position))
+        return real(query, *args, **kwargs)
+
+    monkeypatch.setattr(links, "place", recording)
+    goal = (4.0, 1.0 + 0.185 + 0.05)
+    out = tmp_path / "q"
+    result = CliRunner().invoke(
+        cli,
+        ["plan", str(ell), str(lib), "--start", "1.6,1.5", "--goal", "4.0,1.235", "-o", str(out),
+         "--no-plots"],
+        env={"XDG_CACHE_HOME": str(tmp_path)},
+    )  # fmt: skip
+    assert result.exit_code == 1, result.output
+    lines = [line for line in result.output.splitlines() if line.startswith("error:")]
+    assert len(lines) == 1 and "no goal policy fits at the goal (4.00, 1.2" in lines[0]
+    assert "keeps 0.050 m from" in lines[0] and "whatever its heading" in lines[0]
+    assert not any(np.allclose(g, goal) for g in goals)
+    assert not out.exists()

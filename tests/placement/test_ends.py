@@ -123,3 +123,54 @@ def test_a_start_in_a_corner_is_placed_verified_and_reached():
     assert placement.report.verification.verified
     run = simulate(Scenario(world, placement.policies, RobotParams.default()))
     assert run.outcome is Outcome.REACHED
+
+
+def _all_stop_footprints_blocked(world: Map, goal: np.ndarray) -> bool:
+    """Whether every stop shape placement chooses from, at every heading (every 5 degrees),
+    touches something at ``goal`` once grown by the radius and the end spare."""
+    from ballbotnav.placement.placer import DEFAULT_SPEED
+    from ballbotnav.placement.shapes import role_levels, shape, spec
+
+    footprints = [
+        Domain.from_policy(
+            spec("g", tuple(goal), heading, shape(level, "stop", DEFAULT_SPEED))
+        ).footprint(outer=True)
+        for level in role_levels("stop")
+        for heading in np.arange(0.0, 360.0, 5.0)
+    ]
+    clear = world.field.footprints_clear(np.array(footprints), RADIUS + END_SPARE)
+    return not clear.any()
+
+
+@pytest.mark.parametrize("offset", [-0.03, -0.005, 0.002, 0.03])
+def test_the_goal_room_refuses_exactly_the_goals_no_stop_policy_fits(offset):
+    """Beside a wall, a goal whose disc keeps less than the least reach of a stop policy's
+    grown footprint round its tip is refused, and then no stop shape at any heading fits;
+    a goal that keeps a little more is not refused, and some stop policy fits there."""
+    from ballbotnav.placement.placer import _tip_reach, goal_room
+    from ballbotnav.planning.freespace import free_space
+
+    keeps = _tip_reach() + END_SPARE + offset
+    goal = np.array([12.0 - RADIUS - keeps, 2.0])
+    world = room((1.0, 2.0), goal)
+    space = free_space(world, RADIUS)
+    assert float(space.clearance(goal[None])[0]) == pytest.approx(keeps, abs=1e-9)
+    refused = goal_room(space, goal)
+    assert (refused is not None) == (offset < 0)
+    assert _all_stop_footprints_blocked(world, goal) == (offset < 0)
+
+
+def test_a_goal_no_stop_policy_fits_is_refused_before_any_route(monkeypatch):
+    """The goal's own room is said at once, in one line, without searching a chain."""
+    from ballbotnav.placement import placer
+
+    def no_search(*_args, **_kwargs):
+        raise AssertionError("a chain was searched")
+
+    monkeypatch.setattr(placer, "ChainSearch", no_search)
+    world = room((1.0, 2.0), (12.0 - RADIUS - 0.05, 2.0))
+    with pytest.raises(PlacementError) as info:
+        place(world, verify=None)
+    assert info.value.reason == "goal-blocked" and "\n" not in str(info.value)
+    assert "keeps 0.050 m from the bounds there" in str(info.value)
+    assert "whatever its heading" in str(info.value)
