@@ -174,3 +174,12 @@ def test_a_goal_no_stop_policy_fits_is_refused_before_any_route(monkeypatch):
     assert info.value.reason == "goal-blocked" and "\n" not in str(info.value)
     assert "keeps 0.050 m from the bounds there" in str(info.value)
     assert "whatever its heading" in str(info.value)
+
+
+def test_a_short_route_is_not_refused_for_the_room_its_goal_has_beside_a_wall():
+    """A 2.8 m route to a goal 0.25 m clear of a wall: all of it lies within reach of its
+    ends, where the end shapes go, so the goal's own clearance is no passage too narrow for
+    the way's shapes (it was refused as 'a passage 4.00 m wide ... keeps 0.25 m from each
+    side'); the chain is placed."""
+    world = room((2.0, 2.0), (4.0, RADIUS + 0.25), bounds=(0.0, 0.0, 6.0, 4.0))
+    _linked_and_kept(world, place(world, verify=None).policies)
