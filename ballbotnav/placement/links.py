@@ -8,16 +8,20 @@ nearest station it can reach (:func:`~ballbotnav.placement.placer.place`, to res
 where the library's ways leave from); when no kept stop policy ends at the goal, a chain is
 placed from rest at the nearest station to the goal; a link that does not join the library
 there (no prepares link between it and a kept domain) is placed to the next station. Each
-link is verified as ``place`` verifies (every policy, then whole navigations along it) and
-its results cached per policy, so the same query on the same library and robot costs its
-placement only once. The links'
-ids are those of their placement after ``start.`` or ``goal.``.
+link is verified as ``place`` verifies (every policy, then whole navigations along it), its
+checks cached per policy, and the link itself cached by its end's point, the library, the
+map, the robot and the settings: the same start or goal on the same library and robot costs
+its placement only once, whatever the query's other end. The links' ids are those of their
+placement after ``start.`` or ``goal.``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import logging
-from dataclasses import dataclass, replace
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +35,6 @@ from ballbotnav.geometry.world import Map, Waypoint
 from ballbotnav.placement.chain import STATION_SET
 from ballbotnav.placement.placer import (
     DEFAULT_CHECK,
-    Placement,
     PlacementError,
     goal_room,
     place,
@@ -59,7 +62,6 @@ class QueryLinks:
     goal: tuple[PolicySpec, ...] = ()
     start_station: tuple[float, float] | None = None
     goal_station: tuple[float, float] | None = None
-    placements: tuple[Placement, ...] = ()
 
     @property
     def policies(self) -> tuple[PolicySpec, ...]:
@@ -92,7 +94,7 @@ def link_query(
     goal_set: float | None = None,
     served_within: float | None = None,
     plan: Plan | None = None,
-    roadmap: Roadmap | None = None,
+    roadmap: Roadmap | Callable[[], Roadmap] | None = None,
 ) -> QueryLinks:
     """The links between the query of ``world`` (its start and goal) and the library
     ``policies``: none where the library already holds the start or serves the goal. The
@@ -101,8 +103,12 @@ def link_query(
     With ``served_within`` [m], a kept policy of either kind whose goal lies that close to the
     goal serves it (a waypoint to flow through); without, a stop policy within the goal
     tolerance. ``plan`` is :func:`~ballbotnav.planning.plan.plan_navigation`'s plan of
-    ``world`` over ``policies``, and ``roadmap`` the roadmap of its free space, when the caller
-    has made them (else they are made here, when needed).
+    ``world`` over ``policies``, and ``roadmap`` the roadmap of its free space (or what makes
+    it when first needed), when the caller has them (else they are made here, when needed).
+
+    With a ``cache``, each end's link is read from it when it holds the link for this end's
+    point, this library, map, robot and settings (a start link whatever the goal, a goal link
+    whatever the start), and kept there once placed: a query asked again places nothing.
 
     Raises
     ------
@@ -123,19 +129,29 @@ def link_query(
     kept = [d for d in plan.domains if d.id in plan.graph]
     if not len(rests):
         raise PlacementError("no-chain", "the library has no kept stop policy to link to", None)
-    roadmap = roadmap if roadmap is not None else _roadmap(world, robot)
+    lazy = roadmap if callable(roadmap) else _Lazy(world, robot, roadmap)
     settings = {"speed": speed, "verify": verify, "target": target, "engine": engine}
-    found: dict[str, tuple] = {}
-    for end, needed in (("start", need_start), ("goal", need_goal)):
-        if needed:
-            found[end] = _link(
-                world, robot, roadmap, kept, rests, end, cache, settings, prefix, goal_set
-            )
-    start = found.get("start", ((), None, None))
-    goal = found.get("goal", ((), None, None))
-    return QueryLinks(
-        start[0], goal[0], start[1], goal[1], tuple(p for p in (start[2], goal[2]) if p)
-    )
+    link = _Link(world, robot, plan, kept, rests, cache, settings, prefix, goal_set)
+    found = {
+        end: link(end, lazy, needed) for end, needed in (("start", need_start), ("goal", need_goal))
+    }
+    start, goal = found["start"] or ((), None), found["goal"] or ((), None)
+    return QueryLinks(start[0], goal[0], start[1], goal[1])
+
+
+@dataclass
+class _Lazy:
+    """The roadmap links are placed along, built when a link is first placed (a query whose
+    links are all cached needs none)."""
+
+    world: Map
+    robot: RobotParams
+    roadmap: Roadmap | None = None
+
+    def __call__(self) -> Roadmap:
+        if self.roadmap is None:
+            self.roadmap = _roadmap(self.world, self.robot)
+        return self.roadmap
 
 
 def _roadmap(world: Map, robot: RobotParams | None) -> Roadmap:
@@ -154,65 +170,144 @@ def _joins(specs: tuple[PolicySpec, ...], library: list[Domain], end: str) -> bo
     return any(prepares(d, first) for d in library)
 
 
-def _link(
-    world: Map,
-    robot: RobotParams,
-    roadmap: Roadmap,
-    library: list[Domain],
-    rests: np.ndarray,
-    end: str,
-    cache: ResultStore | None,
-    settings: dict,
-    prefix: str,
-    goal_set: float | None,
-) -> tuple[tuple[PolicySpec, ...], tuple[float, float], Placement]:
-    """The link of ``end`` (``start``: from the start to a station; ``goal``: from rest at a
-    station to the goal), to the nearest station it can be placed to."""
-    point = world.start_position if end == "start" else world.goal_position
-    blocked = goal_room(roadmap.space, point) if end == "goal" else None
-    if blocked is not None:  # whatever the station: none is tried
-        raise blocked
-    order = np.argsort(np.linalg.norm(rests - point, axis=1), kind="stable")[:TRIED]
-    last: PlacementError | None = None
-    for k in order.tolist():
-        station = rests[k]
-        if end == "start":  # to rest at the station, in a goal set every way out holds
-            query, held, leave = replace(world, goal_position=station), STATION_SET, False
-        else:
-            query = replace(world, start_position=station, start_velocity=np.zeros(2))
-            held, leave = goal_set, True
-        try:
-            placement = place(
-                query,
-                robot,
-                cache=cache,
-                roadmap=roadmap,
-                goal_set=held,
-                from_stop=leave,
-                **settings,
+_LINK = "query-link"
+"""The kind of result a link is cached as."""
+
+
+@dataclass(frozen=True)
+class _Link:
+    """Links one end of a query to the library (:meth:`__call__`), read from ``cache`` when
+    it holds the link for this end, library, map, robot and settings."""
+
+    world: Map
+    robot: RobotParams
+    plan: Plan
+    library: list[Domain]
+    rests: np.ndarray
+    cache: ResultStore | None
+    settings: dict
+    prefix: str
+    goal_set: float | None
+
+    def __call__(
+        self, end: str, roadmap: Callable[[], Roadmap], needed: bool = True
+    ) -> tuple[tuple[PolicySpec, ...], tuple[float, float]] | None:
+        """The link of ``end`` and the station it joins (None when not ``needed``)."""
+        if not needed:
+            return None
+        key = None if self.cache is None else self.cache.key(_LINK, self._fields(end))
+        found = _from_result(self.cache.get(key)) if key is not None else None
+        if found is not None:
+            return found
+        found = self._place(end, roadmap)
+        if key is not None:
+            specs, station = found
+            self.cache.put(key, {"specs": [asdict(p) for p in specs], "station": station})
+        return found
+
+    def _fields(self, end: str) -> dict:
+        """Everything the link of ``end`` depends on: the library's kept domains, the map's
+        field and moving obstacles, the robot, the end's own point (a start link does not
+        depend on the goal, nor a goal link on the start) and how the link is placed."""
+        world, plan = self.world, self.plan
+        point = world.start_state if end == "start" else world.goal_position
+        stops = hashlib.sha256(np.asarray(plan.kept_stops, dtype=bool).tobytes()).hexdigest()
+        moving = [
+            (o.id, o.kind, o.core.wkb_hex, o.inflation, o.velocity) for o in world.moving_obstacles
+        ]
+        return {
+            "library": plan.kept_arrays.digest,
+            "stops": stops,
+            "field": world.field.digest,
+            "moving": moving,
+            "radius": world.disc_radius(self.robot),
+            "tolerance": world.goal_tolerance,
+            "robot": self.robot,
+            "end": end,
+            "point": np.asarray(point, dtype=float),
+            "settings": {k: v for k, v in self.settings.items() if k != "engine"},
+            "prefix": self.prefix,
+            "goal_set": self.goal_set,
+        }
+
+    def _place(
+        self, end: str, roadmap: Callable[[], Roadmap]
+    ) -> tuple[tuple[PolicySpec, ...], tuple[float, float]]:
+        """The link of ``end`` (``start``: from the start to a station; ``goal``: from rest at
+        a station to the goal), to the nearest station it can be placed to."""
+        world, robot = self.world, self.robot
+        point = world.start_position if end == "start" else world.goal_position
+        blocked = goal_room(world, world.disc_radius(robot)) if end == "goal" else None
+        if blocked is not None:  # whatever the station: none is tried
+            raise blocked
+        order = np.argsort(np.linalg.norm(self.rests - point, axis=1), kind="stable")[:TRIED]
+        last: PlacementError | None = None
+        for k in order.tolist():
+            station = self.rests[k]
+            if end == "start":  # to rest at the station, in a goal set every way out holds
+                query, held, leave = replace(world, goal_position=station), STATION_SET, False
+            else:
+                query = replace(world, start_position=station, start_velocity=np.zeros(2))
+                held, leave = self.goal_set, True
+            try:
+                placement = place(
+                    query,
+                    robot,
+                    cache=self.cache,
+                    roadmap=roadmap(),
+                    goal_set=held,
+                    from_stop=leave,
+                    **self.settings,
+                )
+            except PlacementError as exc:
+                logger.info("%s link to station (%.2f, %.2f): %s", end, *station, exc)
+                last = exc
+                continue
+            specs = tuple(replace(p, id=f"{self.prefix}{end}.{p.id}") for p in placement.policies)
+            if not _joins(specs, self.library, end):
+                logger.info(
+                    "%s link to station (%.2f, %.2f): does not join the library", end, *station
+                )
+                last = PlacementError(
+                    "no-chain",
+                    f"the link to the station ({station[0]:.2f}, {station[1]:.2f}) does not "
+                    "join the library there (no prepares link between them)",
+                    (float(station[0]), float(station[1])),
+                )
+                continue
+            return specs, (float(station[0]), float(station[1]))
+        assert last is not None
+        raise PlacementError(
+            last.reason,
+            f"the {end} is linked to none of the {len(order)} nearest stations of the library "
+            f"(the last: {last})",
+            last.where,
+        )
+
+
+def _from_result(result: Any) -> tuple[tuple[PolicySpec, ...], tuple[float, float]] | None:
+    """A cached link (its policies and station), or None when ``result`` is not one."""
+    try:
+        specs = tuple(
+            PolicySpec(
+                id=str(p["id"]),
+                kind=str(p["kind"]),
+                goal=(float(p["goal"][0]), float(p["goal"][1])),
+                heading=float(p["heading"]),
+                speed=float(p["speed"]),
+                ellipsoid=tuple(float(v) for v in p["ellipsoid"]),
+                cone_length=float(p["cone_length"]),
+                outer_scale=float(p["outer_scale"]),
+                goal_set=(float(p["goal_set"][0]), float(p["goal_set"][1])),
             )
-        except PlacementError as exc:
-            logger.info("%s link to station (%.2f, %.2f): %s", end, *station, exc)
-            last = exc
-            continue
-        specs = tuple(replace(p, id=f"{prefix}{end}.{p.id}") for p in placement.policies)
-        if not _joins(specs, library, end):
-            logger.info("%s link to station (%.2f, %.2f): does not join the library", end, *station)
-            last = PlacementError(
-                "no-chain",
-                f"the link to the station ({station[0]:.2f}, {station[1]:.2f}) does not join "
-                "the library there (no prepares link between them)",
-                (float(station[0]), float(station[1])),
-            )
-            continue
-        return specs, (float(station[0]), float(station[1])), placement
-    assert last is not None
-    raise PlacementError(
-        last.reason,
-        f"the {end} is linked to none of the {len(order)} nearest stations of the library "
-        f"(the last: {last})",
-        last.where,
-    )
+            for p in result["specs"]
+        )
+        station = (float(result["station"][0]), float(result["station"][1]))
+    except (KeyError, TypeError, ValueError, IndexError):
+        return None
+    if not specs or any(len(p.ellipsoid) != 4 for p in specs):
+        return None
+    return specs, station
 
 
 def link_tour(
@@ -233,7 +328,7 @@ def link_tour(
         return link_query(world, policies, robot, plan=plan, **options)
     legs = [*world.waypoints, Waypoint(tuple(world.goal_position), stop=True)]
     start, velocity = world.start_position, world.start_velocity
-    roadmap = _roadmap(world, robot)  # one free space for every leg
+    roadmap = _Lazy(world, robot or RobotParams.default())  # one for every leg, if any
     found: list[QueryLinks] = []
     for k, point in enumerate(legs, start=1):
         leg = replace(
@@ -262,5 +357,4 @@ def link_tour(
         tuple(p for links in found for p in links.goal),
         found[0].start_station,
         found[-1].goal_station,
-        tuple(p for links in found for p in links.placements),
     )

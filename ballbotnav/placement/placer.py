@@ -29,7 +29,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
-from numpy.typing import ArrayLike
 
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
@@ -358,9 +357,9 @@ def _tip_reach() -> float:
     return min(reach)
 
 
-def goal_room(space: FreeSpace, point: ArrayLike) -> PlacementError | None:
-    """The error when no stop policy fits at the goal ``point``, whatever its heading and
-    shape; None when one may.
+def goal_room(world: Map, radius: float) -> PlacementError | None:
+    """The error when no stop policy fits at the goal of ``world`` for a robot's disc of
+    ``radius`` [m], whatever its heading and shape; None when one may.
 
     A stop policy's outer footprint holds the disc of :func:`_tip_reach` round its goal, and
     a placed footprint, grown by the robot's radius and :data:`END_SPARE`, must touch
@@ -368,12 +367,12 @@ def goal_room(space: FreeSpace, point: ArrayLike) -> PlacementError | None:
     obstacle, the obstacle lies inside every grown footprint there. The test never refuses
     a goal some stop policy fits.
     """
-    here = np.asarray(point, dtype=float).reshape(1, 2)
-    has = float(space.clearance(here)[0])
+    here = np.asarray(world.goal_position, dtype=float).reshape(1, 2)
+    has = float(world.field.clearance(here, radius)[0])
     need = _tip_reach() + END_SPARE
     if has >= need:
         return None
-    name = space.field.nearest(here).names[0]
+    name = world.field.nearest(here).names[0]
     return PlacementError(
         "goal-blocked",
         f"no goal policy fits at the goal {_point(here[0])}: the robot's disc keeps {has:.3f} m "
@@ -547,7 +546,7 @@ def place(
     if roadmap is None:
         roadmap = build_roadmap(free_space(world, world.disc_radius(robot)))
     space = roadmap.space
-    blocked = goal_room(space, world.goal_position)
+    blocked = goal_room(world, space.radius)
     if blocked is not None:
         raise PlacementError(
             blocked.reason, str(blocked), blocked.where, space=space, roadmap=roadmap

@@ -155,7 +155,7 @@ def test_the_goal_room_refuses_exactly_the_goals_no_stop_policy_fits(offset):
     world = room((1.0, 2.0), goal)
     space = free_space(world, RADIUS)
     assert float(space.clearance(goal[None])[0]) == pytest.approx(keeps, abs=1e-9)
-    refused = goal_room(space, goal)
+    refused = goal_room(world, RADIUS)
     assert (refused is not None) == (offset < 0)
     assert _all_stop_footprints_blocked(world, goal) == (offset < 0)
 

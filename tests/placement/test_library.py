@@ -162,6 +162,47 @@ def test_a_query_the_library_does_not_hold_is_linked_to_it(library) -> None:
     assert any(not pid.startswith(("start.", "goal.")) for pid in plan.path)
 
 
+def test_a_link_placed_once_is_read_from_the_cache_for_its_end_alone(
+    library, tmp_path, monkeypatch
+) -> None:
+    """A query asked again places nothing and builds no roadmap; a new start with the same
+    goal places only its start link (the goal link does not depend on the start); an entry
+    that does not hold a link is placed again."""
+    from ballbotnav.placement import links as links_module
+
+    world = dataclasses.replace(
+        tee(), start_position=np.array([6.5, 4.0]), goal_position=np.array([2.5, 1.0])
+    )
+    cache = ResultCache(tmp_path)
+    first = link_query(world, library.policies, verify=None, cache=cache)
+    placed = []
+    real_place = links_module.place
+
+    def counting(query, *args, **kwargs):
+        placed.append((tuple(query.start_position), tuple(query.goal_position)))
+        return real_place(query, *args, **kwargs)
+
+    monkeypatch.setattr(links_module, "place", counting)
+    again = link_query(world, library.policies, verify=None, cache=cache)
+    assert again == first and placed == []
+    monkeypatch.setattr(
+        links_module, "_roadmap", lambda *_: pytest.fail("a roadmap was built for cached links")
+    )
+    assert link_query(world, library.policies, verify=None, cache=cache) == first
+    monkeypatch.undo()
+    monkeypatch.setattr(links_module, "place", counting)
+    moved = dataclasses.replace(world, start_position=np.array([7.5, 5.0]))
+    other = link_query(moved, library.policies, verify=None, cache=cache)
+    assert other.goal == first.goal and other.start != first.start
+    assert placed and all(goal != (2.5, 1.0) for _, goal in placed)
+    for entry in tmp_path.rglob("*.json"):  # every entry a result that is no link
+        stored = load_yaml(entry)
+        cache.put(stored["key"], {"specs": "none"})
+    placed.clear()
+    assert link_query(world, library.policies, verify=None, cache=cache) == first
+    assert placed
+
+
 class _Counting(InProcessEngine):
     def __init__(self) -> None:
         super().__init__()
