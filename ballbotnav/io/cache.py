@@ -116,7 +116,8 @@ class ResultCache:
         except FileNotFoundError:
             valid = False
             entry = None
-        except (OSError, UnicodeDecodeError, ValueError, TypeError):
+        except (OSError, UnicodeDecodeError, ValueError, TypeError, RecursionError):
+            # RecursionError: nesting deeper than the JSON parser follows (a hostile entry).
             log.warning("cache: unreadable entry %s, recomputing", path)
             valid = False
         else:

@@ -305,9 +305,24 @@ def _from_result(result: Any) -> tuple[tuple[PolicySpec, ...], tuple[float, floa
         station = (float(result["station"][0]), float(result["station"][1]))
     except (KeyError, TypeError, ValueError, IndexError):
         return None
-    if not specs or any(len(p.ellipsoid) != 4 for p in specs):
+    if not specs or not all(_sound(p) for p in specs) or not np.isfinite(station).all():
         return None
     return specs, station
+
+
+def _sound(spec: PolicySpec) -> bool:
+    """Whether a cached policy is one placement could have made: a known kind, finite
+    numbers, positive sizes and an outer scale of at least 1."""
+    sizes = (*spec.ellipsoid, spec.cone_length, *spec.goal_set)
+    numbers = (*spec.goal, spec.heading, spec.speed, *sizes, spec.outer_scale)
+    return (
+        spec.kind in ("stop", "flow")
+        and len(spec.ellipsoid) == 4
+        and bool(np.isfinite(numbers).all())
+        and min(sizes) > 0.0
+        and spec.outer_scale >= 1.0
+        and spec.speed >= 0.0
+    )
 
 
 def link_tour(
