@@ -231,7 +231,6 @@ def simulate_command(
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via
     )
-    scenario, plan = linked(scenario, links, quiet=quiet)
     # After the files: a bad one is reported without importing the compiled library.
     from ballbotnav.execution.executor import ExecutionOptions
     from ballbotnav.execution.modes import Outcome
@@ -248,6 +247,7 @@ def simulate_command(
         every = csv_every(rate, scenario.robot.control_rate)
     if duration is not None:  # a given one is checked before any work
         _check_cost(duration, every, scenario.robot)
+    scenario, plan = linked(scenario, links, quiet=quiet)
     if duration is None:  # as long as the route needs, within the memory budget
         from ballbotnav.execution.cost import RunCost
 

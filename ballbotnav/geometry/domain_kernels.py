@@ -68,7 +68,7 @@ def in_goal_rows(local, eps, out):  # pragma: no cover - compiled
 @njit(cache=True, inline="always")
 def local_kernel(d, x, y, vx, vy):  # pragma: no cover - compiled
     """One state ``(x, y, vx, vy)`` in the frame of the domain record ``d`` (see
-    :func:`to_local`)."""
+    :func:`~ballbotnav.geometry.domains.to_local`)."""
     c, s = d.cos, d.sin
     dx, dy = x - d.goal_position[0], y - d.goal_position[1]
     dvx, dvy = vx - d.goal_velocity[0], vy - d.goal_velocity[1]

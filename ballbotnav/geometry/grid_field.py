@@ -31,7 +31,12 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from ballbotnav.geometry.obstacle_field import WALL, FootprintCheck, Nearest, ObstacleField
+from ballbotnav.geometry.obstacle_field import (
+    FootprintCheck,
+    Nearest,
+    ObstacleField,
+    within_reach,
+)
 from ballbotnav.geometry.obstacles import Obstacle
 from ballbotnav.geometry.occupancy import Cell, OccupancyGrid
 
@@ -421,15 +426,16 @@ class GridField(ObstacleField):
 
     def near(self, points: ArrayLike, reach: float) -> tuple[NDArray[np.float64], tuple[str, ...]]:
         """Exact, from the blocked cells within ``reach`` of each point and the image's edge
-        (named :data:`WALL`): without the lattice, whose distance transform a command that
-        only checks its start and goal need not compute."""
+        (0 off the image; the edge is named as :meth:`nearest` names it, occupied cells):
+        without the lattice, whose distance transform a command that only checks its start
+        and goal need not compute."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         t = self.transform
         rows_total, cols_total = t.shape
         u, v = t.to_grid(points).T
         width, height = cols_total * t.resolution, rows_total * t.resolution
         gap = np.maximum(np.minimum(np.minimum(u, v), np.minimum(width - u, height - v)), 0.0)
-        names = [WALL] * len(points)
+        names = [CELL_NAMES[Cell.OCCUPIED]] * len(points)
         for k, point in enumerate(points):
             spot = shapely.Point(point)
             rows, cols = self._blocked_near(spot, reach)
@@ -438,10 +444,7 @@ class GridField(ObstacleField):
                 best = int(np.argmin(d))
                 if d[best] < gap[k]:
                     gap[k], names[k] = float(d[best]), self._name(rows[best], cols[best])
-        within = gap <= reach
-        return np.where(within, gap, np.inf), tuple(
-            n if w else "" for n, w in zip(names, within.tolist(), strict=True)
-        )
+        return within_reach(gap, names, reach)
 
     def _name(self, row: int, col: int) -> str:
         """What the blocked cell ``(row, col)`` is called: its named obstacle's id, or its

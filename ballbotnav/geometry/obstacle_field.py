@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -29,7 +30,14 @@ from numpy.typing import ArrayLike, NDArray
 if TYPE_CHECKING:
     from ballbotnav.geometry.obstacle_kernels import StaticKernel
 
-__all__ = ["Bounds", "FootprintCheck", "Nearest", "ObstacleField", "bounds_distance"]
+__all__ = [
+    "Bounds",
+    "FootprintCheck",
+    "Nearest",
+    "ObstacleField",
+    "bounds_distance",
+    "within_reach",
+]
 
 Bounds = tuple[float, float, float, float]
 """``(xmin, ymin, xmax, ymax)`` [m]."""
@@ -53,6 +61,17 @@ def bounds_distance(bounds: Bounds | None, points: ArrayLike) -> NDArray[np.floa
     x, y = points[..., 0], points[..., 1]
     gap = np.minimum(np.minimum(x - xmin, y - ymin), np.minimum(xmax - x, ymax - y))
     return np.maximum(gap, 0.0)
+
+
+def within_reach(
+    gap: NDArray[np.float64], names: Sequence[str], reach: float
+) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+    """:meth:`ObstacleField.near`'s answer from every point's distance and nearest name: kept
+    where the distance is at most ``reach``, inf and "" beyond."""
+    within = np.asarray(gap) <= reach
+    return np.where(within, gap, np.inf), tuple(
+        n if w else "" for n, w in zip(names, within.tolist(), strict=True)
+    )
 
 
 @dataclass(frozen=True)
@@ -148,11 +167,7 @@ class ObstacleField(ABC):
         "" beyond: what checking a start or a goal needs, which a field may answer more
         cheaply than :meth:`distance` everywhere."""
         gap = self.distance(np.asarray(points, dtype=float).reshape(-1, 2))
-        names = self.nearest(points).names
-        within = gap <= reach
-        return np.where(within, gap, np.inf), tuple(
-            n if w else "" for n, w in zip(names, within.tolist(), strict=True)
-        )
+        return within_reach(gap, self.nearest(points).names, reach)
 
     @abstractmethod
     def kernel(self, cutoff: float) -> StaticKernel:

@@ -118,7 +118,7 @@ def link_query(
     """
     robot = robot or RobotParams.default()
     if plan is None:
-        plan = plan_navigation(world, policies, robot)
+        plan = plan_navigation(world, policies, robot, store=cache)
     need_start, need_goal = not plan.start_domains, not plan.goal_domains
     if served_within is not None:
         gap = np.linalg.norm(plan.kept_arrays.goal_position - world.goal_position, axis=1)
@@ -303,7 +303,7 @@ def _from_result(result: Any) -> tuple[tuple[PolicySpec, ...], tuple[float, floa
             for p in result["specs"]
         )
         station = (float(result["station"][0]), float(result["station"][1]))
-    except (KeyError, TypeError, ValueError, IndexError):
+    except (KeyError, TypeError, ValueError, IndexError, OverflowError):
         return None
     if not specs or not all(_sound(p) for p in specs) or not np.isfinite(station).all():
         return None

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
@@ -345,6 +346,11 @@ def _no_chain(
     )
 
 
+_TIP_ROUNDING = math.sqrt(2.0) * 0.0005
+"""How far a placed policy's tip may lie from where it was asked for [m]: its coordinates
+are written to the millimetre (:func:`~ballbotnav.placement.shapes.spec`)."""
+
+
 @functools.cache
 def _tip_reach() -> float:
     """The least distance from a stop policy's goal (its tip) to its outer footprint's
@@ -364,13 +370,14 @@ def goal_room(world: Map, radius: float) -> PlacementError | None:
     A stop policy's outer footprint holds the disc of :func:`_tip_reach` round its goal, and
     a placed footprint, grown by the robot's radius and :data:`END_SPARE`, must touch
     nothing: so where the robot's disc keeps less than that reach and the spare from an
-    obstacle, the obstacle lies inside every grown footprint there. The test never refuses
-    a goal some stop policy fits.
+    obstacle, the obstacle lies inside every grown footprint there. The goal's stop has its
+    tip at the goal rounded to the millimetre (:data:`_TIP_ROUNDING` away at most), so the
+    test asks that much less: it never refuses a goal some stop policy fits.
     """
     here = np.asarray(world.goal_position, dtype=float).reshape(1, 2)
     has = float(world.field.clearance(here, radius)[0])
     need = _tip_reach() + END_SPARE
-    if has >= need:
+    if has >= need - _TIP_ROUNDING:
         return None
     name = world.field.nearest(here).names[0]
     return PlacementError(

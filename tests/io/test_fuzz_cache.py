@@ -27,6 +27,7 @@ json_values = st.recursive(
     st.none()
     | st.booleans()
     | st.integers(min_value=-(10**30), max_value=10**30)
+    | st.sampled_from([10**400, -(10**400), 2**64])  # beyond any float
     | st.floats()  # NaN and infinities too: Python's JSON reader takes them
     | st.text(max_size=12),
     lambda inner: (

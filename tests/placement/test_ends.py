@@ -142,12 +142,14 @@ def _all_stop_footprints_blocked(world: Map, goal: np.ndarray) -> bool:
     return not clear.any()
 
 
-@pytest.mark.parametrize("offset", [-0.03, -0.005, 0.002, 0.03])
+@pytest.mark.parametrize("offset", [-0.03, -0.005, -0.0003, 0.002, 0.03])
 def test_the_goal_room_refuses_exactly_the_goals_no_stop_policy_fits(offset):
     """Beside a wall, a goal whose disc keeps less than the least reach of a stop policy's
     grown footprint round its tip is refused, and then no stop shape at any heading fits;
-    a goal that keeps a little more is not refused, and some stop policy fits there."""
-    from ballbotnav.placement.placer import _tip_reach, goal_room
+    a goal that keeps a little more is not refused, and some stop policy fits there. Within
+    the tip's rounding to the millimetre of the threshold (-0.3 mm) a goal is not refused:
+    a stop whose tip is rounded away from the wall may fit."""
+    from ballbotnav.placement.placer import _TIP_ROUNDING, _tip_reach, goal_room
     from ballbotnav.planning.freespace import free_space
 
     keeps = _tip_reach() + END_SPARE + offset
@@ -156,8 +158,9 @@ def test_the_goal_room_refuses_exactly_the_goals_no_stop_policy_fits(offset):
     space = free_space(world, RADIUS)
     assert float(space.clearance(goal[None])[0]) == pytest.approx(keeps, abs=1e-9)
     refused = goal_room(world, RADIUS)
-    assert (refused is not None) == (offset < 0)
-    assert _all_stop_footprints_blocked(world, goal) == (offset < 0)
+    assert (refused is not None) == (offset < -_TIP_ROUNDING)
+    if abs(offset) > 2 * _TIP_ROUNDING:
+        assert _all_stop_footprints_blocked(world, goal) == (offset < 0)
 
 
 def test_a_goal_no_stop_policy_fits_is_refused_before_any_route(monkeypatch):

@@ -150,7 +150,9 @@ _axis = st.floats(0.01, 2.0)
 )
 def test_numpy_and_compiled_domain_tests_agree(states, axes, h) -> None:
     """The one formula, evaluated by numpy on arrays and compiled for one state, says the
-    same of every state, boundaries included (the cap's and the cone's surfaces)."""
+    same of every state, boundaries included (the cap's and the cone's surfaces): numba's
+    ``&`` and ``|`` on scalars and numpy's on arrays agree. Whether the formula is the
+    paper's is for tests/geometry/test_domains.py."""
     local = np.array(states, dtype=float)
     # States on the surfaces: on the tip's axis at the cap's end, and on the cone's rim.
     local = np.vstack(
@@ -250,3 +252,40 @@ def test_cache_and_no_cache_exclude_each_other(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert "--no-cache and --cache exclude each other" in done.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_point_off_a_rotated_grid_is_inside_occupied_cells() -> None:
+    """A rotated grid's bounds are its image's bounding box: a point within them but off the
+    image lies in no free cell, and the lattice-free check says so as the lattice did."""
+    from ballbotnav.geometry.grid_field import GridField
+    from ballbotnav.geometry.occupancy import Cell, GridTransform, OccupancyGrid
+    from ballbotnav.io.maps import point_problems
+
+    cells = np.full((40, 60), Cell.FREE, dtype=np.uint8)
+    field = GridField(OccupancyGrid(cells, GridTransform(0.05, (0.0, 0.0), 0.7, (40, 60)), "r"))
+    xmin, ymin, xmax, ymax = field.bounds
+    off = [(xmin + 0.05, ymax - 0.05), (xmax - 0.05, ymin + 0.05)]
+    inside = [(0.6, 1.2)]
+    points = np.array(off + inside)
+    np.testing.assert_array_equal(field.distance(points)[:2], 0.0)
+    gap, names = field.near(points, 0.0)
+    assert gap[:2].tolist() == [0.0, 0.0] and names[:2] == ("occupied cells",) * 2
+    for point in off:
+        (problem,) = point_problems({"start": point}, field.bounds, field, (), "r.yaml")
+        assert problem.message == "lies inside occupied cells"
+    assert point_problems({"start": inside[0]}, field.bounds, field, (), "r.yaml") == []
+
+
+def test_a_policy_library_reads_its_graph_from_the_store(
+    paper, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ballbotnav.planning.library import PolicyLibrary
+
+    world, policies = paper
+    store = ResultCache(tmp_path)
+    built = PolicyLibrary(world, policies, store=store)
+    _forbid_recomputing(monkeypatch)
+    read = PolicyLibrary(world, policies, store=store)
+    assert read.ids == built.ids and store.hits == 1
+    a, b = world.start_position, world.goal_position
+    assert read.query(np.r_[a, 0.0, 0.0], b) == built.query(np.r_[a, 0.0, 0.0], b)
