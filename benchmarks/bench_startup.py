@@ -9,7 +9,8 @@ the ratio, and the same for ``python -c "import numpy, numba, scipy.spatial"`` (
 screening and linking a policy file loads). Targets: ``ballbotnav --help`` under 0.3 s
 (issue 11); a whole ``plan`` command under 1 s (issue 18): the paper's, and a query on the
 office grid's library between two of its stations (the library placed first, unverified,
-in a temporary folder; not timed). Each plan is timed with its cache (the screened prepares
+in a temporary folder; not timed), and a query off its stations whose goal is linked to it.
+Each plan is timed with its cache (the screened prepares
 graph read from it: the best run is a cached one, the first fills it) and with
 ``--no-cache`` (screened and linked every time, numba loaded).
 
@@ -29,37 +30,26 @@ TARGET = 0.3  # s, ballbotnav --help
 PLAN_TARGET = 1.0  # s, a whole plan command
 BETWEEN_STATIONS = ("--start", "10.577,0.888", "--goal", "13.861,11.092")
 """Two rest points of the office library (stations S10 and S13) that it plans between."""
+LINKED = ("--start", "5.0,2.8", "--goal", "12.5,8.0")
+"""A query off the office library's stations: its goal is linked to the library (placed and
+verified on the first run, read from the cache after)."""
 
 
 def commands(folder: Path) -> dict[str, list[str]]:
     """The commands timed; the plans write into ``folder`` and keep their screened prepares
-    graph in ``folder/cache`` (the first run of each fills it: the best of several runs is
-    the cached one), or, with ``--no-cache``, screen and link every time."""
-    office = ROOT / "maps" / "office.yaml"
-    paper = [
-        "-m",
-        "ballbotnav",
-        "plan",
-        "maps/paper.yaml",
-        "maps/paper-policies.yaml",
-        "--no-plots",
-        "-q",
-        "-o",
-        str(folder / "paper"),
-    ]
-    library = [
-        "-m",
-        "ballbotnav",
-        "plan",
-        str(office),
-        str(folder / "office-library.yaml"),
-        *BETWEEN_STATIONS,
-        "--no-plots",
-        "-q",
-        "-o",
-        str(folder / "office"),
-    ]
+    graph (and a linked query its links) in ``folder/cache`` (the first run of each fills it:
+    the best of several runs is a cached one), or, with ``--no-cache``, screen and link every
+    time."""
+    office = str(ROOT / "maps" / "office.yaml")
+    library = str(folder / "office-library.yaml")
     cache = ["--cache", str(folder / "cache")]
+
+    def plan(world: str, policies: str, query: tuple[str, ...], out: str) -> list[str]:
+        return ["-m", "ballbotnav", "plan", world, policies, *query, "--no-plots", "-q", "-o",
+                str(folder / out)]  # fmt: skip
+
+    paper = plan("maps/paper.yaml", "maps/paper-policies.yaml", (), "paper")
+    stations = plan(office, library, BETWEEN_STATIONS, "office")
     return {
         "python -c pass (baseline)": ["-c", "pass"],
         "ballbotnav --help": ["-m", "ballbotnav", "--help"],
@@ -69,8 +59,10 @@ def commands(folder: Path) -> dict[str, list[str]]:
         "import numpy, numba, scipy.spatial": ["-c", "import numpy, numba, scipy.spatial"],
         "ballbotnav plan paper": [*paper, *cache],
         "ballbotnav plan paper --no-cache": [*paper, "--no-cache"],
-        "ballbotnav plan office library": [*library, *cache],
-        "ballbotnav plan office library --no-cache": [*library, "--no-cache"],
+        "ballbotnav plan office library": [*stations, *cache],
+        "ballbotnav plan office library --no-cache": [*stations, "--no-cache"],
+        "ballbotnav plan office library, linked": [
+            *plan(office, library, LINKED, "linked"), *cache],
     }  # fmt: skip
 
 

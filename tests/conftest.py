@@ -5,6 +5,11 @@ also lets hypothesis tests use them."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
 import pytest
 
 from ballbotnav.control.policy import PolicyPlanner
@@ -35,3 +40,33 @@ def policy_planner(bot: Ballbot) -> PolicyPlanner:
     """The per-policy reference planner of the default robot (its ``k_hat`` is computed
     once, here)."""
     return PolicyPlanner(bot)
+
+
+_PROBE = """
+import atexit, sys
+atexit.register(lambda: print("numba" in sys.modules, file=sys.stderr))
+from ballbotnav.cli import main
+sys.argv[0] = "ballbotnav"
+main()
+"""
+"""Runs the command line in a fresh interpreter; its stderr's last word says whether numba
+was loaded."""
+
+
+@pytest.fixture(scope="session")
+def cli_probe() -> Callable[..., tuple[subprocess.CompletedProcess[str], bool]]:
+    """``cli_probe(*args)``: the command line run in a fresh interpreter (as a user runs it)
+    and whether it loaded numba (whether it ran compiled code, or only read results)."""
+
+    def run(*args: object) -> tuple[subprocess.CompletedProcess[str], bool]:
+        done = subprocess.run(
+            [sys.executable, "-c", _PROBE, *(str(a) for a in args)],
+            cwd=Path(__file__).parents[1],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        words = done.stderr.split()
+        return done, bool(words) and words[-1] == "True"
+
+    return run

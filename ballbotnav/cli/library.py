@@ -69,17 +69,13 @@ def linked(
         return scenario, plan
     from ballbotnav.placement.links import link_tour
 
-    with verification_engine(options) as (engine, cache):
-        links = link_tour(
-            scenario.map,
-            scenario.policies,
-            scenario.robot,
-            plan,
-            verify=check_settings(options),
-            target=options["sequence_target"],
-            engine=engine,
-            cache=cache,
-        )
+    ends = (scenario.map, scenario.policies, scenario.robot, plan)
+    checked = {"verify": check_settings(options), "target": options["sequence_target"]}
+    # A query asked before reads its links without starting an engine (or loading one).
+    links = link_tour(*ends, cache=store, cached_only=True, **checked)
+    if links is None:
+        with verification_engine(options) as (engine, cache):
+            links = link_tour(*ends, engine=engine, cache=cache, **checked)
     if not quiet and links.policies:
         groups = sorted({p.id.rsplit(".", 1)[0] for p in links.policies})
         click.echo(

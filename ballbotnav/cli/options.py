@@ -348,7 +348,7 @@ MAX_SAMPLES = 100_000
 of 25 policies already take 40 minutes (more for longer policies)."""
 _SECONDS_PER_SAMPLE = 0.001  # bench_check.py: 1.0-1.4 ms a sample of a paper policy
 DEFAULT_LEAN_TEXT = "0.75,1.25"
-"""``execution.convergence.DEFAULT_LEAN`` as the help shows it (without importing it)."""
+"""``execution.check_settings.DEFAULT_LEAN`` as the help shows it (without importing it)."""
 
 
 class Samples(click.ParamType):
@@ -552,7 +552,7 @@ def pop_verification(params: dict[str, Any]) -> dict[str, Any]:
 def check_settings(options: dict[str, Any]) -> Any:
     """The :class:`~ballbotnav.execution.convergence.CheckSettings` of the verification
     options (None for ``--samples 0``: no Monte Carlo check)."""
-    from ballbotnav.execution.convergence import DEFAULT_LEAN, CheckSettings
+    from ballbotnav.execution.check_settings import DEFAULT_LEAN, CheckSettings
 
     if options["samples"] == 0:
         return None

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ballbotnav.dynamics.model import upright_states
-from ballbotnav.execution.convergence import DEFAULT_LEAN
+from ballbotnav.execution.check_settings import DEFAULT_LEAN, DEFAULT_TARGET
 from ballbotnav.execution.disturbances import Disturbances
 from ballbotnav.execution.executor import ExecutionOptions
 from ballbotnav.execution.montecarlo import Engine, InProcessEngine, ResultStore
@@ -49,8 +49,6 @@ __all__ = [
     "run_navigation_block",
 ]
 
-DEFAULT_TARGET = 0.9
-"""Probability of reaching the goal that ``verified`` stands for (``--sequence-target``)."""
 
 SEQUENCE_RUNS = (25, 200)
 """The sequential rule's first look and most runs: 50 runs that all reach the goal verify

@@ -21,28 +21,25 @@ import hashlib
 import logging
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ballbotnav.dynamics.params import RobotParams
-from ballbotnav.execution.convergence import CheckSettings
-from ballbotnav.execution.montecarlo import Engine, ResultStore
-from ballbotnav.execution.sequence_check import DEFAULT_TARGET
+from ballbotnav.execution.check_settings import DEFAULT_CHECK, DEFAULT_TARGET, CheckSettings
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.policy_spec import PolicySpec
 from ballbotnav.geometry.world import Map, Waypoint
-from ballbotnav.placement.chain import STATION_SET
-from ballbotnav.placement.placer import (
-    DEFAULT_CHECK,
-    PlacementError,
-    goal_room,
-    place,
-)
-from ballbotnav.planning.freespace import free_space
 from ballbotnav.planning.plan import Plan, plan_navigation
 from ballbotnav.planning.prepares import prepares
-from ballbotnav.planning.roadmap import Roadmap, build_roadmap
+from ballbotnav.planning.store import ResultStore
+
+if TYPE_CHECKING:
+    from ballbotnav.execution.montecarlo import Engine
+    from ballbotnav.planning.roadmap import Roadmap
+
+# The placer (and the simulator it verifies with) is imported where a link is placed: a query
+# whose links are all cached loads neither.
 
 __all__ = ["TRIED", "QueryLinks", "link_query", "link_tour", "rest_points"]
 
@@ -71,12 +68,8 @@ class QueryLinks:
 
 def rest_points(plan: Plan) -> np.ndarray:
     """Where the plan's kept stop policies bring the robot to rest, shape (R, 2), sorted."""
-    kept = set(plan.graph)
-    tips = {
-        tuple(np.round(d.goal_position, 6).tolist())
-        for d in plan.domains
-        if d.kind == "stop" and d.id in kept
-    }
+    goals = plan.kept_arrays.goal_position[plan.kept_stops]
+    tips = {tuple(point) for point in np.round(goals, 6).tolist()}
     return np.array(sorted(tips), dtype=float).reshape(-1, 2)
 
 
@@ -95,7 +88,8 @@ def link_query(
     served_within: float | None = None,
     plan: Plan | None = None,
     roadmap: Roadmap | Callable[[], Roadmap] | None = None,
-) -> QueryLinks:
+    cached_only: bool = False,
+) -> QueryLinks | None:
     """The links between the query of ``world`` (its start and goal) and the library
     ``policies``: none where the library already holds the start or serves the goal. The
     links' ids start with ``prefix`` (then ``start.`` or ``goal.``); ``goal_set`` caps the
@@ -109,6 +103,7 @@ def link_query(
     With a ``cache``, each end's link is read from it when it holds the link for this end's
     point, this library, map, robot and settings (a start link whatever the goal, a goal link
     whatever the start), and kept there once placed: a query asked again places nothing.
+    With ``cached_only``, nothing is placed: None when some link is not in the cache.
 
     Raises
     ------
@@ -126,15 +121,22 @@ def link_query(
     if not (need_start or need_goal):
         return QueryLinks()
     rests = rest_points(plan)
-    kept = [d for d in plan.domains if d.id in plan.graph]
+    kept_ids = set(plan.kept_arrays.ids)  # (the plan's graph would load networkx)
+    kept = [d for d in plan.domains if d.id in kept_ids]
     if not len(rests):
+        from ballbotnav.placement.placer import PlacementError
+
         raise PlacementError("no-chain", "the library has no kept stop policy to link to", None)
     lazy = roadmap if callable(roadmap) else _Lazy(world, robot, roadmap)
     settings = {"speed": speed, "verify": verify, "target": target, "engine": engine}
     link = _Link(world, robot, plan, kept, rests, cache, settings, prefix, goal_set)
-    found = {
-        end: link(end, lazy, needed) for end, needed in (("start", need_start), ("goal", need_goal))
-    }
+    try:
+        found = {
+            end: link(end, lazy, needed, cached_only)
+            for end, needed in (("start", need_start), ("goal", need_goal))
+        }
+    except _NotCachedError:
+        return None
     start, goal = found["start"] or ((), None), found["goal"] or ((), None)
     return QueryLinks(start[0], goal[0], start[1], goal[1])
 
@@ -156,6 +158,9 @@ class _Lazy:
 
 def _roadmap(world: Map, robot: RobotParams | None) -> Roadmap:
     """The roadmap the links are placed along: of the free space of the robot's disc."""
+    from ballbotnav.planning.freespace import free_space
+    from ballbotnav.planning.roadmap import build_roadmap
+
     robot = robot or RobotParams.default()
     return build_roadmap(free_space(world, world.disc_radius(robot)))
 
@@ -174,6 +179,10 @@ _LINK = "query-link"
 """The kind of result a link is cached as."""
 
 
+class _NotCachedError(Exception):
+    """A link asked for from the cache only is not there."""
+
+
 @dataclass(frozen=True)
 class _Link:
     """Links one end of a query to the library (:meth:`__call__`), read from ``cache`` when
@@ -190,15 +199,18 @@ class _Link:
     goal_set: float | None
 
     def __call__(
-        self, end: str, roadmap: Callable[[], Roadmap], needed: bool = True
+        self, end: str, roadmap: Callable[[], Roadmap], needed: bool, cached_only: bool
     ) -> tuple[tuple[PolicySpec, ...], tuple[float, float]] | None:
-        """The link of ``end`` and the station it joins (None when not ``needed``)."""
+        """The link of ``end`` and the station it joins (None when not ``needed``); with
+        ``cached_only``, :class:`_NotCachedError` when the cache does not hold it."""
         if not needed:
             return None
         key = None if self.cache is None else self.cache.key(_LINK, self._fields(end))
         found = _from_result(self.cache.get(key)) if key is not None else None
         if found is not None:
             return found
+        if cached_only:
+            raise _NotCachedError(end)
         found = self._place(end, roadmap)
         if key is not None:
             specs, station = found
@@ -235,6 +247,9 @@ class _Link:
     ) -> tuple[tuple[PolicySpec, ...], tuple[float, float]]:
         """The link of ``end`` (``start``: from the start to a station; ``goal``: from rest at
         a station to the goal), to the nearest station it can be placed to."""
+        from ballbotnav.placement.chain import STATION_SET
+        from ballbotnav.placement.placer import PlacementError, goal_room, place
+
         world, robot = self.world, self.robot
         point = world.start_position if end == "start" else world.goal_position
         blocked = goal_room(world, world.disc_radius(robot)) if end == "goal" else None
@@ -331,16 +346,19 @@ def link_tour(
     robot: RobotParams | None = None,
     plan: Plan | None = None,
     **options,
-) -> QueryLinks:
+) -> QueryLinks | None:
     """The links of a tour (``world.waypoints``, then the goal) to the library ``policies``:
     each leg linked as a query (:func:`link_query`, ``options`` passed on) from the end of
     the leg before (at rest) to its waypoint, its links' ids starting ``leg<k>.``. A waypoint
     to flow through that no kept policy passes within
     :data:`~ballbotnav.geometry.world.PASS_TOLERANCE` of is linked with a stop: the robot
     comes to rest there. Without waypoints, :func:`link_query`'s links (given ``plan``, the
-    plan of ``world`` over ``policies``, if made already)."""
+    plan of ``world`` over ``policies``, if made already). With ``cached_only``
+    (:func:`link_query`'s), None when some leg's link is not in the cache."""
     if not world.waypoints:
         return link_query(world, policies, robot, plan=plan, **options)
+    from ballbotnav.placement.chain import STATION_SET
+
     legs = [*world.waypoints, Waypoint(tuple(world.goal_position), stop=True)]
     start, velocity = world.start_position, world.start_velocity
     roadmap = _Lazy(world, robot or RobotParams.default())  # one for every leg, if any
@@ -354,18 +372,19 @@ def link_tour(
             waypoints=(),
         )
         last = k == len(legs)
-        found.append(
-            link_query(
-                leg,
-                policies,
-                robot,
-                prefix=f"leg{k}.",
-                goal_set=None if last else STATION_SET,
-                served_within=point.tolerance,
-                roadmap=roadmap,
-                **options,
-            )
+        links = link_query(
+            leg,
+            policies,
+            robot,
+            prefix=f"leg{k}.",
+            goal_set=None if last else STATION_SET,
+            served_within=point.tolerance,
+            roadmap=roadmap,
+            **options,
         )
+        if links is None:  # cached_only, and a leg's link is not cached
+            return None
+        found.append(links)
         start, velocity = point.position, (0.0, 0.0)
     return QueryLinks(
         tuple(p for links in found for p in links.start),

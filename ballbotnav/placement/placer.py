@@ -33,10 +33,9 @@ import shapely
 
 from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.errors import BallbotnavError
-from ballbotnav.execution.convergence import CheckSettings
+from ballbotnav.execution.check_settings import DEFAULT_CHECK, DEFAULT_TARGET, CheckSettings
 from ballbotnav.execution.montecarlo import Engine, InProcessEngine, ResultStore
 from ballbotnav.execution.scenario import Scenario
-from ballbotnav.execution.sequence_check import DEFAULT_TARGET
 from ballbotnav.execution.verification import Verification, verify_plan
 from ballbotnav.geometry.domains import Domain
 from ballbotnav.geometry.policy_spec import PolicySpec
@@ -78,8 +77,6 @@ END_SPARE = 0.02
 """Room the end shapes' grown outer footprints keep [m]: what lets a robot 0.1 m clear of a
 wall leave and arrive (their outer domains are already wider than the way's)."""
 
-DEFAULT_CHECK = CheckSettings()
-"""How placed policies are checked by default: as ``check-domains --samples auto``."""
 
 ROUNDS = 3
 """Verification rounds of a route: each replaces the failing policies by smaller ones."""

@@ -136,19 +136,19 @@ def test_a_query_whose_goal_no_stop_policy_fits_tries_no_station(
 ) -> None:
     """A goal 0.05 m from the hall's wall: one line saying so, exit 1 and no output, and no
     link placed towards it from any station (each would fail for the same reason)."""
-    from ballbotnav.placement import links
+    from ballbotnav.placement import placer
 
     lib = tmp_path / "ell-library.yaml"
     placed = _run("place", ell, "--cover", "--samples", "0", "-o", lib, cache=tmp_path)
     assert placed.exit_code == 0, placed.output
     goals = []
-    real = links.place
+    real = placer.place
 
     def recording(query, *args, **kwargs):
         goals.append(tuple(query.goal_position))
         return real(query, *args, **kwargs)
 
-    monkeypatch.setattr(links, "place", recording)
+    monkeypatch.setattr(placer, "place", recording)
     goal = (4.0, 1.0 + 0.185 + 0.05)
     out = tmp_path / "q"
     result = CliRunner().invoke(
@@ -163,3 +163,23 @@ def test_a_query_whose_goal_no_stop_policy_fits_tries_no_station(
     assert "keeps 0.050 m from" in lines[0] and "whatever its heading" in lines[0]
     assert not any(np.allclose(g, goal) for g in goals)
     assert not out.exists()
+
+
+def test_a_linked_query_asked_again_reads_its_links_and_loads_no_compiler(
+    ell: Path, tmp_path: Path, cli_probe
+) -> None:
+    """The second time, the links come from the cache (and the plan's graph): the same
+    plan.json, and neither the placer nor the simulator is loaded."""
+    lib = tmp_path / "ell-library.yaml"
+    placed = _run("place", ell, "--cover", "--samples", "0", "-o", lib, cache=tmp_path)
+    assert placed.exit_code == 0, placed.output
+    query = ["plan", ell, lib, "--start", "1.6,1.5", "--goal", "7.0,4.5", "--no-plots", "-q"]
+    cache = ["--cache", tmp_path / "cache"]
+    first, first_compiled = cli_probe(*query, *cache, "-o", tmp_path / "a")
+    again, again_compiled = cli_probe(*query, *cache, "-o", tmp_path / "b")
+    assert first.returncode == 0 and again.returncode == 0, first.stderr + again.stderr
+    assert first_compiled and not again_compiled
+    text = (tmp_path / "a" / "plan.json").read_text()
+    assert (tmp_path / "b" / "plan.json").read_text() == text
+    ids = json.loads(text)["path"]
+    assert any(str(p).startswith(("start.", "goal.")) for p in ids)

@@ -169,6 +169,7 @@ def test_a_link_placed_once_is_read_from_the_cache_for_its_end_alone(
     goal places only its start link (the goal link does not depend on the start); an entry
     that does not hold a link is placed again."""
     from ballbotnav.placement import links as links_module
+    from ballbotnav.placement import placer
 
     world = dataclasses.replace(
         tee(), start_position=np.array([6.5, 4.0]), goal_position=np.array([2.5, 1.0])
@@ -176,13 +177,13 @@ def test_a_link_placed_once_is_read_from_the_cache_for_its_end_alone(
     cache = ResultCache(tmp_path)
     first = link_query(world, library.policies, verify=None, cache=cache)
     placed = []
-    real_place = links_module.place
+    real_place = placer.place
 
     def counting(query, *args, **kwargs):
         placed.append((tuple(query.start_position), tuple(query.goal_position)))
         return real_place(query, *args, **kwargs)
 
-    monkeypatch.setattr(links_module, "place", counting)
+    monkeypatch.setattr(placer, "place", counting)
     again = link_query(world, library.policies, verify=None, cache=cache)
     assert again == first and placed == []
     monkeypatch.setattr(
@@ -190,7 +191,7 @@ def test_a_link_placed_once_is_read_from_the_cache_for_its_end_alone(
     )
     assert link_query(world, library.policies, verify=None, cache=cache) == first
     monkeypatch.undo()
-    monkeypatch.setattr(links_module, "place", counting)
+    monkeypatch.setattr(placer, "place", counting)
     moved = dataclasses.replace(world, start_position=np.array([7.5, 5.0]))
     other = link_query(moved, library.policies, verify=None, cache=cache)
     assert other.goal == first.goal and other.start != first.start

@@ -187,22 +187,6 @@ def test_grid_point_check_is_the_lattice_distance_near_obstacles(office) -> None
     assert np.isinf(gap[beyond]).all() and all(names[k] == "" for k in np.flatnonzero(beyond))
 
 
-def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-c", _PROBE, *args], cwd=cwd, capture_output=True, text=True, check=False
-    )
-
-
-_PROBE = """
-import atexit, sys
-atexit.register(lambda: print("numba" in sys.modules, file=sys.stderr))
-from ballbotnav.cli import main
-sys.argv[0] = "ballbotnav"
-main()
-"""
-"""Runs the command line in process and says on stderr's last line whether numba was loaded."""
-
-
 _FLOW = {"type": "flow", "speed": 0.175, "cone_length": 0.5, "outer_scale": 1.75}
 OFFICE_WAY = [
     {"id": "W.01", **_FLOW, "goal": [1.629, 4.199], "heading": 2.25,
@@ -219,7 +203,9 @@ OFFICE_WAY = [
 
 
 @pytest.mark.parametrize("scenario", ["paper", "office grid"])
-def test_a_cached_plan_reads_its_graph_and_loads_no_compiler(tmp_path: Path, scenario) -> None:
+def test_a_cached_plan_reads_its_graph_and_loads_no_compiler(
+    tmp_path: Path, scenario, cli_probe
+) -> None:
     if scenario == "paper":
         args = ["plan", str(MAPS / "paper.yaml"), str(MAPS / "paper-policies.yaml")]
     else:
@@ -229,14 +215,14 @@ def test_a_cached_plan_reads_its_graph_and_loads_no_compiler(tmp_path: Path, sce
         args += ["--goal", "3.59,3.36"]
     args += ["--no-plots", "-q"]
     cache = ["--cache", str(tmp_path / "cache")]
-    cold = _run([*args, *cache, "-o", str(tmp_path / "a")], tmp_path)
-    warm = _run([*args, *cache, "-o", str(tmp_path / "b")], tmp_path)
-    bare = _run([*args, "--no-cache", "-o", str(tmp_path / "c")], tmp_path)
+    cold, cold_compiled = cli_probe(*args, *cache, "-o", tmp_path / "a")
+    warm, warm_compiled = cli_probe(*args, *cache, "-o", tmp_path / "b")
+    bare, bare_compiled = cli_probe(*args, "--no-cache", "-o", tmp_path / "c")
     for run in (cold, warm, bare):
         assert run.returncode == 0, run.stderr
-    assert cold.stderr.split()[-1] == "True"  # it screened and linked: compiled code
-    assert warm.stderr.split()[-1] == "False"
-    assert bare.stderr.split()[-1] == "True"  # --no-cache reads nothing
+    assert cold_compiled  # it screened and linked: compiled code
+    assert not warm_compiled
+    assert bare_compiled  # --no-cache reads nothing
     text = {d: (tmp_path / d / "plan.json").read_text() for d in "abc"}
     assert text["a"] == text["b"] == text["c"]
     assert json.loads(text["a"])["path"]
