@@ -84,5 +84,7 @@ def linked(
         )
     if not links.policies:
         return scenario, plan
+    library = len(scenario.policies)  # kept as a set of its own: the links go in a small entry
     scenario = dataclasses.replace(scenario, policies=scenario.policies + links.policies)
-    return scenario, plan_tour(scenario.map, scenario.policies, scenario.robot, store=store)
+    plan = plan_tour(scenario.map, scenario.policies, scenario.robot, store=store, base=library)
+    return scenario, plan

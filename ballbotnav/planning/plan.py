@@ -291,6 +291,7 @@ def plan_navigation(
     robot: RobotParams | None = None,
     *,
     store: ResultStore | None = None,
+    base: int | None = None,
 ) -> Plan:
     """Plan the sequence of policies from the map's start state to its goal (Sec. IV-D, V).
 
@@ -302,8 +303,9 @@ def plan_navigation(
 
     With a ``store`` the screening and the prepares links are read from it when it holds
     them for these domains on this map, and kept there otherwise
-    (:func:`~ballbotnav.planning.prepares.screened_links`): the same plan, without
-    recomputing them.
+    (:func:`~ballbotnav.planning.prepares.screened_links`; ``base``: the first ``base``
+    policies are a library kept as a set of its own, the rest the links of this query): the
+    same plan, without recomputing them.
 
     Never raises for a missing plan: :attr:`Plan.reason` says what failed.
     """
@@ -312,7 +314,7 @@ def plan_navigation(
     robot = robot or RobotParams.default()
     radius = world.disc_radius(robot)
     arrays, kinds = policy_arrays(inputs)
-    check, kept, links = screened_links(arrays, world, radius, store)
+    check, kept, links = screened_links(arrays, world, radius, store, base)
     near = arrays.take(kept)
     clock = _log_time("screen and graph", clock)
     logger.info(

@@ -225,13 +225,20 @@ def prepares_links(arrays: DomainArrays) -> Links:
 _SCREENED = "screened-links"
 """The kind of result :func:`screened_links` keeps in a store."""
 
+_EXTENDED = "screened-links-extension"
+"""The kind of result :func:`screened_links` keeps for the rows beyond a ``base``."""
+
+Screened = tuple[FootprintCheck, NDArray[np.intp], Links]
+"""A screening, the rows it keeps and the prepares links among them."""
+
 
 def screened_links(
     arrays: DomainArrays,
     world: Map,
     robot_radius: float,
     store: ResultStore | None = None,
-) -> tuple[FootprintCheck, NDArray[np.intp], Links]:
+    base: int | None = None,
+) -> Screened:
     """The collision screening of ``arrays`` on ``world`` (:func:`screen_arrays`), the rows it
     keeps and the prepares links among them (:func:`prepares_links`, rows of the kept ones).
 
@@ -240,7 +247,55 @@ def screened_links(
     radius, and written to it otherwise: a policy library is screened and linked once, and
     every later query reads the result (no compiled code to load). An entry that does not
     fit the domains is recomputed.
+
+    With ``base``, the first ``base`` rows are a set of their own (a library, before the
+    policies that link a query to it): their result is read (or made and kept) as that set's,
+    and only the rest's screening and the links that involve the rest are kept, in an entry
+    of their own. Every query on a library so adds an entry the size of its links, not of the
+    library. The result is the same as without ``base``, to the bit.
     """
+    n = len(arrays)
+    if store is None or base is None or not 0 < base < n:
+        return _whole(arrays, world, robot_radius, store)
+    first = arrays.take(np.arange(base))
+    check_b, kept_b, links_b = _whole(first, world, robot_radius, store)
+    rest = arrays.take(np.arange(base, n))
+    fields = {
+        "first": first.digest,
+        "rest": rest.digest,
+        "field": world.field.digest,
+        "radius": robot_radius,
+    }
+    key = store.key(_EXTENDED, fields)
+    found = _parse(store.get(key))
+    if found is not None:
+        check_r, source, target, candidates = found
+        if len(check_r.gap) == n - base:
+            check, kept = _joined(check_b, check_r, kept_b, base)
+            nb = len(kept_b)
+            new = (source >= nb) | (target >= nb)
+            inside = (source >= 0) & (target >= 0) & (source < len(kept)) & (target < len(kept))
+            if new.all() and inside.all():
+                i = np.concatenate([links_b.source, source])
+                j = np.concatenate([links_b.target, target])
+                i, j = _sorted_pairs(i, j, len(kept))
+                positions = arrays.goal_position[kept]
+                logger.info("collision filtering and prepares graph: read from the cache")
+                return check, kept, Links(i, j, _weights(positions, i, j), candidates)
+    check_r = screen_arrays(rest, world, robot_radius)
+    check, kept = _joined(check_b, check_r, kept_b, base)
+    links = prepares_links(arrays.take(kept))
+    nb = len(kept_b)
+    new = (links.source >= nb) | (links.target >= nb)
+    extension = Links(links.source[new], links.target[new], links.weight[new], links.candidates)
+    store.put(key, _to_result(check_r, extension))
+    return check, kept, links
+
+
+def _whole(
+    arrays: DomainArrays, world: Map, robot_radius: float, store: ResultStore | None
+) -> Screened:
+    """:func:`screened_links` of all of ``arrays`` as one set."""
     key = None
     if store is not None:
         fields = {"domains": arrays.digest, "field": world.field.digest, "radius": robot_radius}
@@ -257,6 +312,19 @@ def screened_links(
     return check, kept, links
 
 
+def _joined(
+    first: FootprintCheck, rest: FootprintCheck, kept_first: NDArray[np.intp], base: int
+) -> tuple[FootprintCheck, NDArray[np.intp]]:
+    """The screening of ``base`` rows then the rest's, and the rows it keeps."""
+    check = FootprintCheck(
+        first.touches + rest.touches,
+        np.concatenate([first.gap, rest.gap]),
+        np.concatenate([first.in_bounds, rest.in_bounds]),
+    )
+    kept_rest = np.flatnonzero(~removed_mask(rest)) + base
+    return check, np.concatenate([kept_first, kept_rest]).astype(np.intp)
+
+
 def _to_result(check: FootprintCheck, links: Links) -> dict[str, Any]:
     """The JSON-able form of a screening and its links (gaps as exact hex floats: they may
     be infinite; weights are recomputed from the goals)."""
@@ -270,13 +338,12 @@ def _to_result(check: FootprintCheck, links: Links) -> dict[str, Any]:
     }
 
 
-def _from_result(
-    result: Any, arrays: DomainArrays
-) -> tuple[FootprintCheck, NDArray[np.intp], Links] | None:
-    """The screening, kept rows and links :func:`_to_result` stored; None when ``result`` is
-    not one for ``len(arrays)`` domains (absent, or written by something else)."""
+def _parse(
+    result: Any,
+) -> tuple[FootprintCheck, NDArray[np.intp], NDArray[np.intp], int] | None:
+    """The screening, link rows and candidate count :func:`_to_result` stored; None when
+    ``result`` is not of that form."""
     try:
-        n = len(arrays)
         touches = tuple(tuple(str(name) for name in t) for t in result["touches"])
         gap = np.array([float.fromhex(g) for g in result["gap"]], dtype=float)
         in_bounds = np.array([b is True for b in result["in_bounds"]], dtype=bool)
@@ -285,12 +352,25 @@ def _from_result(
         candidates = int(result["candidates"])
     except (KeyError, TypeError, ValueError, OverflowError):
         return None
-    if not (len(touches) == len(gap) == len(in_bounds) == n) or source.shape != target.shape:
+    if not len(touches) == len(gap) == len(in_bounds):
         return None
-    check = FootprintCheck(touches, gap, in_bounds)
+    if source.ndim != 1 or source.shape != target.shape:
+        return None
+    return FootprintCheck(touches, gap, in_bounds), source, target, candidates
+
+
+def _from_result(result: Any, arrays: DomainArrays) -> Screened | None:
+    """The screening, kept rows and links :func:`_to_result` stored for ``arrays``; None when
+    ``result`` is not one for ``len(arrays)`` domains (absent, or written by something else)."""
+    found = _parse(result)
+    if found is None:
+        return None
+    check, source, target, candidates = found
+    if len(check.gap) != len(arrays):
+        return None
     kept = np.flatnonzero(~removed_mask(check))
     inside = ((source >= 0) & (source < len(kept)) & (target >= 0) & (target < len(kept))).all()
-    if source.ndim != 1 or not inside:
+    if not inside:
         return None
     positions = arrays.goal_position[kept]
     links = Links(source, target, _weights(positions, source, target), candidates)

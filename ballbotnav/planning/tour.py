@@ -36,12 +36,13 @@ def plan_tour(
     robot: RobotParams | None = None,
     *,
     store: ResultStore | None = None,
+    base: int | None = None,
 ) -> Plan:
     """The plan from the start through ``world.waypoints`` to the goal (without waypoints,
     :func:`~ballbotnav.planning.plan.plan_navigation`'s, which reads its screening and links
-    from ``store`` when it holds them). Never raises for a missing plan: :attr:`Plan.reason`
-    says what failed, and which leg."""
-    plan = plan_navigation(world, policies, robot, store=store)
+    from ``store`` when it holds them, the first ``base`` policies as a set of their own).
+    Never raises for a missing plan: :attr:`Plan.reason` says what failed, and which leg."""
+    plan = plan_navigation(world, policies, robot, store=store, base=base)
     if not world.waypoints or plan.reason == "start-not-covered":
         return plan
     near, links, stops = plan.kept_arrays, plan.links, plan.kept_stops

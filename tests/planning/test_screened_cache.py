@@ -18,6 +18,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ballbotnav.dynamics.params import RobotParams
 from ballbotnav.geometry.domain_kernels import inside_kernel
 from ballbotnav.geometry.domains import DomainArrays, inside_local
 from ballbotnav.geometry.polygon_field import PolygonField
@@ -275,3 +276,59 @@ def test_a_policy_library_reads_its_graph_from_the_store(
     assert read.ids == built.ids and store.hits == 1
     a, b = world.start_position, world.goal_position
     assert read.query(np.r_[a, 0.0, 0.0], b) == built.query(np.r_[a, 0.0, 0.0], b)
+
+
+def _screened_equal(a, b) -> None:
+    (ca, ka, la), (cb, kb, lb) = a, b
+    assert ca.touches == cb.touches
+    assert ca.gap.tobytes() == cb.gap.tobytes()
+    np.testing.assert_array_equal(ca.in_bounds, cb.in_bounds)
+    np.testing.assert_array_equal(ka, kb)
+    np.testing.assert_array_equal(la.source, lb.source)
+    np.testing.assert_array_equal(la.target, lb.target)
+    assert la.weight.tobytes() == lb.weight.tobytes() and la.candidates == lb.candidates
+
+
+def test_a_library_and_its_query_links_are_kept_apart_and_give_the_same_graph(
+    paper, tmp_path: Path
+) -> None:
+    """The first rows (a library) read as their own set, the rest (a query's links) in an
+    entry holding only their screening and the links that involve them: the same screening
+    and links, to the bit, as the set screened and linked whole; a second query on the same
+    library adds another small entry, not a copy of the library's."""
+    world, policies = paper
+    arrays = DomainArrays.from_specs(policies)
+    radius = world.disc_radius(RobotParams.default())
+    whole = prepares.screened_links(arrays, world, radius)
+    store = ResultCache(tmp_path)
+    base = len(arrays) - 4
+    made = prepares.screened_links(arrays, world, radius, store, base)
+    read = prepares.screened_links(arrays, world, radius, store, base)
+    _screened_equal(made, whole)
+    _screened_equal(read, whole)
+    sizes = {p: len(json.loads(p.read_text())["result"]["gap"]) for p in tmp_path.rglob("*.json")}
+    assert sorted(sizes.values()) == [4, base]
+    other = DomainArrays.from_specs([*policies[:base], *policies[base + 1 :]])
+    _screened_equal(
+        prepares.screened_links(other, world, radius, store, base),
+        prepares.screened_links(other, world, radius),
+    )
+    sizes = [len(json.loads(p.read_text())["result"]["gap"]) for p in tmp_path.rglob("*.json")]
+    assert sorted(sizes) == [3, 4, base]
+
+
+def test_a_query_extension_that_does_not_fit_is_recomputed(paper, tmp_path: Path) -> None:
+    world, policies = paper
+    arrays = DomainArrays.from_specs(policies)
+    radius = world.disc_radius(RobotParams.default())
+    whole = prepares.screened_links(arrays, world, radius)
+    store = ResultCache(tmp_path)
+    base = len(arrays) - 4
+    prepares.screened_links(arrays, world, radius, store, base)
+    for entry in tmp_path.rglob("*.json"):
+        stored = json.loads(entry.read_text())
+        result = stored["result"]
+        if len(result["gap"]) == 4:  # the extension: a link among the library's rows
+            result["source"], result["target"] = [0], [1]
+            store.put(stored["key"], result)
+    _screened_equal(prepares.screened_links(arrays, world, radius, store, base), whole)
