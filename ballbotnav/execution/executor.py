@@ -164,7 +164,9 @@ class Replanner(Protocol):
     path through them (indices into ``domains``) from an external state to the goal, or to
     domain ``goal`` when given (a tour's next waypoint), or None, and a place
     to stop at from which one can start (``rest_point``, its straight track from the robot
-    also passing ``clear`` if given), or None."""
+    also passing ``clear`` if given), or None; and a rest point to stop at first when
+    starting from rest there is much cheaper than the path from where the robot settled
+    (``shortcut``), or None."""
 
     domains: Sequence[Domain]
 
@@ -172,6 +174,13 @@ class Replanner(Protocol):
 
     def rest_point(
         self, external: np.ndarray, clear: Callable[[np.ndarray], bool] | None = None
+    ) -> np.ndarray | None: ...
+
+    def shortcut(
+        self,
+        external: np.ndarray,
+        goal: int | None = None,
+        clear: Callable[[np.ndarray], bool] | None = None,
     ) -> np.ndarray | None: ...
 
 
@@ -501,9 +510,13 @@ class _Run:
         to leave it), or None if there is none."""
         if self.replanner is None:
             return None
-        clear = (lambda track: not self._in_track(track[-1:], b)) if self.world.moving else None
-        rest = self.replanner.rest_point(self.rob.ext[b], clear=clear)
+        rest = self.replanner.rest_point(self.rob.ext[b], clear=self._clear(b))
         return None if rest is None else self._stop_reference(np.array([b]), np.array([rest]))
+
+    def _clear(self, b: int) -> Callable[[np.ndarray], bool] | None:
+        """The test a straight track to a rest point of robot b must pass: its end off every
+        moving obstacle's track (None without moving obstacles)."""
+        return (lambda track: not self._in_track(track[-1:], b)) if self.world.moving else None
 
     def _wait(self, b: int, *, may_follow: bool) -> None:
         """Start waiting for a path to open, station keeping where the robot stops. If a
@@ -540,14 +553,23 @@ class _Run:
                 continue
             path = self.replanner.replan(rob.ext[b], self.tours[b].waypoint)
             mode = Mode(rob.mode[b])
+            returned = bool(self.returned[b])
+            rest = self._shortcut(b) if path and ask is Ask.SETTLED and not returned else None
             action = transition(
                 mode,
                 ask,
                 path=bool(path),
                 blocking_explains=not path and self._blocking_explains(b),
-                returned=bool(self.returned[b]),
+                returned=returned,
+                shortcut=rest is not None,
             )
-            self._apply(b, action, ask, path)
+            self._apply(b, action, ask, path, rest)
+
+    def _shortcut(self, b: int) -> Reference | None:
+        """Station keeping for robot b at the replanner's shortcut rest point (off every
+        moving obstacle's track, if there are any), or None if there is none."""
+        rest = self.replanner.shortcut(self.rob.ext[b], self.tours[b].waypoint, self._clear(b))
+        return None if rest is None else self._stop_reference(np.array([b]), np.array([rest]))
 
     def _blocking_explains(self, b: int) -> bool:
         """Whether moving obstacles' blocking is why robot b has no path. A waiting robot is
@@ -561,8 +583,15 @@ class _Run:
             probe = np.r_[stop, 0.0, 0.0]
         return self.blocker.blocked_only(probe, self.tours[b].waypoint)
 
-    def _apply(self, b: int, action: Action, ask: Ask, path: list[int] | None) -> None:
-        """Carry out a transition of robot b."""
+    def _apply(
+        self,
+        b: int,
+        action: Action,
+        ask: Ask,
+        path: list[int] | None,
+        rest: Reference | None = None,
+    ) -> None:
+        """Carry out a transition of robot b (``rest``: the shortcut's station keeping)."""
         rob, one, t = self.rob, np.array([b]), float(self.rob.t[b])
         if action is Action.FOLLOW:
             self.paths[b] = -1
@@ -587,7 +616,7 @@ class _Run:
             here = self._stop_reference(one)
             ref = (self._rest_stop(b) or here) if self._in_the_way(b, here) else here
             self._hold(b, ref, Recover(t))
-        elif action is Action.GO_TO_REST and (ref := self._rest_stop(b)) is not None:
+        elif action is Action.GO_TO_REST and (ref := rest or self._rest_stop(b)) is not None:
             self.returned[b] = True
             self._hold(b, ref, Recover(t))
         elif action is not Action.KEEP:

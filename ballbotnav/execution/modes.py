@@ -100,22 +100,32 @@ class Action(Enum):
     HOLD = "hold"
     """Station keeping where it is (beside a moving obstacle's track if it is in one)."""
     GO_TO_REST = "go-to-rest"
-    """Station keeping at the nearest rest point, once per plan."""
+    """Station keeping at a rest point, once per plan: the nearest, or the shortcut's."""
     LOST = "lost"
     """End the run ``lost``."""
 
 
 def transition(
-    mode: Mode, ask: Ask, *, path: bool, blocking_explains: bool, returned: bool
+    mode: Mode,
+    ask: Ask,
+    *,
+    path: bool,
+    blocking_explains: bool,
+    returned: bool,
+    shortcut: bool = False,
 ) -> Action:
     """The state machine's transition for a robot in ``mode`` that asked for a path.
 
     ``path``: a path was found; ``blocking_explains``: there is none only because of the
     domains moving obstacles block; ``returned``: it was sent to a rest point since its last
-    path. Without a replanner the caller ends the run ``lost`` (Sec. IV-B: a run is then the
-    convergence test of one sequence).
+    path; ``shortcut``: a rest point nearby, started from at rest, is cheaper than the path
+    by a margin (a robot settled where only the ways leading back hold it at rest). Without
+    a replanner the caller ends the run ``lost`` (Sec. IV-B: a run is then the convergence
+    test of one sequence).
     """
     if path:
+        if shortcut and ask is Ask.SETTLED and not returned:
+            return Action.GO_TO_REST
         return Action.FOLLOW
     if blocking_explains:
         return Action.KEEP if mode is Mode.WAITING else Action.WAIT

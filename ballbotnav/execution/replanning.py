@@ -39,6 +39,14 @@ __all__ = ["GraphReplanner"]
 
 _LINE_SAMPLES = 16  # points of a straight track to a rest point handed to ``clear``
 
+SHORTCUT = 1.0
+"""How much cheaper [m] a path from a nearby rest point must be than the path from where a
+robot settled for it to step there first (:meth:`GraphReplanner.shortcut`): coming to rest
+again costs seconds, worth it for a metre of way saved, not for centimetres."""
+
+SHORTCUT_REACH = 1.0
+"""How far [m] from where a robot settled a shortcut's rest point may lie."""
+
 
 class GraphReplanner:
     """A :class:`~ballbotnav.execution.executor.Replanner` over a plan's prepares graph, by D* Lite.
@@ -168,6 +176,46 @@ class GraphReplanner:
             if clear is None or clear(np.linspace(here, self._rest[k], _LINE_SAMPLES)):
                 return self._rest[k].copy()
         return None
+
+    def shortcut(
+        self,
+        external: np.ndarray,
+        goal: int | None = None,
+        clear: Callable[[np.ndarray], bool] | None = None,
+    ) -> np.ndarray | None:
+        """A rest point (2,) to come to rest at first: within :data:`SHORTCUT_REACH` of the
+        ball state, reachable in a straight line as :meth:`rest_point`'s are, and such that
+        its distance plus the cost of the path from rest there (to the goal, or to domain
+        ``goal``) undercuts the cost of the path from the state by more than
+        :data:`SHORTCUT`; the cheapest such point, or None.
+
+        A robot that settles after a push where only the ways leading back hold it at rest
+        (a library's flow policies hold rest only behind their caps) would otherwise go back
+        to a station and come again: with the way onward's rest point a few decimetres
+        ahead, it steps there and follows that way.
+        """
+        external = np.asarray(external, float)
+        here = external[:2]
+        search = self._towards(goal)[0]
+        if not len(self._rest) or self._path(search, external, self._blocked) is None:
+            return None
+        bound = search.cost() - SHORTCUT
+        gap = np.linalg.norm(self._rest - here, axis=1)
+        near = np.flatnonzero(gap <= SHORTCUT_REACH)
+        if not near.size:
+            return None
+        free = self._field.segments_clear(here, self._rest[near], self._radius)
+        best = None
+        for k in near[free][np.argsort(gap[near[free]], kind="stable")].tolist():
+            point = self._rest[k]
+            if clear is not None and not clear(np.linspace(here, point, _LINE_SAMPLES)):
+                continue
+            if self._path(search, np.r_[point, 0.0, 0.0], self._blocked) is None:
+                continue
+            cost = float(gap[k]) + search.cost()
+            if cost < bound:
+                bound, best = cost, point
+        return None if best is None else best.copy()
 
 
 def _rest_point(domain: Domain, settled: float) -> np.ndarray | None:

@@ -8,14 +8,28 @@ import pytest
 from ballbotnav.execution.modes import Action, Ask, Mode, Outcome, Trigger, transition
 
 
-def _after(mode: Mode, ask: Ask, *, path=False, blocking=False, returned=False) -> Action:
-    return transition(mode, ask, path=path, blocking_explains=blocking, returned=returned)
+def _after(
+    mode: Mode, ask: Ask, *, path=False, blocking=False, returned=False, shortcut=False
+) -> Action:
+    return transition(
+        mode, ask, path=path, blocking_explains=blocking, returned=returned, shortcut=shortcut
+    )
 
 
 @pytest.mark.parametrize("mode", list(Mode))
 @pytest.mark.parametrize("ask", list(Ask))
 def test_a_path_is_always_followed(mode: Mode, ask: Ask) -> None:
     assert _after(mode, ask, path=True, blocking=True, returned=True) is Action.FOLLOW
+    assert _after(mode, ask, path=True, returned=True, shortcut=True) is Action.FOLLOW
+
+
+@pytest.mark.parametrize("ask", list(Ask))
+def test_a_settled_robot_takes_a_shortcut_once(ask: Ask) -> None:
+    """A settled robot with a path whose rest point nearby is much cheaper to start from goes
+    there first, once; a robot asking for any other reason follows its path."""
+    want = Action.GO_TO_REST if ask is Ask.SETTLED else Action.FOLLOW
+    assert _after(Mode.RECOVERING, ask, path=True, shortcut=True) is want
+    assert _after(Mode.RECOVERING, ask, path=True, shortcut=False) is Action.FOLLOW
 
 
 def test_a_robot_thrown_off_its_path_stops_where_it_is() -> None:

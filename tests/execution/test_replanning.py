@@ -111,6 +111,11 @@ def test_a_robot_that_stops_outside_every_domain_is_lost() -> None:
         def rest_point(self, external: np.ndarray, clear: object = None) -> np.ndarray | None:
             return None
 
+        def shortcut(
+            self, external: np.ndarray, goal: object = None, clear: object = None
+        ) -> np.ndarray | None:
+            return None
+
     # A long sideways push: the robot leaves D' across its side and is held (leaning into the
     # push) where no domain contains it at rest.
     push = [[Push(0.5, 0.0, 30.0, 3.0)]]

@@ -162,3 +162,30 @@ def test_a_map_file_s_waypoints_make_a_tour(tmp_path: Path) -> None:
     assert "waypoints[0].stop" in result.output and "waypoints[1].position" in result.output
     doc = json.dumps(world.waypoints[0].__dict__)
     assert "10.0" in doc
+
+
+def test_a_robot_settled_where_only_the_way_back_holds_it_steps_onto_the_way_on(doorway) -> None:
+    """Pushed sideways at 10 s while heading east along the doorway's way, the robot settles
+    at rest where only the westbound way's domains hold it. It used to follow them back to
+    the station 2 m west (down to x = 3.1) and come again; now it steps to the eastbound
+    way's rest point a few decimetres ahead (station keeping, a second ``recover``), then
+    replans from there and never goes back west of where it settled."""
+    world, library = doorway
+    there = (10.0, 4.0)
+    tour, policies = _tour(world, library, (2.0, 2.0), (2.5, 4.5), [Waypoint(there, stop=True)])
+    scenario = Scenario(tour, policies, RobotParams.default())
+    sim = simulate(scenario, disturbances=Disturbances(pushes=(Push(10.0, 0.0, 80.0, 0.5),)))
+    assert sim.outcome.label == "reached"
+    events = [e for e in sim.execution.events[0] if e.kind != "switch"]
+    kinds = [e.kind for e in events]
+    assert kinds[:4] == ["recover", "recover", "replan", "waypoint"], kinds
+    pushed, stepped, replan = events[0].t, events[1].t, events[2]
+    rate = scenario.robot.control_rate
+    ext = _external(sim)
+    where = ext[round(stepped * rate), :2]
+    assert np.linalg.norm(ext[round(stepped * rate), 2:]) < 0.05  # at rest when it steps
+    leg = ext[round(stepped * rate) : round(events[3].t * rate)]
+    assert leg[:, 0].min() >= where[0] - 0.05, "went back west after settling"
+    assert 10.0 < pushed < stepped < replan.t
+    # The replan starts from the eastbound way.
+    assert replan.path[0].startswith("S0-S1"), replan.path
