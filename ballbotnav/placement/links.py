@@ -130,14 +130,12 @@ def link_query(
     lazy = roadmap if callable(roadmap) else _Lazy(world, robot, roadmap)
     settings = {"speed": speed, "verify": verify, "target": target, "engine": engine}
     link = _Link(world, robot, plan, kept, rests, cache, settings, prefix, goal_set)
+    ends = [end for end, needed in (("start", need_start), ("goal", need_goal)) if needed]
     try:
-        found = {
-            end: link(end, lazy, needed, cached_only)
-            for end, needed in (("start", need_start), ("goal", need_goal))
-        }
+        found = {end: link(end, lazy, cached_only) for end in ends}
     except _NotCachedError:
         return None
-    start, goal = found["start"] or ((), None), found["goal"] or ((), None)
+    start, goal = found.get("start", ((), None)), found.get("goal", ((), None))
     return QueryLinks(start[0], goal[0], start[1], goal[1])
 
 
@@ -199,12 +197,10 @@ class _Link:
     goal_set: float | None
 
     def __call__(
-        self, end: str, roadmap: Callable[[], Roadmap], needed: bool, cached_only: bool
-    ) -> tuple[tuple[PolicySpec, ...], tuple[float, float]] | None:
-        """The link of ``end`` and the station it joins (None when not ``needed``); with
-        ``cached_only``, :class:`_NotCachedError` when the cache does not hold it."""
-        if not needed:
-            return None
+        self, end: str, roadmap: Callable[[], Roadmap], cached_only: bool
+    ) -> tuple[tuple[PolicySpec, ...], tuple[float, float]]:
+        """The link of ``end`` and the station it joins; with ``cached_only``,
+        :class:`_NotCachedError` when the cache does not hold it."""
         key = None if self.cache is None else self.cache.key(_LINK, self._fields(end))
         found = _from_result(self.cache.get(key)) if key is not None else None
         if found is not None:

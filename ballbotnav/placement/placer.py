@@ -558,20 +558,8 @@ def place(
     attempts: list[RouteAttempt] = []
     last: PlacementError | None = None
     for option in _routes(job, space, roadmap):
-        if option.route.length > LONGEST_ROUTE:
-            last = PlacementError(
-                "too-long",
-                f"the route is {option.route.length:.0f} m long: more than the "
-                f"{LONGEST_ROUTE:g} m a placement covers",
-                None,
-            )
-        # A route within END_REACH of its ends all along has no way to hold the way's
-        # shapes: the end shapes go there, as the chain search finds.
-        elif option.route.length > 2 * END_REACH and option.passage.clearance < need_clearance(top):
-            last = PlacementError(
-                "too-narrow", _too_narrow_text(option.passage, space, top), option.passage.where
-            )
-        else:
+        last = _refused(option, space, top)
+        if last is None:
             try:
                 chain, verification, rounds = _verified_chain(job, space, option.route)
             except PlacementError as exc:
@@ -595,6 +583,25 @@ def place(
     raise PlacementError(
         last.reason, message, last.where, attempts=attempts, space=space, roadmap=roadmap
     )
+
+
+def _refused(option: RouteAttempt, space: FreeSpace, top: float) -> PlacementError | None:
+    """Why a route is not worth a chain search: too long, or a passage too narrow for the
+    way's shapes; None when it is."""
+    if option.route.length > LONGEST_ROUTE:
+        return PlacementError(
+            "too-long",
+            f"the route is {option.route.length:.0f} m long: more than the "
+            f"{LONGEST_ROUTE:g} m a placement covers",
+            None,
+        )
+    # A route within END_REACH of its ends all along has no way to hold the way's shapes:
+    # the end shapes go there, as the chain search finds.
+    if option.route.length > 2 * END_REACH and option.passage.clearance < need_clearance(top):
+        return PlacementError(
+            "too-narrow", _too_narrow_text(option.passage, space, top), option.passage.where
+        )
+    return None
 
 
 def _report(

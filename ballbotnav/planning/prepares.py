@@ -267,29 +267,47 @@ def screened_links(
         "radius": robot_radius,
     }
     key = store.key(_EXTENDED, fields)
-    found = _parse(store.get(key))
+    found = _extended(store.get(key), (check_b, kept_b, links_b), arrays, base)
     if found is not None:
-        check_r, source, target, candidates = found
-        if len(check_r.gap) == n - base:
-            check, kept = _joined(check_b, check_r, kept_b, base)
-            nb = len(kept_b)
-            new = (source >= nb) | (target >= nb)
-            inside = (source >= 0) & (target >= 0) & (source < len(kept)) & (target < len(kept))
-            if new.all() and inside.all():
-                i = np.concatenate([links_b.source, source])
-                j = np.concatenate([links_b.target, target])
-                i, j = _sorted_pairs(i, j, len(kept))
-                positions = arrays.goal_position[kept]
-                logger.info("collision filtering and prepares graph: read from the cache")
-                return check, kept, Links(i, j, _weights(positions, i, j), candidates)
+        logger.info("collision filtering and prepares graph: read from the cache")
+        return found
     check_r = screen_arrays(rest, world, robot_radius)
     check, kept = _joined(check_b, check_r, kept_b, base)
     links = prepares_links(arrays.take(kept))
-    nb = len(kept_b)
-    new = (links.source >= nb) | (links.target >= nb)
+    new = _involving(links.source, links.target, len(kept_b))
     extension = Links(links.source[new], links.target[new], links.weight[new], links.candidates)
     store.put(key, _to_result(check_r, extension))
     return check, kept, links
+
+
+def _extended(result: Any, first: Screened, arrays: DomainArrays, base: int) -> Screened | None:
+    """The screening and links of all of ``arrays`` from those of its first ``base`` rows
+    (``first``) and the entry :func:`screened_links` kept for the rest (``result``); None
+    when that entry does not fit (absent, for other rows, or with a link it should not hold)."""
+    found = _parse(result)
+    if found is None:
+        return None
+    check_r, source, target, candidates = found
+    check_b, kept_b, links_b = first
+    if len(check_r.gap) != len(arrays) - base:
+        return None
+    check, kept = _joined(check_b, check_r, kept_b, base)
+    if not (_involving(source, target, len(kept_b)).all() and _within(source, target, len(kept))):
+        return None
+    i = np.concatenate([links_b.source, source])
+    j = np.concatenate([links_b.target, target])
+    i, j = _sorted_pairs(i, j, len(kept))
+    return check, kept, Links(i, j, _weights(arrays.goal_position[kept], i, j), candidates)
+
+
+def _involving(source: NDArray[np.intp], target: NDArray[np.intp], first: int) -> NDArray[np.bool_]:
+    """Which links touch a row from ``first`` on (the rows beyond a base)."""
+    return (source >= first) | (target >= first)
+
+
+def _within(source: NDArray[np.intp], target: NDArray[np.intp], count: int) -> bool:
+    """Whether every link joins two of ``count`` rows."""
+    return bool(((source >= 0) & (source < count) & (target >= 0) & (target < count)).all())
 
 
 def _whole(
@@ -369,8 +387,7 @@ def _from_result(result: Any, arrays: DomainArrays) -> Screened | None:
     if len(check.gap) != len(arrays):
         return None
     kept = np.flatnonzero(~removed_mask(check))
-    inside = ((source >= 0) & (source < len(kept)) & (target >= 0) & (target < len(kept))).all()
-    if not inside:
+    if not _within(source, target, len(kept)):
         return None
     positions = arrays.goal_position[kept]
     links = Links(source, target, _weights(positions, source, target), candidates)

@@ -289,6 +289,16 @@ def _screened_equal(a, b) -> None:
     assert la.weight.tobytes() == lb.weight.tobytes() and la.candidates == lb.candidates
 
 
+def _library_and_links(paper):
+    """The paper scenario's map and policies, their arrays, the robot radius and their
+    screening and links done whole (the first policies stand for a library, the last four for
+    a query's links)."""
+    world, policies = paper
+    arrays = DomainArrays.from_specs(policies)
+    radius = world.disc_radius(RobotParams.default())
+    return world, policies, arrays, radius, prepares.screened_links(arrays, world, radius)
+
+
 def test_a_library_and_its_query_links_are_kept_apart_and_give_the_same_graph(
     paper, tmp_path: Path
 ) -> None:
@@ -296,10 +306,7 @@ def test_a_library_and_its_query_links_are_kept_apart_and_give_the_same_graph(
     entry holding only their screening and the links that involve them: the same screening
     and links, to the bit, as the set screened and linked whole; a second query on the same
     library adds another small entry, not a copy of the library's."""
-    world, policies = paper
-    arrays = DomainArrays.from_specs(policies)
-    radius = world.disc_radius(RobotParams.default())
-    whole = prepares.screened_links(arrays, world, radius)
+    world, policies, arrays, radius, whole = _library_and_links(paper)
     store = ResultCache(tmp_path)
     base = len(arrays) - 4
     made = prepares.screened_links(arrays, world, radius, store, base)
@@ -318,10 +325,7 @@ def test_a_library_and_its_query_links_are_kept_apart_and_give_the_same_graph(
 
 
 def test_a_query_extension_that_does_not_fit_is_recomputed(paper, tmp_path: Path) -> None:
-    world, policies = paper
-    arrays = DomainArrays.from_specs(policies)
-    radius = world.disc_radius(RobotParams.default())
-    whole = prepares.screened_links(arrays, world, radius)
+    world, _, arrays, radius, whole = _library_and_links(paper)
     store = ResultCache(tmp_path)
     base = len(arrays) - 4
     prepares.screened_links(arrays, world, radius, store, base)
