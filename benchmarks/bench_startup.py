@@ -12,13 +12,16 @@ office grid's library between two of its stations (the library placed first, unv
 in a temporary folder; not timed), and a query off its stations whose goal is linked to it.
 Each plan is timed with its cache (the screened prepares
 graph read from it: the best run is a cached one, the first fills it) and with
-``--no-cache`` (screened and linked every time, numba loaded).
+``--no-cache`` (screened and linked every time, numba loaded); the station query also as
+the first plan after ``place --cover`` (each run on a fresh copy of the cache the placement
+left: the screening and links placing wrote, nothing a plan wrote).
 
 Run: ``python benchmarks/bench_startup.py [REPEAT]``.
 """
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -33,6 +36,8 @@ BETWEEN_STATIONS = ("--start", "10.577,0.888", "--goal", "13.861,11.092")
 LINKED = ("--start", "5.0,2.8", "--goal", "12.5,8.0")
 """A query off the office library's stations: its goal is linked to the library (placed and
 verified on the first run, read from the cache after)."""
+PLACED, FIRST = "placed", "first"
+"""The cache ``place --cover`` left, and the fresh copy of it each first plan after it runs on."""
 
 
 def commands(folder: Path) -> dict[str, list[str]]:
@@ -61,13 +66,20 @@ def commands(folder: Path) -> dict[str, list[str]]:
         "ballbotnav plan paper --no-cache": [*paper, "--no-cache"],
         "ballbotnav plan office library": [*stations, *cache],
         "ballbotnav plan office library --no-cache": [*stations, "--no-cache"],
+        "ballbotnav plan office library, first after place": [
+            *stations, "--cache", str(folder / FIRST)],
         "ballbotnav plan office library, linked": [
             *plan(office, library, LINKED, "linked"), *cache],
     }  # fmt: skip
 
 
 def _time(args: list[str]) -> float:
-    """Seconds the command takes; a plan must succeed (else its time would mean nothing)."""
+    """Seconds the command takes; a plan must succeed (else its time would mean nothing). A
+    plan on the cache ``place`` left gets a fresh copy of it first (not timed)."""
+    if FIRST in {Path(a).name for a in args}:
+        fresh = Path(args[args.index("--cache") + 1])
+        shutil.rmtree(fresh, ignore_errors=True)
+        shutil.copytree(fresh.parent / PLACED, fresh)
     started = time.perf_counter()
     done = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, check=False)
     seconds = time.perf_counter() - started
@@ -81,7 +93,8 @@ def main(repeat: int = 10) -> None:
         library = Path(folder) / "office-library.yaml"
         subprocess.run(
             [sys.executable, "-m", "ballbotnav", "place", "maps/office.yaml", "--cover",
-             "--samples", "0", "--no-plots", "-q", "-o", str(library)],
+             "--samples", "0", "--no-plots", "-q", "-o", str(library),
+             "--cache", str(Path(folder) / PLACED)],
             cwd=ROOT, check=True,
         )  # fmt: skip
         timed = commands(Path(folder))
@@ -98,7 +111,7 @@ def main(repeat: int = 10) -> None:
             if name == base_name
             else f"  (+{seconds - baseline:.3f} s over python, {seconds / baseline:.1f}x)"
         )
-        print(f"  {name:<42} {seconds:.3f} s{extra}")
+        print(f"  {name:<50} {seconds:.3f} s{extra}")
     verdict = "meets" if best["ballbotnav --help"] < TARGET else "MISSES"
     print(f"ballbotnav --help {verdict} the {TARGET} s target")
     for name in (n for n in best if n.startswith("ballbotnav plan")):

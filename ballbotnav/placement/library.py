@@ -52,7 +52,7 @@ from ballbotnav.placement.report import LibraryReport
 from ballbotnav.placement.stations import Stations, StationWay, stations
 from ballbotnav.placement.text import library_yaml
 from ballbotnav.planning.freespace import FreeSpace, free_space
-from ballbotnav.planning.prepares import prepares, prepares_links, screen_domains
+from ballbotnav.planning.prepares import Links, prepares, screened_links, screenings
 from ballbotnav.planning.roadmap import Roadmap, build_roadmap
 
 __all__ = ["Library", "place_library"]
@@ -290,20 +290,25 @@ def place_library(
             space=space,
             roadmap=roadmap,
         )
-    order = [leg.name for leg in legs if leg.name in chains]
-    specs = tuple(link.spec for name in order for link in chains[name])
-    report = _report(world, space, found, legs, chains, why, verification, rounds)
-    return Library(specs, report, found, roadmap, {name: chains[name] for name in order})
+    ordered = {leg.name: chains[leg.name] for leg in legs if leg.name in chains}
+    specs = tuple(link.spec for chain in ordered.values() for link in chain)
+    report = _report(world, space, found, legs, ordered, why, verification, rounds, cache)
+    return Library(specs, report, found, roadmap, ordered)
 
 
 def _fails(links, checks) -> bool:
     return any(checks[link.spec.id].verdict != "verified" for link in links)
 
 
-def _report(world, space, found, legs, chains, why, verification, rounds) -> LibraryReport:
+def _report(world, space, found, legs, chains, why, verification, rounds, store) -> LibraryReport:
+    """The library's report. Its screening and prepares links are those of the file the
+    library is written as (its policies in file order), made through ``store``: the first
+    query on the library reads them from it."""
     links = [link for chain in chains.values() for link in chain]
-    screening = screen_domains([k.domain for k in links], world, space.radius)
-    clearances = [s.clearance for s in screening if s.clearance is not None]
+    arrays = DomainArrays.from_domains([k.domain for k in links])
+    check, kept, joined = screened_links(arrays, world, space.radius, store)
+    clearances = [s.clearance for s in screenings(arrays.ids, check, space.radius)]
+    clearances = [c for c in clearances if c is not None]
     stops = sum(k.spec.kind == "stop" for k in links)
     length = sum(leg.way.length for leg in legs if leg.name in chains)
     return LibraryReport(
@@ -317,29 +322,37 @@ def _report(world, space, found, legs, chains, why, verification, rounds) -> Lib
         stops=stops,
         length=float(length),
         min_clearance=min(clearances) if clearances else None,
-        connected=_connected(found, chains, legs),
+        connected=_connected(found, chains, legs, [arrays.ids[k] for k in kept], joined),
         verification=verification,
         rounds=rounds,
     )
 
 
-def _connected(found: Stations, chains: dict[str, tuple[Link, ...]], legs: list[_Leg]) -> int:
-    """The most stations of which each reaches every other through the prepares graph: from
-    the first policy of a way leaving one, to the stop of a way ending at the other."""
-    links = [link for chain in chains.values() for link in chain]
-    if not links:
+def _connected(
+    found: Stations,
+    chains: dict[str, tuple[Link, ...]],
+    legs: list[_Leg],
+    kept: list[str],
+    joined: Links,
+) -> int:
+    """The most stations of which each reaches every other through the prepares graph of the
+    ``kept`` policies (``joined``: links between their rows): from the first policy of a way
+    leaving one, to the stop of a way ending at the other."""
+    if not kept:
         return 0
-    joined = prepares_links(DomainArrays.from_domains([k.domain for k in links]))
     graph = nx.DiGraph()
-    graph.add_nodes_from(range(len(links)))
+    graph.add_nodes_from(range(len(kept)))
     graph.add_edges_from(zip(joined.source.tolist(), joined.target.tolist(), strict=True))
-    row = {link.spec.id: k for k, link in enumerate(links)}
+    row = {pid: k for k, pid in enumerate(kept)}
     ends = {leg.name: leg for leg in legs}
     leaving: dict[int, list[int]] = {}
     arriving: dict[int, int] = {}
     for name, chain in chains.items():
-        leaving.setdefault(ends[name].way_start, []).append(row[chain[0].spec.id])
-        arriving[row[chain[-1].spec.id]] = ends[name].way_goal
+        first, last = row.get(chain[0].spec.id), row.get(chain[-1].spec.id)
+        if first is not None:
+            leaving.setdefault(ends[name].way_start, []).append(first)
+        if last is not None:
+            arriving[last] = ends[name].way_goal
     stations_graph = nx.DiGraph()
     stations_graph.add_nodes_from(range(len(found.stations)))
     for a, firsts in leaving.items():

@@ -432,12 +432,13 @@ def smaller_floors(chain: list[Link], verification: Verification) -> list[tuple[
 
 
 def _check(job: _Job, chain: list[Link]) -> Verification | None:
-    """The verification of a chain, as check-domains would verify its file."""
+    """The verification of a chain, as check-domains would verify its file (its screening and
+    prepares links made through the cache, which a plan of the file then reads)."""
     if job.settings is None:
         return None
     specs = tuple(k.spec for k in chain)
     scenario = Scenario(job.world, specs, job.robot)
-    plan = plan_navigation(job.world, specs, job.robot)
+    plan = plan_navigation(job.world, specs, job.robot, store=job.cache)
     return verify_plan(
         scenario, plan, job.settings, target=job.target, engine=job.engine, cache=job.cache
     )

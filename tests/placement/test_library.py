@@ -127,6 +127,35 @@ def test_the_library_file_is_a_policy_file_that_says_it_is_a_library(library, tm
     assert document.policies == library.policies
 
 
+def test_a_placed_library_s_first_query_reads_its_graph_from_the_cache(
+    library, tmp_path, monkeypatch
+) -> None:
+    """Placing a library screens and links its file's policies through the cache, so the
+    first plan of the written file computes neither, and plans as a fresh screening does."""
+    from ballbotnav.planning import prepares as module
+
+    store = ResultCache(tmp_path)
+    placed = place_library(tee(), verify=None, cache=store)
+    assert placed.policies == library.policies and store.misses == 1
+    path = tmp_path / "lib.yaml"
+    path.write_text(placed.to_yaml())
+    policies = read_policies_document(load_yaml(path), str(path)).policies
+    query = dataclasses.replace(
+        tee(), start_position=np.array([1.0, 1.0]), goal_position=np.array([7.0, 7.0])
+    )
+    fresh = plan_navigation(query, policies)
+
+    def fail(*_args, **_kwargs):
+        raise AssertionError("screened or linked again")
+
+    monkeypatch.setattr(module, "screen_arrays", fail)
+    monkeypatch.setattr(module, "prepares_links", fail)
+    first = plan_navigation(query, policies, store=store)
+    assert store.hits == 1
+    assert first.success and first.path == fresh.path and first.cost == fresh.cost
+    assert first.to_document("m", "p") == fresh.to_document("m", "p")
+
+
 def test_a_query_follows_its_goal_s_tree_at_the_cost_a_star_finds(library) -> None:
     world = tee()
     lib = PolicyLibrary(world, library.policies)

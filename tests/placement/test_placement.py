@@ -233,6 +233,31 @@ def test_verification_is_check_domains_own(bot):
     assert checks == [report.verification.mc[d.id] for d in domains]
 
 
+@pytest.mark.slow
+def test_a_placed_file_s_first_plan_reads_its_graph_from_the_cache(tmp_path, monkeypatch):
+    """The verification screens and links the chain through the cache, so planning the
+    written file computes neither, and plans as a fresh screening does."""
+    from ballbotnav.execution.convergence import CheckSettings
+    from ballbotnav.io.cache import ResultCache
+    from ballbotnav.planning import prepares as module
+
+    store = ResultCache(tmp_path)
+    settings = CheckSettings(samples=8, seed=1, min_rate=0.5)
+    placement = place(bundled("doorway"), verify=settings, target=None, cache=store)
+    policies = policies_from_document(yaml.safe_load(placement.to_yaml()), "placed")
+    fresh = plan_navigation(bundled("doorway"), policies)
+
+    def fail(*_args, **_kwargs):
+        raise AssertionError("screened or linked again")
+
+    monkeypatch.setattr(module, "screen_arrays", fail)
+    monkeypatch.setattr(module, "prepares_links", fail)
+    hits = store.hits
+    first = plan_navigation(bundled("doorway"), policies, store=store)
+    assert store.hits == hits + 1
+    assert first.success and first.to_document("m", "p") == fresh.to_document("m", "p")
+
+
 @pytest.mark.parametrize("speed, hinted", [(None, False), (0.5, True)])
 def test_an_unverified_placement_faster_than_the_measured_shapes_says_so(
     monkeypatch, speed, hinted
