@@ -12,6 +12,7 @@ import click
 
 from ballbotnav.cli.options import (
     CACHE_PAIR,
+    DEFAULT_CACHE_MB,
     check_settings,
     exclusive,
     result_store,
@@ -37,15 +38,21 @@ LINK_DEFAULTS: dict[str, Any] = {
     "scheduler": None,
     "cache_dir": None,
     "no_cache": False,
+    "cache_limit": DEFAULT_CACHE_MB,
 }
 """How ``plan`` and ``simulate`` verify the links they place: as ``check-domains --samples
 auto`` verifies, with the default cache (so a query asked again reuses its results)."""
 
 
-def link_options(cache_dir: Path | None, no_cache: bool) -> dict[str, Any]:
-    """The verification options of a command that has none but ``--cache``/``--no-cache``
-    (``plan``, ``simulate``): :data:`LINK_DEFAULTS` with those two."""
-    options = {**LINK_DEFAULTS, "cache_dir": cache_dir, "no_cache": no_cache}
+def link_options(cache_dir: Path | None, no_cache: bool, cache_limit: int) -> dict[str, Any]:
+    """The verification options of a command that has none but the cache's
+    (``plan``, ``simulate``): :data:`LINK_DEFAULTS` with those."""
+    options = {
+        **LINK_DEFAULTS,
+        "cache_dir": cache_dir,
+        "no_cache": no_cache,
+        "cache_limit": cache_limit,
+    }
     exclusive(options, [CACHE_PAIR])
     return options
 

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CACHE_PAIR",
+    "DEFAULT_CACHE_MB",
     "DEFAULT_LEAN_TEXT",
     "DEFAULT_OUTPUT",
     "MAX_SAMPLES",
@@ -397,8 +398,14 @@ class Lean(click.ParamType):
         return (lean, rate)
 
 
+DEFAULT_CACHE_MB = 1000
+"""``--cache-limit``'s default, :data:`ballbotnav.io.cache.DEFAULT_MAX_BYTES` in MB (not
+imported from there: naming the options loads no cache code)."""
+MAX_CACHE_MB = 10**9
+
+
 def _cache_options() -> list[Callable[[F], F]]:
-    """``--cache DIR`` and ``--no-cache``."""
+    """``--cache DIR``, ``--no-cache`` and ``--cache-limit MB``."""
     return [
         click.option(
             "--cache",
@@ -409,6 +416,15 @@ def _cache_options() -> list[Callable[[F], F]]:
             "$XDG_CACHE_HOME/ballbotnav].",
         ),
         click.option("--no-cache", is_flag=True, help="Neither read nor write cached results."),
+        click.option(
+            "--cache-limit",
+            type=click.IntRange(1, MAX_CACHE_MB),
+            default=DEFAULT_CACHE_MB,
+            show_default=True,
+            metavar="MB",
+            help="Most megabytes the cache's entries may hold: beyond it the least recently "
+            "used are deleted.",
+        ),
     ]
 
 
@@ -438,7 +454,8 @@ def result_store(options: dict[str, Any]) -> Any:
         return None
     from ballbotnav.io.cache import ResultCache, default_cache_dir
 
-    return ResultCache(options["cache_dir"] or default_cache_dir())
+    limit = options["cache_limit"] * 1_000_000
+    return ResultCache(options["cache_dir"] or default_cache_dir(), limit)
 
 
 def verification_options(*, samples_default: int | str, samples_help: str) -> Callable[[F], F]:
@@ -531,6 +548,7 @@ _VERIFICATION = (
     "scheduler",
     "cache_dir",
     "no_cache",
+    "cache_limit",
 )
 
 

@@ -119,6 +119,7 @@ def plan_command(
     with_graph: bool,
     cache_dir: Path | None,
     no_cache: bool,
+    cache_limit: int,
     quiet: bool,
 ) -> None:
     """Plan the sequence of control policies from the map's start to its goal.
@@ -136,7 +137,7 @@ def plan_command(
     """
     from ballbotnav.io.scenario import load_scenario
 
-    options = link_options(cache_dir, no_cache)
+    options = link_options(cache_dir, no_cache, cache_limit)
     with _timed("load"):
         scenario = load_scenario(
             map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via

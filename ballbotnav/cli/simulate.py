@@ -204,6 +204,7 @@ def simulate_command(
     no_plots: bool,
     cache_dir: Path | None,
     no_cache: bool,
+    cache_limit: int,
     quiet: bool,
 ) -> None:
     """Plan the policy sequence and simulate the 3D ballbot executing it.
@@ -226,7 +227,7 @@ def simulate_command(
 
     if csv_rate is not None and every is not None:
         raise click.UsageError("--csv-rate and --every exclude each other")
-    links = link_options(cache_dir, no_cache)
+    links = link_options(cache_dir, no_cache, cache_limit)
     map_path, policies_path = _scenario_paths(map_path, policies_path)
     scenario = load_scenario(
         map_path, policies_path, robot_path, start=start, goal=goal, unknown=unknown, via=via

@@ -7,10 +7,17 @@ package's source, so that a changed program never reads a stale result. Each ent
 file, written atomically, holding its key, the result and a checksum of both: an entry that
 does not parse, holds another key or fails its checksum (a corrupt or partly written file)
 is reported as missing and recomputed, never trusted.
+
+The directory is bounded (``max_bytes``): reading an entry marks it used (its modification
+time), and a write that takes the entries past the bound deletes the least recently used
+ones until they hold at most :data:`PRUNED_SHARE` of it. Entries of an older program, which
+no key reaches any more, go first. A deleted entry is only recomputed when asked again: the
+bound costs time, never a different result.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import hashlib
@@ -26,11 +33,17 @@ import numpy as np
 from ballbotnav.io.files import atomic_write
 from ballbotnav.version import __version__
 
-__all__ = ["ResultCache", "cache_key", "default_cache_dir"]
+__all__ = ["DEFAULT_MAX_BYTES", "PRUNED_SHARE", "ResultCache", "cache_key", "default_cache_dir"]
 
 log = logging.getLogger(__name__)
 
 _FORMAT = 1
+
+DEFAULT_MAX_BYTES = 1_000_000_000
+"""Most bytes the entries of a cache directory hold by default (``--cache-limit``, in MB)."""
+PRUNED_SHARE = 0.8
+"""Share of the bound the entries are pruned down to, so that pruning is not redone at every
+write once the directory is full."""
 
 
 def default_cache_dir() -> Path:
@@ -88,12 +101,18 @@ def _checksum(key: str, result: Any) -> str:
 
 
 class ResultCache:
-    """Cached results in ``directory`` (created on the first write)."""
+    """Cached results in ``directory`` (created on the first write), its entries holding at
+    most ``max_bytes`` (None: unbounded)."""
 
-    def __init__(self, directory: str | os.PathLike[str]) -> None:
+    def __init__(
+        self, directory: str | os.PathLike[str], max_bytes: int | None = DEFAULT_MAX_BYTES
+    ) -> None:
         self.directory = Path(directory)
+        self.max_bytes = max_bytes
         self.hits = 0
         self.misses = 0
+        self.pruned = 0
+        self._held: int | None = None  # bytes the entries hold, once scanned
 
     @staticmethod
     def key(kind: str, fields: Any) -> str:
@@ -127,12 +146,49 @@ class ResultCache:
             self.misses += 1
             return None
         self.hits += 1
+        with contextlib.suppress(OSError):  # a read-only cache is read all the same
+            os.utime(path)
         return entry["result"]
 
     def put(self, key: str, result: Any) -> None:
-        """Store ``result`` (JSON-able) under ``key``; a failed write only logs a warning."""
+        """Store ``result`` (JSON-able) under ``key``, then keep the directory within its
+        bound; a failed write only logs a warning."""
         entry = {"key": key, "result": result, "checksum": _checksum(key, result)}
+        text = json.dumps(entry, allow_nan=False)
         try:
-            atomic_write(self._path(key), json.dumps(entry, allow_nan=False))
+            atomic_write(self._path(key), text)
         except OSError as exc:
             log.warning("cache: cannot write %s: %s", self._path(key), exc)
+            return
+        if self.max_bytes is None:
+            return
+        if self._held is None:
+            self._held = sum(size for _, size, _ in self._entries())
+        else:
+            self._held += len(text.encode("utf-8"))
+        if self._held > self.max_bytes:
+            self._prune(int(PRUNED_SHARE * self.max_bytes))
+
+    def _entries(self) -> list[tuple[float, int, Path]]:
+        """Every entry's ``(last use, bytes, path)``."""
+        found = []
+        for path in self.directory.glob("??/*.json"):
+            with contextlib.suppress(OSError):  # deleted meanwhile by another process
+                stat = path.stat()
+                found.append((stat.st_mtime, stat.st_size, path))
+        return found
+
+    def _prune(self, target: int) -> None:
+        """Delete the least recently used entries until the rest hold at most ``target``
+        bytes."""
+        entries = sorted(self._entries())
+        held = sum(size for _, size, _ in entries)
+        for _, size, path in entries:
+            if held <= target:
+                break
+            with contextlib.suppress(OSError):
+                path.unlink()
+                self.pruned += 1
+            held -= size
+        self._held = held
+        log.info("cache: pruned to %d bytes (%d entries deleted)", held, self.pruned)
