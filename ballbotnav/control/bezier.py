@@ -155,9 +155,11 @@ def sampled_derivatives(
     ns, K = basis.shape[:2]
     points = np.asarray(points, float)
     batch = points.shape[:-2]
-    # One large product (ns K, 8) x (8, batch * 2) instead of many small ones.
+    # One large product (ns K, 8) x (8, batch * 2) instead of many small ones; einsum, not
+    # @: BLAS rounds a column differently in a product of another width, and a robot's run
+    # must not depend on its batch.
     flat = np.moveaxis(points, -2, 0).reshape(_N + 1, -1)
-    out = (basis.reshape(ns * K, _N + 1) @ flat).reshape(ns, K, *batch, 2)
+    out = np.einsum("mk,kn->mn", basis.reshape(ns * K, _N + 1), flat).reshape(ns, K, *batch, 2)
     out = np.moveaxis(out, (0, 1), (len(batch), len(batch) + 1))
     scale = np.asarray(duration, float)[..., None] ** -np.arange(K)  # (..., K)
     return out * scale[..., None, :, None]
@@ -188,7 +190,7 @@ def trajectory_cost(
     """
     err = np.linalg.norm(derivs[..., 0, :] - goal_position[..., None, :], axis=-1)
     integrand = err + np.linalg.norm(derivs[..., 1:4, :], axis=-1).sum(axis=-1)
-    return duration * (integrand @ _simpson_weights(derivs.shape[-3]))
+    return duration * np.einsum("...s,s->...", integrand, _simpson_weights(derivs.shape[-3]))
 
 
 Constraint = Callable[[np.ndarray], np.ndarray]

@@ -59,8 +59,10 @@ class PolicyPlanner:
         out = np.empty((y.shape[0], 4, 2))
         out[:, 0] = r * (y[:, 0:2] + y[:, 2:4])
         out[:, 1] = r * (y[:, 4:6] + y[:, 6:8])
-        out[:, 2] = r * y[:, 2:4] @ inv.T
-        out[:, 3] = r * y[:, 6:8] @ inv.T
+        # einsum, not @: BLAS gives a row another rounding in a batch of another size, and
+        # a robot's run must not depend on its batch.
+        out[:, 2] = r * np.einsum("bi,ji->bj", y[:, 2:4], inv)
+        out[:, 3] = r * np.einsum("bi,ji->bj", y[:, 6:8], inv)
         return out
 
     def plan(

@@ -35,7 +35,8 @@ SETTINGS = settings(
     deadline=5000,  # ms per example; the alarm below catches a real hang
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
-PEAK = 64 * 2**20  # bytes traced (Python and numpy) while loading one fuzzed image
+PEAK = 64 * 2**20  # bytes traced (Python and numpy) while loading one fuzzed image...
+PER_CELL = 16  # ... and per cell of an image decoded: its float shade, mask, cells, temporaries
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +93,9 @@ def _load_image(folder: Path, name: str, data: bytes) -> None:
     finally:
         tracemalloc.stop()
     assert all(w * h <= MAX_CELLS for w, h in decoded), decoded
-    assert peak < PEAK, peak
+    # A header alone allocates nothing for its size; a decoded image (up to MAX_CELLS, which
+    # a valid 5000 x 5000 header with interlaced data reaches) costs a bounded amount a cell.
+    assert peak < PEAK + PER_CELL * sum(w * h for w, h in decoded), (peak, decoded)
 
 
 MAGIC = [
