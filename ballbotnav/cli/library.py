@@ -81,8 +81,8 @@ def linked(
     # A query asked before reads its links without starting an engine (or loading one).
     links = link_tour(*ends, cache=store, cached_only=True, **checked)
     if links is None:
-        with verification_engine(options) as (engine, cache):
-            links = link_tour(*ends, engine=engine, cache=cache, **checked)
+        with verification_engine(options) as (engine, _):  # the same cache as ``store``
+            links = link_tour(*ends, engine=engine, cache=store, **checked)
     if not quiet and links.policies:
         groups = sorted({p.id.rsplit(".", 1)[0] for p in links.policies})
         click.echo(

@@ -399,8 +399,8 @@ class Lean(click.ParamType):
 
 
 DEFAULT_CACHE_MB = 1000
-"""``--cache-limit``'s default, :data:`ballbotnav.io.cache.DEFAULT_MAX_BYTES` in MB (not
-imported from there: naming the options loads no cache code)."""
+"""``--cache-limit``'s default: the bound a command gives its
+:class:`~ballbotnav.io.cache.ResultCache` (which, made in code, is unbounded unless told)."""
 MAX_CACHE_MB = 10**9
 
 

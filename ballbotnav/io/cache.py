@@ -8,9 +8,10 @@ file, written atomically, holding its key, the result and a checksum of both: an
 does not parse, holds another key or fails its checksum (a corrupt or partly written file)
 is reported as missing and recomputed, never trusted.
 
-The directory is bounded (``max_bytes``): reading an entry marks it used (its modification
-time), and a write that takes the entries past the bound deletes the least recently used
-ones until they hold at most :data:`PRUNED_SHARE` of it. Entries of an older program, which
+The directory can be bounded (``max_bytes``; the command line's ``--cache-limit`` bounds
+it): reading an entry marks it used (its modification time), and a write that takes the
+entries past the bound deletes the least recently used ones until they hold at most
+:data:`PRUNED_SHARE` of it. Entries of an older program, which
 no key reaches any more, go first. A deleted entry is only recomputed when asked again: the
 bound costs time, never a different result.
 """
@@ -33,14 +34,12 @@ import numpy as np
 from ballbotnav.io.files import atomic_write
 from ballbotnav.version import __version__
 
-__all__ = ["DEFAULT_MAX_BYTES", "PRUNED_SHARE", "ResultCache", "cache_key", "default_cache_dir"]
+__all__ = ["PRUNED_SHARE", "ResultCache", "cache_key", "default_cache_dir"]
 
 log = logging.getLogger(__name__)
 
 _FORMAT = 1
 
-DEFAULT_MAX_BYTES = 1_000_000_000
-"""Most bytes the entries of a cache directory hold by default (``--cache-limit``, in MB)."""
 PRUNED_SHARE = 0.8
 """Share of the bound the entries are pruned down to, so that pruning is not redone at every
 write once the directory is full."""
@@ -104,9 +103,7 @@ class ResultCache:
     """Cached results in ``directory`` (created on the first write), its entries holding at
     most ``max_bytes`` (None: unbounded)."""
 
-    def __init__(
-        self, directory: str | os.PathLike[str], max_bytes: int | None = DEFAULT_MAX_BYTES
-    ) -> None:
+    def __init__(self, directory: str | os.PathLike[str], max_bytes: int | None = None) -> None:
         self.directory = Path(directory)
         self.max_bytes = max_bytes
         self.hits = 0
@@ -169,13 +166,21 @@ class ResultCache:
         if self._held > self.max_bytes:
             self._prune(int(PRUNED_SHARE * self.max_bytes))
 
-    def _entries(self) -> list[tuple[float, int, Path]]:
-        """Every entry's ``(last use, bytes, path)``."""
+    def _entries(self) -> list[tuple[float, int, str]]:
+        """Every entry's ``(last use, bytes, path)``: os.scandir, twice as fast as a glob
+        over a full directory (10^5 entries and more)."""
         found = []
-        for path in self.directory.glob("??/*.json"):
-            with contextlib.suppress(OSError):  # deleted meanwhile by another process
-                stat = path.stat()
-                found.append((stat.st_mtime, stat.st_size, path))
+        with contextlib.suppress(OSError), os.scandir(self.directory) as folders:
+            for folder in folders:
+                if len(folder.name) != 2 or not folder.is_dir(follow_symlinks=False):
+                    continue
+                with contextlib.suppress(OSError), os.scandir(folder.path) as files:
+                    for file in files:
+                        if not file.name.endswith(".json"):
+                            continue  # a write in progress, or not an entry
+                        with contextlib.suppress(OSError):  # deleted meanwhile by another process
+                            stat = file.stat(follow_symlinks=False)
+                            found.append((stat.st_mtime, stat.st_size, file.path))
         return found
 
     def _prune(self, target: int) -> None:
@@ -187,7 +192,7 @@ class ResultCache:
             if held <= target:
                 break
             with contextlib.suppress(OSError):
-                path.unlink()
+                os.unlink(path)
                 self.pruned += 1
             held -= size
         self._held = held
